@@ -12,6 +12,7 @@ from evo.core.trajectory import PosePath3D
 from scipy.spatial.transform import Rotation
 
 from docvo.alignment import align_trajectory
+from docvo.eval_report import format_evaluation
 from docvo.metrics import evaluate, frame_to_frame_errors, kitti_segments, position_errors
 
 SEEDS = range(8)
@@ -189,3 +190,17 @@ def test_alignment_is_the_inverse_of_a_known_similarity() -> None:
     assert np.abs(fit.apply(est) - gt).max() < 1e-9
     # apply() moves positions by the similarity matrix() and keeps rotation blocks rigid.
     assert np.abs(fit.apply(est)[:, :, 3] - (fit.matrix() @ est[:, :, 3:])[:, :, 0]).max() < 1e-9
+
+
+def test_report_prints_ape_like_evo_and_the_segment_lengths() -> None:
+    gt, est = gt_and_estimate(0)
+    ref, traj = evo_path(gt), evo_path(est)
+    traj.align(ref, correct_scale=True)
+    ape = evo_metrics.APE(evo_metrics.PoseRelation.translation_part)
+    ape.process_data((ref, traj))
+    evo_block = "APE w.r.t. translation part (m)\n(with Sim(3) Umeyama alignment)\n"
+    report = format_evaluation(evaluate(gt, est, [10.0, 25.0, 1000.0], alignment="sim3"), "gt.txt", "est.txt")
+    assert ape.get_result().pretty_str(title=False) in report
+    assert evo_block in report
+    assert "segment lengths 10, 25, 1000 (m)" in report
+    assert "no segment for 1000 m" in report
