@@ -9,8 +9,9 @@ one trajectory corresponds to frame ``i`` of the other; nothing here reads files
   ``E = inv(inv(P_est_f) P_est_l) @ (inv(P_gt_f) P_gt_l)``, ``t_err = |E_t| / length``,
   ``r_err = acos(clamp((trace(E_R) - 1) / 2, -1, 1)) / length``, scores are means over all pooled
   segments (not per-length means). Reported as RTE in % and RRE in deg per 100 m. The devkit
-  computes in float32; this is float64. The segment lengths are a parameter and travel with the
-  result.
+  computes in float32; this is float64, with the devkit's literal ``acos``, whose noise floor is
+  ~sqrt(eps) = 2e-8 rad per segment (identical trajectories give RRE ~1e-5 deg/100 m, not 0).
+  The segment lengths are a parameter and travel with the result.
 * ATE: RMSE of ``|t_w_c_gt - t_w_c_aligned|`` after Umeyama alignment (``none``/``se3``/``sim3``,
   see :mod:`docvo.alignment`), as ``evo_ape --pose_relation trans_part [-a | -as]``.
 * RPE: consecutive pairs (delta 1 frame), no alignment, as ``evo_rpe --delta 1 --delta_unit f``:
@@ -42,6 +43,11 @@ def _check_pair(poses_w_c: ArrayLike, poses_e_c: ArrayLike) -> tuple[NDArray[np.
     if gt.shape[0] < 2:
         raise ValueError(f"need at least 2 poses, got {gt.shape[0]}")
     return gt, est
+
+
+def _format_lengths(lengths: Sequence[float] | NDArray[np.float64]) -> str:
+    """``"100, 200"``: segment lengths for messages and reports."""
+    return ", ".join(f"{float(x):g}" for x in lengths)
 
 
 def _relative(T: NDArray[np.float64], i: NDArray[np.intp], j: NDArray[np.intp]) -> NDArray[np.float64]:
@@ -197,10 +203,6 @@ def frame_to_frame_errors(
     i = np.arange(gt.shape[0] - 1)
     E = _inverse(_relative(gt, i, i + 1)) @ _relative(est, i, i + 1)
     return np.linalg.norm(E[:, :3, 3], axis=1), np.degrees(_rotation_angle(E[:, :3, :3]))
-
-
-def _format_lengths(lengths: Sequence[float] | NDArray[np.float64]) -> str:
-    return ", ".join(f"{float(x):g}" for x in lengths)
 
 
 @dataclass(frozen=True)
