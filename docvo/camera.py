@@ -1,0 +1,62 @@
+"""Pinhole camera: pixel grids, back-projection, projection and intrinsics scaling.
+
+Conventions: OpenCV camera frame (x right, y down, z forward); ``K`` is 3x3 in pixels for the image's
+own resolution; integer pixel coordinates ``(u, v)`` are pixel *centres*, ``u = fx X / Z + cx``.
+Depth is planar z in metres.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import Tensor
+
+
+def pixel_grid(H: int, W: int, dtype: torch.dtype = torch.float32, device: torch.device | str | None = None) -> Tensor:
+    """``(H, W, 2)`` tensor of pixel-centre coordinates ``(u, v)``: ``grid[v, u] = (u, v)``."""
+    v, u = torch.meshgrid(
+        torch.arange(H, dtype=dtype, device=device), torch.arange(W, dtype=dtype, device=device), indexing="ij"
+    )
+    return torch.stack([u, v], dim=-1)
+
+
+def pixel_rays(K: Tensor, H: int, W: int) -> Tensor:
+    """Rays ``K^-1 [u, v, 1]^T`` with unit z for every pixel: ``K (B, 3, 3) -> (B, H, W, 3)``."""
+    uv = pixel_grid(H, W, dtype=K.dtype, device=K.device)
+    uv1 = torch.cat([uv, torch.ones_like(uv[..., :1])], dim=-1)  # (H, W, 3)
+    K_inv = torch.linalg.inv(K)
+    return torch.einsum("bij,hwj->bhwi", K_inv, uv1)
+
+
+def backproject(depth: Tensor, K: Tensor) -> Tensor:
+    """3-D points of every pixel in the camera frame: ``depth (B, H, W), K (B, 3, 3) -> (B, H, W, 3)``.
+
+    The returned points have ``z == depth`` (planar depth), so pixels with depth 0 map to the origin.
+    """
+    B, H, W = depth.shape
+    return pixel_rays(K, H, W) * depth[..., None]
+
+
+def project(points: Tensor, K: Tensor, eps: float = 1e-6) -> tuple[Tensor, Tensor]:
+    """Project camera-frame points: ``points (B, ..., 3), K (B, 3, 3) -> uv (B, ..., 2), z (B, ...)``.
+
+    ``z`` is returned unclamped so callers can reject points behind the camera; the division uses
+    ``max(z, eps)`` so that those points stay finite.
+    """
+    B = points.shape[0]
+    flat = points.reshape(B, -1, 3)
+    p = flat @ K.transpose(-1, -2)
+    z = flat[..., 2]
+    uv = p[..., :2] / z.clamp_min(eps)[..., None]
+    return uv.reshape(*points.shape[:-1], 2), z.reshape(points.shape[:-1])
+
+
+def scale_intrinsics(K: Tensor, sx: float, sy: float) -> Tensor:
+    """Intrinsics of an image resized by ``(sx, sy)`` (new size / old size).
+
+    Pixel centres are at integers, so the image's outer edge is at ``-0.5`` and ``W - 0.5``; resizing
+    maps edges to edges: ``u' = (u + 0.5) sx - 0.5``.  Hence ``fx' = sx fx`` and
+    ``cx' = (cx + 0.5) sx - 0.5`` (likewise for y).  This matches ``cv2.resize`` and
+    ``F.interpolate(align_corners=False)``.
+    """
+    S = torch.tensor([[sx, 0.0, 0.5 * sx - 0.5], [0.0, sy, 0.5 * sy - 0.5], [0.0, 0.0, 1.0]], dtype=K.dtype, device=K.device)
+    return S @ K

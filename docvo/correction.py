@@ -1,0 +1,369 @@
+"""Deep Online Correction: refine relative poses by minimising the DOC energy with Adam.
+
+Entry points:
+
+* :func:`refine_pair` (DOC, paper Alg. 1): two frames, ``T_prev_cur`` refined from the forward and
+  backward errors, which are linked by ``T_cur_prev = inv(T_prev_cur)``.
+* :func:`refine_triplet` (DOC+): three frames ``i-2, i-1, i``; both ``T_{i-2<-i-1}`` (rate
+  ``prev_lr_scale * lr``) and ``T_{i-1<-i}`` are refined.
+
+Both take a batch of ``B`` independent problems (or ``B`` hypotheses for one image pair: images of
+batch 1 broadcast against ``B`` initial poses).  Adam acts per coordinate and each problem's loss
+only depends on its own pose, so a batch is exactly ``B`` separate optimisations.  The result keeps
+the best iterate by loss (never worse than the start) and never holds a non-finite pose.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Callable, Sequence
+
+import torch
+from torch import Tensor
+
+from docvo.energy import LOSSES, EnergyTerms, Frame, LossName, pair_energy, prepare_frame, triplet_energy
+from docvo.geometry import pose_exp, pose_log
+from docvo.masks import OcclusionForm
+from docvo.validation import (
+    broadcast_batch,
+    check_depth,
+    check_image,
+    check_intrinsics,
+    check_pose,
+    check_same_device_dtype,
+    check_tensor,
+)
+
+#: Provisional default Adam rate (per coordinate: radians and metres share it), until the learning-rate
+#: study (issue 6) picks one.  From a first sweep on the analytic scenes (docvo.testing.analytic), 20
+#: iterations from 1 deg + 5 cm: on two planes 5e-3 halves the rotation error in 32 of 32 trials (3e-3:
+#: fewer); on one plane the r_y / t_x ambiguity slows every rate (20-23 of 32).
+PROVISIONAL_LR = 5e-3
+
+
+@dataclass(frozen=True)
+class DOCConfig:
+    """Settings of the online correction; defaults are the paper's where it gives them.
+
+    Attributes:
+        iterations: Adam steps ``N`` (paper: 20).
+        lr: Adam learning rate of the current pose (not given by the paper; provisional, see
+            ``PROVISIONAL_LR``).
+        lr_translation: separate rate for the translation coordinates; ``None`` = ``lr`` (paper).
+        prev_lr_scale: DOC+ rate of the previous pose relative to ``lr`` (paper: 10x smaller).
+        alpha: DOC+ weight of the consecutive pair (paper: 0.8).
+        loss: ``"l1_truncated"`` (paper's ``M_std`` of L1), ``"l1"``, or ``"ssim"`` (Monodepth2's
+            0.85 SSIM + 0.15 L1, 3x3 windows).
+        occlusion_mask: use ``M_o`` (paper: yes).
+        occlusion_form: ``"compensated"`` (default: the printed form flags visible points in the
+            backward warp under forward motion, see :mod:`docvo.masks`) or ``"printed"``.
+        explainability_mask: use ``M_e`` when one is given (paper: yes).
+        d_max: ``d_m`` of the occlusion mask in metres (paper: 5).
+        occlusion_tol: relative depth tolerance of the compensated occlusion test.
+        betas, eps: Adam's (PyTorch defaults).
+    """
+
+    iterations: int = 20
+    lr: float = PROVISIONAL_LR
+    lr_translation: float | None = None
+    prev_lr_scale: float = 0.1
+    alpha: float = 0.8
+    loss: LossName = "l1_truncated"
+    occlusion_mask: bool = True
+    occlusion_form: OcclusionForm = "compensated"
+    explainability_mask: bool = True
+    d_max: float = 5.0
+    occlusion_tol: float = 0.02
+    betas: tuple[float, float] = (0.9, 0.999)
+    eps: float = 1e-8
+
+    def __post_init__(self) -> None:
+        if self.iterations < 0:
+            raise ValueError(f"DOCConfig.iterations must be >= 0, got {self.iterations}")
+        for name in ("lr", "prev_lr_scale", "d_max"):
+            v = getattr(self, name)
+            if not (v > 0 and v < float("inf")):
+                raise ValueError(f"DOCConfig.{name} must be a positive finite number, got {v}")
+        if self.lr_translation is not None and not (0 < self.lr_translation < float("inf")):
+            raise ValueError(f"DOCConfig.lr_translation must be positive or None, got {self.lr_translation}")
+        if not 0 <= self.alpha <= 1:
+            raise ValueError(f"DOCConfig.alpha must be in [0, 1], got {self.alpha}")
+        if self.loss not in LOSSES:
+            raise ValueError(f"DOCConfig.loss must be one of {LOSSES}, got {self.loss!r}")
+        if self.occlusion_form not in ("printed", "compensated"):
+            raise ValueError(f"DOCConfig.occlusion_form must be 'printed' or 'compensated', got {self.occlusion_form!r}")
+
+    @property
+    def terms(self) -> EnergyTerms:
+        return EnergyTerms(
+            loss=self.loss,
+            occlusion=self.occlusion_mask,
+            occlusion_form=self.occlusion_form,
+            explainability=self.explainability_mask,
+            d_max=self.d_max,
+            occlusion_tol=self.occlusion_tol,
+        )
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass
+class CorrectionResult:
+    """Outcome of :func:`refine_pair` for ``B`` problems (``N`` = iterations).
+
+    Attributes:
+        T: ``(B, 4, 4)`` refined ``T_prev_cur`` (the best iterate by loss).
+        xi: ``(B, 6)`` its pose vector ``(r, t)``.
+        loss: ``(B,)`` energy at ``T``; ``<= loss_initial`` whenever that is finite.
+        loss_initial: ``(B,)`` energy at the initial pose.
+        loss_history: ``(N + 1, B)`` energy of every iterate (iterate 0 = initial pose), inf where
+            non-finite.
+        xi_history: ``(N + 1, B, 6)`` every iterate's pose vector.
+        best_iteration: ``(B,)`` index of the returned iterate.
+        fell_back: ``(B,)`` True where the initial pose is returned (no iterate improved on it, or
+            its energy was not finite).
+        nonfinite: ``(B,)`` True where some iterate had a non-finite energy or gradient (divergence).
+    """
+
+    T: Tensor
+    xi: Tensor
+    loss: Tensor
+    loss_initial: Tensor
+    loss_history: Tensor
+    xi_history: Tensor
+    best_iteration: Tensor
+    fell_back: Tensor
+    nonfinite: Tensor
+
+
+@dataclass
+class TripletResult:
+    """Outcome of :func:`refine_triplet`; as :class:`CorrectionResult`, for both poses.
+
+    ``T_prev`` is the re-refined ``T_{i-2<-i-1}``, ``T_cur`` the refined ``T_{i-1<-i}``;
+    ``xi_history`` is ``(N + 1, B, 12)`` = (previous, current) pose vectors.
+    """
+
+    T_prev: Tensor
+    T_cur: Tensor
+    xi_prev: Tensor
+    xi_cur: Tensor
+    loss: Tensor
+    loss_initial: Tensor
+    loss_history: Tensor
+    xi_history: Tensor
+    best_iteration: Tensor
+    fell_back: Tensor
+    nonfinite: Tensor
+
+
+@dataclass
+class _Trace:
+    loss_history: Tensor
+    param_history: Tensor
+    best_iteration: Tensor
+    best_params: Tensor
+    nonfinite: Tensor
+
+
+def _adam_best_iterate(
+    energy: Callable[[Sequence[Tensor]], Tensor],
+    init: Sequence[Tensor],
+    lrs: Sequence[float],
+    config: DOCConfig,
+) -> _Trace:
+    """Minimise a batched energy ``(B,)`` over parameter blocks ``init[k] (B, 3)`` with Adam.
+
+    Records every iterate, keeps the best by loss, and zeroes the gradient of any problem whose
+    energy or gradient is not finite (its pose then stays where it was).
+    """
+    params = [p.detach().clone().requires_grad_(True) for p in init]
+    opt = torch.optim.Adam(
+        [{"params": [p], "lr": lr} for p, lr in zip(params, lrs)], betas=config.betas, eps=config.eps
+    )
+    N = config.iterations
+    B = params[0].shape[0]
+    losses = []
+    history = []
+    nonfinite = torch.zeros(B, dtype=torch.bool, device=params[0].device)
+    for it in range(N + 1):
+        last = it == N
+        with torch.set_grad_enabled(not last):
+            e = energy(params)
+        finite = torch.isfinite(e)
+        flat = torch.cat([p.detach() for p in params], dim=-1)
+        finite &= torch.isfinite(flat).all(-1)
+        nonfinite |= ~finite
+        losses.append(torch.where(finite, e.detach(), torch.full_like(e.detach(), float("inf"))))
+        history.append(flat.clone())
+        if last:
+            break
+        opt.zero_grad(set_to_none=False)
+        torch.where(finite, e, torch.zeros_like(e)).sum().backward()
+        with torch.no_grad():
+            grad_ok = torch.stack([torch.isfinite(p.grad).all(-1) for p in params]).all(0)
+            nonfinite |= ~grad_ok
+            for p in params:
+                p.grad[~grad_ok] = 0
+        opt.step()
+    loss_history = torch.stack(losses)
+    param_history = torch.stack(history)
+    # Earliest best (argmin returns the first minimum): ties keep the initial pose.
+    best = loss_history.argmin(0)
+    best_params = param_history[best, torch.arange(B, device=best.device)]
+    return _Trace(loss_history, param_history, best, best_params, nonfinite)
+
+
+def _check_frames(images: Sequence[Tensor], depths: Sequence[Tensor], explains: Sequence[Tensor | None], names: Sequence[str]) -> None:
+    ref = images[0]
+    for img, d, m, n in zip(images, depths, explains, names):
+        check_image(f"image_{n}", img)
+        check_depth(f"depth_{n}", d)
+        check_same_device_dtype(**{f"image_{names[0]}": ref, f"image_{n}": img, f"depth_{n}": d})
+        if img.shape[1:] != ref.shape[1:]:
+            raise ValueError(f"image_{n} has shape {tuple(img.shape[1:])}, image_{names[0]} has {tuple(ref.shape[1:])}")
+        if d.shape[-2:] != img.shape[-2:]:
+            raise ValueError(f"depth_{n} is {tuple(d.shape[-2:])} (H, W) but image_{n} is {tuple(img.shape[-2:])}")
+        if m is not None:
+            check_tensor(f"explain_{n}", m, ndim=4, channels=1)
+            if m.shape[-2:] != img.shape[-2:]:
+                raise ValueError(f"explain_{n} is {tuple(m.shape[-2:])} (H, W) but image_{n} is {tuple(img.shape[-2:])}")
+            if (m < 0).any() or (m > 1).any():
+                raise ValueError(f"explain_{n}: explainability must lie in [0, 1]")
+
+
+def _frames(
+    images: Sequence[Tensor], depths: Sequence[Tensor], explains: Sequence[Tensor | None], K: Tensor, B: int
+) -> list[Frame]:
+    out = []
+    for img, d, m, n in zip(images, depths, explains, range(len(images))):
+        img = broadcast_batch(f"image[{n}]", img, B)
+        d = broadcast_batch(f"depth[{n}]", d, B)
+        m = None if m is None else broadcast_batch(f"explain[{n}]", m.to(img.dtype), B)
+        out.append(prepare_frame(img, d, K, m))
+    return out
+
+
+def _lrs(config: DOCConfig, scale: float = 1.0) -> list[float]:
+    lr_t = config.lr if config.lr_translation is None else config.lr_translation
+    return [config.lr * scale, lr_t * scale]
+
+
+def refine_pair(
+    image_prev: Tensor,
+    image_cur: Tensor,
+    depth_prev: Tensor,
+    depth_cur: Tensor,
+    K: Tensor,
+    T_prev_cur: Tensor,
+    config: DOCConfig = DOCConfig(),
+    explain_prev: Tensor | None = None,
+    explain_cur: Tensor | None = None,
+) -> CorrectionResult:
+    """DOC: refine ``T_prev_cur`` (points of the current frame into the previous one).
+
+    Args:
+        image_prev, image_cur: ``(B or 1, C, H, W)`` images in [0, 1].
+        depth_prev, depth_cur: ``(B or 1, 1, H, W)`` planar depths in metres, 0 = invalid.
+        K: ``(3, 3)`` or ``(B, 3, 3)`` intrinsics.
+        T_prev_cur: ``(B, 4, 4)`` initial relative poses (e.g. from the Pose-CNN).
+        config: :class:`DOCConfig`.
+        explain_prev, explain_cur: optional ``(B or 1, 1, H, W)`` explainability masks in [0, 1].
+
+    Returns:
+        :class:`CorrectionResult`.
+    """
+    _check_frames([image_prev, image_cur], [depth_prev, depth_cur], [explain_prev, explain_cur], ["prev", "cur"])
+    T_prev_cur = check_pose("T_prev_cur", T_prev_cur)
+    check_same_device_dtype(image_prev=image_prev, T_prev_cur=T_prev_cur)
+    B = max(T_prev_cur.shape[0], image_prev.shape[0], image_cur.shape[0])
+    T_prev_cur = broadcast_batch("T_prev_cur", T_prev_cur, B)
+    K = check_intrinsics("K", K, B).to(image_prev.dtype)
+    prev, cur = _frames([image_prev, image_cur], [depth_prev, depth_cur], [explain_prev, explain_cur], K, B)
+    terms = config.terms
+    xi0 = pose_log(T_prev_cur)
+
+    def energy(p: Sequence[Tensor]) -> Tensor:
+        return pair_energy(torch.cat(p, dim=-1), prev, cur, K, terms)
+
+    tr = _adam_best_iterate(energy, [xi0[:, :3], xi0[:, 3:]], _lrs(config), config)
+    idx = torch.arange(B, device=xi0.device)
+    xi = tr.best_params
+    T = pose_exp(xi)
+    # Return the caller's own matrix where the initial pose is kept (exact, no exp/log round trip).
+    kept = tr.best_iteration == 0
+    T = torch.where(kept[:, None, None], T_prev_cur, T)
+    return CorrectionResult(
+        T=T,
+        xi=xi,
+        loss=tr.loss_history[tr.best_iteration, idx],
+        loss_initial=tr.loss_history[0],
+        loss_history=tr.loss_history,
+        xi_history=tr.param_history,
+        best_iteration=tr.best_iteration,
+        fell_back=kept,
+        nonfinite=tr.nonfinite,
+    )
+
+
+def refine_triplet(
+    image_pp: Tensor,
+    image_prev: Tensor,
+    image_cur: Tensor,
+    depth_pp: Tensor,
+    depth_prev: Tensor,
+    depth_cur: Tensor,
+    K: Tensor,
+    T_pp_prev: Tensor,
+    T_prev_cur: Tensor,
+    config: DOCConfig = DOCConfig(),
+    explain_pp: Tensor | None = None,
+    explain_prev: Tensor | None = None,
+    explain_cur: Tensor | None = None,
+) -> TripletResult:
+    """DOC+: refine ``T_pp_prev = T_{i-2<-i-1}`` (already refined once) and ``T_prev_cur = T_{i-1<-i}``.
+
+    Frames are ``pp = i-2``, ``prev = i-1``, ``cur = i``; arguments as in :func:`refine_pair`.  The
+    energy is ``alpha (E_{i-1}^i + E_i^{i-1}) + (1 - alpha)(E_{i-2}^i + E_i^{i-2})``; the previous
+    pose moves with rate ``prev_lr_scale * lr``.
+    """
+    _check_frames(
+        [image_pp, image_prev, image_cur], [depth_pp, depth_prev, depth_cur], [explain_pp, explain_prev, explain_cur], ["pp", "prev", "cur"]
+    )
+    T_pp_prev = check_pose("T_pp_prev", T_pp_prev)
+    T_prev_cur = check_pose("T_prev_cur", T_prev_cur)
+    check_same_device_dtype(image_pp=image_pp, T_pp_prev=T_pp_prev, T_prev_cur=T_prev_cur)
+    B = max(T_pp_prev.shape[0], T_prev_cur.shape[0], image_pp.shape[0], image_prev.shape[0], image_cur.shape[0])
+    T_pp_prev = broadcast_batch("T_pp_prev", T_pp_prev, B)
+    T_prev_cur = broadcast_batch("T_prev_cur", T_prev_cur, B)
+    K = check_intrinsics("K", K, B).to(image_pp.dtype)
+    f0, f1, f2 = _frames(
+        [image_pp, image_prev, image_cur], [depth_pp, depth_prev, depth_cur], [explain_pp, explain_prev, explain_cur], K, B
+    )
+    terms = config.terms
+    xp, xc = pose_log(T_pp_prev), pose_log(T_prev_cur)
+
+    def energy(p: Sequence[Tensor]) -> Tensor:
+        return triplet_energy(torch.cat(p[:2], -1), torch.cat(p[2:], -1), f0, f1, f2, K, terms, config.alpha)
+
+    lrs = _lrs(config, config.prev_lr_scale) + _lrs(config)
+    tr = _adam_best_iterate(energy, [xp[:, :3], xp[:, 3:], xc[:, :3], xc[:, 3:]], lrs, config)
+    idx = torch.arange(B, device=xp.device)
+    kept = tr.best_iteration == 0
+    xi_prev, xi_cur = tr.best_params[:, :6], tr.best_params[:, 6:]
+    T_prev = torch.where(kept[:, None, None], T_pp_prev, pose_exp(xi_prev))
+    T_cur = torch.where(kept[:, None, None], T_prev_cur, pose_exp(xi_cur))
+    return TripletResult(
+        T_prev=T_prev,
+        T_cur=T_cur,
+        xi_prev=xi_prev,
+        xi_cur=xi_cur,
+        loss=tr.loss_history[tr.best_iteration, idx],
+        loss_initial=tr.loss_history[0],
+        loss_history=tr.loss_history,
+        xi_history=tr.param_history,
+        best_iteration=tr.best_iteration,
+        fell_back=kept,
+        nonfinite=tr.nonfinite,
+    )

@@ -1,0 +1,165 @@
+"""Properties of back-projection, projection and inverse warping (docvo.camera, docvo.warp)."""
+
+import math
+
+import numpy as np
+import torch
+from hypothesis import assume, given, strategies as st
+
+from docvo.camera import backproject, project, scale_intrinsics
+from docvo.geometry import pose_exp
+from docvo.warp import EDGE_TOL, inverse_warp, project_to_source, unproject_target
+from docvo.testing import strategies as sd
+
+H, W = 12, 16
+
+
+@given(sd.intrinsics(H, W), sd.depth_maps(H, W, min_depth=0.1, max_depth=100.0))
+def test_backproject_then_project_is_identity(K, depth):
+    """project(backproject(D, K), K) returns every pixel centre, and z equals the depth."""
+    pts = backproject(depth, K[None])
+    uv, z = project(pts, K[None])
+    v, u = torch.meshgrid(torch.arange(H, dtype=torch.float64), torch.arange(W, dtype=torch.float64), indexing="ij")
+    assert torch.allclose(uv[0, ..., 0], u, atol=1e-9) and torch.allclose(uv[0, ..., 1], v, atol=1e-9)
+    assert torch.allclose(z, depth, rtol=1e-12)
+
+
+@given(sd.intrinsics(H, W), sd.depth_maps(H, W), sd.images(H, W), st.sampled_from([torch.float32, torch.float64]))
+def test_identity_pose_warps_image_onto_itself(K, depth, image, dtype):
+    """With T = I every pixel is valid and the warp reproduces the image (float tolerance)."""
+    T = torch.eye(4, dtype=dtype)[None]
+    warped, valid = inverse_warp(image[None].to(dtype), depth[None].to(dtype), T, K.to(dtype))
+    assert valid.all()
+    tol = 1e-5 if dtype == torch.float32 else 1e-10
+    assert (warped - image[None].to(dtype)).abs().max() < tol
+
+
+@given(st.floats(1.0, 20.0), st.floats(-0.5, 0.5), sd.intrinsics(H, W))
+def test_fronto_parallel_translation_shifts_by_fx_tx_over_z(Z, tx, K):
+    """A plane at depth Z moved by t_x lands fx t_x / Z pixels away: the warp is a pure shift."""
+    depth = torch.full((1, 1, H, W), Z, dtype=torch.float64)
+    T = pose_exp(torch.tensor([0, 0, 0, tx, 0, 0], dtype=torch.float64))[None]
+    uv, z, _ = project_to_source(unproject_target(depth, K[None]), T, K[None])
+    u = torch.arange(W, dtype=torch.float64)
+    assert torch.allclose(uv[0, ..., 0], u + K[0, 0] * tx / Z, atol=1e-9)
+    assert torch.allclose(uv[0, ..., 1], torch.arange(H, dtype=torch.float64)[:, None].expand(H, W), atol=1e-9)
+    # And the sampled image is the horizontally interpolated source.
+    img = torch.arange(W, dtype=torch.float64).expand(1, 1, H, W).clone()
+    warped, valid = inverse_warp(img, depth, T, K)
+    shift = K[0, 0].item() * tx / Z
+    assert torch.allclose(warped[valid], (u + shift).expand(1, 1, H, W)[valid], atol=1e-9)
+
+
+def _reference_warp(image, depth, T, K):
+    """Independent per-pixel loop: back-project, transform, project, bilinear by hand."""
+    img, d, T, K = (x.numpy() for x in (image[0], depth[0, 0], T[0], K))
+    C = img.shape[0]
+    out = np.zeros_like(img)
+    valid = np.zeros(d.shape, bool)
+    Kinv = np.linalg.inv(K)
+    for v in range(H):
+        for u in range(W):
+            if d[v, u] <= 0:
+                continue
+            X = d[v, u] * Kinv @ np.array([u, v, 1.0])
+            Y = T[:3, :3] @ X + T[:3, 3]
+            if Y[2] <= 1e-3:
+                continue
+            p = K @ Y
+            x, y = p[0] / p[2], p[1] / p[2]
+            if not (0 <= x <= W - 1 and 0 <= y <= H - 1):
+                continue
+            x0, y0 = min(int(math.floor(x)), W - 2), min(int(math.floor(y)), H - 2)
+            ax, ay = x - x0, y - y0
+            out[:, v, u] = (
+                (1 - ax) * (1 - ay) * img[:, y0, x0]
+                + ax * (1 - ay) * img[:, y0, x0 + 1]
+                + (1 - ax) * ay * img[:, y0 + 1, x0]
+                + ax * ay * img[:, y0 + 1, x0 + 1]
+            )
+            valid[v, u] = True
+    return out, valid
+
+
+@given(sd.intrinsics(H, W), sd.depth_maps(H, W, min_depth=2.0, max_depth=20.0), sd.images(H, W), sd.small_pose_vectors())
+def test_warp_matches_independent_reference(K, depth, image, xi):
+    """inverse_warp equals a per-pixel numpy reference (validity and values)."""
+    T = pose_exp(xi)[None]
+    warped, valid = inverse_warp(image[None], depth[None], T, K)
+    ref, ref_valid = _reference_warp(image[None], depth[None], T, K)
+    # Within EDGE_TOL of the border the warp clamps (round-off allowance); compare the rest.
+    uv, _, _ = project_to_source(unproject_target(depth[None], K[None]), T, K[None])
+    u, v = uv[0, ..., 0], uv[0, ..., 1]
+    tol = 2 * EDGE_TOL
+    near_border = (u.abs() < tol) | ((u - (W - 1)).abs() < tol) | (v.abs() < tol) | ((v - (H - 1)).abs() < tol)
+    agree = (valid[0, 0].numpy() == ref_valid) | near_border.numpy()
+    assert agree.all()
+    both = valid[0, 0].numpy() & ref_valid
+    assert np.allclose(warped[0].numpy()[:, both & ~near_border.numpy()], ref[:, both & ~near_border.numpy()], atol=1e-10)
+
+
+def test_invalid_where_depth_zero_or_behind_camera():
+    """Zero target depth, points behind the source camera and samples outside are all invalid."""
+    K = torch.tensor([[10.0, 0, 7.5], [0, 10.0, 5.5], [0, 0, 1]], dtype=torch.float64)
+    depth = torch.full((1, 1, H, W), 2.0, dtype=torch.float64)
+    depth[..., :3] = 0
+    img = torch.rand(1, 3, H, W, dtype=torch.float64)
+    _, valid = inverse_warp(img, depth, torch.eye(4, dtype=torch.float64)[None], K)
+    assert not valid[..., :3].any() and valid[..., 3:].all()
+    behind = pose_exp(torch.tensor([0, 0, 0, 0, 0, -3.0], dtype=torch.float64))[None]
+    _, valid = inverse_warp(img, depth, behind, K)
+    assert not valid.any()
+    aside = pose_exp(torch.tensor([0, 0, 0, 100.0, 0, 0], dtype=torch.float64))[None]
+    warped, valid = inverse_warp(img, depth, aside, K)
+    assert not valid.any() and (warped == 0).all()
+
+
+def off_kink_pixels(depth, K, T, margin=0.02):
+    """Valid pixels whose sample position is at least ``margin`` px from integer coordinates in both
+    axes: there bilinear sampling is smooth, so finite differences are meaningful."""
+    uv, _, valid = project_to_source(unproject_target(depth, K[None]), T, K[None])
+    frac = uv - uv.floor()
+    return ((frac > margin) & (frac < 1 - margin)).all(-1) & valid[:, 0]
+
+
+@given(sd.intrinsics(H, W), sd.depth_maps(H, W, min_depth=3.0, max_depth=10.0), sd.images(H, W), sd.small_pose_vectors(0.02, 0.1))
+def test_gradcheck_warped_image_wrt_pose(K, depth, image, xi):
+    """gradcheck of the warped image w.r.t. (r, t) in float64, samples kept off integer kinks."""
+    keep = off_kink_pixels(depth[None], K, pose_exp(xi)[None])
+    assume(keep.sum() >= 10)
+
+    def f(x):
+        warped, _ = inverse_warp(image[None], depth[None], pose_exp(x)[None], K)
+        return warped.permute(0, 2, 3, 1)[keep]
+
+    assert torch.autograd.gradcheck(f, (xi.clone().requires_grad_(True),), eps=1e-7, atol=1e-5)
+
+
+@given(st.integers(8, 64), st.integers(8, 64), st.integers(4, 256), st.integers(4, 256))
+def test_scale_intrinsics_maps_image_edges_to_edges(H0, W0, H1, W1):
+    """The half-pixel rule: the outer edges -0.5 and W-0.5 of the old image map to those of the new."""
+    K = torch.tensor([[50.0, 0, (W0 - 1) / 2 + 1.3], [0, 40.0, (H0 - 1) / 2 - 0.7], [0, 0, 1]], dtype=torch.float64)
+    K1 = scale_intrinsics(K, W1 / W0, H1 / H0)
+    X = torch.tensor([0.3, -0.2, 2.0], dtype=torch.float64)
+    p0 = K @ X / X[2]
+    p1 = K1 @ X / X[2]
+    assert torch.allclose(p1[0], (p0[0] + 0.5) * W1 / W0 - 0.5) and torch.allclose(p1[1], (p0[1] + 0.5) * H1 / H0 - 0.5)
+    # Image edges: u = -0.5 -> -0.5 and u = W0 - 0.5 -> W1 - 0.5.
+    S = K1 @ torch.linalg.inv(K)
+    for u, expected in ((-0.5, -0.5), (W0 - 0.5, W1 - 0.5)):
+        assert abs((S @ torch.tensor([u, 0.0, 1.0], dtype=torch.float64))[0].item() - expected) < 1e-9
+
+
+def test_scale_intrinsics_agrees_with_cv2_resize():
+    """A bright pixel at an analytic position moves where scale_intrinsics predicts after cv2.resize."""
+    import cv2
+
+    img = np.zeros((40, 60), np.float32)
+    img[10:14, 20:24] = 1.0  # centroid at (21.5, 11.5)
+    small = cv2.resize(img, (30, 20), interpolation=cv2.INTER_AREA)
+    v, u = np.nonzero(small > 0)
+    w = small[v, u]
+    cu, cv = (u * w).sum() / w.sum(), (v * w).sum() / w.sum()
+    S = scale_intrinsics(torch.eye(3, dtype=torch.float64), 0.5, 0.5)
+    pred = S @ torch.tensor([21.5, 11.5, 1.0], dtype=torch.float64)
+    assert abs(cu - pred[0].item()) < 1e-6 and abs(cv - pred[1].item()) < 1e-6
