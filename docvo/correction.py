@@ -59,7 +59,7 @@ class DOCConfig:
             backward warp under forward motion, see :mod:`docvo.masks`) or ``"printed"``.
         explainability_mask: use ``M_e`` when one is given (paper: yes).
         d_max: ``d_m`` of the occlusion mask in metres (paper: 5).
-        occlusion_tol: relative depth tolerance of the compensated occlusion test.
+        occlusion_tol: relative depth tolerance of the occlusion test (both forms).
         betas, eps: Adam's (PyTorch defaults).
     """
 
@@ -202,6 +202,9 @@ def _adam_best_iterate(
         opt.zero_grad(set_to_none=False)
         torch.where(finite, e, torch.zeros_like(e)).sum().backward()
         with torch.no_grad():
+            for p in params:
+                if p.grad is None:  # a block the energy does not depend on
+                    p.grad = torch.zeros_like(p)
             grad_ok = torch.stack([torch.isfinite(p.grad).all(-1) for p in params]).all(0)
             nonfinite |= ~grad_ok
             for p in params:

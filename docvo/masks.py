@@ -8,8 +8,10 @@ sampled where it lands is larger than the *target* depth.  That comparison ignor
 moved along the viewing axis: under forward motion the backward warp (current -> previous) sees every
 point about ``t_z`` closer in the current frame, so it flags visible points.  The motion-compensated
 form compares the sampled source depth with the transformed point's own source-frame ``z``:
-``[D_src(p') > z_src(p) (1 - tol)  or  D_tgt > d_m]``.  The testbed measures both against exact
-occlusion; ``d_m`` (5 m in the paper) keeps far pixels, where estimated depth is unreliable.
+``[D_src(p') > z_src(p) (1 - tol)  or  D_tgt > d_m]``.  Both forms use the same relative tolerance
+``tol`` (the printed one as ``D_src(p') > D_tgt(p) (1 - tol)``): with a strict ``>`` and no tolerance,
+a static scene under pure lateral motion, where the two depths are equal, would be flagged
+everywhere, and bilinear depth samples blend.  The testbed measures both against exact occlusion; ``d_m`` (5 m in the paper) keeps far pixels, where estimated depth is unreliable.
 """
 
 from __future__ import annotations
@@ -37,10 +39,10 @@ def occlusion_mask(
         z_src: ``(B, 1, H, W)`` z of the transformed target points in the source frame.
         form: ``"printed"`` (the paper's formula, literally) or ``"compensated"``.
         d_max: ``d_m`` in metres; pixels with ``D_tgt > d_max`` are always kept.
-        rel_tol: relative depth tolerance of the compensated form (bilinear depth samples blend).
+        rel_tol: relative depth tolerance of both forms.
     """
     if form == "printed":
-        visible = depth_src_sampled > depth_tgt
+        visible = depth_src_sampled > depth_tgt * (1 - rel_tol)
     elif form == "compensated":
         visible = depth_src_sampled > z_src * (1 - rel_tol)
     else:
