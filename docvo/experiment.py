@@ -1,0 +1,192 @@
+"""One experiment: several methods over one sequence, evaluated, with every output written.
+
+This is what ``docvo run`` and ``docvo demo`` do (the CLI only parses arguments and loads data):
+build the depth and initial-pose sources from their specs, run each method
+(:func:`docvo.pipeline.run_sequence`) with its trajectory checkpointed into the output directory,
+evaluate it against ground truth (:func:`docvo.metrics.evaluate`), write ``metrics.json`` and the
+figures (:mod:`docvo.run_outputs`, :mod:`docvo.plots`) and format a table shaped like the paper's
+Table II.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Callable, Mapping
+
+import numpy as np
+import torch
+from numpy.typing import NDArray
+
+from docvo.alignment import AlignMethod
+from docvo.correction import DOCConfig
+from docvo.depth_source import DepthSource, depth_source_from_spec
+from docvo.metrics import KITTI_SEGMENT_LENGTHS, EvaluationResult, evaluate, path_distances
+from docvo.pipeline import METHODS, RunResult, run_sequence
+from docvo.plots import plot_error_maps, plot_frame_errors, plot_point_cloud_map, plot_top_view
+from docvo.point_cloud import PointCloud, assemble_map, frame_points, write_ply
+from docvo.pose_init import PoseNoise, pose_source_from_spec
+from docvo.run_outputs import TrajectoryCheckpoint, method_slug, write_ground_truth, write_metrics
+from docvo.sequence import Sequence, at_resolution, resize_nearest
+
+METHOD_LABELS = {"none": "initial poses (none)", "doc": "DOC", "doc+": "DOC+"}
+_NICE_STEPS = (1.0, 2.0, 5.0, 10.0, 25.0, 50.0, 100.0)
+
+
+def default_segment_lengths(gt_w_c: NDArray[np.float64]) -> tuple[float, ...]:
+    """KITTI's 100..800 m scaled to the path: 8 lengths ``k * step``, ``step`` the largest of
+    1, 2, 5, 10, 25, 50, 100 m with ``8 step <= 0.6 * path length`` (1 m if none fits).
+
+    A 150 m street gets 10, 20, ..., 80 m; a KITTI sequence over 1.4 km gets the devkit's lengths.
+    """
+    length = float(path_distances(gt_w_c)[-1])
+    fitting = [s for s in _NICE_STEPS if 8 * s <= 0.6 * length]
+    step = fitting[-1] if fitting else _NICE_STEPS[0]
+    if step == 100.0:
+        return KITTI_SEGMENT_LENGTHS
+    return tuple(step * k for k in range(1, 9))
+
+
+@dataclass(frozen=True)
+class ExperimentSettings:
+    """Everything a run depends on (written to ``metrics.json``).
+
+    Attributes:
+        methods: any of ``none``, ``doc``, ``doc+``, in order.
+        depth: ``gt``, ``noisy`` or ``dir:PATH`` (:mod:`docvo.depth_source`).
+        depth_sigma, depth_scale_bias: the ``noisy`` depth model.
+        init: ``gt-noisy`` or ``file:PATH`` (:mod:`docvo.pose_init`).
+        pose_noise: the ``gt-noisy`` model.
+        config: correction settings.
+        seed: seed of every noise model.
+        frames: use the first ``frames`` frames (None = all).
+        working_size: ``(W, H)`` to resize to (None = stored size).
+        segment_lengths: KITTI segment lengths (m); None = :func:`default_segment_lengths`.
+        alignment: ATE alignment.
+        error_map_frames: how many evenly spaced frames get Fig. 3 error maps.
+        map_stride, map_max_depth: point-cloud subsampling (pixels) and depth cut-off (m).
+        checkpoint_every: trajectory rewrite period (frames).
+        progress: progress bars.
+    """
+
+    methods: tuple[str, ...] = METHODS
+    depth: str = "gt"
+    depth_sigma: float = 0.05
+    depth_scale_bias: float = 0.0
+    init: str = "gt-noisy"
+    pose_noise: PoseNoise = field(default_factory=PoseNoise)
+    config: DOCConfig = field(default_factory=DOCConfig)
+    seed: int = 0
+    frames: int | None = None
+    working_size: tuple[int, int] | None = None
+    segment_lengths: tuple[float, ...] | None = None
+    alignment: AlignMethod = "se3"
+    error_map_frames: int = 3
+    map_stride: int = 8
+    map_max_depth: float = 30.0
+    checkpoint_every: int = 10
+    progress: bool = True
+
+    def __post_init__(self) -> None:
+        unknown = [m for m in self.methods if m not in METHODS]
+        if unknown or not self.methods:
+            raise ValueError(f"unknown method(s) {unknown}; choose from {', '.join(METHODS)}")
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass
+class ExperimentResult:
+    """Runs and evaluations per method, the segment lengths used and where outputs went."""
+
+    runs: dict[str, RunResult]
+    evaluations: dict[str, EvaluationResult]
+    segment_lengths: tuple[float, ...]
+    out_dir: Path
+    init: str
+
+    def table(self) -> str:
+        return format_table(self.evaluations, self.runs, self.segment_lengths, self.init)
+
+
+def format_table(
+    evaluations: Mapping[str, EvaluationResult], runs: Mapping[str, RunResult], segment_lengths: tuple[float, ...], init: str
+) -> str:
+    """Rows per method, columns RTE (%), RRE (deg/100m), ATE (m) as the paper's Table II, plus speed."""
+    any_eval = next(iter(evaluations.values()))
+    lengths = ", ".join(f"{x:g}" for x in segment_lengths)
+    head = (
+        f"{any_eval.num_poses} frames, initial poses: {init}; RTE/RRE over segment lengths {lengths} m "
+        f"({any_eval.num_segments} segments); ATE after {any_eval.alignment} alignment\n"
+    )
+    rows = [f"{'Method':<22}{'RTE (%)':>9}{'RRE (deg/100m)':>16}{'ATE (m)':>9}{'FPS':>8}"]
+    for m, e in evaluations.items():
+        rows.append(f"{METHOD_LABELS[m]:<22}{e.rte_percent:>9.2f}{e.rre_deg_per_100m:>16.2f}{e.ate.rmse:>9.2f}{runs[m].fps:>8.1f}")
+    return head + "\n".join(rows)
+
+
+def _sample_frames(n: int, count: int) -> list[int]:
+    """``count`` evenly spaced frames in ``1 .. n-1``."""
+    if count <= 0:
+        return []
+    return sorted({int(round(x)) for x in np.linspace(1, n - 1, count + 2)[1:-1]})
+
+
+def run_experiment(
+    seq: Sequence, settings: ExperimentSettings, out_dir: str | Path, log: Callable[[str], None] = print
+) -> ExperimentResult:
+    """Run every method of ``settings`` on ``seq`` and write all outputs into ``out_dir``."""
+    if seq.poses is None:
+        raise ValueError("the sequence has no ground-truth poses: nothing to evaluate against (use docvo eval)")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    n = len(seq) if settings.frames is None else settings.frames
+    if not 2 <= n <= len(seq):
+        raise ValueError(f"--frames must be between 2 and {len(seq)} (the sequence length), got {n}")
+    gt = np.asarray(seq.poses[:n], dtype=np.float64)
+    lengths = settings.segment_lengths or default_segment_lengths(gt)
+    depth = depth_source_from_spec(settings.depth, seq, settings.depth_sigma, settings.depth_scale_bias, settings.seed)
+    init = pose_source_from_spec(settings.init, seq.poses, n, settings.pose_noise, settings.seed)
+    write_ground_truth(out, gt, seq.meta)
+    samples = _sample_frames(n, settings.error_map_frames)
+    runs: dict[str, RunResult] = {}
+    evaluations: dict[str, EvaluationResult] = {}
+    for method in settings.methods:
+        runs[method] = run_sequence(
+            seq, method, depth, init, settings.config, n_frames=n, working_size=settings.working_size,
+            sample_frames=samples, checkpoint=TrajectoryCheckpoint(out, method, seq.meta),
+            checkpoint_every=settings.checkpoint_every, progress=settings.progress,
+        )
+        evaluations[method] = evaluate(gt, runs[method].poses, lengths, settings.alignment)
+        log(f"{METHOD_LABELS[method]}: {evaluations[method]}  [{runs[method].fps:.1f} frames/s]")
+    parameters = {
+        **settings.to_dict(), "segment_lengths": list(lengths), "depth_source": depth.describe(),
+        "init_source": init.describe(), "frames": n,
+    }
+    write_metrics(out / "metrics.json", evaluations, runs, lengths, parameters, seq.meta)
+    estimates = {METHOD_LABELS[m]: r.poses for m, r in runs.items()}
+    plot_top_view(out / "top_view.png", gt, estimates)
+    plot_frame_errors(out / "frame_errors.png", gt, estimates, settings.alignment)
+    for m, r in runs.items():
+        for maps in r.samples:
+            plot_error_maps(out / f"error_maps_{method_slug(m)}_{maps.frame:04d}.png", maps, METHOD_LABELS[m])
+    per_frame = _camera_points(seq, depth, n, settings)
+    for m, r in runs.items():
+        cloud = assemble_map(per_frame, r.poses)
+        write_ply(out / f"map_{method_slug(m)}.ply", cloud)
+        plot_point_cloud_map(out / f"map_{method_slug(m)}.png", cloud, gt, r.poses, METHOD_LABELS[m], seed=settings.seed)
+    return ExperimentResult(runs, evaluations, tuple(lengths), out, settings.init)
+
+
+def _camera_points(seq: Sequence, depth: DepthSource, n: int, settings: ExperimentSettings) -> list[PointCloud]:
+    """Each frame's subsampled points in its own camera frame, from the run's depth source."""
+    work = at_resolution(seq, settings.working_size)
+    points = []
+    for i in range(n):
+        image = work.image(i)
+        image_t = torch.from_numpy(np.ascontiguousarray(image, dtype=np.float32)).permute(2, 0, 1)[None]
+        d = resize_nearest(depth.depth(i, image_t), tuple(work.size))
+        points.append(frame_points(image, d, work.K, settings.map_stride, settings.map_max_depth))
+    return points
+
