@@ -9,8 +9,9 @@ for static geometry), and projected into the previous camera at ``(u', v')`` wit
   geometry: all four previous-frame pixels around ``(u', v')`` hold geometry nearer than
   ``z' (1 - rel_tol)``. Requiring all four makes a point on a continuous surface, whose four
   neighbours bracket ``z'``, never count as occluded, whatever the slant.
-* ``straddle``: some but not all of those four neighbours are nearer (or some have no geometry),
-  i.e. the bilinear footprint of ``(u', v')`` crosses a depth discontinuity in the previous frame.
+* ``straddle``: one of those four neighbours is a depth-edge pixel of the previous frame
+  (``depth_edges``) or has no geometry, i.e. the bilinear footprint of ``(u', v')`` may mix
+  surfaces.
 """
 
 from __future__ import annotations
@@ -37,7 +38,7 @@ class PairGroundTruth:
         z_prev: (H, W) float32 depth of the surface point in the previous camera (NaN if undefined).
         in_view: (H, W) bool, the point lands inside the previous image in front of the camera.
         occlusion: (H, W) bool, in view but hidden behind other geometry in the previous frame.
-        straddle: (H, W) bool, in view and its bilinear footprint crosses a depth discontinuity.
+        straddle: (H, W) bool, in view and its bilinear footprint touches a depth discontinuity.
     """
 
     flow: np.ndarray
@@ -88,36 +89,42 @@ def pair_ground_truth(depth_cur: np.ndarray, depth_prev: np.ndarray, K: np.ndarr
     idx = np.flatnonzero(in_view)
     if len(idx):
         x0, y0 = np.floor(u2[idx]).astype(int), np.floor(v2[idx]).astype(int)
-        nearer, empty = [], []
+        edges_prev = depth_edges(depth_prev)
+        nearer, broken = [], []
         for dx in (0, 1):
             for dy in (0, 1):
-                d = depth_prev[np.clip(y0 + dy, 0, H - 1), np.clip(x0 + dx, 0, W - 1)].astype(np.float64)
+                yy, xx = np.clip(y0 + dy, 0, H - 1), np.clip(x0 + dx, 0, W - 1)
+                d = depth_prev[yy, xx].astype(np.float64)
                 nearer.append((d > 0) & (d < z[idx] * (1.0 - rel_tol)))
-                empty.append(d <= 0)
-        nearer_a, empty_a = np.stack(nearer), np.stack(empty)
-        occluded[idx] = nearer_a.all(axis=0)
-        straddle[idx] = (nearer_a.any(axis=0) & ~nearer_a.all(axis=0)) | empty_a.any(axis=0)
+                broken.append(edges_prev[yy, xx] | (d <= 0))
+        occluded[idx] = np.stack(nearer).all(axis=0)
+        straddle[idx] = np.stack(broken).any(axis=0)
     z_prev = np.where(valid, z, np.nan).reshape(H, W)
     return PairGroundTruth(flow.astype(np.float32), z_prev.astype(np.float32), in_view.reshape(H, W),
                            occluded.reshape(H, W), straddle.reshape(H, W))
 
 
 def depth_edges(depth: np.ndarray, rel_threshold: float = 0.05) -> np.ndarray:
-    """(H, W) bool: pixels next to a depth discontinuity (4-neighbourhood).
+    """(H, W) bool: pixels at or next to a depth discontinuity.
 
-    A pixel is an edge pixel if a 4-neighbour differs in depth by more than ``rel_threshold``
-    times the smaller of the two depths, or exactly one of the two has no geometry.
+    Inverse depth is affine in the pixel coordinates on any plane, so its second difference
+    vanishes on planar surfaces however slanted (a road seen at grazing angles is not an edge).
+    Along rows and along columns, pixel p and its two neighbours are marked when
+    ``|1/z[p-1] - 2/z[p] + 1/z[p+1]| > rel_threshold / z[p]``, or when the three pixels mix
+    geometry and "no geometry" (depth 0).
     """
     d = depth.astype(np.float64)
+    has = d > 0
+    inv = np.where(has, 1.0 / np.where(has, d, 1.0), 0.0)
     edge = np.zeros(d.shape, bool)
     for axis in (0, 1):
-        a = d[:-1] if axis == 0 else d[:, :-1]
-        b = d[1:] if axis == 0 else d[:, 1:]
-        jump = ((a > 0) != (b > 0)) | ((a > 0) & (b > 0) & (np.abs(a - b) > rel_threshold * np.minimum(a, b)))
-        if axis == 0:
-            edge[:-1] |= jump
-            edge[1:] |= jump
-        else:
-            edge[:, :-1] |= jump
-            edge[:, 1:] |= jump
+        a, b, c = (np.moveaxis(x, axis, 0) for x in (inv, inv, inv))
+        ha = np.moveaxis(has, axis, 0)
+        second = np.abs(a[:-2] - 2 * b[1:-1] + c[2:])
+        mixed = (ha[:-2] != ha[1:-1]) | (ha[2:] != ha[1:-1])
+        jump = mixed | (ha[1:-1] & (second > rel_threshold * b[1:-1]))
+        e = np.moveaxis(edge, axis, 0)   # view: writes go to ``edge``
+        e[:-2] |= jump
+        e[1:-1] |= jump
+        e[2:] |= jump
     return edge

@@ -73,13 +73,16 @@ def box(extents: tuple[float, float, float], tile: float = 1.0) -> MeshData:
     if np.any(half <= 0):
         raise ValueError(f"box extents must be positive, got {extents}")
     eye = np.eye(3)
+    # in-plane texture axes (a, b) with a x b = n; on the four vertical faces b is +z, so
+    # textures stand upright (facades keep their windows level)
+    axes = {0: lambda s: (s * eye[1], eye[2]), 1: lambda s: (-s * eye[0], eye[2]),
+            2: lambda s: (s * eye[0], eye[1])}
     verts, norms, uvs = [], [], []
     for axis in range(3):
         for sign in (1.0, -1.0):
             n = sign * eye[axis]
-            a = eye[(axis + 1) % 3] * sign       # in-plane axes with a x b = n
-            b = eye[(axis + 2) % 3]
-            ha, hb = half @ np.abs(a), half @ b
+            a, b = axes[axis](sign)
+            ha, hb = half @ np.abs(a), half @ np.abs(b)
             for sa, sb in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
                 verts.append(n * (half @ np.abs(n)) + a * sa * ha + b * sb * hb)
                 norms.append(n)
@@ -153,3 +156,21 @@ def ribbon(points: np.ndarray, headings: np.ndarray, arclength: np.ndarray,
     i = np.arange(n - 1)
     faces = np.concatenate([np.stack([i, i + 1, n + i + 1], 1), np.stack([i, n + i + 1, n + i], 1)])
     return MeshData(verts, np.tile([0.0, 0.0, 1.0], (2 * n, 1)), uv / tile, faces)
+
+
+def wall_ribbon(points: np.ndarray, headings: np.ndarray, arclength: np.ndarray, lateral: float,
+                z0: float, z1: float, tile: float = 1.0) -> MeshData:
+    """Vertical strip along a 2-D path at ``lateral`` metres left of it, from height z0 to z1,
+    facing the path (its normal points towards the path's centre line)."""
+    if not z1 > z0:
+        raise ValueError("need z1 > z0")
+    normal_left = np.stack([-np.sin(headings), np.cos(headings)], axis=1)
+    base = points + normal_left * lateral
+    n = len(points)
+    verts = np.concatenate([np.column_stack([base, np.full(n, z)]) for z in (z0, z1)])
+    facing = -np.sign(lateral) if lateral != 0 else 1.0
+    normals = np.tile(np.column_stack([normal_left * facing, np.zeros(n)]), (2, 1))
+    uv = np.concatenate([np.stack([arclength, np.full(n, z)], 1) for z in (z0, z1)])
+    i = np.arange(n - 1)
+    faces = np.concatenate([np.stack([i, i + 1, n + i + 1], 1), np.stack([i, n + i + 1, n + i], 1)])
+    return MeshData(verts, normals, uv / tile, faces)

@@ -86,17 +86,21 @@ def driving(path: Path2D, n_frames: int, seed: int, speed: float = 1.0, start: f
 
 
 def handheld(n_frames: int, seed: int, centre: np.ndarray, extent: np.ndarray,
-             target: np.ndarray, target_extent: np.ndarray, roll_deg: float = 5.0,
+             yaw_range_deg: float = 180.0, pitch_deg: float = 15.0, roll_deg: float = 5.0,
              period_frames: tuple[float, float] = (60.0, 200.0)) -> np.ndarray:
     """Smooth 6-DoF handheld/MAV motion: the camera wanders within ``centre +- extent`` (3,)
-    while looking at a point wandering within ``target +- target_extent``, with smooth roll.
-    Periods of the wandering lie in ``period_frames`` (frames)."""
+    (z-up world) while its viewing direction sweeps smoothly in yaw (within +-``yaw_range_deg``)
+    and pitch (+-``pitch_deg``), with smooth roll (+-``roll_deg``). Periods of all motions lie in
+    ``period_frames`` (frames)."""
+    if n_frames < 1:
+        raise ValueError("n_frames must be >= 1")
     rng = np.random.default_rng(seed)
     eye = np.asarray(centre, float) + np.asarray(extent, float) * _smooth_signal(rng, n_frames, 3, *period_frames)
-    tgt = np.asarray(target, float) + np.asarray(target_extent, float) * _smooth_signal(rng, n_frames, 3, *period_frames)
-    T = look_at(eye, tgt)
-    roll = np.deg2rad(roll_deg) * _smooth_signal(rng, n_frames, 1, *period_frames)[:, 0]
-    T[:, :3, :3] = T[:, :3, :3] @ rotation_xyz(0.0, 0.0, roll)  # camera z is the roll axis
+    ang = _smooth_signal(rng, n_frames, 3, *period_frames)
+    yaw, pitch = np.deg2rad(yaw_range_deg) * ang[:, 0], np.deg2rad(pitch_deg) * ang[:, 1]
+    direction = np.stack([np.cos(yaw) * np.cos(pitch), np.sin(yaw) * np.cos(pitch), np.sin(pitch)], axis=1)
+    T = look_at(eye, eye + direction)
+    T[:, :3, :3] = T[:, :3, :3] @ rotation_xyz(0.0, 0.0, np.deg2rad(roll_deg) * ang[:, 2])  # roll about camera z
     return T
 
 

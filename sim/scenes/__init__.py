@@ -2,7 +2,7 @@
 
     >>> from sim.scenes import list_scenes, build_scene
     >>> list_scenes()
-    ['boxes', 'plane']
+    ['boxes', 'plane', 'room', 'street']
     >>> scene = build_scene("boxes", seed=0, n_boxes=3)
 
 Each scene has a frozen parameter dataclass with documented defaults (``scene_params(name)``).
@@ -13,12 +13,14 @@ from __future__ import annotations
 import dataclasses
 from typing import Any, Callable
 
-from sim.scenes import boxes, plane
+from sim.scenes import boxes, plane, room, street
 from sim.scenes.base import DirectionalLight, Scene, SceneObject
 
 _REGISTRY: dict[str, tuple[type, Callable[[int, Any], Scene]]] = {
     "plane": (plane.PlaneParams, plane.build),
     "boxes": (boxes.BoxesParams, boxes.build),
+    "street": (street.StreetParams, street.build),
+    "room": (room.RoomParams, room.build),
 }
 
 __all__ = ["DirectionalLight", "Scene", "SceneObject", "build_scene", "list_scenes", "scene_params"]

@@ -3,6 +3,7 @@ flow, occlusion, dynamic objects, nuisances, determinism."""
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 import pytest
 from warp_reference import photometric_errors, reference_warp, remap_with_flow
@@ -61,7 +62,7 @@ def test_flow_is_the_warp_displacement(boxes_seq):
 def test_occlusion_agrees_with_the_warp(boxes_seq):
     """Occluded pixels: the previous frame holds nearer geometry at the sample (depth test),
     and their photometric error is far above that of visible pixels; visible, clean pixels
-    find their own surface there (depth agrees within 1 %)."""
+    find their own surface there (interpolated depth agrees within 1 % for 99 % of them)."""
     total_occ = 0
     for i in range(1, len(boxes_seq)):
         e = photometric_errors(boxes_seq, i)
@@ -75,7 +76,11 @@ def test_occlusion_agrees_with_the_warp(boxes_seq):
         nearest = d_prev[vi, ui]
         assert np.all(nearest[occ] < e["z_prev"][occ])
         vis = e["clean"]
-        rel = np.abs(nearest[vis] - e["z_prev"][vis]) / e["z_prev"][vis]
+        # inverse depth is affine on planes, so its bilinear interpolation is exact there
+        inv_prev = np.where(d_prev > 0, 1.0 / np.maximum(d_prev, 1e-9), 0.0).astype(np.float32)
+        inv_at = cv2.remap(inv_prev, coords[..., 0].astype(np.float32), coords[..., 1].astype(np.float32),
+                           cv2.INTER_LINEAR)
+        rel = np.abs(1.0 / inv_at[vis] - e["z_prev"][vis]) / e["z_prev"][vis]
         assert np.percentile(rel, 99) < 0.01
         if occ.sum() > 20:
             assert np.median(e["err"][occ & e["valid"]]) > 3 * np.median(e["err"][vis])
@@ -155,3 +160,25 @@ def test_bad_options_raise():
         generate_sequence("boxes", 2, (64, 24), seed=0, shadingg="flat")
     with pytest.raises(ValueError, match="trajectory has"):
         generate_sequence("boxes", 2, (64, 24), seed=0, trajectory=np.tile(np.eye(4), (3, 1, 1)))
+
+
+@pytest.mark.parametrize("scene, params", [
+    ("street", {"texture_size": 256, "n_moving_cars": 0}),
+    ("room", {"texture_size": 256}),
+])
+def test_big_scenes_photometric_consistency(scene, params):
+    """street and room, flat shading, static: GT-pose warp median error < 0.02 (figures printed)."""
+    seq = generate_sequence(scene, 4, SIZE, seed=0, scene_params=params, baseline=None, progress=False)
+    medians = _median_clean_error(seq)
+    print(f"{scene} flat {SIZE[0]}x{SIZE[1]}: median |warp - image| per pair = {np.round(medians, 4).tolist()}")
+    assert max(medians) < 0.02
+
+
+def test_street_moving_cars_and_glossy_masks():
+    """street with moving cars, specular shading: cars are dynamic, glossy parked cars are not
+    explainable, and no dynamic pixel is explainable."""
+    seq = generate_sequence("street", 3, SIZE, seed=0, shading="specular", baseline=None, progress=False,
+                            scene_params={"texture_size": 128, "n_moving_cars": 2, "parked_car_prob": 1.0})
+    dyn, expl, has = seq.dynamic_mask(2), seq.explainable_mask(2), seq.depth(2) > 0
+    assert dyn.sum() > 0 and not np.any(dyn & expl)
+    assert (has & ~dyn & ~expl).sum() > 0, "glossy parked cars are static but not explainable"
