@@ -47,6 +47,18 @@ def select_platform(gl_platform: str | None = None) -> str:
     return wanted
 
 
+def import_pyrender(platform: str) -> Any:
+    """Import pyrender (which loads PyOpenGL's platform); GLUnavailableError with the fix if the
+    platform's library cannot be loaded."""
+    try:
+        import pyrender
+    except Exception as exc:  # PyOpenGL fails in several ways when the library is missing
+        raise GLUnavailableError(
+            f"could not load OpenGL for PYOPENGL_PLATFORM={platform}: {type(exc).__name__}: {exc}. {_FIX}"
+        ) from exc
+    return pyrender
+
+
 def create_context(width: int, height: int, platform: str) -> Any:
     """Create and make current a pyrender off-screen platform object of the given size.
 

@@ -30,7 +30,7 @@ import numpy as np
 
 from sim.camera import PinholeCamera
 from sim.conventions import gl_pose_from_cv
-from sim.gl import create_context, current_gl_strings, destroy_context, select_platform
+from sim.gl import create_context, current_gl_strings, destroy_context, import_pyrender, select_platform
 from sim.meshes import MeshData, concatenate, transform
 from sim.scenes.base import DirectionalLight, Scene
 
@@ -153,20 +153,18 @@ class Renderer:
             raise ValueError(f"need 0 < znear < zfar, got {znear}, {zfar}")
         self.scene, self.camera, self.shading = scene, camera, shading
         self.platform = select_platform(gl_platform)
-        import pyrender  # after select_platform: PyOpenGL binds the platform on first import
-
-        self._pr = pyrender
+        self._pr = import_pyrender(self.platform)  # after select_platform: PyOpenGL binds on import
         self._ctx = create_context(camera.width, camera.height, self.platform)
         self.gl_info = current_gl_strings()
         self._renderer = _single_sample_renderer_class()(camera.width, camera.height)
-        self._scene = pyrender.Scene(bg_color=(*scene.background, 1.0),
+        self._scene = self._pr.Scene(bg_color=(*scene.background, 1.0),
                                      ambient_light=np.full(3, scene.ambient))
-        cam = pyrender.IntrinsicsCamera(camera.fx, camera.fy, camera.cx + 0.5, camera.cy + 0.5,
+        cam = self._pr.IntrinsicsCamera(camera.fx, camera.fy, camera.cx + 0.5, camera.cy + 0.5,
                                         znear=znear, zfar=zfar)
         self._cam_node = self._scene.add(cam, pose=np.eye(4))
         self._textures = {
-            key: pyrender.Texture(source=np.ascontiguousarray(img), source_channels="RGB",
-                                  sampler=pyrender.Sampler())
+            key: self._pr.Texture(source=np.ascontiguousarray(img), source_channels="RGB",
+                                  sampler=self._pr.Sampler())
             for key, img in scene.textures.items()
         }
         self.labels: list[Label] = []
