@@ -49,14 +49,6 @@ class PinholeCamera:
         return (self.width, self.height)
 
     @classmethod
-    def from_K(cls, K: np.ndarray, width: int, height: int) -> "PinholeCamera":
-        """Build from a (3, 3) matrix with zero skew."""
-        K = np.asarray(K, dtype=np.float64)
-        if K.shape != (3, 3) or K[0, 1] != 0 or np.any(K[2] != (0, 0, 1)) or K[1, 0] != 0:
-            raise ValueError(f"K must be a 3x3 pinhole matrix without skew, got\n{K}")
-        return cls(width, height, K[0, 0], K[1, 1], K[0, 2], K[1, 2])
-
-    @classmethod
     def default(cls, width: int, height: int,
                 focal_per_width: float = KITTI_FOCAL_PER_WIDTH) -> "PinholeCamera":
         """Square pixels, ``fx = fy = focal_per_width * W``, principal point at the image centre

@@ -19,7 +19,3 @@ def gl_pose_from_cv(T_w_c: np.ndarray) -> np.ndarray:
     """OpenCV camera-to-world pose (..., 4, 4) -> OpenGL camera-to-world pose (..., 4, 4)."""
     return np.asarray(T_w_c, dtype=np.float64) @ GL_FROM_CV
 
-
-def cv_pose_from_gl(T_w_gl: np.ndarray) -> np.ndarray:
-    """OpenGL camera-to-world pose (..., 4, 4) -> OpenCV camera-to-world pose (..., 4, 4)."""
-    return np.asarray(T_w_gl, dtype=np.float64) @ GL_FROM_CV

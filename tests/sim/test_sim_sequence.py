@@ -182,3 +182,22 @@ def test_street_moving_cars_and_glossy_masks():
     dyn, expl, has = seq.dynamic_mask(2), seq.explainable_mask(2), seq.depth(2) > 0
     assert dyn.sum() > 0 and not np.any(dyn & expl)
     assert (has & ~dyn & ~expl).sum() > 0, "glossy parked cars are static but not explainable"
+
+
+def test_docvo_inverse_warp_agrees_on_rendered_data():
+    """Cross-package conventions: docvo.warp.inverse_warp on a rendered street pair matches the
+    reference warp and reproduces the current image (median < 0.02 on clean pixels)."""
+    torch = pytest.importorskip("torch")
+    warp = pytest.importorskip("docvo.warp")
+    seq = generate_sequence("street", 2, SIZE, seed=0, baseline=None, progress=False,
+                            scene_params={"texture_size": 128})
+    e = photometric_errors(seq, 1)
+    T_prev_cur = np.linalg.inv(seq.poses[0]) @ seq.poses[1]
+    img = torch.from_numpy(seq.image(0)).permute(2, 0, 1)[None].double()
+    depth = torch.from_numpy(seq.depth(1))[None, None].double()
+    out, valid = warp.inverse_warp(img, depth, torch.from_numpy(T_prev_cur)[None], torch.from_numpy(seq.K))
+    out = out[0].permute(1, 2, 0).numpy()
+    ref, ref_valid, _ = reference_warp(seq.image(0), seq.depth(1), T_prev_cur, seq.K)
+    both = e["clean"] & valid[0, 0].numpy()
+    assert np.abs(out[both] - ref[both]).max() < 1e-3
+    assert np.median(np.abs(out - seq.image(1)).mean(-1)[both]) < 0.02
