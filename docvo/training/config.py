@@ -101,18 +101,20 @@ def sized(config: TrainConfig, height: int, width: int) -> TrainConfig:
 
 
 def tiny() -> TrainConfig:
-    """CPU-sized: width 0.25, 3 encoder stages (stride 16), 64x192 input, 3 scales, batch 4.
-
-    About 0.4 M depth and 0.3 M pose parameters; a step of batch 4 takes roughly 0.1-0.2 s on one core.
+    """CPU-sized: width 0.5, 3 encoder stages of one block (stride 16), 64x192 input, 3 scales,
+    batch 4 (0.5 M depth + 0.6 M pose parameters), 2000 steps at lr 5e-4 (5x the paper's rate: the schedule is ~100x shorter than the
+    paper's 20 epochs and starts from scratch instead of ImageNet weights; the 10x drop for the
+    last quarter is kept).  A step takes about 0.5 s on one (shared) CPU core.
     """
     H, W = 64, 192
     return TrainConfig(
         height=H,
         width=W,
-        depth=DepthNetConfig(width=0.25, num_stages=3, blocks_per_stage=1, num_scales=3, height=H, width_px=W),
-        pose=PoseNetConfig(width=0.25, num_stages=3, blocks_per_stage=1, height=H, width_px=W),
+        depth=DepthNetConfig(width=0.5, num_stages=3, blocks_per_stage=1, num_scales=3, height=H, width_px=W),
+        pose=PoseNetConfig(width=0.5, num_stages=3, blocks_per_stage=1, height=H, width_px=W),
         steps=2000,
         batch_size=4,
+        lr=5e-4,
         checkpoint_every=250,
         val_every=250,
     )
