@@ -1,0 +1,108 @@
+"""The frames a convergence trial corrects: two (DOC) or three (DOC+) frames with depth and truth.
+
+Problems come from any ``Sequence`` (``docvo.sequence``: rendered, real, or analytic) and a depth
+source (``docvo.depth_source``: exact, noised, a directory or a network); the explainability mask is
+``"none"``, ``"gt"`` (the renderer's static-Lambertian mask) or ``"network"`` (the depth source's).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+import torch
+from torch import Tensor
+
+from docvo.depth_source import DepthSource, GroundTruthDepth
+
+ExplainSource = Literal["none", "gt", "network"]
+
+
+@dataclass(frozen=True)
+class PairProblem:
+    """Frames ``i-1`` (prev) and ``i`` (cur): images ``(1, 3, H, W)``, depths ``(1, 1, H, W)``,
+    ``K (3, 3)``, the true ``T_gt = T_prev_cur (4, 4)`` and optional explainability ``(1, 1, H, W)``."""
+
+    name: str
+    image_prev: Tensor
+    image_cur: Tensor
+    depth_prev: Tensor
+    depth_cur: Tensor
+    K: Tensor
+    T_gt: Tensor
+    explain_prev: Tensor | None = None
+    explain_cur: Tensor | None = None
+
+
+@dataclass(frozen=True)
+class TripletProblem:
+    """Frames ``i-2, i-1, i``; ``T_pp_prev_gt = T_{i-2<-i-1}``, ``T_prev_cur_gt = T_{i-1<-i}``."""
+
+    name: str
+    images: tuple[Tensor, Tensor, Tensor]
+    depths: tuple[Tensor, Tensor, Tensor]
+    K: Tensor
+    T_pp_prev_gt: Tensor
+    T_prev_cur_gt: Tensor
+    explains: tuple[Tensor | None, Tensor | None, Tensor | None] = (None, None, None)
+
+
+def _frame(seq: Any, depth: DepthSource, explain: ExplainSource, i: int) -> tuple[Tensor, Tensor, Tensor | None]:
+    img = torch.from_numpy(np.ascontiguousarray(seq.image(i), dtype=np.float32)).permute(2, 0, 1)[None]
+    d = torch.from_numpy(np.ascontiguousarray(depth.depth(i, img), dtype=np.float32))[None, None]
+    if explain == "none":
+        m = None
+    elif explain == "gt":
+        raw = seq.explainable_mask(i)
+        if raw is None:
+            raise ValueError(f"explain='gt' needs the sequence's explainable masks; frame {i} has none")
+        m = torch.from_numpy(np.asarray(raw, dtype=np.float32))[None, None]
+    elif explain == "network":
+        raw = depth.explainability(i, img)
+        if raw is None:
+            raise ValueError("explain='network' needs a depth source that predicts explainability")
+        m = torch.from_numpy(np.asarray(raw, dtype=np.float32))[None, None]
+    else:
+        raise ValueError(f"explain must be 'none', 'gt' or 'network', got {explain!r}")
+    return img, d, m
+
+
+def _relative(seq: Any, a: int, b: int) -> Tensor:
+    """``T_a_b = inv(T_w_a) @ T_w_b`` from the sequence's poses."""
+    if seq.poses is None:
+        raise ValueError("convergence trials need ground-truth poses; the sequence has none")
+    P = np.asarray(seq.poses, dtype=np.float64)
+    return torch.from_numpy(np.linalg.inv(P[a]) @ P[b]).float()
+
+
+def _check_index(seq: Any, i: int, first: int) -> None:
+    if not first <= i < len(seq):
+        raise IndexError(f"frame {i} out of range: need {first} <= i < {len(seq)}")
+
+
+def pair_from_sequence(seq: Any, i: int, depth: DepthSource | None = None, explain: ExplainSource = "none") -> PairProblem:
+    """The pair ``(i-1, i)`` of ``seq``; ``depth`` defaults to the sequence's exact depth."""
+    _check_index(seq, i, 1)
+    depth = depth or GroundTruthDepth(seq)
+    ip, dp, mp = _frame(seq, depth, explain, i - 1)
+    ic, dc, mc = _frame(seq, depth, explain, i)
+    K = torch.as_tensor(np.asarray(seq.K), dtype=torch.float32)
+    return PairProblem(f"pair{i}", ip, ic, dp, dc, K, _relative(seq, i - 1, i), mp, mc)
+
+
+def triplet_from_sequence(seq: Any, i: int, depth: DepthSource | None = None, explain: ExplainSource = "none") -> TripletProblem:
+    """The triplet ``(i-2, i-1, i)`` of ``seq``."""
+    _check_index(seq, i, 2)
+    depth = depth or GroundTruthDepth(seq)
+    frames = [_frame(seq, depth, explain, j) for j in (i - 2, i - 1, i)]
+    K = torch.as_tensor(np.asarray(seq.K), dtype=torch.float32)
+    return TripletProblem(
+        f"triplet{i}",
+        tuple(f[0] for f in frames),
+        tuple(f[1] for f in frames),
+        K,
+        _relative(seq, i - 2, i - 1),
+        _relative(seq, i - 1, i),
+        tuple(f[2] for f in frames),
+    )
