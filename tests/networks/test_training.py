@@ -11,9 +11,10 @@ import torch
 from torch.utils.data import default_collate
 
 from analytic_data import AnalyticSequence, make_config
-from docvo.networks import load_checkpoint, load_networks
+from docvo.networks import DepthNet, DepthNetConfig, load_checkpoint, load_networks
 from docvo.photometric import l1_error
 from docvo.training.dataset import FrameTriplets
+from docvo.training.evaluation import sequence_depth_metrics
 from docvo.training.losses import explainability_regulariser, min_reprojection_error, stereo_transform
 from docvo.training.trainer import CHECKPOINT, NETWORKS, batch_indices, main, train
 from docvo.warp import inverse_warp
@@ -134,3 +135,22 @@ def test_resume_matches_uninterrupted_run(sequence: AnalyticSequence, tmp_path: 
 def test_cli_main_rejects_unknown_preset() -> None:
     with pytest.raises(SystemExit):
         main(["--data", "x", "--config", "huge", "--out", "y"])
+
+
+def test_sequence_depth_metrics_of_a_perfect_and_a_scaled_network(sequence: AnalyticSequence) -> None:
+    """A stand-in Depth-CNN returning the true depth scores AbsRel 0; twice the depth scores 1 metric
+    and 0 median-scaled."""
+    class Oracle(DepthNet):
+        def __init__(self, factor: float) -> None:
+            super().__init__(DepthNetConfig(width=0.125, num_stages=1, num_scales=1, min_depth=0.5, max_depth=80.0,
+                                            height=32, width_px=96))
+            self.factor, self.i = factor, 0
+
+        def predict(self, image):
+            d = torch.from_numpy(sequence.depth(self.i))[None, None] * self.factor
+            self.i += 1
+            return d, torch.ones_like(d)
+
+    assert sequence_depth_metrics(Oracle(1.0), sequence)["abs_rel"] == pytest.approx(0.0, abs=1e-6)
+    m = sequence_depth_metrics(Oracle(2.0), sequence)
+    assert m["abs_rel"] == pytest.approx(1.0, abs=1e-5) and m["abs_rel_median_scaled"] == pytest.approx(0.0, abs=1e-5)
