@@ -16,35 +16,20 @@ from typing import Callable, Mapping
 
 import numpy as np
 import torch
-from numpy.typing import NDArray
 
 from docvo.alignment import AlignMethod
 from docvo.correction import DOCConfig
 from docvo.depth_source import DepthSource, depth_source_from_spec
-from docvo.metrics import KITTI_SEGMENT_LENGTHS, EvaluationResult, evaluate, path_distances
+from docvo.metrics import EvaluationResult, evaluate
 from docvo.pipeline import METHODS, RunResult, run_sequence
 from docvo.plots import plot_error_maps, plot_frame_errors, plot_point_cloud_map, plot_top_view
 from docvo.point_cloud import PointCloud, assemble_map, frame_points, write_ply
 from docvo.pose_init import PoseNoise, pose_source_from_spec
 from docvo.run_outputs import TrajectoryCheckpoint, method_slug, write_ground_truth, write_metrics
+from docvo.segments import default_segment_lengths
 from docvo.sequence import Sequence, at_resolution, resize_nearest
 
 METHOD_LABELS = {"none": "initial poses (none)", "doc": "DOC", "doc+": "DOC+"}
-_NICE_STEPS = (1.0, 2.0, 5.0, 10.0, 25.0, 50.0, 100.0)
-
-
-def default_segment_lengths(gt_w_c: NDArray[np.float64]) -> tuple[float, ...]:
-    """KITTI's 100..800 m scaled to the path: 8 lengths ``k * step``, ``step`` the largest of
-    1, 2, 5, 10, 25, 50, 100 m with ``8 step <= 0.6 * path length`` (1 m if none fits).
-
-    A 150 m street gets 10, 20, ..., 80 m; a KITTI sequence over 1.4 km gets the devkit's lengths.
-    """
-    length = float(path_distances(gt_w_c)[-1])
-    fitting = [s for s in _NICE_STEPS if 8 * s <= 0.6 * length]
-    step = fitting[-1] if fitting else _NICE_STEPS[0]
-    if step == 100.0:
-        return KITTI_SEGMENT_LENGTHS
-    return tuple(step * k for k in range(1, 9))
 
 
 @dataclass(frozen=True)
@@ -61,7 +46,7 @@ class ExperimentSettings:
         seed: seed of every noise model.
         frames: use the first ``frames`` frames (None = all).
         working_size: ``(W, H)`` to resize to (None = stored size).
-        segment_lengths: KITTI segment lengths (m); None = :func:`default_segment_lengths`.
+        segment_lengths: KITTI segment lengths (m); None = :func:`docvo.segments.default_segment_lengths`.
         alignment: ATE alignment.
         error_map_frames: how many evenly spaced frames get Fig. 3 error maps.
         map_stride, map_max_depth: point-cloud subsampling (pixels) and depth cut-off (m).

@@ -87,7 +87,7 @@ def plot_error_maps(path: str | os.PathLike[str], maps: ErrorMaps, method: str) 
         (maps.error_after, f"photometric error, after {method} (term {maps.loss_after:.4f})"),
     ]
     H, W = maps.error_before.shape
-    fig, axes = plt.subplots(len(panels), 1, figsize=(7, 1.1 + len(panels) * 7 * H / W * 1.25))
+    fig, axes = plt.subplots(len(panels), 1, figsize=(7, len(panels) * (6 * H / W + 0.35)), layout="constrained")
     for ax, (img, title) in zip(axes, panels):
         if img.ndim == 3:
             ax.imshow(np.clip(img, 0, 1))
@@ -95,7 +95,7 @@ def plot_error_maps(path: str | os.PathLike[str], maps: ErrorMaps, method: str) 
             im = ax.imshow(img, cmap="inferno", vmin=0, vmax=vmax)
         ax.set_title(title, fontsize=9)
         ax.axis("off")
-    fig.colorbar(im, ax=axes[3:], shrink=0.8, label="L1 error")
+    fig.colorbar(im, ax=list(axes[3:]), shrink=0.9, label="photometric error")
     _save(fig, path)
 
 

@@ -1,0 +1,297 @@
+"""``docvo`` command line: ``render``, ``run``, ``eval`` and ``demo``.
+
+Thin by design: each command parses its options, loads data and calls the library
+(:mod:`sim.sequence`, :mod:`docvo.experiment`, :mod:`docvo.metrics`).  torch and sim are imported
+inside the commands, so ``docvo --help`` and ``docvo eval`` start fast.  Errors a user can cause
+(missing data, unknown scene or method, unreadable file) print one line on stderr and exit with
+status 1; an interrupted run exits with 130 and keeps the trajectory written so far.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any, Sequence
+
+METHODS = ("none", "doc", "doc+")  # = docvo.pipeline.METHODS, repeated to keep this import light
+DEMO_FRAMES = 150
+DEMO_SIZE = "416x128"
+
+
+class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """Defaults in every option's help, descriptions kept as written."""
+
+
+def _size(text: str) -> tuple[int, int]:
+    from docvo.sequence import parse_size
+
+    try:
+        return parse_size(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
+def _key_value(text: str) -> tuple[str, Any]:
+    """``KEY=VALUE`` with VALUE parsed as JSON when it is JSON (numbers, true/false, lists), else a string."""
+    key, sep, value = text.partition("=")
+    if not sep or not key:
+        raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got {text!r}")
+    try:
+        return key, json.loads(value)
+    except json.JSONDecodeError:
+        return key, value
+
+
+# -- render ------------------------------------------------------------------------------------
+def _add_render_options(p: argparse.ArgumentParser, frames: int = 200, size: str = DEMO_SIZE) -> None:
+    p.add_argument("--scene", default="street", help="scene name (sim.scenes.list_scenes(): boxes, plane, room, street)")
+    p.add_argument("--frames", type=int, default=frames, help="number of frames to render")
+    p.add_argument("--size", type=_size, default=size, help="image size WIDTHxHEIGHT in pixels")
+    p.add_argument("--seed", type=int, default=0, help="seed of the scene, its trajectory and every noise model")
+    p.add_argument("--shading", choices=("flat", "lambertian", "specular"), default="flat",
+                   help="flat = unlit, exact brightness constancy; lambertian = lit diffuse; specular = lit, glossy objects")
+    p.add_argument("--baseline", type=float, default=0.54, help="stereo baseline in metres (right images)")
+    p.add_argument("--mono", action="store_true", help="render no right images")
+    p.add_argument("--fps", type=float, default=None, help="frame rate (None = the scene's)")
+    p.add_argument("--exposure-std", type=float, default=0.0, help="std of the per-frame log gain")
+    p.add_argument("--brightness-std", type=float, default=0.0, help="std of the per-frame additive brightness")
+    p.add_argument("--noise-std", type=float, default=0.0, help="std of per-pixel Gaussian sensor noise")
+    p.add_argument("--gl-platform", choices=("egl", "osmesa"), default=None,
+                   help="off-screen GL platform (None = SIM_GL_PLATFORM / PYOPENGL_PLATFORM / egl)")
+    p.add_argument("--param", type=_key_value, action="append", default=[], metavar="KEY=VALUE",
+                   help="scene parameter override (repeatable; see the scene's parameter dataclass)")
+
+
+def _render(args: argparse.Namespace, out: Path, progress: bool = True) -> Path:
+    # torch._dynamo (imported by the first torch.optim.Adam) segfaults when it is first imported
+    # after an EGL context exists in the process; importing it first avoids that.
+    import torch._dynamo  # noqa: F401
+    from sim.sequence import render_to_directory
+
+    return render_to_directory(
+        args.scene, args.frames, args.size, args.seed, out, scene_params=dict(args.param) or None,
+        baseline=None if args.mono else args.baseline, shading=args.shading, fps=args.fps,
+        exposure_std=args.exposure_std, brightness_std=args.brightness_std, noise_std=args.noise_std,
+        gl_platform=args.gl_platform, progress=progress,
+    )
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    out = _render(args, Path(args.out))
+    print(f"rendered {args.frames} frames of {args.scene!r} into {out}")
+    return 0
+
+
+# -- run ---------------------------------------------------------------------------------------
+def _add_correction_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("correction (DOCConfig)")
+    g.add_argument("--lr", type=float, default=None, help="Adam learning rate of the pose (None: DOCConfig's, 5e-3, provisional)")
+    g.add_argument("--lr-translation", type=float, default=None, help="separate rate for the translation (None = --lr)")
+    g.add_argument("--iterations", type=int, default=20, help="Adam iterations per frame (paper: 20)")
+    g.add_argument("--loss", choices=("l1_truncated", "l1", "ssim"), default="l1_truncated",
+                   help="photometric loss: the paper's truncated L1, plain L1, or SSIM + L1")
+    g.add_argument("--no-occlusion-mask", action="store_true", help="do not use the occlusion mask M_o")
+    g.add_argument("--occlusion-form", choices=("compensated", "printed"), default="compensated",
+                   help="occlusion test: motion-compensated or as printed in the paper")
+    g.add_argument("--no-explainability-mask", action="store_true", help="do not use the explainability mask M_e")
+    g.add_argument("--prev-lr-scale", type=float, default=0.1, help="DOC+: rate of the previous pose relative to --lr")
+    g.add_argument("--alpha", type=float, default=0.8, help="DOC+: weight of the consecutive pair")
+
+
+def _add_source_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("initial poses and depth")
+    g.add_argument("--init", default="gt-noisy", help="initial relative poses: gt-noisy | file:PATH (KITTI or TUM)")
+    g.add_argument("--pose-scale-bias", type=float, default=0.05, help="gt-noisy: translation scaled by 1 + this")
+    g.add_argument("--pose-rotation-deg", type=float, default=0.15, help="gt-noisy: rotation noise std per axis (deg/frame)")
+    g.add_argument("--pose-translation-m", type=float, default=0.02, help="gt-noisy: translation noise std per axis (m/frame)")
+    g.add_argument("--depth", default="gt", help="depth: gt | noisy | dir:PATH (.npy metres or 16-bit .png mm)")
+    g.add_argument("--depth-sigma", type=float, default=0.05, help="noisy depth: std of the log-normal factor")
+    g.add_argument("--depth-scale-bias", type=float, default=0.0, help="noisy depth: maps scaled by 1 + this")
+
+
+def _add_output_options(p: argparse.ArgumentParser, out: str) -> None:
+    p.add_argument("--out", default=out, help="output directory (trajectories, metrics.json, plots, maps)")
+    p.add_argument("--working-size", type=_size, default=None, help="resize images to WIDTHxHEIGHT before the correction (None = as stored)")
+    p.add_argument("--lengths", type=float, nargs="+", default=None,
+                   help="KITTI segment lengths in metres (None = 100..800 m scaled to the path length)")
+    p.add_argument("--align", choices=("none", "se3", "sim3"), default="se3", help="alignment for ATE")
+    p.add_argument("--error-map-frames", type=int, default=3, help="frames that get before/after error-map figures")
+    p.add_argument("--map-stride", type=int, default=8, help="point-cloud map: every n-th pixel in each direction")
+    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+
+
+def _settings(args: argparse.Namespace, methods: Sequence[str]) -> Any:
+    from docvo.correction import DOCConfig
+    from docvo.experiment import ExperimentSettings
+    from docvo.pose_init import PoseNoise
+
+    extra = {} if args.lr is None else {"lr": args.lr}
+    config = DOCConfig(
+        iterations=args.iterations, lr_translation=args.lr_translation, loss=args.loss,
+        occlusion_mask=not args.no_occlusion_mask, occlusion_form=args.occlusion_form,
+        explainability_mask=not args.no_explainability_mask, prev_lr_scale=args.prev_lr_scale, alpha=args.alpha, **extra,
+    )
+    return ExperimentSettings(
+        methods=tuple(dict.fromkeys(methods)), depth=args.depth, depth_sigma=args.depth_sigma,
+        depth_scale_bias=args.depth_scale_bias, init=args.init,
+        pose_noise=PoseNoise(args.pose_scale_bias, args.pose_rotation_deg, args.pose_translation_m),
+        config=config, seed=args.seed, frames=args.frames, working_size=args.working_size,
+        segment_lengths=None if args.lengths is None else tuple(args.lengths), alignment=args.align,
+        error_map_frames=args.error_map_frames, map_stride=args.map_stride, progress=not args.no_progress,
+    )
+
+
+def _load(data: str, frames: int | None, seed: int) -> Any:
+    """A sequence directory (sim.io: rendered or KITTI odometry) or ``analytic`` (ray-cast corridor)."""
+    if data == "analytic":
+        from docvo.testing.analytic_sequence import corridor_sequence
+
+        return corridor_sequence(frames or 100, (416, 128), seed)
+    if not Path(data).is_dir():
+        raise FileNotFoundError(f"{data}: no such sequence directory (render one with `docvo render --out DIR`)")
+    from sim.io import load_sequence
+
+    return load_sequence(data)
+
+
+def _print_result(result: Any, started: float) -> None:
+    print()
+    print(result.table())
+    print(f"\noutputs in {result.out_dir}/ (wall time {time.perf_counter() - started:.0f} s)")
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from docvo.experiment import run_experiment
+
+    started = time.perf_counter()
+    settings = _settings(args, args.method)
+    seq = _load(args.data, args.frames, args.seed)
+    _print_result(run_experiment(seq, settings, args.out), started)
+    return 0
+
+
+# -- eval --------------------------------------------------------------------------------------
+def cmd_eval(args: argparse.Namespace) -> int:
+    from docvo.eval_report import format_evaluation
+    from docvo.metrics import evaluate
+    from docvo.pose_init import read_trajectory
+    from docvo.segments import default_segment_lengths
+
+    for path in (args.gt, args.est):
+        if not Path(path).is_file():
+            raise FileNotFoundError(f"{path}: no such trajectory file")
+    gt, est = read_trajectory(args.gt), read_trajectory(args.est)
+    lengths = tuple(args.lengths) if args.lengths else default_segment_lengths(gt)
+    print(format_evaluation(evaluate(gt, est, lengths, args.align), reference=args.gt, estimate=args.est))
+    return 0
+
+
+# -- demo --------------------------------------------------------------------------------------
+def _demo_sequence(args: argparse.Namespace) -> Any:
+    """The cached street sequence in ``args.data`` (rendered when missing or made with other settings);
+    the analytic corridor when sim cannot render the street."""
+    data = Path(args.data)
+    wanted = {"scene": args.scene, "frames": args.frames, "size": list(args.size), "seed": args.seed}
+    try:
+        from sim.io import load_sequence
+    except ImportError as e:
+        return _fallback(args, f"sim is not importable ({e})")
+    if (data / "meta.json").is_file():
+        try:
+            seq = load_sequence(data)
+            if {k: seq.meta.get(k) for k in wanted} == wanted:
+                print(f"reusing the rendered sequence in {data}/ (same scene, frames, size and seed)")
+                return seq
+        except ValueError:
+            pass
+    print(f"rendering {args.frames} frames of {args.scene!r} at {args.size[0]}x{args.size[1]} into {data}/ ...")
+    try:
+        _render(args, data, progress=not args.no_progress)
+    except (ImportError, NotImplementedError, RuntimeError) as e:
+        return _fallback(args, f"cannot render {args.scene!r} ({type(e).__name__}: {e})")
+    return load_sequence(data)
+
+
+def _fallback(args: argparse.Namespace, why: str) -> Any:
+    from docvo.testing.analytic_sequence import corridor_sequence
+
+    print(f"docvo demo: {why}; running on the analytic ray-cast corridor instead", file=sys.stderr)
+    return corridor_sequence(args.frames, tuple(args.size), args.seed)
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from docvo.experiment import run_experiment
+
+    started = time.perf_counter()
+    settings = _settings(args, METHODS)
+    seq = _demo_sequence(args)
+    print(f"running {', '.join(METHODS)} with ground-truth depth and noisy initial poses "
+          f"(scale bias {args.pose_scale_bias:+.0%}, {args.pose_rotation_deg} deg, {args.pose_translation_m} m per frame)")
+    _print_result(run_experiment(seq, settings, args.out), started)
+    return 0
+
+
+# -- parser ------------------------------------------------------------------------------------
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="docvo", formatter_class=_Formatter,
+        description="Deep Online Correction (DOC/DOC+) of monocular visual odometry on rendered sequences.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("render", formatter_class=_Formatter, help="render a sequence to a directory",
+                       description="Render a sequence (images, depth, poses, masks, flow) in the KITTI odometry layout.")
+    _add_render_options(p)
+    p.add_argument("--out", required=True, help="output directory")
+    p.set_defaults(func=cmd_render)
+
+    p = sub.add_parser("run", formatter_class=_Formatter, help="run none / DOC / DOC+ over a sequence",
+                       description="Run the VO pipeline over a sequence and write trajectories, metrics.json, plots and maps.")
+    p.add_argument("data", help="sequence directory (docvo render output or a KITTI odometry sequence), or 'analytic'")
+    p.add_argument("--method", nargs="+", choices=METHODS, default=list(METHODS), help="methods to run, in order")
+    p.add_argument("--frames", type=int, default=None, help="use the first N frames (None = all)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the noise models")
+    _add_source_options(p)
+    _add_correction_options(p)
+    _add_output_options(p, "out/run")
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("eval", formatter_class=_Formatter, help="evaluate a trajectory file against ground truth",
+                       description="Print RTE/RRE (KITTI devkit), ATE and RPE of EST against GT, laid out like evo.")
+    p.add_argument("gt", metavar="GT", help="ground-truth trajectory (KITTI or TUM format)")
+    p.add_argument("est", metavar="EST", help="estimated trajectory (KITTI or TUM format, same number of poses)")
+    p.add_argument("--lengths", type=float, nargs="+", default=None,
+                   help="KITTI segment lengths in metres (None = 100..800 m scaled to the path length)")
+    p.add_argument("--align", choices=("none", "se3", "sim3"), default="se3", help="alignment for ATE")
+    p.set_defaults(func=cmd_eval)
+
+    p = sub.add_parser("demo", formatter_class=_Formatter, help="render the street and compare none / DOC / DOC+",
+                       description="Render (or reuse) the default street sequence, run the noisy-initialisation baseline, "
+                                   "DOC and DOC+ with ground-truth depth, print a table like the paper's Table II.")
+    _add_render_options(p, frames=DEMO_FRAMES)
+    p.add_argument("--data", default="data/demo", help="where the rendered sequence is cached")
+    _add_source_options(p)
+    _add_correction_options(p)
+    _add_output_options(p, "out/demo")
+    p.set_defaults(func=cmd_demo)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; returns the exit status (0 ok, 1 user error, 130 interrupted)."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except KeyboardInterrupt:
+        print("docvo: interrupted (trajectories written so far are kept)", file=sys.stderr)
+        return 130
+    except (ValueError, TypeError, OSError, ImportError, NotImplementedError) as e:
+        print(f"docvo: error: {e}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
