@@ -25,6 +25,13 @@ class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescription
     """Defaults in every option's help, descriptions kept as written."""
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument error is one line (``docvo run: error: ...``), exit status 2, no usage dump."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def _size(text: str) -> tuple[int, int]:
     from docvo.sequence import parse_size
 
@@ -144,12 +151,13 @@ def _settings(args: argparse.Namespace, methods: Sequence[str]) -> Any:
     )
 
 
-def _load(data: str, frames: int | None, seed: int) -> Any:
-    """A sequence directory (sim.io: rendered or KITTI odometry) or ``analytic`` (ray-cast corridor)."""
+def _load(data: str, frames: int | None, size: tuple[int, int] | None, seed: int) -> Any:
+    """A sequence directory (sim.io: rendered or KITTI odometry) or ``analytic`` (ray-cast corridor,
+    ``frames`` or 100 frames at ``size`` or 416x128)."""
     if data == "analytic":
         from docvo.testing.analytic_sequence import corridor_sequence
 
-        return corridor_sequence(frames or 100, (416, 128), seed)
+        return corridor_sequence(frames or 100, size or (416, 128), seed)
     if not Path(data).is_dir():
         raise FileNotFoundError(f"{data}: no such sequence directory (render one with `docvo render --out DIR`)")
     from sim.io import load_sequence
@@ -168,7 +176,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     started = time.perf_counter()
     settings = _settings(args, args.method)
-    seq = _load(args.data, args.frames, args.seed)
+    seq = _load(args.data, args.frames, args.working_size, args.seed)
     _print_result(run_experiment(seq, settings, args.out), started)
     return 0
 
@@ -236,7 +244,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 # -- parser ------------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="docvo", formatter_class=_Formatter,
         description="Deep Online Correction (DOC/DOC+) of monocular visual odometry on rendered sequences.",
     )
@@ -250,7 +258,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("run", formatter_class=_Formatter, help="run none / DOC / DOC+ over a sequence",
                        description="Run the VO pipeline over a sequence and write trajectories, metrics.json, plots and maps.")
-    p.add_argument("data", help="sequence directory (docvo render output or a KITTI odometry sequence), or 'analytic'")
+    p.add_argument("data", help="sequence directory (docvo render output or a KITTI odometry sequence), or 'analytic' "
+                        "(the ray-cast corridor of docvo.testing, no renderer: --frames or 100 frames at "
+                        "--working-size or 416x128)")
     p.add_argument("--method", nargs="+", choices=METHODS, default=list(METHODS), help="methods to run, in order")
     p.add_argument("--frames", type=int, default=None, help="use the first N frames (None = all)")
     p.add_argument("--seed", type=int, default=0, help="seed of the noise models")
