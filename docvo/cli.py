@@ -73,9 +73,6 @@ def _add_render_options(p: argparse.ArgumentParser, frames: int = 200, size: str
 
 
 def _render(args: argparse.Namespace, out: Path, progress: bool = True) -> Path:
-    # torch._dynamo (imported by the first torch.optim.Adam) segfaults when it is first imported
-    # after an EGL context exists in the process; importing it first avoids that.
-    import torch._dynamo  # noqa: F401
     from sim.sequence import render_to_directory
 
     return render_to_directory(
@@ -216,6 +213,10 @@ def _demo_sequence(args: argparse.Namespace) -> Any:
         except ValueError:
             pass
     print(f"rendering {args.frames} frames of {args.scene!r} at {args.size[0]}x{args.size[1]} into {data}/ ...")
+    # torch._dynamo (imported by the first torch.optim.Adam) segfaults when it is first imported
+    # after an EGL context has existed in the process; importing it before rendering avoids that.
+    import torch._dynamo  # noqa: F401
+
     try:
         _render(args, data, progress=not args.no_progress)
     except (ImportError, NotImplementedError, RuntimeError) as e:
