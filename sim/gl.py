@@ -7,6 +7,7 @@ before pyrender is imported. Order of precedence: the ``gl_platform`` argument, 
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import sys
 from typing import Any
@@ -59,12 +60,29 @@ def import_pyrender(platform: str) -> Any:
     return pyrender
 
 
+def preload_torch_compiler() -> None:
+    """Import PyTorch's compiler stack, if PyTorch is installed, before Mesa loads llvmpipe.
+
+    PyTorch's wheel brings Triton, which bundles its own LLVM. Once llvmpipe has loaded the system
+    LLVM, a later import of Triton in the same process (``torch.optim`` imports it through
+    ``torch._dynamo``) segfaults on the clashing symbols; loaded first, both coexist. ``sim`` itself
+    does not use torch.
+    """
+    if importlib.util.find_spec("torch") is None:
+        return
+    try:
+        import torch._dynamo  # noqa: F401
+    except Exception:  # a broken torch install must not stop rendering
+        pass
+
+
 def create_context(width: int, height: int, platform: str) -> Any:
     """Create and make current a pyrender off-screen platform object of the given size.
 
     Returns the pyrender platform (``EGLPlatform`` or ``OSMesaPlatform``).
     Raises GLUnavailableError with the fix when the driver is missing or fails.
     """
+    preload_torch_compiler()
     try:
         if platform == "egl":
             from pyrender.platforms import egl
