@@ -24,7 +24,7 @@ class TrainConfig:
         depth, pose: network configurations; their input size must equal ``height x width``.
         supervision: ``"self"`` (photometric, as the paper) or ``"supervised"`` (the self-supervised
             loss plus L1 log-depth on the renderer's depth and L1 on the ground-truth ``(r, t)``).
-        use_stereo: add the stereo partner as a source (gives metric scale; needs a baseline).
+        use_stereo: add the stereo partner as a photometric term of its own (gives metric scale).
         ssim_weight: ``w`` in ``w (1 - SSIM)/2 + (1 - w) L1`` (0.85).
         smooth_weight: edge-aware smoothness weight (Monodepth2: 1e-3), divided by ``2^s`` at scale ``s``.
         explain_reg_weight: SfM-Learner's explainability regulariser weight (0.2).

@@ -8,8 +8,12 @@ Pose-CNN's relative poses; the right image with the rig transform ``T_right_left
    (Monodepth2's "full-resolution multi-scale" loss);
 2. per source, ``E_src = 0.85 (1 - SSIM)/2 + 0.15 L1`` between ``cur`` and
    ``inverse_warp(I_src, D_s, T_src_cur, K)``;
-3. **per-pixel minimum over the sources** (Monodepth2), over the sources whose warp is valid at that
-   pixel; pixels with no valid source are left out of the loss entirely;
+3. **per-pixel minimum over the temporal sources** (Monodepth2's occlusion handling), over those
+   whose warp is valid at that pixel; pixels with no valid source are left out entirely.  The
+   stereo source is **not** part of that minimum but a term of its own, averaged with the temporal
+   one: with Monodepth2's minimum over all three sources, a tiny CPU schedule settled on depth and
+   Pose-CNN translation both ~0.11x the truth (a consistent monocular scale, with the stereo warp
+   simply never selected), metric AbsRel 0.89; a separate stereo term anchors the metric scale;
 4. weighted by the upsampled explainability mask ``M_e`` of scale ``s`` (SfM-Learner), with
    SfM-Learner's regulariser ``-log M_e`` (cross-entropy towards 1) so that the mask does not collapse;
 5. edge-aware smoothness of the mean-normalised disparity at scale ``s``'s own resolution, with
@@ -143,18 +147,20 @@ def training_loss(
     cur, K = batch["cur"], batch["K"]
     B, _, H, W = cur.shape
     always = torch.ones(B, dtype=torch.bool, device=cur.device)
-    sources = [(batch["prev"], T_prev_cur, always), (batch["next"], pose_inverse(T_cur_next), always)]
-    if use_stereo:
-        sources.append((batch["right"], stereo_transform(batch["baseline"]), batch["has_right"]))
+    temporal = [(batch["prev"], T_prev_cur, always), (batch["next"], pose_inverse(T_cur_next), always)]
+    stereo = [(batch["right"], stereo_transform(batch["baseline"]), batch["has_right"])] if use_stereo else []
     zero = cur.new_zeros(())
     photo, smooth, reg, dsup = zero, zero, zero, zero
     n = len(depth_out.disparity)
     for s, (disp, explain) in enumerate(zip(depth_out.disparity, depth_out.explainability)):
         disp_full = disp if disp.shape[-2:] == (H, W) else F.interpolate(disp, (H, W), mode="bilinear", align_corners=False)
         depth = disp_to_depth(disp_full, min_depth, max_depth)
-        error, valid = min_reprojection_error(cur, sources, depth, K, ssim_weight)
         m = explain if explain.shape[-2:] == (H, W) else F.interpolate(explain, (H, W), mode="bilinear", align_corners=False)
-        photo = photo + masked_mean(error, m * valid, valid).mean()
+        terms = []
+        for sources in (temporal, stereo) if stereo else (temporal,):
+            error, valid = min_reprojection_error(cur, sources, depth, K, ssim_weight)
+            terms.append(masked_mean(error, m * valid, valid).mean())
+        photo = photo + sum(terms) / len(terms)
         reg = reg + explainability_regulariser(explain)
         image_s = cur if disp.shape[-2:] == (H, W) else F.interpolate(cur, disp.shape[-2:], mode="area")
         smooth = smooth + smoothness_loss(disp, image_s) / 2**s
