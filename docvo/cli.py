@@ -125,6 +125,9 @@ def _add_output_options(p: argparse.ArgumentParser, out: str) -> None:
     p.add_argument("--error-map-frames", type=int, default=3, help="frames that get before/after error-map figures")
     p.add_argument("--map-stride", type=int, default=8, help="point-cloud map: every n-th pixel in each direction")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    p.add_argument("--threads", type=int, default=1,
+                   help="torch CPU threads; more than 1 only helps on an otherwise idle machine (OpenMP threads "
+                        "competing with other processes for the cores slow the correction down many times)")
 
 
 def _settings(args: argparse.Namespace, methods: Sequence[str]) -> Any:
@@ -162,6 +165,14 @@ def _load(data: str, frames: int | None, size: tuple[int, int] | None, seed: int
     return load_sequence(data)
 
 
+def _set_threads(n: int) -> None:
+    import torch
+
+    if n < 1:
+        raise ValueError(f"--threads must be >= 1, got {n}")
+    torch.set_num_threads(n)
+
+
 def _print_result(result: Any, started: float) -> None:
     print()
     print(result.table())
@@ -172,6 +183,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from docvo.experiment import run_experiment
 
     started = time.perf_counter()
+    _set_threads(args.threads)
     settings = _settings(args, args.method)
     seq = _load(args.data, args.frames, args.working_size, args.seed)
     _print_result(run_experiment(seq, settings, args.out), started)
@@ -235,6 +247,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from docvo.experiment import run_experiment
 
     started = time.perf_counter()
+    _set_threads(args.threads)
     settings = _settings(args, METHODS)
     seq = _demo_sequence(args)
     print(f"running {', '.join(METHODS)} with ground-truth depth and noisy initial poses "

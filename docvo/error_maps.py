@@ -21,10 +21,10 @@ from docvo.energy import WarpTerm, prepare_frame, warp_term
 class ErrorMaps:
     """Fig. 3 material for frame ``frame`` (``cur``), all ``(H, W)`` or ``(H, W, 3)`` numpy arrays.
 
-    ``warped_*`` is the reconstructed current image, ``error_*`` the per-pixel photometric error
+    ``warped_*`` is the reconstructed current image and ``error_*`` the per-pixel photometric error
     before any masking or truncation (L1 channel mean, or the SSIM mix when ``config.loss`` is
-    ``"ssim"``), 0 where the warp is invalid (no depth, behind the camera or outside the image);
-    ``loss_*`` is the term's masked mean, the value the optimiser sees.
+    ``"ssim"``), both 0 where the warp is invalid (no depth, behind the camera or outside the
+    image); ``loss_*`` is the term's masked mean, the value the optimiser sees.
     """
 
     frame: int
@@ -67,8 +67,8 @@ def error_maps(
     return ErrorMaps(
         frame=frame,
         image_cur=img(image_cur),
-        warped_before=img(terms[0].warped),
-        warped_after=img(terms[1].warped),
+        warped_before=img(terms[0].warped * terms[0].valid),
+        warped_after=img(terms[1].warped * terms[1].valid),
         error_before=err(terms[0]),
         error_after=err(terms[1]),
         loss_before=float(terms[0].loss[0]),

@@ -12,3 +12,15 @@ def corridor() -> AnalyticSequence:
     for i in range(len(seq)):
         seq.image(i)
     return seq
+
+
+@pytest.fixture(autouse=True)
+def one_torch_thread():
+    """One torch thread per test: the machine is shared, and OpenMP threads competing for its cores
+    make the correction many times slower."""
+    import torch
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)

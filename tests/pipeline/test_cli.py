@@ -97,3 +97,19 @@ def test_render_then_run(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["run", str(data), "--method", "none", "doc", "--out", str(out), "--no-progress", "--lengths", "1"]) == 0
     assert (out / "trajectory_doc.kitti.txt").is_file()
+
+
+def test_demo_falls_back_to_the_analytic_corridor(capsys, tmp_path, monkeypatch):
+    import docvo.cli
+
+    def broken_render(*args, **kwargs):
+        raise NotImplementedError("street is not written yet")
+
+    monkeypatch.setattr(docvo.cli, "_render", broken_render)
+    argv = ["demo", "--frames", "5", "--size", "64x24", "--data", str(tmp_path / "data"), "--out", str(tmp_path / "out"),
+            "--no-progress", "--error-map-frames", "0", "--lengths", "1", "2"]
+    assert main(argv) == 0
+    captured = capsys.readouterr()
+    assert "analytic ray-cast corridor" in captured.err
+    assert "DOC+" in captured.out
+    assert (tmp_path / "out" / "metrics.json").is_file()
