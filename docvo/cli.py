@@ -225,10 +225,6 @@ def _demo_sequence(args: argparse.Namespace) -> Any:
         except ValueError:
             pass
     print(f"rendering {args.frames} frames of {args.scene!r} at {args.size[0]}x{args.size[1]} into {data}/ ...")
-    # torch._dynamo (imported by the first torch.optim.Adam) segfaults when it is first imported
-    # after an EGL context has existed in the process; importing it before rendering avoids that.
-    import torch._dynamo  # noqa: F401
-
     try:
         _render(args, data, progress=not args.no_progress)
     except (ImportError, NotImplementedError, RuntimeError) as e:

@@ -192,3 +192,11 @@ def test_trajectory_file_init(corridor, tmp_path):
         pose_source_from_spec("posenet", corridor.poses, len(corridor), PoseNoise(), 0)
     with pytest.raises(ValueError, match="has 12 poses, the sequence has 20"):
         TrajectoryFilePoses(path, 20)
+
+
+def test_runs_are_bit_identical(corridor):
+    def run():
+        init = NoisyGroundTruthPoses(corridor.poses, PoseNoise(), seed=5)
+        return run_sequence(corridor, "doc+", NoisyGroundTruthDepth(corridor, seed=5), init, n_frames=6, progress=False).poses
+
+    np.testing.assert_array_equal(run(), run())
