@@ -16,12 +16,13 @@ the best iterate by loss (never worse than the start) and never holds a non-fini
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
-from typing import Callable, Sequence
+from typing import Callable, Literal, Sequence
 
 import torch
 from torch import Tensor
 
 from docvo.energy import LOSSES, EnergyTerms, Frame, LossName, pair_energy, prepare_frame, triplet_energy
+from docvo.fast_energy import FusedProblem, fused_unsupported_reason
 from docvo.geometry import pose_exp, pose_log
 from docvo.masks import OcclusionForm
 from docvo.validation import (
@@ -39,6 +40,9 @@ from docvo.validation import (
 #: iterations from 1 deg + 5 cm: on two planes 5e-3 halves the rotation error in 32 of 32 trials (3e-3:
 #: fewer); on one plane the r_y / t_x ambiguity slows every rate (20-23 of 32).
 PROVISIONAL_LR = 5e-3
+
+Backend = Literal["auto", "fused", "autograd"]
+BACKENDS: tuple[str, ...] = ("auto", "fused", "autograd")
 
 
 @dataclass(frozen=True)
@@ -61,6 +65,11 @@ class DOCConfig:
         d_max: ``d_m`` of the occlusion mask in metres (paper: 5).
         occlusion_tol: relative depth tolerance of the occlusion test (both forms).
         betas, eps: Adam's (PyTorch defaults).
+        backend: how the energy and its gradient are evaluated, with the same value and gradient
+            (to round-off): ``"fused"`` (:mod:`docvo.fast_energy`: one numba kernel per pass, CPU,
+            float32/float64, losses ``"l1"``/``"l1_truncated"``; an error where it cannot run),
+            ``"autograd"`` (:mod:`docvo.energy` through PyTorch autograd: every device, dtype and
+            loss, the reference), or ``"auto"`` (fused where it can run, else autograd).
     """
 
     iterations: int = 20
@@ -76,6 +85,7 @@ class DOCConfig:
     occlusion_tol: float = 0.02
     betas: tuple[float, float] = (0.9, 0.999)
     eps: float = 1e-8
+    backend: Backend = "auto"
 
     def __post_init__(self) -> None:
         if self.iterations < 0:
@@ -92,6 +102,8 @@ class DOCConfig:
             raise ValueError(f"DOCConfig.loss must be one of {LOSSES}, got {self.loss!r}")
         if self.occlusion_form not in ("printed", "compensated"):
             raise ValueError(f"DOCConfig.occlusion_form must be 'printed' or 'compensated', got {self.occlusion_form!r}")
+        if self.backend not in BACKENDS:
+            raise ValueError(f"DOCConfig.backend must be one of {BACKENDS}, got {self.backend!r}")
 
     @property
     def terms(self) -> EnergyTerms:
@@ -248,6 +260,16 @@ def _frames(
     return out
 
 
+def _use_fused(config: DOCConfig, image: Tensor) -> bool:
+    """Whether ``config.backend`` selects the fused kernels for ``image``'s device, dtype and shape."""
+    if config.backend == "autograd":
+        return False
+    reason = fused_unsupported_reason(image, config.terms)
+    if reason is not None and config.backend == "fused":
+        raise ValueError(f"DOCConfig.backend='fused' cannot run here: {reason}; use 'auto' or 'autograd'")
+    return reason is None
+
+
 def _lrs(config: DOCConfig, scale: float = 1.0) -> list[float]:
     lr_t = config.lr if config.lr_translation is None else config.lr_translation
     return [config.lr * scale, lr_t * scale]
@@ -286,9 +308,16 @@ def refine_pair(
     prev, cur = _frames([image_prev, image_cur], [depth_prev, depth_cur], [explain_prev, explain_cur], K, B)
     terms = config.terms
     xi0 = pose_log(T_prev_cur)
+    if _use_fused(config, image_prev):
+        problem = FusedProblem.build([prev, cur], K, terms)
 
-    def energy(p: Sequence[Tensor]) -> Tensor:
-        return pair_energy(torch.cat(p, dim=-1), prev, cur, K, terms)
+        def energy(p: Sequence[Tensor]) -> Tensor:
+            return problem.pair_energy(torch.cat(p, dim=-1))
+
+    else:
+
+        def energy(p: Sequence[Tensor]) -> Tensor:
+            return pair_energy(torch.cat(p, dim=-1), prev, cur, K, terms)
 
     tr = _adam_best_iterate(energy, [xi0[:, :3], xi0[:, 3:]], _lrs(config), config)
     idx = torch.arange(B, device=xi0.device)
@@ -346,9 +375,16 @@ def refine_triplet(
     )
     terms = config.terms
     xp, xc = pose_log(T_pp_prev), pose_log(T_prev_cur)
+    if _use_fused(config, image_pp):
+        problem = FusedProblem.build([f0, f1, f2], K, terms)
 
-    def energy(p: Sequence[Tensor]) -> Tensor:
-        return triplet_energy(torch.cat(p[:2], -1), torch.cat(p[2:], -1), f0, f1, f2, K, terms, config.alpha)
+        def energy(p: Sequence[Tensor]) -> Tensor:
+            return problem.triplet_energy(torch.cat(p[:2], -1), torch.cat(p[2:], -1), config.alpha)
+
+    else:
+
+        def energy(p: Sequence[Tensor]) -> Tensor:
+            return triplet_energy(torch.cat(p[:2], -1), torch.cat(p[2:], -1), f0, f1, f2, K, terms, config.alpha)
 
     lrs = _lrs(config, config.prev_lr_scale) + _lrs(config)
     tr = _adam_best_iterate(energy, [xp[:, :3], xp[:, 3:], xc[:, :3], xc[:, 3:]], lrs, config)

@@ -1,0 +1,422 @@
+"""Fused CPU path of the DOC energy: one per-pixel kernel gives the energy and its exact gradient.
+
+The autograd path (:mod:`docvo.energy`) builds about thirty full-image tensors per warp and
+iteration (transform, projection, ``grid_sample``, masks, truncation statistics, and their
+backward).  Here one numba kernel per warp and pass does, for every target pixel ``p``:
+
+``p' = A [X_p; 1]`` with ``A = K [R | t]`` (3x4, per warp), ``u = p'_0 / p'_2``, ``v = p'_1 / p'_2``,
+validity, bilinear samples of the source image and depth (four neighbours, zero padding, exactly
+as ``grid_sample(align_corners=True)`` reads them after :func:`docvo.warp.clamp_to_image`), the L1
+error, the occlusion mask and, for the gradient, the exact derivative of the bilinear patch,
+
+``dI/du = (1 - a_y)(I_01 - I_00) + a_y (I_11 - I_10)`` (likewise ``dI/dv``),
+
+chained through the clamp (zero gradient unless ``0 < u < W-1``, as ``torch.clamp``'s), the normalisation round trip and
+the perspective division to ``g_p = dE/dp'``, and accumulated as ``dE/dA = sum_p w_p g_p [X_p; 1]^T``.
+That is the derivative autograd computes through the reference graph, term by term, so the two
+agree to round-off.  ``dE/dA`` is handed back to PyTorch by a custom :class:`torch.autograd.Function`,
+and autograd carries it on through ``K [R | t]``, :func:`~docvo.geometry.pose_exp`,
+:func:`~docvo.geometry.pose_inverse` and the DOC+ composition on the tiny ``4x4`` tensors, so the
+paper's ``(r, t)`` parametrisation and its exact Taylor branches are kept unchanged.
+
+The truncation ``M_std`` needs the mean and std of the kept errors before any pixel can be
+weighted: pass 1 computes per pixel the error and ``g_p`` and per row the sums ``n, sum e,
+sum e^2`` (float64 accumulators); pass 2 applies the threshold and accumulates the loss and
+``dE/dA``.  The untruncated L1 needs pass 1 only.
+
+Scope: CPU tensors, float32 or float64, losses ``"l1"`` and ``"l1_truncated"`` (SSIM needs 3x3
+windows and stays on the autograd path).  Per-pixel arithmetic is float64 whatever the storage
+dtype.  Frames shared by a batch of hypotheses (batch-1 inputs broadcast against ``B`` poses) are
+stored once.  Kernels are compiled at first use and cached on disk (``cache=True``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+import torch
+from torch import Tensor
+
+from docvo.energy import EnergyTerms, Frame
+from docvo.geometry import pose_exp, pose_inverse
+from docvo.warp import EDGE_TOL, Z_EPS
+
+try:  # numba is a runtime dependency; without it the autograd path is used.
+    import numba
+    from numba import njit, prange
+
+    NUMBA_AVAILABLE = True
+except ImportError:  # pragma: no cover - exercised only where numba is missing
+    NUMBA_AVAILABLE = False
+
+#: Dtypes the fused kernels handle.
+FUSED_DTYPES = (torch.float32, torch.float64)
+#: Occlusion codes of the kernel.
+_OCC_NONE, _OCC_PRINTED, _OCC_COMPENSATED = 0, 1, 2
+
+
+def fused_unsupported_reason(image: Tensor, terms: EnergyTerms) -> str | None:
+    """Why the fused path cannot evaluate this problem, or ``None`` when it can."""
+    if not NUMBA_AVAILABLE:
+        return "numba is not installed"
+    if image.device.type != "cpu":
+        return f"tensors are on {image.device} (the fused kernels run on the CPU)"
+    if image.dtype not in FUSED_DTYPES:
+        return f"dtype {image.dtype} (the fused kernels handle float32 and float64)"
+    if terms.loss not in ("l1", "l1_truncated"):
+        return f"loss {terms.loss!r} (the fused kernels handle 'l1' and 'l1_truncated')"
+    if not 1 <= image.shape[1] <= 3:
+        return f"{image.shape[1]} image channels (the fused kernels handle 1 to 3)"
+    return None
+
+
+if NUMBA_AVAILABLE:
+    # "reassoc" lets LLVM vectorise the per-row sums (float64 accumulators); it also lets it regroup
+    # the per-pixel arithmetic, which changes round-off only, except exactly at the kinks of the
+    # energy (sample positions on integer pixel coordinates, e.g. the identity pose), where the two
+    # paths may take different one-sided derivatives.  NaN/inf semantics stay IEEE (no
+    # "nnan"/"ninf"); no FMA contraction.
+    _FASTMATH = {"reassoc", "nsz"}
+
+    @njit(inline="always", fastmath=_FASTMATH)
+    def _pixel(x, sf, Wp, tp, y, a, c):  # pragma: no cover - compiled
+        """One target pixel of one warp, branch-free, so that the row loops vectorise (gathers).
+
+        ``sf`` the padded source plane, ``Wp = W + 1``, ``tp (7, H, W)`` the target planes, ``y`` the row, ``a`` the 12
+        entries of ``A = K [R | t]``, ``c`` the 12 constants of :func:`_constants`.  Returns ``(valid, keep, e, q0, q1, q2,
+        X0, X1, X2)``: validity, ``valid & occlusion mask``, the L1 error, ``g = de/dp'``
+        (unweighted) and the target point.
+        """
+        a00, a01, a02, a03, a10, a11, a12, a13, a20, a21, a22, a23 = a
+        z_eps, edge_tol, d_max, omt, inv_c, occ_mode, wm1, hm1, sx, sy, hx, hy = c
+        X0 = np.float64(tp[0, y, x])
+        X1 = np.float64(tp[1, y, x])
+        X2 = np.float64(tp[2, y, x])
+        d = np.float64(tp[3, y, x])
+        p0 = a00 * X0 + a01 * X1 + a02 * X2 + a03
+        p1 = a10 * X0 + a11 * X1 + a12 * X2 + a13
+        z = a20 * X0 + a21 * X1 + a22 * X2 + a23
+        zpos = z > z_eps
+        zs = z if zpos else 1.0
+        # True divisions, as the reference: the sample position (and its floor at integer positions,
+        # e.g. the identity pose) must be the same bits.  The gradient may use the reciprocal.
+        u = p0 / zs
+        v = p1 / zs
+        iz = 1.0 / zs
+        valid = (d > 0.0) & zpos & (u >= -edge_tol) & (u <= wm1 + edge_tol) & (v >= -edge_tol) & (v <= hm1 + edge_tol)
+        # clamp_to_image, then sample_bilinear's normalisation and grid_sample's unnormalisation.
+        xs = (min(max(u, 0.0), wm1) * sx - 1.0 + 1.0) * hx
+        ys = (min(max(v, 0.0), hm1) * sy - 1.0 + 1.0) * hy
+        xf = np.floor(xs)
+        yf = np.floor(ys)
+        ax = xs - xf
+        ay = ys - yf
+        bx = 1.0 - ax
+        by = 1.0 - ay
+        w00 = by * bx
+        w01 = by * ax
+        w10 = ay * bx
+        w11 = ay * ax
+        # Source planes carry one zero column and row: grid_sample's zero padding.
+        k0 = (np.int64(yf) * Wp + np.int64(xf)) * 4
+        k1 = k0 + Wp * 4
+        e = 0.0
+        dxs = 0.0
+        dys = 0.0
+        for ch in range(3):
+            i00 = np.float64(sf[k0 + ch])
+            i01 = np.float64(sf[k0 + 4 + ch])
+            i10 = np.float64(sf[k1 + ch])
+            i11 = np.float64(sf[k1 + 4 + ch])
+            diff = i00 * w00 + i01 * w01 + i10 * w10 + i11 * w11 - np.float64(tp[4 + ch, y, x])
+            sg = (1.0 if diff > 0.0 else 0.0) - (1.0 if diff < 0.0 else 0.0)  # d|diff|/d diff, sign(0) = 0
+            e += abs(diff)
+            dxs += sg * ((i01 - i00) * by + (i11 - i10) * ay)
+            dys += sg * ((i10 - i00) * bx + (i11 - i01) * ax)
+        e *= inv_c
+        sd = np.float64(sf[k0 + 3]) * w00 + np.float64(sf[k0 + 7]) * w01 + np.float64(sf[k1 + 3]) * w10 + np.float64(sf[k1 + 7]) * w11
+        ref = d if occ_mode == 1.0 else z
+        keep = valid & ((occ_mode == 0.0) | (sd > ref * omt) | (d > d_max))
+        # Through the clamp (torch.clamp's gradient is 0 on and beyond the bounds), then the
+        # perspective division.
+        gu = dxs * (inv_c * hx * sx) if (u > 0.0) & (u < wm1) else 0.0
+        gv = dys * (inv_c * hy * sy) if (v > 0.0) & (v < hm1) else 0.0
+        q0 = gu * iz
+        q1 = gv * iz
+        q2 = -(q0 * u + q1 * v)
+        return valid, keep, e, q0, q1, q2, X0, X1, X2
+
+    @njit(inline="always")
+    def _row_consts(c):  # pragma: no cover - compiled
+        return c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9], c[10], c[11]
+
+    @njit(inline="always")
+    def _row_pose(A, j):  # pragma: no cover - compiled
+        return (A[j, 0, 0], A[j, 0, 1], A[j, 0, 2], A[j, 0, 3], A[j, 1, 0], A[j, 1, 1], A[j, 1, 2], A[j, 1, 3],
+                A[j, 2, 0], A[j, 2, 1], A[j, 2, 2], A[j, 2, 3])
+
+    @njit(parallel=True, fastmath=_FASTMATH, cache=True)
+    def _stats(src, tgt, src_idx, tgt_idx, A, c, acc):  # pragma: no cover - compiled
+        """Pass 1 of the truncated L1: per row ``n_valid, n_kept, sum e, sum e^2`` into ``acc (J*H, 4)``.
+
+        Arguments as :func:`_accumulate`.  (Storing per-pixel results for pass 2 would stop the
+        loop from vectorising: stores next to gathers from arrays that may alias.)
+        """
+        J = A.shape[0]
+        H = tgt.shape[2]
+        W = tgt.shape[3]
+        for jr in prange(J * H):
+            j = jr // H
+            y = jr - j * H
+            a = _row_pose(A, j)
+            cc = _row_consts(c)
+            sf = src[src_idx[j]]
+            tp = tgt[tgt_idx[j]]
+            n_valid = 0.0
+            n_keep = 0.0
+            se = 0.0
+            se2 = 0.0
+            for x in range(W):
+                valid, keep, e, _, _, _, _, _, _ = _pixel(x, sf, W + 1, tp, y, a, cc)
+                kf = 1.0 if keep else 0.0
+                n_valid += 1.0 if valid else 0.0
+                n_keep += kf
+                se += kf * e
+                se2 += kf * e * e
+            acc[jr, 0] = n_valid
+            acc[jr, 1] = n_keep
+            acc[jr, 2] = se
+            acc[jr, 3] = se2
+
+    @njit(parallel=True, fastmath=_FASTMATH, cache=True)
+    def _accumulate(src, tgt, expl, src_idx, tgt_idx, expl_idx, A, c, thr, acc):  # pragma: no cover - compiled
+        """Per row ``n_valid``, ``sum w e`` and ``sum w g [X; 1]^T`` (12, row-major) into
+        ``acc (J*H, 14)``, with ``w = keep * (e < thr[j]) * explain`` (``thr = inf``: untruncated L1).
+
+        ``src (F, (H+1)*(W+1)*4)`` padded, interleaved image and depth; ``tgt (F, 7, H, W)`` target
+        point, depth and image; ``expl (E, H, W)``; ``*_idx (J,)`` planes of each warp; ``A (J, 3, 4)``
+        float64; ``c`` from :func:`_constants`.
+        """
+        J = A.shape[0]
+        H = tgt.shape[2]
+        W = tgt.shape[3]
+        for jr in prange(J * H):
+            j = jr // H
+            y = jr - j * H
+            a = _row_pose(A, j)
+            cc = _row_consts(c)
+            th = thr[j]
+            sf = src[src_idx[j]]
+            tp = tgt[tgt_idx[j]]
+            er = expl[expl_idx[j], y]
+            n_valid = 0.0
+            loss = 0.0
+            g00 = g01 = g02 = g03 = g10 = g11 = g12 = g13 = g20 = g21 = g22 = g23 = 0.0
+            for x in range(W):
+                valid, keep, e, q0, q1, q2, X0, X1, X2 = _pixel(x, sf, W + 1, tp, y, a, cc)
+                n_valid += 1.0 if valid else 0.0
+                wgt = np.float64(er[x]) if keep & (e < th) else 0.0
+                loss += wgt * e
+                q0 *= wgt
+                q1 *= wgt
+                q2 *= wgt
+                g00 += q0 * X0
+                g01 += q0 * X1
+                g02 += q0 * X2
+                g03 += q0
+                g10 += q1 * X0
+                g11 += q1 * X1
+                g12 += q1 * X2
+                g13 += q1
+                g20 += q2 * X0
+                g21 += q2 * X1
+                g22 += q2 * X2
+                g23 += q2
+            acc[jr, 0] = n_valid
+            acc[jr, 1] = loss
+            acc[jr, 2], acc[jr, 3], acc[jr, 4], acc[jr, 5] = g00, g01, g02, g03
+            acc[jr, 6], acc[jr, 7], acc[jr, 8], acc[jr, 9] = g10, g11, g12, g13
+            acc[jr, 10], acc[jr, 11], acc[jr, 12], acc[jr, 13] = g20, g21, g22, g23
+
+
+def _shared(frame: Frame, K: Tensor) -> bool:
+    """True when every batch element of ``frame`` holds the same data (broadcast batch-1 inputs)."""
+    def bc(x: Tensor) -> bool:
+        return x.shape[0] == 1 or x.stride(0) == 0
+
+    tensors = [frame.image, frame.depth] + ([frame.explain] if frame.explain is not None else [])
+    same_K = bc(K) or bool((K == K[:1]).all())
+    return same_K and all(bc(x) for x in tensors)
+
+
+class FusedFrames:
+    """Frames of one problem batch laid out for the kernels (pose-free, built once per problem).
+
+    Attributes:
+        src: ``(F, (H+1) * (W+1) * 4)`` source planes: image (3 channels, zero-filled when ``C < 3``)
+            and depth interleaved per pixel, one zero row and column appended (grid_sample's zero
+            padding), so the four bilinear neighbours of a sample are two 32-byte runs.
+        tgt: ``(F, 7, H, W)`` target planes: back-projected point (from
+            :class:`docvo.warp.TargetPoints`, bit for bit), depth, image (3 channels).
+        explain: ``(E, H, W)``; plane 0 is all ones (frames without a mask, or masks switched off).
+        index, explain_index: ``[k][b]`` = plane of frame ``k``, batch element ``b``.
+        channels: ``C``.
+    """
+
+    def __init__(self, frames: Sequence[Frame], K: Tensor) -> None:
+        B, C, H, W = frames[0].image.shape
+        if not 1 <= C <= 3:
+            raise ValueError(f"the fused kernels handle 1 to 3 image channels, got {C}")
+        counts = [1 if _shared(f, K) else B for f in frames]
+        n_explain = 1 + sum(n for f, n in zip(frames, counts) if f.explain is not None)
+        dt = np.float32 if frames[0].image.dtype == torch.float32 else np.float64
+        src = np.zeros((sum(counts), H + 1, W + 1, 4), dtype=dt)
+        tgt = np.zeros((sum(counts), 7, H, W), dtype=dt)
+        explain = np.ones((n_explain, H, W), dtype=dt)
+        self.index: list[list[int]] = []
+        self.explain_index: list[list[int]] = []
+        k = 0
+        e = 1
+        for f, n in zip(frames, counts):
+            self.index.append([k + (0 if n == 1 else b) for b in range(B)])
+            self.explain_index.append([0 if f.explain is None else e + (0 if n == 1 else b) for b in range(B)])
+            image = f.image[:n].detach().numpy()
+            depth = f.depth[:n, 0].detach().numpy()
+            src[k : k + n, :H, :W, :C] = image.transpose(0, 2, 3, 1)
+            src[k : k + n, :H, :W, 3] = depth
+            tgt[k : k + n, :3] = f.points.points[:n].detach().numpy().reshape(n, 3, H, W)
+            tgt[k : k + n, 3] = depth
+            tgt[k : k + n, 4 : 4 + C] = image
+            if f.explain is not None:
+                explain[e : e + n] = f.explain[:n, 0].detach().numpy()
+                e += n
+            k += n
+        self.src = src.reshape(src.shape[0], -1)
+        self.tgt, self.explain = tgt, explain
+        self.channels, self.H, self.W = C, H, W
+
+
+def _constants(frames: FusedFrames, terms: EnergyTerms) -> np.ndarray:
+    """Kernel constants: ``z_eps, edge_tol, d_max, 1 - tol, 1/C, occlusion code, W-1, H-1``, and the
+    normalisation factors ``2/(W-1), 2/(H-1)`` and ``(W-1)/2, (H-1)/2`` of sample_bilinear/grid_sample."""
+    W, H = frames.W, frames.H
+    occ = _OCC_NONE if not terms.occlusion else (_OCC_PRINTED if terms.occlusion_form == "printed" else _OCC_COMPENSATED)
+    return np.array(
+        [Z_EPS, EDGE_TOL, terms.d_max, 1.0 - terms.occlusion_tol, 1.0 / frames.channels, occ,
+         W - 1, H - 1, 2.0 / max(W - 1, 1), 2.0 / max(H - 1, 1), (W - 1) / 2, (H - 1) / 2],
+        dtype=np.float64,
+    )
+
+
+def fused_warp_losses(
+    A: np.ndarray, frames: FusedFrames, jobs: tuple[np.ndarray, np.ndarray, np.ndarray], terms: EnergyTerms
+) -> tuple[np.ndarray, np.ndarray]:
+    """Directional errors of ``J`` warps and their gradients w.r.t. ``A = K [R | t]``.
+
+    Args:
+        A: ``(J, 3, 4)`` float64 projection matrices of the warps (source <- target).
+        frames: the problem's :class:`FusedFrames`.
+        jobs: ``(J,)`` int64 planes of each warp's source frame, target frame and target
+            explainability mask (0 = none).
+        terms: the energy's terms (loss ``"l1"`` or ``"l1_truncated"``).
+
+    Returns:
+        ``loss (J,)`` (``sum(w e) / count(valid)``, as :func:`docvo.energy.warp_term`) and
+        ``dloss/dA (J, 3, 4)``, both float64.
+    """
+    J = A.shape[0]
+    H = frames.H
+    src_idx, tgt_idx, expl_idx = jobs
+    if not terms.explainability:
+        expl_idx = np.zeros_like(expl_idx)
+    c = _constants(frames, terms)
+    thr = np.full(J, np.inf)
+    if terms.loss == "l1_truncated":
+        # masked_mean_std over the kept pixels (population std); mean + std is the threshold.
+        acc = np.empty((J * H, 4), dtype=np.float64)
+        _stats(frames.src, frames.tgt, src_idx, tgt_idx, A, c, acc)
+        sums = acc.reshape(J, H, 4).sum(1)
+        n_keep = np.maximum(sums[:, 1], 1.0)
+        mean = sums[:, 2] / n_keep
+        thr = mean + np.sqrt(np.maximum(sums[:, 3] / n_keep - mean * mean, 0.0))
+    acc = np.empty((J * H, 14), dtype=np.float64)
+    _accumulate(frames.src, frames.tgt, frames.explain, src_idx, tgt_idx, expl_idx, A, c, thr, acc)
+    tot = acc.reshape(J, H, 14).sum(1)
+    n_valid = np.maximum(tot[:, 0], 1.0)
+    loss = tot[:, 1] / n_valid
+    # A pose with a non-finite entry has a non-finite energy (as in the reference, where NaN
+    # coordinates reach grid_sample), not a silently empty one.
+    loss[~np.isfinite(A).reshape(J, -1).all(1)] = np.nan
+    return loss, tot[:, 2:].reshape(J, 3, 4) / n_valid[:, None, None]
+
+
+class _FusedWarpLoss(torch.autograd.Function):
+    """``A (J, 3, 4) -> loss (J,)`` with the kernels' exact ``dloss/dA`` as the backward."""
+
+    @staticmethod
+    def forward(ctx, A: Tensor, frames: FusedFrames, jobs: tuple[np.ndarray, ...], terms: EnergyTerms) -> Tensor:  # type: ignore[override]
+        A64 = np.ascontiguousarray(A.detach().numpy(), dtype=np.float64)
+        loss, grad = fused_warp_losses(A64, frames, jobs, terms)
+        ctx.save_for_backward(torch.from_numpy(grad).to(A.dtype))
+        return torch.from_numpy(loss).to(A.dtype)
+
+    @staticmethod
+    def backward(ctx, g: Tensor):  # type: ignore[override]
+        (dA,) = ctx.saved_tensors
+        return g[:, None, None] * dA, None, None, None
+
+
+@dataclass
+class FusedProblem:
+    """A prepared DOC/DOC+ problem for the fused energy: frames (``B`` each) and intrinsics."""
+
+    frames: FusedFrames
+    K: Tensor  # (B, 3, 3)
+    terms: EnergyTerms
+
+    @staticmethod
+    def build(frames: Sequence[Frame], K: Tensor, terms: EnergyTerms) -> "FusedProblem":
+        return FusedProblem(FusedFrames(frames, K), K, terms)
+
+    def _jobs(self, pairs: tuple[tuple[int, int], ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Planes of the warps ``frames[s] -> frames[t]`` for every batch element, pair-major."""
+        fr = self.frames
+        B = len(fr.index[0])
+        src = np.array([fr.index[s][b] for s, _ in pairs for b in range(B)], dtype=np.int64)
+        tgt = np.array([fr.index[t][b] for _, t in pairs for b in range(B)], dtype=np.int64)
+        expl = np.array([fr.explain_index[t][b] for _, t in pairs for b in range(B)], dtype=np.int64)
+        return src, tgt, expl
+
+    def losses(self, T_src_tgt: Sequence[Tensor], pairs: Sequence[tuple[int, int]]) -> Tensor:
+        """Directional errors ``(len(pairs), B)`` of warps ``frames[s] -> frames[t]`` with ``T_s_t (B, 4, 4)``."""
+        T = torch.cat(list(T_src_tgt), 0)
+        A = self.K.repeat(len(pairs), 1, 1) @ T[:, :3, :]
+        return _FusedWarpLoss.apply(A, self.frames, self._jobs(tuple(pairs)), self.terms).reshape(len(pairs), -1)
+
+    def pair_energy(self, xi: Tensor) -> Tensor:
+        """As :func:`docvo.energy.pair_energy` for frames ``(prev, cur)``: ``xi (B, 6) -> (B,)``."""
+        T = pose_exp(xi)
+        e = self.losses([T, pose_inverse(T)], [(0, 1), (1, 0)])
+        return e[0] + e[1]
+
+    def triplet_energy(self, xi_prev: Tensor, xi_cur: Tensor, alpha: float) -> Tensor:
+        """As :func:`docvo.energy.triplet_energy` for frames ``(f0, f1, f2)``: ``(B, 6) x2 -> (B,)``."""
+        T_10 = pose_exp(xi_prev)
+        T_21 = pose_exp(xi_cur)
+        T_20 = T_10 @ T_21
+        e = self.losses([T_21, pose_inverse(T_21), T_20, pose_inverse(T_20)], [(1, 2), (2, 1), (0, 2), (2, 0)])
+        return alpha * (e[0] + e[1]) + (1 - alpha) * (e[2] + e[3])
+
+
+def fused_pair_energy(xi: Tensor, prev: Frame, cur: Frame, K: Tensor, terms: EnergyTerms) -> Tensor:
+    """Fused-kernel :func:`docvo.energy.pair_energy` (same arguments, same value and gradient)."""
+    return FusedProblem.build([prev, cur], K, terms).pair_energy(xi)
+
+
+def fused_triplet_energy(
+    xi_prev: Tensor, xi_cur: Tensor, f0: Frame, f1: Frame, f2: Frame, K: Tensor, terms: EnergyTerms, alpha: float
+) -> Tensor:
+    """Fused-kernel :func:`docvo.energy.triplet_energy` (same arguments, same value and gradient)."""
+    return FusedProblem.build([f0, f1, f2], K, terms).triplet_energy(xi_prev, xi_cur, alpha)

@@ -1,0 +1,163 @@
+"""The fused kernels (docvo.fast_energy) give the autograd reference's energy and gradient, and the
+same refined poses; the backend switch of DOCConfig picks and refuses them as documented."""
+
+import math
+
+import pytest
+import torch
+from hypothesis import given, strategies as st
+
+from docvo.correction import DOCConfig, refine_pair, refine_triplet
+from docvo.energy import EnergyTerms, pair_energy, prepare_frame, triplet_energy
+from docvo.fast_energy import NUMBA_AVAILABLE, FusedProblem
+from docvo.geometry import pose_exp, pose_inverse, pose_log
+from docvo.testing.analytic import default_intrinsics, render_planes, two_planes
+from docvo.testing import strategies as sd
+
+pytestmark = pytest.mark.skipif(not NUMBA_AVAILABLE, reason="numba not installed")
+
+H, W = 14, 22
+XI_STEP = torch.tensor([0.0, 0.02, 0.0, 0.05, 0.0, 0.3], dtype=torch.float64)
+
+
+def _frames(seed: int, B: int, explain: bool, channels: int = 3, dtype=torch.float64):
+    """Three consecutive views of two planes, each frame broadcast (or not) to batch ``B``."""
+    K = default_intrinsics(H, W)
+    planes = two_planes(seed=seed, near=2.0, far=4.5)
+    g = torch.Generator().manual_seed(seed)
+    frames, poses = [], [pose_exp(XI_STEP * i) for i in range(3)]
+    for T in poses:
+        img, d, _ = render_planes(planes, T, K, H, W)
+        img = img[:channels][None].to(dtype).expand(B, -1, -1, -1)
+        d = d[None].to(dtype)
+        if B > 1:  # a real batch: per-element depth changes, so no frame is shared
+            d = d * (1 + 0.01 * torch.arange(B, dtype=dtype))[:, None, None, None]
+        m = torch.rand(1, 1, H, W, generator=g, dtype=dtype).expand(B, -1, -1, -1) if explain else None
+        frames.append(prepare_frame(img, d.expand(B, -1, -1, -1), K.to(dtype).expand(B, 3, 3), m))
+    return frames, K.to(dtype).expand(B, 3, 3), poses
+
+
+terms_strategy = st.builds(
+    EnergyTerms,
+    loss=st.sampled_from(["l1", "l1_truncated"]),
+    occlusion=st.booleans(),
+    occlusion_form=st.sampled_from(["printed", "compensated"]),
+    explainability=st.booleans(),
+    d_max=st.sampled_from([3.0, 5.0]),
+)
+
+
+def _energy_and_grad(f, *xs):
+    xs = [x.detach().clone().requires_grad_(True) for x in xs]
+    e = f(*xs)
+    grads = torch.autograd.grad(e.sum(), xs)
+    return e.detach(), torch.cat(grads, -1)
+
+
+def _assert_close(a, b, rtol=1e-9):
+    scale = b.abs().max().clamp_min(1e-300)
+    assert ((a - b).abs() <= rtol * scale).all(), ((a - b).abs().max() / scale).item()
+
+
+@given(sd.small_pose_vectors(0.05, 0.2), terms_strategy, st.booleans(), st.integers(0, 50), st.sampled_from([1, 3]))
+def test_fused_pair_energy_and_gradient_equal_autograd(delta, terms, explain, seed, B):
+    """DOC energy and d(energy)/d(r, t), float64: fused == autograd to 1e-9 (relative to the largest entry)."""
+    (_, prev, cur), K, poses = _frames(seed, B, explain)
+    xi = pose_log(pose_inverse(poses[1]) @ poses[2] @ pose_exp(delta)).expand(B, 6).clone()
+    xi = xi + 0.002 * torch.arange(B, dtype=xi.dtype)[:, None]
+    problem = FusedProblem.build([prev, cur], K, terms)
+    e_ref, g_ref = _energy_and_grad(lambda x: pair_energy(x, prev, cur, K, terms), xi)
+    e_fused, g_fused = _energy_and_grad(problem.pair_energy, xi)
+    _assert_close(e_fused, e_ref)
+    _assert_close(g_fused, g_ref)
+
+
+@given(sd.small_pose_vectors(0.03, 0.1), sd.small_pose_vectors(0.03, 0.1), terms_strategy, st.booleans(), st.integers(0, 50))
+def test_fused_triplet_energy_and_gradient_equal_autograd(d_prev, d_cur, terms, explain, seed):
+    """DOC+ energy and its gradient w.r.t. both pose vectors, float64: fused == autograd."""
+    (f0, f1, f2), K, poses = _frames(seed, 2, explain)
+    xp = pose_log(pose_inverse(poses[0]) @ poses[1] @ pose_exp(d_prev)).expand(2, 6)
+    xc = pose_log(pose_inverse(poses[1]) @ poses[2] @ pose_exp(d_cur)).expand(2, 6)
+    problem = FusedProblem.build([f0, f1, f2], K, terms)
+    e_ref, g_ref = _energy_and_grad(lambda a, b: triplet_energy(a, b, f0, f1, f2, K, terms, 0.8), xp, xc)
+    e_fused, g_fused = _energy_and_grad(lambda a, b: problem.triplet_energy(a, b, 0.8), xp, xc)
+    _assert_close(e_fused, e_ref)
+    _assert_close(g_fused, g_ref)
+
+
+@pytest.mark.parametrize("channels", [1, 2])
+def test_fewer_channels(channels):
+    """Grey and two-channel images (zero-filled channels in the kernels): fused == autograd."""
+    (_, prev, cur), K, poses = _frames(3, 1, True, channels)
+    terms = EnergyTerms()
+    xi = pose_log(pose_inverse(poses[1]) @ poses[2])[None] + 0.003
+    problem = FusedProblem.build([prev, cur], K, terms)
+    e_ref, g_ref = _energy_and_grad(lambda x: pair_energy(x, prev, cur, K, terms), xi)
+    e_fused, g_fused = _energy_and_grad(problem.pair_energy, xi)
+    _assert_close(e_fused, e_ref)
+    _assert_close(g_fused, g_ref)
+
+
+def test_identity_pose_energy():
+    """At the identity pose every sample sits on integer pixel coordinates (the energy's kinks): the
+    energy is the same; the gradient is then a one-sided derivative either path may pick, so only
+    its finiteness is checked."""
+    (_, prev, cur), K, _ = _frames(3, 1, True)
+    terms = EnergyTerms()
+    xi = torch.zeros(1, 6, dtype=torch.float64)
+    e_ref, _ = _energy_and_grad(lambda x: pair_energy(x, prev, cur, K, terms), xi)
+    e_fused, g_fused = _energy_and_grad(FusedProblem.build([prev, cur], K, terms).pair_energy, xi)
+    _assert_close(e_fused, e_ref)
+    assert torch.isfinite(g_fused).all()
+
+
+def _scene32(Hs=24, Ws=64):
+    K = default_intrinsics(Hs, Ws)
+    planes = two_planes(seed=4, near=2.0, far=5.0)
+    poses = [pose_exp(XI_STEP * i) for i in range(3)]
+    frames = [render_planes(planes, T, K, Hs, Ws) for T in poses]
+    return [f[0][None].float() for f in frames], [f[1][None].float() for f in frames], K.float(), poses
+
+
+def _perturbed(T, B, rot_deg, trans_m, seed):
+    g = torch.Generator().manual_seed(seed)
+    r = torch.randn(B, 3, generator=g, dtype=torch.float64)
+    t = torch.randn(B, 3, generator=g, dtype=torch.float64)
+    r = r / r.norm(dim=-1, keepdim=True) * math.radians(rot_deg)
+    t = t / t.norm(dim=-1, keepdim=True) * trans_m
+    return (T @ pose_exp(torch.cat([r, t], -1))).float()
+
+
+@pytest.mark.parametrize("loss", ["l1_truncated", "l1"])
+def test_refined_poses_agree_after_20_iterations(loss):
+    """float32 fused vs float32 autograd, 20 Adam iterations, DOC and DOC+: poses within 1e-4."""
+    img, dep, K, poses = _scene32()
+    T10 = (pose_inverse(poses[0]) @ poses[1]).float()[None].expand(4, 4, 4)
+    T21_gt = pose_inverse(poses[1]) @ poses[2]
+    T0 = _perturbed(T21_gt, 4, 1.0, 0.05, 0)
+    fused, ref = DOCConfig(loss=loss, backend="fused"), DOCConfig(loss=loss, backend="autograd")
+    a = refine_pair(img[1], img[2], dep[1], dep[2], K, T0, fused)
+    b = refine_pair(img[1], img[2], dep[1], dep[2], K, T0, ref)
+    assert (a.xi - b.xi).abs().max() < 1e-4
+    assert torch.allclose(a.loss_history, b.loss_history, rtol=1e-3)
+    a = refine_triplet(*img, *dep, K, T10, T0, fused)
+    b = refine_triplet(*img, *dep, K, T10, T0, ref)
+    assert (a.xi_cur - b.xi_cur).abs().max() < 1e-4 and (a.xi_prev - b.xi_prev).abs().max() < 1e-4
+
+
+def test_backend_selection():
+    """auto uses the fused path where it applies (same result as fused) and autograd for SSIM;
+    fused refuses SSIM; an unknown backend is rejected."""
+    img, dep, K, poses = _scene32(12, 32)
+    T0 = _perturbed(pose_inverse(poses[1]) @ poses[2], 2, 1.0, 0.05, 1)
+    args = (img[1], img[2], dep[1], dep[2], K, T0)
+    auto = refine_pair(*args, DOCConfig(backend="auto", iterations=3))
+    fused = refine_pair(*args, DOCConfig(backend="fused", iterations=3))
+    assert torch.equal(auto.xi, fused.xi)
+    ssim_auto = refine_pair(*args, DOCConfig(backend="auto", loss="ssim", iterations=3))
+    ssim_ref = refine_pair(*args, DOCConfig(backend="autograd", loss="ssim", iterations=3))
+    assert torch.equal(ssim_auto.xi, ssim_ref.xi)
+    with pytest.raises(ValueError, match="ssim"):
+        refine_pair(*args, DOCConfig(backend="fused", loss="ssim"))
+    with pytest.raises(ValueError, match="backend"):
+        DOCConfig(backend="gpu")
