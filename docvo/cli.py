@@ -1,4 +1,4 @@
-"""``docvo`` command line: ``render``, ``run``, ``eval`` and ``demo``.
+"""``docvo`` command line: ``render``, ``run``, ``eval``, ``demo``, ``study`` and ``train``.
 
 Thin by design: each command parses its options, loads data and calls the library
 (:mod:`sim.sequence`, :mod:`docvo.experiment`, :mod:`docvo.metrics`).  torch and sim are imported
@@ -252,6 +252,42 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+# -- study -------------------------------------------------------------------------------------
+STUDY_PRESETS = ("basin", "lr", "masks", "ablation")  # = docvo.study.presets.PRESETS
+
+
+def cmd_study(args: argparse.Namespace) -> int:
+    from docvo.study.presets import PresetSettings, StudyScene, run_preset
+    from docvo.study.success import SuccessCriterion
+
+    started = time.perf_counter()
+    _set_threads(args.threads)
+    scene = StudyScene(scene=args.scene, frames=args.frames, size=args.size, seed=args.seed,
+                       scene_params=dict(args.scene_param), pair_frames=tuple(args.pairs))
+    if max(scene.pair_frames) >= scene.frames or min(scene.pair_frames) < 2:
+        raise ValueError(f"--pairs must lie in [2, --frames - 1] = [2, {scene.frames - 1}], got {list(scene.pair_frames)}")
+    settings = PresetSettings(scene=scene, trials=args.trials, seed=args.seed,
+                              criterion=SuccessCriterion(args.success_rot_deg, args.success_trans_m),
+                              sequence_frames=args.sequence_frames, progress=not args.no_progress)
+    doc = run_preset(args.preset, args.out, settings)
+    for label, c in doc.get("configurations", {}).items():
+        print(f"{label:<34} success {c['success_rate']:6.1%}  median final error {c['median_final_rot_deg']:.3f} deg, "
+              f"{c['median_final_trans_m']:.4f} m  ({c['seconds']:.0f} s)")
+    if "learning_rate" in doc:
+        print(f"chosen learning rate: {doc['learning_rate']['chosen_lr']:g} ({doc['learning_rate']['rule']})")
+    for label, r in doc.get("rows", {}).items():
+        print(f"{label:<28} RTE {r['rte_percent']:6.2f} %  RRE {r['rre_deg_per_100m']:6.2f} deg/100m  ATE {r['ate']['rmse']:.3f} m")
+    print(f"outputs in {args.out}/ (wall time {time.perf_counter() - started:.0f} s)")
+    return 0
+
+
+def cmd_train(args: argparse.Namespace) -> int:
+    from docvo.training.trainer import run_args
+
+    run_args(args)
+    return 0
+
+
 # -- parser ------------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
@@ -297,6 +333,33 @@ def build_parser() -> argparse.ArgumentParser:
     _add_correction_options(p)
     _add_output_options(p, "out/demo")
     p.set_defaults(func=cmd_demo)
+
+    p = sub.add_parser("study", formatter_class=_Formatter, help="convergence studies (basin, lr, masks, ablation)",
+                       description="Run a study preset on a rendered scene: CSV per trial, summary.json and PNG plots "
+                                   "(ablation: Table III rows as whole-sequence runs, ablation.json).")
+    p.add_argument("--preset", required=True, choices=STUDY_PRESETS, help="which study")
+    p.add_argument("--scene", default="street", help="scene name")
+    p.add_argument("--frames", type=int, default=8, help="frames rendered for the pair/triplet presets")
+    p.add_argument("--sequence-frames", type=int, default=40, help="frames of the ablation's whole-sequence runs")
+    p.add_argument("--size", type=_size, default="208x64", help="image size WIDTHxHEIGHT")
+    p.add_argument("--seed", type=int, default=0, help="seed of the scene and of the perturbation table")
+    p.add_argument("--pairs", type=int, nargs="+", default=[2, 5], help="frames i whose pairs (i-1, i) / triplets are studied")
+    p.add_argument("--trials", type=int, default=8, help="perturbations per magnitude")
+    p.add_argument("--scene-param", type=_key_value, action="append", default=[], metavar="KEY=VALUE",
+                   help="scene parameter, e.g. n_moving_cars=4 (masks and ablation default to 4 moving cars)")
+    p.add_argument("--success-rot-deg", type=float, default=0.1, help="success threshold on the final rotation error")
+    p.add_argument("--success-trans-m", type=float, default=0.02, help="success threshold on the final translation error")
+    p.add_argument("--threads", type=int, default=1, help="torch CPU threads")
+    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    p.add_argument("--out", default="out/study", help="output directory")
+    p.set_defaults(func=cmd_study)
+
+    from docvo.training.arguments import build_parser as build_train_parser
+
+    p = sub.add_parser("train", formatter_class=_Formatter, help="train the Depth-CNN and Pose-CNN on rendered sequences",
+                       description="Self-supervised (stereo + temporal) or supervised training of the networks.")
+    build_train_parser(p)
+    p.set_defaults(func=cmd_train)
     return parser
 
 

@@ -37,6 +37,7 @@ from torch.utils.data import default_collate
 from tqdm import tqdm
 
 from docvo.networks.checkpoint import load_checkpoint, save_checkpoint
+from docvo.training.arguments import build_parser
 from docvo.networks.depth_net import DepthNet
 from docvo.networks.pose_net import PoseNet
 from docvo.training.config import TrainConfig, preset
@@ -266,26 +267,8 @@ def train_from_args(
                  resume=resume, progress=progress, device=device, metadata=meta)
 
 
-def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
-    """Arguments of ``docvo train`` (adds them to ``parser`` if given, for a CLI sub-command)."""
-    p = parser or argparse.ArgumentParser(prog="docvo train", description="Train the Depth-CNN and Pose-CNN.")
-    p.add_argument("--data", nargs="+", required=True, help="training sequence directories (sim.io.load_sequence)")
-    p.add_argument("--config", choices=["tiny", "default"], default="tiny", help="configuration preset")
-    p.add_argument("--out", required=True, help="output directory (checkpoints, history, config)")
-    p.add_argument("--resume", action="store_true", help="continue from OUT/checkpoint.pt")
-    p.add_argument("--val", nargs="+", help="held-out validation sequence directories")
-    p.add_argument("--steps", type=int, help="override the preset's number of steps")
-    p.add_argument("--seed", type=int, help="override the preset's seed")
-    p.add_argument("--supervision", choices=["self", "supervised"], help="override the loss (default: self)")
-    p.add_argument("--batch-size", type=int, help="override the preset's batch size")
-    p.add_argument("--threads", type=int, help="torch CPU threads per process")
-    p.add_argument("--device", choices=["cpu", "cuda", "auto"], default="cpu")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    return p
-
-
 def run_args(args: argparse.Namespace) -> TrainResult:
-    """Run ``docvo train`` from parsed arguments (see :func:`build_parser`)."""
+    """Run ``docvo train`` from parsed arguments (see :func:`docvo.training.arguments.build_parser`)."""
     return train_from_args(args.data, args.config, args.out, resume=args.resume, val=args.val, steps=args.steps,
                            seed=args.seed, supervision=args.supervision, batch_size=args.batch_size,
                            threads=args.threads, device=args.device, progress=not args.no_progress)

@@ -1,0 +1,275 @@
+"""Named studies (``docvo study --preset NAME``), each finishing in minutes at its default size.
+
+* ``basin``: frequency of convergence against rotation, translation and combined perturbation size
+  for DOC (paper's single rate), DOC with a separate translation rate, DOC with more iterations,
+  and DOC+; plus where the energy's own minimum lies.
+* ``lr``: the same table over a log grid of Adam rates; recommends the rate with the widest basin
+  among those whose final error is within ``LR_MARGIN`` of the best.
+* ``masks``: street with moving cars: no mask, each occlusion form, explainability (ground truth),
+  both; and precision/recall of the masks against the renderer's exact occlusion and exact
+  unexplainable (dynamic or non-Lambertian) pixels.
+* ``ablation``: the paper's Table III rows (a)-(h) as whole sequence runs (RTE, RRE, ATE).
+
+Scenes are rendered into memory with ``sim`` (this layer joins ``docvo`` and ``sim``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+import torch
+from tqdm.auto import tqdm
+
+from docvo.atomic_write import write_json_atomic
+from docvo.correction import DOCConfig
+from docvo.energy import EnergyTerms, prepare_frame, warp_term
+from docvo.study.perturbations import PerturbationTable, make_table
+from docvo.study.problems import PairProblem, pair_from_sequence, triplet_from_sequence
+from docvo.study.report import write_study
+from docvo.study.success import SuccessCriterion
+from docvo.study.trials import TrialRecord, energy_minimum, run_trials
+
+#: Final-error margin of the learning-rate choice: a rate qualifies when its median final rotation
+#: error over converged-size perturbations is at most (1 + LR_MARGIN) times the best rate's.
+LR_MARGIN = 0.5
+LR_GRID = (1e-4, 3e-4, 1e-3, 2e-3, 5e-3, 1e-2, 2e-2, 5e-2)
+ROTATION_DEG = (0.1, 0.25, 0.5, 1.0, 2.0, 3.0, 5.0)
+TRANSLATION_M = (0.01, 0.02, 0.05, 0.1, 0.2, 0.5)
+COMBINED = ((0.5, 0.05), (1.0, 0.1), (2.0, 0.2))
+
+
+@dataclass(frozen=True)
+class StudyScene:
+    """The rendered sequence a study draws its problems from."""
+
+    scene: str = "street"
+    frames: int = 8
+    size: tuple[int, int] = (208, 64)
+    seed: int = 0
+    scene_params: dict[str, Any] = field(default_factory=dict)
+    options: dict[str, Any] = field(default_factory=dict)
+    pair_frames: tuple[int, ...] = (2, 5)
+
+
+@dataclass(frozen=True)
+class PresetSettings:
+    """Size of a preset run (defaults keep every preset to minutes on two cores).
+
+    ``sequence_frames`` is the length of the ablation's whole-sequence runs; the other presets use
+    ``scene.frames`` frames and the pairs ``scene.pair_frames``.
+    """
+
+    scene: StudyScene = field(default_factory=StudyScene)
+    trials: int = 8
+    seed: int = 0
+    criterion: SuccessCriterion = field(default_factory=SuccessCriterion)
+    sequence_frames: int = 40
+    progress: bool = True
+
+
+def render_study_sequence(s: StudyScene) -> Any:
+    from sim.sequence import generate_sequence
+
+    return generate_sequence(s.scene, s.frames, s.size, seed=s.seed, scene_params=s.scene_params or None, progress=False, **s.options)
+
+
+def _run_configs(
+    problems: list, table: PerturbationTable, configs: dict[str, tuple[str, DOCConfig]], progress: bool, triplets: list | None = None
+) -> list[TrialRecord]:
+    records = []
+    jobs = [(label, method, cfg, i) for label, (method, cfg) in configs.items() for i in range(len(problems))]
+    for label, method, cfg, i in tqdm(jobs, desc="trials", unit="config", disable=not progress):
+        problem = triplets[i] if method == "doc+" else problems[i]
+        records.append(run_trials(problem, table, cfg, label=label))
+    return records
+
+
+def _minima(problems: list[PairProblem], config: DOCConfig) -> list[dict[str, float]]:
+    out = []
+    for p in problems:
+        r, t = energy_minimum(p, config)
+        out.append({"problem": p.name, "rot_deg": r, "trans_m": t})
+    return out
+
+
+def preset_basin(out: Path, s: PresetSettings) -> dict[str, Any]:
+    seq = render_study_sequence(s.scene)
+    pairs = [pair_from_sequence(seq, i) for i in s.scene.pair_frames]
+    triplets = [triplet_from_sequence(seq, i) for i in s.scene.pair_frames]
+    table = make_table(ROTATION_DEG, TRANSLATION_M, COMBINED, trials=s.trials, seed=s.seed)
+    base = DOCConfig()
+    configs = {
+        f"DOC lr={base.lr:g}": ("doc", base),
+        f"DOC lr={base.lr:g}, lr_t={4 * base.lr:g}": ("doc", replace(base, lr_translation=4 * base.lr)),
+        f"DOC lr={base.lr:g}, 60 it": ("doc", replace(base, iterations=60)),
+        f"DOC+ lr={base.lr:g}": ("doc+", base),
+    }
+    records = _run_configs(pairs, table, configs, s.progress, triplets)
+    extra = {"preset": "basin", "settings": _settings_dict(s), "energy_minimum": _minima(pairs, base)}
+    return write_study(out, records, s.criterion, extra)
+
+
+def choose_learning_rate(summary: dict[str, Any], lrs: dict[str, float]) -> dict[str, Any]:
+    """Widest basin (highest overall success rate) among rates whose median final rotation error
+    is within ``LR_MARGIN`` of the best rate's."""
+    med = {label: summary[label]["median_final_rot_deg"] for label in lrs}
+    best_err = min(med.values())
+    eligible = [label for label in lrs if med[label] <= (1 + LR_MARGIN) * best_err]
+    chosen = max(eligible, key=lambda label: (summary[label]["success_rate"], -med[label]))
+    return {
+        "chosen_lr": lrs[chosen],
+        "rule": f"highest success rate among rates with median final rotation error <= {1 + LR_MARGIN:g} x best ({best_err:.4g} deg)",
+        "per_rate": {str(lrs[l]): {"success_rate": summary[l]["success_rate"], "median_final_rot_deg": med[l], "median_final_trans_m": summary[l]["median_final_trans_m"]} for l in lrs},
+    }
+
+
+def preset_lr(out: Path, s: PresetSettings) -> dict[str, Any]:
+    seq = render_study_sequence(s.scene)
+    pairs = [pair_from_sequence(seq, i) for i in s.scene.pair_frames]
+    table = make_table((0.5, 1.0, 2.0, 4.0), (0.02, 0.05, 0.1, 0.2), COMBINED, trials=s.trials, seed=s.seed)
+    lrs = {f"lr={lr:g}": lr for lr in LR_GRID}
+    configs = {label: ("doc", DOCConfig(lr=lr)) for label, lr in lrs.items()}
+    records = _run_configs(pairs, table, configs, s.progress)
+    from docvo.study.report import summarise
+
+    choice = choose_learning_rate(summarise(records, s.criterion), lrs)
+    doc = write_study(out, records, s.criterion, {"preset": "lr", "settings": _settings_dict(s), "learning_rate": choice})
+    _plot_lr_curve(out / "learning_rate.png", choice)
+    return doc
+
+
+def _plot_lr_curve(path: Path, choice: dict[str, Any]) -> None:
+    import matplotlib.pyplot as plt
+
+    from docvo.study.report import _save_png
+
+    lrs = [float(k) for k in choice["per_rate"]]
+    rates = [v["success_rate"] for v in choice["per_rate"].values()]
+    errs = [v["median_final_rot_deg"] for v in choice["per_rate"].values()]
+    fig, a = plt.subplots(figsize=(5.5, 3.4))
+    a.plot(lrs, rates, "o-", color="C0")
+    a.set(xscale="log", xlabel="Adam learning rate", ylabel="frequency of convergence", ylim=(-0.03, 1.03))
+    b = a.twinx()
+    b.plot(lrs, errs, "s--", color="C1")
+    b.set(yscale="log", ylabel="median final rotation error (deg)")
+    a.axvline(choice["chosen_lr"], color="k", lw=0.8, ls=":")
+    a.set_title(f"chosen lr = {choice['chosen_lr']:g}", fontsize=9)
+    fig.tight_layout()
+    _save_png(fig, path)
+
+
+def _pr(flagged: np.ndarray, truth: np.ndarray) -> dict[str, float]:
+    tp = float((flagged & truth).sum())
+    return {
+        "precision": tp / max(float(flagged.sum()), 1.0),
+        "recall": tp / max(float(truth.sum()), 1.0),
+        "flagged": int(flagged.sum()),
+        "truth": int(truth.sum()),
+    }
+
+
+def mask_quality(seq: Any, i: int) -> dict[str, Any]:
+    """Precision/recall, at the true pose, of each occlusion form against the renderer's occlusion
+    of frame ``i`` in frame ``i-1``, and of the truncation ``M_std`` against the exact unexplainable
+    (dynamic or non-Lambertian) pixels, over the forward warp's valid pixels."""
+    p = pair_from_sequence(seq, i, explain="gt")
+    K = p.K[None]
+    prev = prepare_frame(p.image_prev, p.depth_prev, K)
+    cur = prepare_frame(p.image_cur, p.depth_cur, K)
+    T = p.T_gt[None]
+    occ_true = np.asarray(seq.occlusion(i), bool)
+    unexplainable = ~np.asarray(seq.explainable_mask(i), bool) & (np.asarray(seq.depth(i)) > 0)
+    out: dict[str, Any] = {"frame": i}
+    # d_m = 5 m (paper) keeps every farther pixel, so most of a street is never masked; the
+    # unbounded variant measures the depth test itself.
+    for form in ("printed", "compensated"):
+        for d_max, tag in ((DOCConfig().d_max, "paper_dm"), (float("inf"), "no_dm")):
+            w = warp_term(prev, cur, T, K, EnergyTerms(loss="l1", occlusion=True, occlusion_form=form, d_max=d_max))
+            valid = w.valid[0, 0].numpy()
+            out[f"occlusion_{form}_{tag}"] = _pr(~w.occlusion[0, 0].numpy() & valid, occ_true & valid)
+    w = warp_term(prev, cur, T, K, EnergyTerms(loss="l1_truncated", occlusion=False))
+    valid = w.valid[0, 0].numpy()
+    out["truncation_vs_unexplainable"] = _pr(valid & (w.weight[0, 0].numpy() == 0), unexplainable & valid)
+    out["truncation_vs_occluded_or_unexplainable"] = _pr(valid & (w.weight[0, 0].numpy() == 0), (unexplainable | occ_true) & valid)
+    return out
+
+
+def preset_masks(out: Path, s: PresetSettings) -> dict[str, Any]:
+    scene = s.scene if s.scene.scene_params else replace(s.scene, scene_params={"n_moving_cars": 4})
+    seq = render_study_sequence(scene)
+    pairs = [pair_from_sequence(seq, i, explain="gt") for i in scene.pair_frames]
+    table = make_table((0.5, 1.0, 2.0, 4.0), (0.02, 0.05, 0.1, 0.2), COMBINED, trials=s.trials, seed=s.seed)
+    base = DOCConfig()
+    configs = {
+        "no mask": ("doc", replace(base, occlusion_mask=False, explainability_mask=False)),
+        "occlusion (printed)": ("doc", replace(base, occlusion_form="printed", explainability_mask=False)),
+        "occlusion (compensated)": ("doc", replace(base, explainability_mask=False)),
+        "explainability (gt)": ("doc", replace(base, occlusion_mask=False)),
+        "both": ("doc", base),
+    }
+    records = _run_configs(pairs, table, configs, s.progress)
+    quality = [mask_quality(seq, i) for i in scene.pair_frames]
+    return write_study(out, records, s.criterion, {"preset": "masks", "settings": _settings_dict(s), "scene_params": scene.scene_params, "mask_quality": quality})
+
+
+ABLATION_ROWS: dict[str, tuple[str, dict[str, Any]]] = {
+    "(a) DOC w/o mask": ("doc", dict(occlusion_mask=False, explainability_mask=False)),
+    "(b) w/ explainability mask": ("doc", dict(occlusion_mask=False)),
+    "(c) w/ occlusion mask": ("doc", dict(explainability_mask=False)),
+    "(d) DOC w/o truncation": ("doc", dict(loss="l1")),
+    "(e) DOC w/ SSIM": ("doc", dict(loss="ssim")),
+    "(f) DOC": ("doc", dict()),
+    "(g) DOC+ w/ SSIM": ("doc+", dict(loss="ssim")),
+    "(h) DOC+": ("doc+", dict()),
+}
+
+
+def preset_ablation(out: Path, s: PresetSettings) -> dict[str, Any]:
+    """Table III on a rendered street with moving cars: each row a whole-sequence run from the same
+    noisy initial poses, ground-truth depth and ground-truth explainability."""
+    from docvo.depth_source import GroundTruthDepth
+    from docvo.metrics import evaluate
+    from docvo.pipeline import run_sequence
+    from docvo.pose_init import NoisyGroundTruthPoses
+    from docvo.segments import default_segment_lengths
+
+    scene = replace(s.scene, frames=s.sequence_frames, scene_params=s.scene.scene_params or {"n_moving_cars": 4})
+    seq = render_study_sequence(scene)
+    gt = np.asarray(seq.poses, dtype=np.float64)
+    lengths = default_segment_lengths(gt)
+    init = NoisyGroundTruthPoses(gt, seed=s.seed)
+    depth = GroundTruthDepth(seq)
+    rows = {}
+    baseline = evaluate(gt, run_sequence(seq, "none", None, init, progress=False).poses, lengths, "se3")
+    rows["initial poses"] = baseline.to_dict()
+    for label, (method, fields) in tqdm(ABLATION_ROWS.items(), desc="ablation", disable=not s.progress):
+        run = run_sequence(seq, method, depth, init, replace(DOCConfig(), **fields), progress=False)
+        rows[label] = evaluate(gt, run.poses, lengths, "se3").to_dict()
+    doc = {"preset": "ablation", "settings": _settings_dict(s), "scene": asdict(scene), "segment_lengths": list(lengths), "rows": rows}
+    out.mkdir(parents=True, exist_ok=True)
+    write_json_atomic(out / "ablation.json", doc)
+    return doc
+
+
+def _settings_dict(s: PresetSettings) -> dict[str, Any]:
+    d = asdict(s)
+    d["scene"]["size"] = list(s.scene.size)
+    return d
+
+
+PRESETS: dict[str, Callable[[Path, PresetSettings], dict[str, Any]]] = {
+    "basin": preset_basin,
+    "lr": preset_lr,
+    "masks": preset_masks,
+    "ablation": preset_ablation,
+}
+
+
+def run_preset(name: str, out: str | Path, settings: PresetSettings = PresetSettings()) -> dict[str, Any]:
+    """Run preset ``name`` into ``out``; unknown names fail with the list."""
+    if name not in PRESETS:
+        raise ValueError(f"unknown study preset {name!r}; choose one of {', '.join(PRESETS)}")
+    return PRESETS[name](Path(out), settings)
