@@ -1,0 +1,300 @@
+"""Speed of the online correction against straightforward references, on the same inputs in one run.
+
+Methods (20 Adam iterations each, float32, truncated L1 with the compensated occlusion mask, the
+project's defaults):
+
+* ``docvo fused``: :func:`docvo.correction.refine_pair` / ``refine_triplet`` with ``backend="fused"``.
+* ``docvo autograd``: the same with ``backend="autograd"`` (the project's reference path).
+* ``reference``: written here the straightforward way, as Monodepth2's layers do it:
+  ``BackprojectDepth`` / ``Project3D`` modules, ``grid_sample``, autograd, ``torch.optim.Adam``.
+* ``kornia``: ``kornia.geometry.depth.warp_frame_depth`` for both warps, autograd, Adam (validity
+  from the sampled source depth, as kornia returns zeros outside the image; no occlusion mask).
+
+Reported: median milliseconds per Adam iteration over repetitions (a call's whole time, set-up
+included, divided by the iterations), frames per second (one frame = one ``refine_*`` call), the
+ratio of each method's time to ``docvo fused``, and peak memory: the growth of ``ru_maxrss`` (peak
+resident set) of a fresh process running one call after warm-up, so it counts every allocator (torch,
+numpy, numba).  Then batched trials (``B`` hypotheses for one image pair, the studies' workload)
+against one problem at a time, in trial-iterations per second.  Timings are wall clock; other
+processes on the machine inflate them, so the load average is printed at start and end: compare the
+ratios, which are measured interleaved in the same run.
+
+Run: ``.venv/bin/python benchmarks/bench_correction.py`` (``--quick`` for a smoke run).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import resource
+import statistics
+import subprocess
+import sys
+import time
+from typing import Callable
+
+import torch
+import torch.nn.functional as F
+
+from docvo.correction import DOCConfig, refine_pair, refine_triplet
+from docvo.geometry import pose_exp, pose_inverse, pose_log
+from docvo.testing.analytic import default_intrinsics, render_planes, two_planes
+from docvo.testing.analytic_sequence import corridor_sequence
+
+ITERS = 20
+LR = DOCConfig().lr
+
+
+# ----------------------------------------------------------------------------- scenes
+
+
+def scene(name: str, H: int, W: int) -> dict:
+    """Three consecutive frames (float32, batch 1), ``K``, the true relative poses, and a
+    perturbed initial ``T_prev_cur`` (0.5 deg, 3 cm off)."""
+    if name == "two-planes":
+        K = default_intrinsics(H, W)
+        xi = torch.tensor([0.0, 0.02, 0.0, 0.05, 0.0, 0.4], dtype=torch.float64)
+        poses = [pose_exp(xi * i) for i in range(3)]
+        frames = [render_planes(two_planes(seed=0), T, K, H, W)[:2] for T in poses]
+        images = [f[0][None].float() for f in frames]
+        depths = [f[1][None].float() for f in frames]
+    elif name == "corridor":
+        seq = corridor_sequence(n_frames=3, size=(W, H), seed=0)
+        K = torch.from_numpy(seq.K)
+        poses = [torch.from_numpy(seq.poses[i]) for i in range(3)]
+        images = [torch.from_numpy(seq.image(i)).permute(2, 0, 1)[None].contiguous() for i in range(3)]
+        depths = [torch.from_numpy(seq.depth(i))[None, None] for i in range(3)]
+    else:
+        raise ValueError(name)
+    T10 = pose_inverse(poses[0]) @ poses[1]
+    T21 = pose_inverse(poses[1]) @ poses[2]
+    delta = torch.tensor([0.006, -0.004, 0.003, 0.02, -0.015, 0.015], dtype=torch.float64)
+    return {
+        "images": images, "depths": depths, "K": K.float(),
+        "T10": T10.float()[None], "T21_init": (T21 @ pose_exp(delta)).float()[None],
+    }
+
+
+# ----------------------------------------------------------------------------- references
+
+
+class BackprojectDepth(torch.nn.Module):
+    """Monodepth2's layer: depth ``(B, 1, H, W)`` -> homogeneous points ``(B, 4, H*W)``."""
+
+    def __init__(self, B: int, H: int, W: int) -> None:
+        super().__init__()
+        v, u = torch.meshgrid(torch.arange(H, dtype=torch.float32), torch.arange(W, dtype=torch.float32), indexing="ij")
+        self.pix = torch.stack([u.reshape(-1), v.reshape(-1), torch.ones(H * W)], 0)[None].expand(B, 3, H * W)
+        self.ones = torch.ones(B, 1, H * W)
+
+    def forward(self, depth: torch.Tensor, inv_K: torch.Tensor) -> torch.Tensor:
+        cam = (inv_K @ self.pix) * depth.reshape(depth.shape[0], 1, -1)
+        return torch.cat([cam, self.ones], 1)
+
+
+class Project3D(torch.nn.Module):
+    """Monodepth2's layer with this project's sampling convention (``align_corners=True``,
+    ``2u/(W-1) - 1``): points ``(B, 4, N)`` -> grid ``(B, H, W, 2)`` and source-frame ``z``."""
+
+    def __init__(self, B: int, H: int, W: int, eps: float = 1e-3) -> None:
+        super().__init__()
+        self.B, self.H, self.W, self.eps = B, H, W, eps
+
+    def forward(self, points: torch.Tensor, K: torch.Tensor, T: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        P = (K @ T[:, :3, :]) @ points
+        z = P[:, 2:3]
+        uv = P[:, :2] / z.clamp_min(self.eps)
+        grid = torch.stack([uv[:, 0] / (self.W - 1) * 2 - 1, uv[:, 1] / (self.H - 1) * 2 - 1], -1)
+        return grid.reshape(self.B, self.H, self.W, 2), z.reshape(self.B, 1, self.H, self.W)
+
+
+def _truncated_l1(warped: torch.Tensor, target: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
+    """Mean over valid pixels of the L1 error below mean + std (statistics detached)."""
+    err = (warped - target).abs().mean(1, keepdim=True)
+    w = valid.float()
+    n = w.flatten(1).sum(1).clamp_min(1)
+    with torch.no_grad():
+        mean = (err * w).flatten(1).sum(1) / n
+        std = ((((err - mean[:, None, None, None]) ** 2) * w).flatten(1).sum(1) / n).sqrt()
+        keep = w * (err < (mean + std)[:, None, None, None])
+    return (err * keep).flatten(1).sum(1) / n
+
+
+def _occlusion(depth_src_sampled: torch.Tensor, z: torch.Tensor, depth_tgt: torch.Tensor) -> torch.Tensor:
+    return (depth_src_sampled > z * 0.98) | (depth_tgt > 5.0)
+
+
+def reference_pair(img_p, img_c, dep_p, dep_c, K, T0) -> torch.Tensor:
+    """Straightforward DOC: Monodepth2 layers + grid_sample + autograd + torch.optim.Adam."""
+    B, _, H, W = T0.shape[0], *img_p.shape[1:]
+    img_p, img_c, dep_p, dep_c = (x.expand(B, -1, -1, -1) for x in (img_p, img_c, dep_p, dep_c))
+    Kb = K.expand(B, 3, 3)
+    backproject, project = BackprojectDepth(B, H, W), Project3D(B, H, W)
+    with torch.no_grad():
+        pts_c, pts_p = backproject(dep_c, torch.linalg.inv(Kb)), backproject(dep_p, torch.linalg.inv(Kb))
+    src_p, src_c = torch.cat([img_p, dep_p], 1), torch.cat([img_c, dep_c], 1)
+    xi = pose_log(T0).detach().clone().requires_grad_(True)
+    opt = torch.optim.Adam([xi], lr=LR)
+
+    def direction(src, tgt_img, tgt_dep, pts, T):
+        grid, z = project(pts, Kb, T)
+        inside = (grid.abs() <= 1).all(-1)[:, None]
+        valid = (tgt_dep > 0) & (z > 1e-3) & inside
+        s = F.grid_sample(src, grid, mode="bilinear", padding_mode="zeros", align_corners=True)
+        valid = valid & _occlusion(s[:, 3:].detach(), z.detach(), tgt_dep)
+        return _truncated_l1(s[:, :3], tgt_img, valid)
+
+    for _ in range(ITERS):
+        T = pose_exp(xi)
+        loss = direction(src_p, img_c, dep_c, pts_c, T) + direction(src_c, img_p, dep_p, pts_p, pose_inverse(T))
+        opt.zero_grad()
+        loss.sum().backward()
+        opt.step()
+    return xi.detach()
+
+
+def kornia_pair(img_p, img_c, dep_p, dep_c, K, T0) -> torch.Tensor:
+    """DOC with ``kornia.geometry.depth.warp_frame_depth`` for both warps, autograd, Adam."""
+    from kornia.geometry.depth import warp_frame_depth
+
+    B = T0.shape[0]
+    img_p, img_c, dep_p, dep_c = (x.expand(B, -1, -1, -1) for x in (img_p, img_c, dep_p, dep_c))
+    Kb = K.expand(B, 3, 3)
+    src_p, src_c = torch.cat([img_p, dep_p], 1), torch.cat([img_c, dep_c], 1)
+    xi = pose_log(T0).detach().clone().requires_grad_(True)
+    opt = torch.optim.Adam([xi], lr=LR)
+
+    def direction(src, tgt_img, tgt_dep, T):
+        s = warp_frame_depth(src, tgt_dep, T, Kb)
+        valid = (tgt_dep > 0) & (s[:, 3:].detach() > 0)  # kornia returns zeros outside the image
+        return _truncated_l1(s[:, :3], tgt_img, valid)
+
+    for _ in range(ITERS):
+        T = pose_exp(xi)
+        loss = direction(src_p, img_c, dep_c, T) + direction(src_c, img_p, dep_p, pose_inverse(T))
+        opt.zero_grad()
+        loss.sum().backward()
+        opt.step()
+    return xi.detach()
+
+
+# ----------------------------------------------------------------------------- methods
+
+
+def methods(sc: dict, B: int = 1) -> dict[str, Callable[[], object]]:
+    """The timed calls on scene ``sc`` with ``B`` hypotheses (one call = one frame's correction)."""
+    (i0, i1, i2), (d0, d1, d2), K = sc["images"], sc["depths"], sc["K"]
+    T21 = sc["T21_init"].expand(B, 4, 4)
+    T10 = sc["T10"].expand(B, 4, 4)
+    fused, autograd = DOCConfig(backend="fused"), DOCConfig(backend="autograd")
+    return {
+        "DOC docvo fused": lambda: refine_pair(i1, i2, d1, d2, K, T21, fused),
+        "DOC docvo autograd": lambda: refine_pair(i1, i2, d1, d2, K, T21, autograd),
+        "DOC reference (Monodepth2 layers)": lambda: reference_pair(i1, i2, d1, d2, K, T21),
+        "DOC kornia": lambda: kornia_pair(i1, i2, d1, d2, K, T21),
+        "DOC+ docvo fused": lambda: refine_triplet(i0, i1, i2, d0, d1, d2, K, T10, T21, fused),
+        "DOC+ docvo autograd": lambda: refine_triplet(i0, i1, i2, d0, d1, d2, K, T10, T21, autograd),
+    }
+
+
+def time_interleaved(calls: dict[str, Callable[[], object]], reps: int) -> dict[str, float]:
+    """Median seconds per call, repetitions interleaved across methods (load drifts hit all alike)."""
+    for f in calls.values():
+        f()  # warm-up: kernel compilation / cache load, allocator
+    times: dict[str, list[float]] = {k: [] for k in calls}
+    for _ in range(reps):
+        for k, f in calls.items():
+            t = time.perf_counter()
+            f()
+            times[k].append(time.perf_counter() - t)
+    return {k: statistics.median(v) for k, v in times.items()}
+
+
+def peak_memory_mib(scene_name: str, H: int, W: int, method: str, B: int) -> float:
+    """Peak resident memory (MiB) one call adds: ``ru_maxrss`` growth of a fresh process over the call,
+    after a warm-up call of the same method at 16x52 (kernels loaded, thread pools started)."""
+    code = (
+        "import resource, sys, json; sys.path.insert(0, %r)\n"
+        "import bench_correction as b\n"
+        "b.methods(b.scene(%r, 16, 52), %d)[%r]()\n"
+        "sc = b.scene(%r, %d, %d); f = b.methods(sc, %d)[%r]\n"
+        "before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss; f()\n"
+        "print(json.dumps((resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before) / 1024))\n"
+    ) % (os.path.dirname(os.path.abspath(__file__)), scene_name, B, method, scene_name, H, W, B, method)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return float(json.loads(out.stdout.strip().splitlines()[-1]))
+
+
+def machine() -> str:
+    cpu = "unknown CPU"
+    try:
+        with open("/proc/cpuinfo") as f:
+            cpu = next(line.split(":", 1)[1].strip() for line in f if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    try:
+        import numba
+
+        nb = f"numba {numba.__version__} ({numba.get_num_threads()} threads, {numba.threading_layer() if numba.get_num_threads() else '-'} layer)"
+    except (ImportError, ValueError):
+        nb = "numba not installed or no parallel layer loaded yet"
+    return (f"{platform.platform()} | {cpu} | {os.cpu_count()} logical CPUs | torch {torch.__version__} "
+            f"({torch.get_num_threads()} threads) | {nb} | Python {platform.python_version()}")
+
+
+def load() -> str:
+    return " ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--reps", type=int, default=5, help="timed repetitions per method (median reported)")
+    ap.add_argument("--quick", action="store_true", help="one repetition, small sizes only, no memory runs")
+    ap.add_argument("--no-memory", action="store_true", help="skip the fresh-process peak-memory runs")
+    ap.add_argument("--scenes", default="two-planes,corridor")
+    args = ap.parse_args()
+    reps = 1 if args.quick else args.reps
+    sizes = [(128, 416)] if args.quick else [(256, 832), (128, 416)]
+    print(f"machine: {machine()}")
+    print(f"load average at start (1, 5, 15 min): {load()}")
+    print(f"{ITERS} Adam iterations per call, float32, truncated L1 + compensated occlusion; median of {reps}")
+
+    for scene_name in args.scenes.split(","):
+        for H, W in sizes:
+            sc = scene(scene_name, H, W)
+            calls = methods(sc)
+            t = time_interleaved(calls, reps)
+            print(f"\n== {scene_name} {W}x{H}, B = 1 ==")
+            print(f"{'method':36s} {'ms/iter':>9s} {'FPS':>7s} {'x fused':>8s} {'peak MiB':>9s}")
+            for k, v in t.items():
+                base = t["DOC+ docvo fused"] if k.startswith("DOC+") else t["DOC docvo fused"]
+                mem = "" if (args.quick or args.no_memory) else f"{peak_memory_mib(scene_name, H, W, k, 1):9.1f}"
+                print(f"{k:36s} {v / ITERS * 1e3:9.2f} {1 / v:7.2f} {v / base:8.2f} {mem:>9s}")
+
+    # Batched trials: B hypotheses for one image pair (the convergence studies' workload).
+    H, W = 64, 208
+    B = 16 if args.quick else 64
+    sc = scene("two-planes", H, W)
+    batched = methods(sc, B)
+    single = methods(sc, 1)
+    n_single = 4 if args.quick else 8
+    calls = {
+        "docvo fused, batched": batched["DOC docvo fused"],
+        "docvo autograd, batched": batched["DOC docvo autograd"],
+        "reference, batched": batched["DOC reference (Monodepth2 layers)"],
+        "docvo fused, one at a time": lambda: [single["DOC docvo fused"]() for _ in range(n_single)],
+        "reference, one at a time": lambda: [single["DOC reference (Monodepth2 layers)"]() for _ in range(n_single)],
+    }
+    t = time_interleaved(calls, reps)
+    rate = {k: (n_single if "one at a time" in k else B) * ITERS / v for k, v in t.items()}
+    print(f"\n== batched trials, two-planes {W}x{H}: B = {B} hypotheses of one pair vs {n_single} problems one at a time ==")
+    print(f"{'method':36s} {'trial-it/s':>11s} {'x reference batched':>20s}")
+    for k, r in rate.items():
+        print(f"{k:36s} {r:11.0f} {r / rate['reference, batched']:20.2f}")
+    print(f"\nload average at end (1, 5, 15 min): {load()}")
+
+
+if __name__ == "__main__":
+    main()
