@@ -55,6 +55,8 @@ def summarise(records: list[TrialRecord], criterion: SuccessCriterion) -> dict[s
     for label, recs in by_label.items():
         kind = np.concatenate([r.table.kind for r in recs])
         mag = np.concatenate([r.table.magnitude() for r in recs])
+        rot = np.concatenate([r.table.rot_deg for r in recs])
+        trans = np.concatenate([r.table.trans_m for r in recs])
         fr = np.concatenate([r.final_rot_deg for r in recs])
         ft = np.concatenate([r.final_trans_m for r in recs])
         ok = criterion(fr, ft)
@@ -64,6 +66,7 @@ def summarise(records: list[TrialRecord], criterion: SuccessCriterion) -> dict[s
                 sel = (kind == k) & (mag == m)
                 rows.append({
                     "kind": k, "magnitude": m, "unit": "deg" if k == "rotation" else "m", "trials": int(sel.sum()),
+                    "rot_deg": float(rot[sel][0]), "trans_m": float(trans[sel][0]),
                     "success_rate": float(ok[sel].mean()),
                     "median_final_rot_deg": float(np.median(fr[sel])), "median_final_trans_m": float(np.median(ft[sel])),
                 })
@@ -98,9 +101,17 @@ def plot_convergence_frequency(summary: dict[str, Any], path: Path, criterion: S
         for label, s in summary.items():
             rows = [r for r in s["by_magnitude"] if r["kind"] == k]
             ax.plot([r["magnitude"] for r in rows], [r["success_rate"] for r in rows], marker="o", label=label)
-        unit = "deg" if k == "rotation" else ("m" if k == "translation" else "m (with rotation)")
-        ax.set(xlabel=f"perturbation ({unit})", ylabel="frequency of convergence", title=k, ylim=(-0.03, 1.03))
+        rows = [r for r in next(iter(summary.values()))["by_magnitude"] if r["kind"] == k]
         ax.set_xscale("log")
+        ax.minorticks_off()
+        if k == "combined":
+            ticks = [f"{r['rot_deg']:g} deg\n{r['trans_m']:g} m" for r in rows]
+            xlabel = "perturbation (rotation and translation)"
+        else:
+            ticks = [f"{r['magnitude']:g}" for r in rows]
+            xlabel = f"perturbation ({'deg' if k == 'rotation' else 'm'})"
+        ax.set_xticks([r["magnitude"] for r in rows], ticks, fontsize=7)
+        ax.set(xlabel=xlabel, ylabel="frequency of convergence", title=k, ylim=(-0.03, 1.03))
         ax.grid(alpha=0.3)
     axes[0][-1].legend(fontsize=7)
     fig.suptitle(f"success: rotation < {criterion.rot_deg} deg and translation < {criterion.trans_m} m", fontsize=9)
