@@ -12,9 +12,9 @@ project's defaults):
 
 Reported: median milliseconds per Adam iteration over repetitions (a call's whole time, set-up
 included, divided by the iterations), frames per second (one frame = one ``refine_*`` call), the
-ratio of each method's time to ``docvo fused``, and peak memory: the growth of ``ru_maxrss`` (peak
-resident set) of a fresh process running one call after warm-up, so it counts every allocator (torch,
-numpy, numba).  Then batched trials (``B`` hypotheses for one image pair, the studies' workload)
+ratio of each method's time to ``docvo fused``, and peak memory: the growth of the resident set
+during one call over its size before the call (``/proc/self/statm`` sampled every millisecond), so it
+counts every allocator (torch, numpy, numba).  Then batched trials (``B`` hypotheses for one image pair, the studies' workload)
 against one problem at a time, in trial-iterations per second.  Timings are wall clock; other
 processes on the machine inflate them, so the load average is printed at start and end: compare the
 ratios, which are measured interleaved in the same run.
@@ -25,13 +25,9 @@ Run: ``.venv/bin/python benchmarks/bench_correction.py`` (``--quick`` for a smok
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
-import resource
 import statistics
-import subprocess
-import sys
 import time
 from typing import Callable
 
@@ -212,19 +208,34 @@ def time_interleaved(calls: dict[str, Callable[[], object]], reps: int) -> dict[
     return {k: statistics.median(v) for k, v in times.items()}
 
 
-def peak_memory_mib(scene_name: str, H: int, W: int, method: str, B: int) -> float:
-    """Peak resident memory (MiB) one call adds: ``ru_maxrss`` growth of a fresh process over the call,
-    after a warm-up call of the same method at 16x52 (kernels loaded, thread pools started)."""
-    code = (
-        "import resource, sys, json; sys.path.insert(0, %r)\n"
-        "import bench_correction as b\n"
-        "b.methods(b.scene(%r, 16, 52), %d)[%r]()\n"
-        "sc = b.scene(%r, %d, %d); f = b.methods(sc, %d)[%r]\n"
-        "before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss; f()\n"
-        "print(json.dumps((resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before) / 1024))\n"
-    ) % (os.path.dirname(os.path.abspath(__file__)), scene_name, B, method, scene_name, H, W, B, method)
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    return float(json.loads(out.stdout.strip().splitlines()[-1]))
+def _rss_bytes() -> int:
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+def peak_memory_mib(f: Callable[[], object]) -> float:
+    """Peak resident memory (MiB) one call adds over the resident memory before it, sampled from
+    ``/proc/self/statm`` every millisecond by a thread (counts every allocator: torch, numpy,
+    numba).  Call after a warm-up, so that kernels and thread pools are already loaded."""
+    import threading
+
+    base = _rss_bytes()
+    peak = [base]
+    done = threading.Event()
+
+    def sample() -> None:
+        while not done.is_set():
+            peak[0] = max(peak[0], _rss_bytes())
+            time.sleep(0.001)
+
+    th = threading.Thread(target=sample)
+    th.start()
+    try:
+        f()
+    finally:
+        done.set()
+        th.join()
+    return (max(peak[0], _rss_bytes()) - base) / 2**20
 
 
 def machine() -> str:
@@ -251,8 +262,8 @@ def load() -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--reps", type=int, default=5, help="timed repetitions per method (median reported)")
-    ap.add_argument("--quick", action="store_true", help="one repetition, small sizes only, no memory runs")
-    ap.add_argument("--no-memory", action="store_true", help="skip the fresh-process peak-memory runs")
+    ap.add_argument("--quick", action="store_true", help="one repetition, small sizes only")
+    ap.add_argument("--no-memory", action="store_true", help="skip the peak-memory calls")
     ap.add_argument("--scenes", default="two-planes,corridor")
     args = ap.parse_args()
     reps = 1 if args.quick else args.reps
@@ -270,7 +281,7 @@ def main() -> None:
             print(f"{'method':36s} {'ms/iter':>9s} {'FPS':>7s} {'x fused':>8s} {'peak MiB':>9s}")
             for k, v in t.items():
                 base = t["DOC+ docvo fused"] if k.startswith("DOC+") else t["DOC docvo fused"]
-                mem = "" if (args.quick or args.no_memory) else f"{peak_memory_mib(scene_name, H, W, k, 1):9.1f}"
+                mem = "" if args.no_memory else f"{peak_memory_mib(calls[k]):9.1f}"
                 print(f"{k:36s} {v / ITERS * 1e3:9.2f} {1 / v:7.2f} {v / base:8.2f} {mem:>9s}")
 
     # Batched trials: B hypotheses for one image pair (the convergence studies' workload).
