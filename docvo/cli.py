@@ -92,7 +92,7 @@ def cmd_render(args: argparse.Namespace) -> int:
 # -- run ---------------------------------------------------------------------------------------
 def _add_correction_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("correction (DOCConfig)")
-    g.add_argument("--lr", type=float, default=None, help="Adam learning rate of the pose (None: DOCConfig's, 5e-3, provisional)")
+    g.add_argument("--lr", type=float, default=None, help="Adam learning rate of the pose (None: DOCConfig's, 5e-3, from the lr study)")
     g.add_argument("--lr-translation", type=float, default=None, help="separate rate for the translation (None = --lr)")
     g.add_argument("--iterations", type=int, default=20, help="Adam iterations per frame (paper: 20)")
     g.add_argument("--loss", choices=("l1_truncated", "l1", "ssim"), default="l1_truncated",

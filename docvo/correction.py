@@ -35,11 +35,14 @@ from docvo.validation import (
     check_tensor,
 )
 
-#: Provisional default Adam rate (per coordinate: radians and metres share it), until the learning-rate
-#: study (issue 6) picks one.  From a first sweep on the analytic scenes (docvo.testing.analytic), 20
-#: iterations from 1 deg + 5 cm: on two planes 5e-3 halves the rotation error in 32 of 32 trials (3e-3:
-#: fewer); on one plane the r_y / t_x ambiguity slows every rate (20-23 of 32).
-PROVISIONAL_LR = 5e-3
+#: Default Adam rate (per coordinate: radians and metres share it, as in the paper, which does not
+#: give its value).  Chosen by the learning-rate study, ``docvo study --preset lr --pairs 2 3 5 6
+#: --trials 16`` (street, 208x64, 704 trials per rate, rates 1e-4 ... 5e-2): 5e-3 has both the widest
+#: basin (30.0% of the table converges; 2e-3: 28.6%, 1e-2: 19.3%) and the lowest median final
+#: rotation error (0.129 deg), so it wins under the rule "widest basin among rates within 50% of the
+#: best final error".  A separate, larger translation rate (``lr_translation``) widens the
+#: translation basin further (see the basin study in the README).
+DEFAULT_LR = 5e-3
 
 Backend = Literal["auto", "fused", "autograd"]
 BACKENDS: tuple[str, ...] = ("auto", "fused", "autograd")
@@ -51,8 +54,8 @@ class DOCConfig:
 
     Attributes:
         iterations: Adam steps ``N`` (paper: 20).
-        lr: Adam learning rate of the current pose (not given by the paper; provisional, see
-            ``PROVISIONAL_LR``).
+        lr: Adam learning rate of the current pose (not given by the paper; chosen by the
+            learning-rate study, see ``DEFAULT_LR``).
         lr_translation: separate rate for the translation coordinates; ``None`` = ``lr`` (paper).
         prev_lr_scale: DOC+ rate of the previous pose relative to ``lr`` (paper: 10x smaller).
         alpha: DOC+ weight of the consecutive pair (paper: 0.8).
@@ -62,7 +65,7 @@ class DOCConfig:
         occlusion_form: ``"compensated"`` (default: the printed form flags visible points in the
             backward warp under forward motion, see :mod:`docvo.masks`) or ``"printed"``.
         explainability_mask: use ``M_e`` when one is given (paper: yes).
-        d_max: ``d_m`` of the occlusion mask in metres (paper: 5).
+        d_max: ``d_m`` of the occlusion mask in metres (paper: 5); ``inf`` disables it.
         occlusion_tol: relative depth tolerance of the occlusion test (both forms).
         betas, eps: Adam's (PyTorch defaults).
         backend: how the energy and its gradient are evaluated, with the same value and gradient
@@ -73,7 +76,7 @@ class DOCConfig:
     """
 
     iterations: int = 20
-    lr: float = PROVISIONAL_LR
+    lr: float = DEFAULT_LR
     lr_translation: float | None = None
     prev_lr_scale: float = 0.1
     alpha: float = 0.8
@@ -90,10 +93,12 @@ class DOCConfig:
     def __post_init__(self) -> None:
         if self.iterations < 0:
             raise ValueError(f"DOCConfig.iterations must be >= 0, got {self.iterations}")
-        for name in ("lr", "prev_lr_scale", "d_max"):
+        for name in ("lr", "prev_lr_scale"):
             v = getattr(self, name)
             if not (v > 0 and v < float("inf")):
                 raise ValueError(f"DOCConfig.{name} must be a positive finite number, got {v}")
+        if not self.d_max > 0:  # inf is allowed: no d_m, every pixel goes through the depth test
+            raise ValueError(f"DOCConfig.d_max must be positive (inf disables d_m), got {self.d_max}")
         if self.lr_translation is not None and not (0 < self.lr_translation < float("inf")):
             raise ValueError(f"DOCConfig.lr_translation must be positive or None, got {self.lr_translation}")
         if not 0 <= self.alpha <= 1:

@@ -207,8 +207,10 @@ def preset_masks(out: Path, s: PresetSettings) -> dict[str, Any]:
         "no mask": ("doc", replace(base, occlusion_mask=False, explainability_mask=False)),
         "occlusion (printed)": ("doc", replace(base, occlusion_form="printed", explainability_mask=False)),
         "occlusion (compensated)": ("doc", replace(base, explainability_mask=False)),
+        "occlusion (compensated, no d_m)": ("doc", replace(base, explainability_mask=False, d_max=float("inf"))),
         "explainability (gt)": ("doc", replace(base, occlusion_mask=False)),
         "both": ("doc", base),
+        "both (no d_m)": ("doc", replace(base, d_max=float("inf"))),
     }
     records = _run_configs(pairs, table, configs, s.progress)
     quality = [mask_quality(seq, i) for i in scene.pair_frames]
