@@ -107,11 +107,12 @@ def _add_correction_options(p: argparse.ArgumentParser) -> None:
 
 def _add_source_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("initial poses and depth")
-    g.add_argument("--init", default="gt-noisy", help="initial relative poses: gt-noisy | file:PATH (KITTI or TUM)")
+    g.add_argument("--init", default="gt-noisy", help="initial relative poses: gt-noisy | file:PATH (KITTI or TUM) | network")
     g.add_argument("--pose-scale-bias", type=float, default=0.05, help="gt-noisy: translation scaled by 1 + this")
     g.add_argument("--pose-rotation-deg", type=float, default=0.15, help="gt-noisy: rotation noise std per axis (deg/frame)")
     g.add_argument("--pose-translation-m", type=float, default=0.02, help="gt-noisy: translation noise std per axis (m/frame)")
-    g.add_argument("--depth", default="gt", help="depth: gt | noisy | dir:PATH (.npy metres or 16-bit .png mm)")
+    g.add_argument("--depth", default="gt", help="depth: gt | noisy | dir:PATH (.npy metres or 16-bit .png mm) | network")
+    g.add_argument("--checkpoint", default=None, help="networks checkpoint (docvo train's networks.pt) for --depth/--init network")
     g.add_argument("--depth-sigma", type=float, default=0.05, help="noisy depth: std of the log-normal factor")
     g.add_argument("--depth-scale-bias", type=float, default=0.0, help="noisy depth: maps scaled by 1 + this")
 
@@ -142,7 +143,7 @@ def _settings(args: argparse.Namespace, methods: Sequence[str]) -> Any:
         explainability_mask=not args.no_explainability_mask, prev_lr_scale=args.prev_lr_scale, alpha=args.alpha, **extra,
     )
     return ExperimentSettings(
-        methods=tuple(dict.fromkeys(methods)), depth=args.depth, depth_sigma=args.depth_sigma,
+        methods=tuple(dict.fromkeys(methods)), depth=args.depth, checkpoint=args.checkpoint, depth_sigma=args.depth_sigma,
         depth_scale_bias=args.depth_scale_bias, init=args.init,
         pose_noise=PoseNoise(args.pose_scale_bias, args.pose_rotation_deg, args.pose_translation_m),
         config=config, seed=args.seed, frames=args.frames, working_size=args.working_size,

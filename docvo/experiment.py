@@ -19,12 +19,12 @@ import torch
 
 from docvo.alignment import AlignMethod
 from docvo.correction import DOCConfig
-from docvo.depth_source import DepthSource, depth_source_from_spec
+from docvo.depth_source import DepthSource, NetworkDepth, depth_source_from_spec
 from docvo.metrics import EvaluationResult, evaluate
 from docvo.pipeline import METHODS, RunResult, run_sequence
 from docvo.plots import plot_error_maps, plot_frame_errors, plot_point_cloud_map, plot_top_view
 from docvo.point_cloud import PointCloud, assemble_map, frame_points, write_ply
-from docvo.pose_init import PoseNoise, pose_source_from_spec
+from docvo.pose_init import NetworkPoses, PoseNoise, PoseSource, pose_source_from_spec
 from docvo.run_outputs import TrajectoryCheckpoint, method_slug, write_ground_truth, write_metrics
 from docvo.segments import default_segment_lengths
 from docvo.sequence import Sequence, at_resolution, resize_nearest
@@ -38,9 +38,10 @@ class ExperimentSettings:
 
     Attributes:
         methods: any of ``none``, ``doc``, ``doc+``, in order.
-        depth: ``gt``, ``noisy`` or ``dir:PATH`` (:mod:`docvo.depth_source`).
+        depth: ``gt``, ``noisy``, ``dir:PATH`` (:mod:`docvo.depth_source`) or ``network``.
+        checkpoint: networks checkpoint (``docvo train`` output) for ``network`` depth or poses.
         depth_sigma, depth_scale_bias: the ``noisy`` depth model.
-        init: ``gt-noisy`` or ``file:PATH`` (:mod:`docvo.pose_init`).
+        init: ``gt-noisy``, ``file:PATH`` (:mod:`docvo.pose_init`) or ``network``.
         pose_noise: the ``gt-noisy`` model.
         config: correction settings.
         seed: seed of every noise model.
@@ -56,6 +57,7 @@ class ExperimentSettings:
 
     methods: tuple[str, ...] = METHODS
     depth: str = "gt"
+    checkpoint: str | None = None
     depth_sigma: float = 0.05
     depth_scale_bias: float = 0.0
     init: str = "gt-noisy"
@@ -118,6 +120,27 @@ def _sample_frames(n: int, count: int) -> list[int]:
     return sorted({int(round(x)) for x in np.linspace(1, n - 1, count + 2)[1:-1]})
 
 
+def _sources(seq: Sequence, n: int, settings: ExperimentSettings) -> tuple[DepthSource, PoseSource]:
+    """Depth and initial-pose sources from their specs; ``network`` loads ``settings.checkpoint``."""
+    nets = None
+    if "network" in (settings.depth, settings.init):
+        if settings.checkpoint is None:
+            raise ValueError("--depth network / --init network need --checkpoint PATH (a docvo train output)")
+        from docvo.networks import load_networks
+
+        nets = load_networks(settings.checkpoint)
+        name = Path(settings.checkpoint).name
+    if settings.depth == "network":
+        depth: DepthSource = NetworkDepth(nets[0].predict, name=f"Depth-CNN {name}")
+    else:
+        depth = depth_source_from_spec(settings.depth, seq, settings.depth_sigma, settings.depth_scale_bias, settings.seed)
+    if settings.init == "network":
+        init: PoseSource = NetworkPoses(nets[1].predict, name=f"Pose-CNN {name}")
+    else:
+        init = pose_source_from_spec(settings.init, seq.poses, n, settings.pose_noise, settings.seed)
+    return depth, init
+
+
 def run_experiment(
     seq: Sequence, settings: ExperimentSettings, out_dir: str | Path, log: Callable[[str], None] = print
 ) -> ExperimentResult:
@@ -131,8 +154,7 @@ def run_experiment(
         raise ValueError(f"--frames must be between 2 and {len(seq)} (the sequence length), got {n}")
     gt = np.asarray(seq.poses[:n], dtype=np.float64)
     lengths = settings.segment_lengths or default_segment_lengths(gt)
-    depth = depth_source_from_spec(settings.depth, seq, settings.depth_sigma, settings.depth_scale_bias, settings.seed)
-    init = pose_source_from_spec(settings.init, seq.poses, n, settings.pose_noise, settings.seed)
+    depth, init = _sources(seq, n, settings)
     write_ground_truth(out, gt, seq.meta)
     samples = _sample_frames(n, settings.error_map_frames)
     runs: dict[str, RunResult] = {}
