@@ -1,0 +1,82 @@
+"""Execute every teaching notebook (``notebooks/NN_*.py``, jupytext py:percent) top to bottom.
+
+Each ``.py`` file is read with jupytext, run with nbclient in a fresh kernel whose working directory
+is a temporary directory (nothing lands in the repository), and the test fails when a cell raises.
+
+The kernel: a kernelspec named ``python3`` is written into a temporary directory and points at
+``sys.executable`` (the interpreter running pytest, i.e. the venv's), so the test needs no
+``ipykernel install`` by hand and cannot pick up another Python from ``PATH`` (the venv's own
+``share/jupyter/kernels/python3`` spec runs plain ``python``).  Its environment pins one thread for
+OpenMP, MKL and numba and selects the Agg backend (the machine is shared; competing threads slowed
+the correction many times).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+NOTEBOOKS = sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.py"))
+#: Per-cell limit (seconds); the notebooks aim at well under a minute each in total.
+CELL_TIMEOUT = 300
+THREAD_ENV = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
+
+
+@pytest.fixture(scope="session")
+def kernel_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A directory of kernelspecs holding ``python3`` -> this interpreter."""
+    root = tmp_path_factory.mktemp("kernels")
+    spec = root / "python3"
+    spec.mkdir()
+    (spec / "kernel.json").write_text(json.dumps({
+        "argv": [sys.executable, "-m", "ipykernel_launcher", "-f", "{connection_file}"],
+        "display_name": "docvo test kernel",
+        "language": "python",
+        "env": THREAD_ENV,
+    }))
+    return root
+
+
+def test_notebooks_found() -> None:
+    assert len(NOTEBOOKS) == 6, [p.name for p in NOTEBOOKS]
+
+
+def _parameters_cell_first(nb) -> None:
+    code = [c for c in nb.cells if c.cell_type == "code"]
+    assert code, "notebook has no code cell"
+    first = code[0]
+    assert "parameters" in first.metadata.get("tags", []), "the first code cell must be tagged 'parameters'"
+    assert "torch.set_num_threads(1)" in first.source and "MPLBACKEND" in first.source
+
+
+@pytest.mark.gl
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
+def test_notebook_executes(path: Path, kernel_dir: Path, tmp_path: Path) -> None:
+    jupytext = pytest.importorskip("jupytext")
+    nbclient = pytest.importorskip("nbclient")
+    from jupyter_client.kernelspec import KernelSpecManager
+    from jupyter_client.manager import KernelManager
+
+    nb = jupytext.read(path)
+    _parameters_cell_first(nb)
+    ksm = KernelSpecManager(kernel_dirs=[str(kernel_dir)], ensure_native_kernel=False)
+    km = KernelManager(kernel_name="python3", kernel_spec_manager=ksm)
+    client = nbclient.NotebookClient(
+        nb, km=km, kernel_name="python3", timeout=CELL_TIMEOUT,
+        resources={"metadata": {"path": str(tmp_path)}},
+    )
+    before = sorted(p.name for p in (ROOT / "notebooks").iterdir())
+    t0 = time.perf_counter()
+    client.execute(cwd=str(tmp_path))
+    seconds = time.perf_counter() - t0
+    print(f"{path.name}: {seconds:.1f} s")
+    assert sorted(p.name for p in (ROOT / "notebooks").iterdir()) == before, "the notebook wrote into notebooks/"
+    images = sum(1 for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])
+                 if "image/png" in o.get("data", {}))
+    assert images >= 1, "the notebook showed no picture"
