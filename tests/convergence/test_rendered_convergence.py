@@ -81,3 +81,56 @@ def test_default_rate_succeeds_inside_the_basin(street_pairs):
     rate = float(np.concatenate(oks).mean())
     print(f"\nsuccess inside the basin: {rate:.1%} of {sum(len(o) for o in oks)} trials")
     assert rate >= 0.95
+
+
+@pytest.fixture(scope="module")
+def street_with_cars():
+    return render_study_sequence(StudyScene(frames=6, size=(208, 64), seed=0, scene_params={"n_moving_cars": 4}))
+
+
+def test_masks_with_moving_cars_documented_finding(street_with_cars):
+    """Finding, not the paper's claim: with moving cars and poles in view, the masks barely change
+    the success rate here (masks preset: no mask 29.0%, both 30.1%, the gain all from the
+    ground-truth explainability mask), because with the paper's d_m = 5 m the occlusion mask never
+    fires on a street: every occluded pixel is farther than 5 m.  Checked: the occlusion mask with
+    d_m flags nothing while the renderer's exact occlusion is non-empty; without d_m it finds most
+    occluded pixels; and using both masks changes the success rate by less than 5 points (measured
+    on this pair: 60.4% without, 58.3% with)."""
+    from docvo.study.presets import mask_quality
+
+    q = mask_quality(street_with_cars, 5)
+    assert q["occlusion_compensated_paper_dm"]["truth"] > 0
+    assert q["occlusion_compensated_paper_dm"]["flagged"] == 0
+    assert q["occlusion_compensated_no_dm"]["recall"] > 0.8
+    p = pair_from_sequence(street_with_cars, 5, explain="gt")
+    table = make_table((0.5, 1.0), (0.02, 0.05), trials=12, seed=4)
+    crit = SuccessCriterion()
+    base = DOCConfig()
+    none = run_trials(p, table, DOCConfig(occlusion_mask=False, explainability_mask=False))
+    both = run_trials(p, table, base)
+    rate_none = crit(none.final_rot_deg, none.final_trans_m).mean()
+    rate_both = crit(both.final_rot_deg, both.final_trans_m).mean()
+    print(f"\nmoving cars: success without masks {rate_none:.1%}, with both masks {rate_both:.1%}")
+    assert rate_both >= rate_none - 0.05
+
+
+def test_doc_plus_drifts_less_than_doc_over_short_sequences():
+    """DOC+ (three frames, previous pose re-refined) ends with a lower ATE than DOC, on average over
+    three seeded 12-frame street sequences with the same noisy initial poses (per seed it wins 2 of 3)."""
+    import sim.sequence as ss
+
+    from docvo.depth_source import GroundTruthDepth
+    from docvo.metrics import ate_rmse
+    from docvo.pipeline import run_sequence
+    from docvo.pose_init import NoisyGroundTruthPoses
+
+    ate = {"doc": [], "doc+": []}
+    for seed in (0, 1, 2):
+        seq = ss.generate_sequence("street", 12, (208, 64), seed=seed, progress=False)
+        gt = np.asarray(seq.poses)
+        init = NoisyGroundTruthPoses(gt, seed=seed)
+        for method in ate:
+            run = run_sequence(seq, method, GroundTruthDepth(seq), init, progress=False)
+            ate[method].append(ate_rmse(gt, run.poses, "se3"))
+    print(f"\nATE per seed: DOC {np.round(ate['doc'], 4)}, DOC+ {np.round(ate['doc+'], 4)}")
+    assert np.mean(ate["doc+"]) < np.mean(ate["doc"])
