@@ -40,9 +40,11 @@ SEED = 0
 STEPS = 40            # optimiser steps (the tiny preset: 2000)
 BATCH = 2
 TEXTURE_SIZE = 256
+KEEP_OUTPUTS = False  # True keeps the checkpoint directory (printed below) after the last cell
 
 # %%
 import io
+import shutil
 import tempfile
 import time
 import warnings
@@ -204,3 +206,7 @@ for name, T in cases.items():
 # self-supervised from rendered stereo sequences; `load_networks` gives frozen networks with
 # `predict` hooks for depth, explainability and pose; DOC refines the Pose-CNN's pose with the
 # Depth-CNN's depth.  Train for much longer than this notebook before believing any number.
+
+# %%
+if not KEEP_OUTPUTS:
+    shutil.rmtree(out_dir, ignore_errors=True)
