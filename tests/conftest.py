@@ -1,4 +1,4 @@
-"""Test-suite configuration: hypothesis profiles and the GL marker.
+"""Test-suite configuration: hypothesis profiles and the ``gl`` marker.
 
 Profiles: ``default`` (fast, used by ``make test``) and ``deep`` (many more examples), selected with
 ``HYPOTHESIS_PROFILE=deep``.
@@ -6,8 +6,31 @@ Profiles: ``default`` (fast, used by ``make test``) and ``deep`` (many more exam
 
 import os
 
+import pytest
 from hypothesis import HealthCheck, settings
 
 settings.register_profile("default", max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 settings.register_profile("deep", max_examples=500, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
+
+
+@pytest.fixture(scope="session")
+def gl_context() -> str:
+    """The GL renderer string; skips the test when no off-screen context can be made."""
+    from sim.camera import PinholeCamera
+    from sim.gl import GLUnavailableError
+    from sim.render import Renderer
+    from sim.scenes import build_scene
+
+    try:
+        with Renderer(build_scene("plane", 0, texture_size=16), PinholeCamera.default(8, 8)) as r:
+            return r.gl_info["renderer"]
+    except GLUnavailableError as exc:
+        pytest.skip(f"no off-screen OpenGL context: {exc}")
+
+
+@pytest.fixture(autouse=True)
+def _require_gl(request: pytest.FixtureRequest) -> None:
+    """Tests marked ``gl`` skip, with the reason, where no off-screen OpenGL context works."""
+    if request.node.get_closest_marker("gl"):
+        request.getfixturevalue("gl_context")

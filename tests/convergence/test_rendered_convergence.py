@@ -30,7 +30,7 @@ BASIN_TRANS_M = 0.01
 
 
 @pytest.fixture(scope="module")
-def street():
+def street(gl_context):
     return render_study_sequence(StudyScene(frames=4, size=(208, 64), seed=0))
 
 
@@ -84,7 +84,7 @@ def test_default_rate_succeeds_inside_the_basin(street_pairs):
 
 
 @pytest.fixture(scope="module")
-def street_with_cars():
+def street_with_cars(gl_context):
     return render_study_sequence(StudyScene(frames=6, size=(208, 64), seed=0, scene_params={"n_moving_cars": 4}))
 
 

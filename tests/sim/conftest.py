@@ -1,32 +1,10 @@
-"""Shared fixtures for the sim tests: GL availability, tiny scenes."""
+"""Shared helpers for the sim tests: tiny scenes (GL availability is in tests/conftest.py)."""
 
 from __future__ import annotations
 
 import numpy as np
-import pytest
-
 from sim.camera import PinholeCamera
-from sim.gl import GLUnavailableError
 from sim.scenes.base import Scene, SceneObject
-
-
-@pytest.fixture(scope="session")
-def gl_context() -> str:
-    """The GL renderer string; skips the test when no off-screen context can be made."""
-    from sim.render import Renderer
-    from sim.scenes import build_scene
-
-    try:
-        with Renderer(build_scene("plane", 0, texture_size=16), PinholeCamera.default(8, 8)) as r:
-            return r.gl_info["renderer"]
-    except GLUnavailableError as exc:
-        pytest.skip(f"no off-screen OpenGL context: {exc}")
-
-
-@pytest.fixture(autouse=True)
-def _require_gl(request: pytest.FixtureRequest) -> None:
-    if request.node.get_closest_marker("gl"):
-        request.getfixturevalue("gl_context")
 
 
 def constant_texture(rgb: tuple[int, int, int], size: int = 8) -> np.ndarray:

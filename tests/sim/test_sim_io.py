@@ -17,7 +17,7 @@ from sim.scenes import build_scene, list_scenes
 
 
 @pytest.fixture(scope="module")
-def rendered(tmp_path_factory):
+def rendered(tmp_path_factory, gl_context):
     from sim.sequence import generate_sequence, render_to_directory
 
     kw = dict(scene_params={"n_moving": 1, "texture_size": 64}, progress=False)

@@ -16,13 +16,13 @@ SIZE = (208, 64)
 
 
 @pytest.fixture(scope="module")
-def boxes_seq():
+def boxes_seq(gl_context):
     return generate_sequence("boxes", 4, SIZE, seed=1, scene_params={"texture_size": 128, "jitter_translation": 1.0},
                              progress=False)
 
 
 @pytest.fixture(scope="module")
-def moving_seq():
+def moving_seq(gl_context):
     return generate_sequence("boxes", 3, SIZE, seed=2, baseline=None, progress=False,
                              scene_params={"n_moving": 2, "moving_speed": 6.0, "texture_size": 128})
 
