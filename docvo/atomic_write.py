@@ -3,7 +3,6 @@
 A reader never sees half a file and an interrupted write leaves the previous version in place.
 The file gets the permissions a plain ``open`` would give it (``0o666`` less the umask), not
 ``mkstemp``'s ``0o600``.
-(:mod:`docvo.trajectory_io` has its own private copy of this for trajectory files.)
 """
 
 from __future__ import annotations
@@ -11,8 +10,9 @@ from __future__ import annotations
 import json
 import os
 import tempfile
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import IO, Any, Iterator
 
 
 def _umask() -> int:
@@ -21,13 +21,16 @@ def _umask() -> int:
     return mask
 
 
-def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically; raises ``OSError`` naming the path on failure."""
+@contextmanager
+def atomic_file(path: str | os.PathLike[str], mode: str = "wb") -> Iterator[IO[Any]]:
+    """Open a temporary file beside ``path`` for writing; on a clean exit it is flushed, fsynced,
+    given the usual permissions (``0o666`` less the umask; ``mkstemp`` would leave ``0o600``) and
+    renamed onto ``path``.  On any error it is removed and ``path`` keeps its previous content."""
     target = Path(path)
     fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
     try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
+        with os.fdopen(fd, mode, **({} if "b" in mode else {"encoding": "utf-8"})) as f:
+            yield f
             f.flush()
             os.fsync(f.fileno())
         os.chmod(tmp, 0o666 & ~_umask())
@@ -35,6 +38,12 @@ def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> None:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically; raises ``OSError`` naming the path on failure."""
+    with atomic_file(path, "wb") as f:
+        f.write(data)
 
 
 def _json_default(x: Any) -> Any:

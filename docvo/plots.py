@@ -1,4 +1,4 @@
-"""Figures of a run (matplotlib, Agg backend, files only): trajectories, per-frame errors, the paper's
+"""Figures of a run (matplotlib figures written to files, :mod:`docvo.figures`): trajectories, per-frame errors, the paper's
 Fig. 3 error maps and Fig. 1 point-cloud map.
 
 Trajectories are drawn in the first camera's frame (the estimate's world frame, OpenCV: x right,
@@ -11,17 +11,14 @@ from __future__ import annotations
 import os
 from typing import Mapping
 
-import matplotlib
+import numpy as np
+from numpy.typing import NDArray
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from numpy.typing import NDArray  # noqa: E402
-
-from docvo.alignment import AlignMethod  # noqa: E402
-from docvo.error_maps import ErrorMaps  # noqa: E402
-from docvo.metrics import frame_to_frame_errors, position_errors  # noqa: E402
-from docvo.point_cloud import PointCloud  # noqa: E402
+from docvo.alignment import AlignMethod
+from docvo.error_maps import ErrorMaps
+from docvo.figures import new_figure, save_figure
+from docvo.metrics import frame_to_frame_errors, position_errors
+from docvo.point_cloud import PointCloud
 
 Poses = NDArray[np.float64]
 
@@ -31,14 +28,10 @@ def in_first_frame(poses_w_c: Poses) -> Poses:
     return np.linalg.inv(poses_w_c[0]) @ poses_w_c
 
 
-def _save(fig: plt.Figure, path: str | os.PathLike[str]) -> None:
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-
-
 def plot_top_view(path: str | os.PathLike[str], gt_w_c: Poses, estimates: Mapping[str, Poses]) -> None:
     """Ground truth against each estimate, x-z plane of the first camera."""
-    fig, ax = plt.subplots(figsize=(6, 6))
+    fig = new_figure(figsize=(6, 6))
+    ax = fig.subplots()
     gt = in_first_frame(gt_w_c)
     ax.plot(gt[:, 0, 3], gt[:, 2, 3], "k-", lw=2, label="ground truth")
     for name, est in estimates.items():
@@ -50,14 +43,15 @@ def plot_top_view(path: str | os.PathLike[str], gt_w_c: Poses, estimates: Mappin
     ax.set_title("Top view (first camera frame, unaligned)")
     ax.legend()
     ax.grid(alpha=0.3)
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def plot_frame_errors(
     path: str | os.PathLike[str], gt_w_c: Poses, estimates: Mapping[str, Poses], alignment: AlignMethod = "se3"
 ) -> None:
     """Per frame: position error after ``alignment`` (ATE's terms) and frame-to-frame RPE."""
-    fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    fig = new_figure(figsize=(8, 8))
+    axes = fig.subplots(3, 1, sharex=True)
     for name, est in estimates.items():
         ate, _ = position_errors(gt_w_c, est, alignment)
         rpe_t, rpe_r = frame_to_frame_errors(gt_w_c, est)
@@ -73,7 +67,7 @@ def plot_frame_errors(
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     fig.tight_layout()
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def plot_error_maps(path: str | os.PathLike[str], maps: ErrorMaps, method: str) -> None:
@@ -87,7 +81,8 @@ def plot_error_maps(path: str | os.PathLike[str], maps: ErrorMaps, method: str) 
         (maps.error_after, f"photometric error, after {method} (term {maps.loss_after:.4f})"),
     ]
     H, W = maps.error_before.shape
-    fig, axes = plt.subplots(len(panels), 1, figsize=(7, len(panels) * (6 * H / W + 0.35)), layout="constrained")
+    fig = new_figure(figsize=(7, len(panels) * (6 * H / W + 0.35)), layout="constrained")
+    axes = fig.subplots(len(panels), 1)
     for ax, (img, title) in zip(axes, panels):
         if img.ndim == 3:
             ax.imshow(np.clip(img, 0, 1))
@@ -96,7 +91,7 @@ def plot_error_maps(path: str | os.PathLike[str], maps: ErrorMaps, method: str) 
         ax.set_title(title, fontsize=9)
         ax.axis("off")
     fig.colorbar(im, ax=list(axes[3:]), shrink=0.9, label="photometric error")
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def plot_point_cloud_map(
@@ -117,7 +112,7 @@ def plot_point_cloud_map(
         idx = np.sort(np.random.default_rng(seed).choice(len(idx), max_points, replace=False))
     p, c = cloud.points[idx], cloud.colors[idx] / 255.0
     gt = in_first_frame(gt_w_c)
-    fig = plt.figure(figsize=(13, 6))
+    fig = new_figure(figsize=(13, 6))
     ax = fig.add_subplot(1, 2, 1)
     ax.scatter(p[:, 0], p[:, 2], c=c, s=0.5, linewidths=0)
     ax.plot(gt[:, 0, 3], gt[:, 2, 3], "k-", lw=1.5, label="ground truth")
@@ -141,4 +136,4 @@ def plot_point_cloud_map(
     ax3.set_zlabel("up (m)")
     ax3.set_title("perspective view")
     fig.tight_layout()
-    _save(fig, path)
+    save_figure(fig, path)

@@ -20,8 +20,6 @@ rotation block or a zero TUM quaternion.
 from __future__ import annotations
 
 import os
-import tempfile
-from pathlib import Path
 from typing import Iterator, Union
 
 import numpy as np
@@ -29,6 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
 from docvo.alignment import check_poses, find_invalid_pose
+from docvo.atomic_write import atomic_file
 
 PathLike = Union[str, "os.PathLike[str]"]
 
@@ -100,23 +99,12 @@ def read_tum(path: PathLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
 
 
 def _write_atomic(path: PathLike, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file in the same directory and ``os.replace``."""
-    target = Path(path)
+    """Write ``text`` to ``path`` atomically (:func:`docvo.atomic_write.atomic_file`)."""
     try:
-        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+        with atomic_file(path, "w") as f:
+            f.write(text)
     except OSError as e:
         raise TrajectoryFileError(f"{path}: cannot write trajectory: {e}") from e
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, target)
-    except BaseException as e:
-        Path(tmp).unlink(missing_ok=True)
-        if isinstance(e, OSError):
-            raise TrajectoryFileError(f"{path}: cannot write trajectory: {e}") from e
-        raise
 
 
 def _format_rows(mat: NDArray[np.float64]) -> str:

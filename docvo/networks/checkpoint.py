@@ -17,13 +17,13 @@ the target with ``os.replace``, so a crash never leaves a half-written checkpoin
 from __future__ import annotations
 
 import os
-import tempfile
 from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
 import torch
 
+from docvo.atomic_write import atomic_file
 from docvo.networks.depth_net import DepthNet, DepthNetConfig
 from docvo.networks.pose_net import PoseNet, PoseNetConfig
 
@@ -54,16 +54,8 @@ def save_checkpoint(
         "training_state": training_state,
         "metadata": metadata or {},
     }
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            torch.save(payload, f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_file(path, "wb") as f:
+        torch.save(payload, f)
     return path
 
 

@@ -20,7 +20,6 @@ from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
-import torch
 from tqdm.auto import tqdm
 
 from docvo.atomic_write import write_json_atomic
@@ -142,14 +141,13 @@ def preset_lr(out: Path, s: PresetSettings) -> dict[str, Any]:
 
 
 def _plot_lr_curve(path: Path, choice: dict[str, Any]) -> None:
-    import matplotlib.pyplot as plt
-
-    from docvo.study.report import _save_png
+    from docvo.figures import new_figure, save_figure
 
     lrs = [float(k) for k in choice["per_rate"]]
     rates = [v["success_rate"] for v in choice["per_rate"].values()]
     errs = [v["median_final_rot_deg"] for v in choice["per_rate"].values()]
-    fig, a = plt.subplots(figsize=(5.5, 3.4))
+    fig = new_figure(figsize=(5.5, 3.4))
+    a = fig.subplots()
     a.plot(lrs, rates, "o-", color="C0")
     a.set(xscale="log", xlabel="Adam learning rate", ylabel="frequency of convergence", ylim=(-0.03, 1.03))
     b = a.twinx()
@@ -158,7 +156,7 @@ def _plot_lr_curve(path: Path, choice: dict[str, Any]) -> None:
     a.axvline(choice["chosen_lr"], color="k", lw=0.8, ls=":")
     a.set_title(f"chosen lr = {choice['chosen_lr']:g}", fontsize=9)
     fig.tight_layout()
-    _save_png(fig, path)
+    save_figure(fig, path, dpi=110)
 
 
 def _pr(flagged: np.ndarray, truth: np.ndarray) -> dict[str, float]:

@@ -12,15 +12,12 @@ from collections import defaultdict
 from pathlib import Path
 from typing import Any, Iterable
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from docvo.atomic_write import write_bytes_atomic, write_json_atomic  # noqa: E402
-from docvo.study.success import SuccessCriterion  # noqa: E402
-from docvo.study.trials import TrialRecord  # noqa: E402
+from docvo.atomic_write import write_bytes_atomic, write_json_atomic
+from docvo.figures import new_figure, save_figure
+from docvo.study.success import SuccessCriterion
+from docvo.study.trials import TrialRecord
 
 CSV_COLUMNS = (
     "label", "method", "problem", "row", "kind", "rot_deg", "trans_m", "init_rot_deg", "init_trans_m",
@@ -87,16 +84,10 @@ def summarise(records: list[TrialRecord], criterion: SuccessCriterion) -> dict[s
     return out
 
 
-def _save_png(fig: plt.Figure, path: Path) -> None:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    write_bytes_atomic(path, buf.getvalue())
-
-
 def plot_convergence_frequency(summary: dict[str, Any], path: Path, criterion: SuccessCriterion) -> None:
     kinds = [k for k in KINDS if any(r["kind"] == k for s in summary.values() for r in s["by_magnitude"])]
-    fig, axes = plt.subplots(1, len(kinds), figsize=(4.2 * len(kinds), 3.4), squeeze=False)
+    fig = new_figure(figsize=(4.2 * len(kinds), 3.4))
+    axes = fig.subplots(1, len(kinds), squeeze=False)
     for ax, k in zip(axes[0], kinds):
         for label, s in summary.items():
             rows = [r for r in s["by_magnitude"] if r["kind"] == k]
@@ -116,11 +107,12 @@ def plot_convergence_frequency(summary: dict[str, Any], path: Path, criterion: S
     axes[0][-1].legend(fontsize=7)
     fig.suptitle(f"success: rotation < {criterion.rot_deg} deg and translation < {criterion.trans_m} m", fontsize=9)
     fig.tight_layout()
-    _save_png(fig, path)
+    save_figure(fig, path, dpi=110)
 
 
 def plot_error_per_iteration(summary: dict[str, Any], path: Path) -> None:
-    fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.4))
+    fig = new_figure(figsize=(9, 3.4))
+    a, b = fig.subplots(1, 2)
     for label, s in summary.items():
         a.plot(s["mean_rot_err_deg_per_iteration"], label=label)
         b.plot(s["mean_trans_err_m_per_iteration"], label=label)
@@ -130,14 +122,15 @@ def plot_error_per_iteration(summary: dict[str, Any], path: Path) -> None:
         ax.grid(alpha=0.3)
     b.legend(fontsize=7)
     fig.tight_layout()
-    _save_png(fig, path)
+    save_figure(fig, path, dpi=110)
 
 
 def plot_final_errors(records: list[TrialRecord], path: Path) -> None:
     labels = list(dict.fromkeys(r.label for r in records))
     rot = [np.concatenate([r.final_rot_deg for r in records if r.label == l]) for l in labels]
     trans = [np.concatenate([r.final_trans_m for r in records if r.label == l]) for l in labels]
-    fig, (a, b) = plt.subplots(1, 2, figsize=(max(6, 1.2 * len(labels) + 4), 3.6))
+    fig = new_figure(figsize=(max(6, 1.2 * len(labels) + 4), 3.6))
+    a, b = fig.subplots(1, 2)
     a.boxplot([np.maximum(x, 1e-6) for x in rot])
     b.boxplot([np.maximum(x, 1e-7) for x in trans])
     a.set(ylabel="final rotation error (deg)", yscale="log")
@@ -147,7 +140,7 @@ def plot_final_errors(records: list[TrialRecord], path: Path) -> None:
         ax.tick_params(axis="x", rotation=30, labelsize=7)
         ax.grid(alpha=0.3)
     fig.tight_layout()
-    _save_png(fig, path)
+    save_figure(fig, path, dpi=110)
 
 
 def write_study(out: Path, records: list[TrialRecord], criterion: SuccessCriterion, extra: dict[str, Any] | None = None) -> dict[str, Any]:

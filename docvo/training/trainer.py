@@ -26,7 +26,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import tempfile
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -36,10 +35,11 @@ import torch
 from torch.utils.data import default_collate
 from tqdm import tqdm
 
+from docvo.atomic_write import write_json_atomic
 from docvo.networks.checkpoint import load_checkpoint, save_checkpoint
-from docvo.training.arguments import build_parser
 from docvo.networks.depth_net import DepthNet
 from docvo.networks.pose_net import PoseNet
+from docvo.training.arguments import build_parser
 from docvo.training.config import TrainConfig, preset
 from docvo.training.dataset import FrameTriplets, SequenceLike
 from docvo.training.distributed import DistInfo, barrier, init_distributed, mean_over_ranks, shutdown_distributed, wrap_model
@@ -76,18 +76,6 @@ def batch_indices(step: int, batch_size: int, n: int, seed: int) -> list[int]:
             perms[epoch] = torch.randperm(n, generator=g).tolist()
         out.append(perms[epoch][j])
     return out
-
-
-def write_json(path: Path, obj: Any) -> None:
-    """Atomic JSON write (temporary file in the same directory, then ``os.replace``)."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as f:
-            json.dump(obj, f, indent=1)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def config_differences(a: dict[str, Any], b: dict[str, Any]) -> list[str]:
@@ -178,7 +166,7 @@ def _train(
     run_meta = {"seed": config.seed, "train_samples": len(train_set), "val_samples": len(val_set) if val_set else 0,
                 "world_size": info.world_size, "torch": str(torch.__version__), **metadata}
     if info.is_main:
-        write_json(out / CONFIG, {"config": config.to_dict(), "metadata": run_meta})
+        write_json_atomic(out / CONFIG, {"config": config.to_dict(), "metadata": run_meta})
 
     ddp_model = wrap_model(model, info)
     model.train()
@@ -188,7 +176,7 @@ def _train(
         state = {"optimizer": optimizer.state_dict(), "scheduler": scheduler.state_dict(), "torch_rng": torch.get_rng_state()}
         save_checkpoint(ckpt_path, model.depth_net, model.pose_net, step=step, train_config=config.to_dict(),
                         training_state=state, metadata=meta)
-        write_json(out / HISTORY, {"train": history, "val": val_history})
+        write_json_atomic(out / HISTORY, {"train": history, "val": val_history})
 
     def validate() -> None:
         if val_set is not None:

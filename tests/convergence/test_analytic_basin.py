@@ -6,11 +6,10 @@ measured is the optimiser and the energy, not the renderer.  Figures are printed
 
 import math
 
-import pytest
 import torch
 
 from docvo.correction import DOCConfig, refine_pair
-from docvo.geometry import pose_exp, pose_inverse, relative_pose_error
+from docvo.geometry import pose_exp, relative_pose_error
 from docvo.testing.analytic import default_intrinsics, render_planes, textured_plane, two_planes
 
 H, W = 64, 208

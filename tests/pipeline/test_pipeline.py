@@ -1,6 +1,5 @@
 """Pipeline: chaining, DOC/DOC+ against the noisy initialisation, fallbacks, checkpoints, sources."""
 
-from pathlib import Path
 
 import cv2
 import numpy as np

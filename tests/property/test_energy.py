@@ -1,13 +1,11 @@
 """The DOC energy: exact gradients (float64 gradcheck) and its minimum at the true pose."""
 
-import math
-
 import torch
 from hypothesis import assume, given, strategies as st
 
 from docvo.energy import EnergyTerms, pair_energy, prepare_frame, triplet_energy, warp_term
 from docvo.geometry import pose_exp, pose_inverse, pose_log
-from docvo.testing.analytic import Plane, Texture, default_intrinsics, render_planes, textured_plane, two_planes
+from docvo.testing.analytic import Plane, Texture, default_intrinsics, render_planes, two_planes
 from docvo.testing import strategies as sd
 from docvo.warp import project_to_source
 

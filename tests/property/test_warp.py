@@ -47,13 +47,14 @@ def test_fronto_parallel_translation_shifts_by_fx_tx_over_z(Z, tx, K):
     img = torch.arange(W, dtype=torch.float64).expand(1, 1, H, W).clone()
     warped, valid = inverse_warp(img, depth, T, K)
     shift = K[0, 0].item() * tx / Z
-    assert torch.allclose(warped[valid], (u + shift).expand(1, 1, H, W)[valid], atol=1e-9)
+    # Valid samples within EDGE_TOL outside the border read the border pixel (documented clamp).
+    expected = (u + shift).clamp(0, W - 1).expand(1, 1, H, W)
+    assert torch.allclose(warped[valid], expected[valid], atol=1e-9)
 
 
 def _reference_warp(image, depth, T, K):
     """Independent per-pixel loop: back-project, transform, project, bilinear by hand."""
     img, d, T, K = (x.numpy() for x in (image[0], depth[0, 0], T[0], K))
-    C = img.shape[0]
     out = np.zeros_like(img)
     valid = np.zeros(d.shape, bool)
     Kinv = np.linalg.inv(K)

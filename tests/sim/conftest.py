@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from sim.camera import PinholeCamera
 from sim.scenes.base import Scene, SceneObject
 
 

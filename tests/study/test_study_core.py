@@ -2,14 +2,13 @@
 
 import csv
 import json
-import math
 
 import numpy as np
 import pytest
 import torch
 
 from docvo.correction import DOCConfig
-from docvo.geometry import pose_inverse, relative_pose_error
+from docvo.geometry import relative_pose_error
 from docvo.study.perturbations import PerturbationTable, make_table
 from docvo.study.problems import pair_from_sequence, triplet_from_sequence
 from docvo.study.report import write_study
