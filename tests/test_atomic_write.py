@@ -1,0 +1,38 @@
+"""Atomic writes: never a half-written file, and the permissions a plain open() would give."""
+
+import os
+import stat
+
+import pytest
+
+from docvo.atomic_write import atomic_file, write_bytes_atomic
+from docvo.figures import new_figure, save_figure
+
+
+def test_permissions_follow_the_umask(tmp_path):
+    """Files get 0o666 less the umask (mkstemp alone would leave 0o600)."""
+    mask = os.umask(0o022)
+    try:
+        write_bytes_atomic(tmp_path / "a.bin", b"x")
+    finally:
+        os.umask(mask)
+    assert stat.S_IMODE((tmp_path / "a.bin").stat().st_mode) == 0o644
+
+
+def test_failed_write_keeps_previous_content_and_leaves_no_temporary(tmp_path):
+    """An exception inside the write leaves the old file untouched and no temporary file behind."""
+    path = tmp_path / "t.txt"
+    path.write_text("old")
+    with pytest.raises(RuntimeError):
+        with atomic_file(path, "w") as f:
+            f.write("new, half")
+            raise RuntimeError("interrupted")
+    assert path.read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == ["t.txt"]
+
+
+def test_figure_saved_as_png(tmp_path):
+    """save_figure writes a PNG without pyplot."""
+    fig = new_figure(figsize=(2, 2))
+    fig.subplots().plot([0, 1], [1, 0])
+    save_figure(fig, tmp_path / "f.png")
+    assert (tmp_path / "f.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
