@@ -129,6 +129,13 @@ def _single_sample_renderer_class() -> type:
                 raise RuntimeError(f"single-sample framebuffer failed (status {status}, samples {samples})")
             self._single_sample_fb = self._main_fb_ms
 
+        def _sorted_mesh_nodes(self, scene: Any) -> list:
+            # pyrender orders meshes by distance, ties in the order of a set (memory addresses), so
+            # coplanar surfaces z-fought differently in every new renderer. Break ties by name.
+            cam = scene.get_pose(scene.main_camera_node)[:3, 3]
+            return sorted(scene.mesh_nodes, key=lambda n: (
+                n.mesh.is_transparent, -float(np.linalg.norm(scene.get_pose(n)[:3, 3] - cam)), n.name or ""))
+
     return SingleSampleRenderer
 
 
@@ -211,7 +218,9 @@ class Renderer:
             material=self._material(group["texture"], group["glossy"]))
         if group["node"] is not None:
             self._scene.remove_node(group["node"])
-        group["node"] = self._scene.add(self._pr.Mesh([prim]), pose=group["pose"])
+        # A stable name gives a stable draw order (SingleSampleRenderer._sorted_mesh_nodes).
+        name = f"group{group['label']:06d}"
+        group["node"] = self._scene.add(self._pr.Mesh([prim]), pose=group["pose"], name=name)
 
     def _update(self, time: float, lights: list[DirectionalLight]) -> None:
         for group in self._groups:

@@ -9,6 +9,7 @@ from conftest import constant_texture, make_scene, pose
 
 from sim import meshes, trajectories
 from sim.camera import PinholeCamera
+from sim.render import Renderer
 from sim.scenes import build_scene
 from sim.scenes.base import SceneObject
 from sim.scenes.plane import plane_pose
@@ -90,6 +91,21 @@ def test_rendering_is_deterministic():
     a, b = views
     assert np.array_equal(a.rgb, b.rgb) and np.array_equal(a.depth, b.depth)
     assert np.array_equal(a.labels, b.labels)
+
+
+def test_street_renders_are_bit_identical_across_renderers():
+    """A street, where coplanar surfaces touch (road, markings, kerbs), rendered by two renderers:
+    every frame bit-identical.  pyrender draws equally distant meshes in set order (memory
+    addresses), which made single z-fought pixels differ (frames 5 and 23 of this drive) until the
+    draw order was made stable."""
+    scene = build_scene("street", 0)
+    poses = scene.default_trajectory(30)
+    cam = PinholeCamera.default(208, 64)
+    runs = []
+    for _ in range(2):
+        with Renderer(scene, cam) as r:
+            runs.append([r.render(p).rgb.copy() for p in poses])
+    assert [i for i in range(30) if not np.array_equal(runs[0][i], runs[1][i])] == []
 
 
 @pytest.mark.parametrize("shading", ["flat", "lambertian", "specular"])
