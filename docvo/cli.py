@@ -254,7 +254,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 # -- study -------------------------------------------------------------------------------------
-STUDY_PRESETS = ("basin", "lr", "masks", "ablation")  # = docvo.study.presets.PRESETS
+STUDY_PRESETS = ("basin", "lr", "masks", "ablation", "sweeps")  # = docvo.study.presets.PRESETS
 
 
 def cmd_study(args: argparse.Namespace) -> int:
@@ -335,7 +335,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_output_options(p, "out/demo")
     p.set_defaults(func=cmd_demo)
 
-    p = sub.add_parser("study", formatter_class=_Formatter, help="convergence studies (basin, lr, masks, ablation)",
+    p = sub.add_parser("study", formatter_class=_Formatter, help="convergence studies (basin, lr, masks, ablation, sweeps)",
                        description="Run a study preset on a rendered scene: CSV per trial, summary.json and PNG plots "
                                    "(ablation: Table III rows as whole-sequence runs, ablation.json).")
     p.add_argument("--preset", required=True, choices=STUDY_PRESETS, help="which study")

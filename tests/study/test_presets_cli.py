@@ -11,7 +11,7 @@ TOY = ["--size", "64x24", "--frames", "4", "--pairs", "2", "3", "--trials", "1",
 
 
 @pytest.mark.gl
-@pytest.mark.parametrize("preset", ["basin", "lr", "masks"])
+@pytest.mark.parametrize("preset", ["basin", "lr", "masks", "sweeps"])
 def test_preset_writes_csv_json_and_plots(preset, tmp_path, capsys):
     """Each pair preset writes trials.csv, summary.json and its plots, and prints one line per configuration."""
     assert main(["study", "--preset", preset, "--out", str(tmp_path), *TOY]) == 0
@@ -25,6 +25,8 @@ def test_preset_writes_csv_json_and_plots(preset, tmp_path, capsys):
         assert (tmp_path / "learning_rate.png").is_file() and "chosen learning rate" in out
     if preset == "basin":
         assert len(summary["energy_minimum"]) == 2
+    if preset == "sweeps":
+        assert set(summary["configurations"]) == set(summary["sweep_rows"])
     if preset == "masks":
         q = summary["mask_quality"][0]
         assert {"occlusion_printed_paper_dm", "occlusion_compensated_no_dm", "truncation_vs_unexplainable"} <= set(q)
