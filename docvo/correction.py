@@ -1,4 +1,5 @@
-"""Deep Online Correction: refine relative poses by minimising the DOC energy with Adam.
+"""Deep Online Correction: refine relative poses by minimising the DOC energy with Adam (the paper)
+or, with ``DOCConfig.optimizer``, Gauss-Newton / Levenberg-Marquardt (:mod:`docvo.gauss_newton`).
 
 Entry points:
 
@@ -23,6 +24,7 @@ from torch import Tensor
 
 from docvo.energy import LOSSES, EnergyTerms, Frame, LossName, pair_energy, prepare_frame, triplet_energy
 from docvo.fast_energy import FusedProblem, fused_unsupported_reason
+from docvo.gauss_newton import IRLS_EPS, damped_iterations, normal_equations, pair_poses, triplet_poses
 from docvo.geometry import pose_exp, pose_log
 from docvo.masks import OcclusionForm
 from docvo.validation import (
@@ -46,6 +48,10 @@ DEFAULT_LR = 5e-3
 
 Backend = Literal["auto", "fused", "autograd"]
 BACKENDS: tuple[str, ...] = ("auto", "fused", "autograd")
+Optimizer = Literal["adam", "gauss-newton", "levenberg-marquardt"]
+OPTIMIZERS: tuple[str, ...] = ("adam", "gauss-newton", "levenberg-marquardt")
+Robust = Literal["truncation", "huber"]
+ROBUST: tuple[str, ...] = ("truncation", "huber")
 
 
 @dataclass(frozen=True)
@@ -73,6 +79,20 @@ class DOCConfig:
             float32/float64, losses ``"l1"``/``"l1_truncated"``; an error where it cannot run),
             ``"autograd"`` (:mod:`docvo.energy` through PyTorch autograd: every device, dtype and
             loss, the reference), or ``"auto"`` (fused where it can run, else autograd).
+            Gauss-Newton/LM use the backend for the energy (acceptance and best iterate) only; their
+            normal equations always come from :mod:`docvo.gauss_newton`.
+        optimizer: ``"adam"`` (the paper), ``"gauss-newton"`` (IRLS Gauss-Newton step on the same
+            energy, :mod:`docvo.gauss_newton`) or ``"levenberg-marquardt"`` (the same step with
+            Marquardt damping ``H + lambda diag(H)``, accepted only where the DOC energy decreases).
+            Second-order optimisers support the losses ``"l1_truncated"`` and ``"l1"``.
+        lm_lambda0: initial LM damping ``lambda``.
+        lm_up: factor on ``lambda`` after a rejected LM step (> 1).
+        lm_down: factor on ``lambda`` after an accepted LM step (in (0, 1)).
+        robust: IRLS weights of the second-order optimisers on the per-channel residuals ``e``:
+            ``"truncation"`` = the energy's own L1 (``1 / max(|e|, IRLS_EPS)``, masks and truncation as in
+            the energy), ``"huber"`` = Huber weights ``1 / max(|e|, huber_delta)`` on top of the same
+            masks.  Adam ignores it.
+        huber_delta: Huber threshold on a channel residual (image units in [0, 1]).
     """
 
     iterations: int = 20
@@ -89,6 +109,12 @@ class DOCConfig:
     betas: tuple[float, float] = (0.9, 0.999)
     eps: float = 1e-8
     backend: Backend = "auto"
+    optimizer: Optimizer = "adam"
+    lm_lambda0: float = 1e-3
+    lm_up: float = 10.0
+    lm_down: float = 0.1
+    robust: Robust = "truncation"
+    huber_delta: float = 0.02
 
     def __post_init__(self) -> None:
         if self.iterations < 0:
@@ -109,6 +135,20 @@ class DOCConfig:
             raise ValueError(f"DOCConfig.occlusion_form must be 'printed' or 'compensated', got {self.occlusion_form!r}")
         if self.backend not in BACKENDS:
             raise ValueError(f"DOCConfig.backend must be one of {BACKENDS}, got {self.backend!r}")
+        if self.optimizer not in OPTIMIZERS:
+            raise ValueError(f"DOCConfig.optimizer must be one of {OPTIMIZERS}, got {self.optimizer!r}")
+        if self.optimizer != "adam" and self.loss == "ssim":
+            raise ValueError(f"DOCConfig.loss 'ssim' is not supported by optimizer {self.optimizer!r}; use 'l1_truncated' or 'l1'")
+        if not 0 <= self.lm_lambda0 < float("inf"):
+            raise ValueError(f"DOCConfig.lm_lambda0 must be a finite number >= 0, got {self.lm_lambda0}")
+        if not 1 < self.lm_up < float("inf"):
+            raise ValueError(f"DOCConfig.lm_up must be a finite number > 1, got {self.lm_up}")
+        if not 0 < self.lm_down < 1:
+            raise ValueError(f"DOCConfig.lm_down must be in (0, 1), got {self.lm_down}")
+        if self.robust not in ROBUST:
+            raise ValueError(f"DOCConfig.robust must be one of {ROBUST}, got {self.robust!r}")
+        if not 0 < self.huber_delta < float("inf"):
+            raise ValueError(f"DOCConfig.huber_delta must be a positive finite number, got {self.huber_delta}")
 
     @property
     def terms(self) -> EnergyTerms:
@@ -227,12 +267,51 @@ def _adam_best_iterate(
             for p in params:
                 p.grad[~grad_ok] = 0
         opt.step()
-    loss_history = torch.stack(losses)
-    param_history = torch.stack(history)
+    return _best_trace(torch.stack(losses), torch.stack(history), nonfinite)
+
+
+def _best_trace(loss_history: Tensor, param_history: Tensor, nonfinite: Tensor) -> _Trace:
+    """Keep the best iterate of ``loss_history (N + 1, B)`` / ``param_history (N + 1, B, P)``."""
     # Earliest best (argmin returns the first minimum): ties keep the initial pose.
     best = loss_history.argmin(0)
-    best_params = param_history[best, torch.arange(B, device=best.device)]
+    best_params = param_history[best, torch.arange(best.shape[0], device=best.device)]
     return _Trace(loss_history, param_history, best, best_params, nonfinite)
+
+
+def _minimise(
+    energy: Callable[[Sequence[Tensor]], Tensor],
+    init: Sequence[Tensor],
+    lrs: Sequence[float],
+    config: DOCConfig,
+    linearise: Callable[[Tensor], tuple[Tensor, Tensor]],
+    extra_damping: Tensor,
+) -> _Trace:
+    """Run ``config.optimizer`` on ``energy`` from the parameter blocks ``init`` (Adam: rates ``lrs``;
+    Gauss-Newton/LM: normal equations ``linearise(x)`` of the concatenated blocks ``x (B, P)`` and a
+    fixed extra damping ``extra_damping (P,)``, see :func:`docvo.gauss_newton.damped_iterations`)."""
+    if config.optimizer == "adam":
+        return _adam_best_iterate(energy, init, lrs, config)
+    sizes = [p.shape[-1] for p in init]
+
+    def flat_energy(x: Tensor) -> Tensor:
+        return energy(list(torch.split(x, sizes, dim=-1)))
+
+    histories = damped_iterations(
+        flat_energy,
+        linearise,
+        torch.cat(list(init), dim=-1),
+        config.iterations,
+        marquardt=config.optimizer == "levenberg-marquardt",
+        lambda0=config.lm_lambda0,
+        up=config.lm_up,
+        down=config.lm_down,
+        extra_damping=extra_damping,
+    )
+    return _best_trace(*histories)
+
+
+def _irls_eps(config: DOCConfig) -> float:
+    return config.huber_delta if config.robust == "huber" else IRLS_EPS
 
 
 def _check_frames(images: Sequence[Tensor], depths: Sequence[Tensor], explains: Sequence[Tensor | None], names: Sequence[str]) -> None:
@@ -324,7 +403,10 @@ def refine_pair(
         def energy(p: Sequence[Tensor]) -> Tensor:
             return pair_energy(torch.cat(p, dim=-1), prev, cur, K, terms)
 
-    tr = _adam_best_iterate(energy, [xi0[:, :3], xi0[:, 3:]], _lrs(config), config)
+    def linearise(x: Tensor) -> tuple[Tensor, Tensor]:
+        return normal_equations(x, pair_poses, [(prev, cur, 1.0), (cur, prev, 1.0)], K, terms, _irls_eps(config))
+
+    tr = _minimise(energy, [xi0[:, :3], xi0[:, 3:]], _lrs(config), config, linearise, xi0.new_zeros(6))
     idx = torch.arange(B, device=xi0.device)
     xi = tr.best_params
     T = pose_exp(xi)
@@ -363,7 +445,7 @@ def refine_triplet(
 
     Frames are ``pp = i-2``, ``prev = i-1``, ``cur = i``; arguments as in :func:`refine_pair`.  The
     energy is ``alpha (E_{i-1}^i + E_i^{i-1}) + (1 - alpha)(E_{i-2}^i + E_i^{i-2})``; the previous
-    pose moves with rate ``prev_lr_scale * lr``.
+    pose moves with rate ``prev_lr_scale * lr`` (second-order optimisers: extra damping, see below).
     """
     _check_frames(
         [image_pp, image_prev, image_cur], [depth_pp, depth_prev, depth_cur], [explain_pp, explain_prev, explain_cur], ["pp", "prev", "cur"]
@@ -392,7 +474,17 @@ def refine_triplet(
             return triplet_energy(torch.cat(p[:2], -1), torch.cat(p[2:], -1), f0, f1, f2, K, terms, config.alpha)
 
     lrs = _lrs(config, config.prev_lr_scale) + _lrs(config)
-    tr = _adam_best_iterate(energy, [xp[:, :3], xp[:, 3:], xc[:, :3], xc[:, 3:]], lrs, config)
+    a = config.alpha
+    warps = [(f1, f2, a), (f2, f1, a), (f0, f2, 1 - a), (f2, f0, 1 - a)]
+
+    def linearise(x: Tensor) -> tuple[Tensor, Tensor]:
+        return normal_equations(x, triplet_poses, warps, K, terms, _irls_eps(config))
+
+    # Second-order DOC+: the previous pose gets an extra Marquardt damping 1/prev_lr_scale - 1, so
+    # that (were the two poses decoupled) its step is prev_lr_scale times its Gauss-Newton step, as
+    # Adam's 10x smaller rate scales its steps.
+    extra = torch.cat([xp.new_full((6,), 1 / config.prev_lr_scale - 1), xp.new_zeros(6)])
+    tr = _minimise(energy, [xp[:, :3], xp[:, 3:], xc[:, :3], xc[:, 3:]], lrs, config, linearise, extra)
     idx = torch.arange(B, device=xp.device)
     kept = tr.best_iteration == 0
     xi_prev, xi_cur = tr.best_params[:, :6], tr.best_params[:, 6:]

@@ -1,0 +1,229 @@
+"""Gauss-Newton and Levenberg-Marquardt steps on the DOC energy, with analytic warp Jacobians.
+
+The energy is the one of :mod:`docvo.energy` (same masks, same truncation, same losses ``l1`` and
+``l1_truncated``).  For one warp of source ``s`` into target ``t`` with ``A = T_s_t[:3, :]`` and
+per-pixel, per-channel residuals ``e_pc = I_s(pi(K A X_p)) - I_t(p)``, the directional error is
+``E = sum_p w_p mean_c |e_pc| / n`` (``w`` = detached masks times explainability, ``n`` = valid
+count).  L1 is minimised by iteratively reweighted least squares: at the current pose every channel
+residual gets the weight ``omega_pc = w_p / (C n max(|e_pc|, eps))`` and the step solves the
+normal equations of ``sum omega e^2 / 2``, whose gradient is exactly ``dE`` wherever no residual is
+below ``eps``.  ``eps = IRLS_EPS`` (``robust="truncation"``, the energy's own L1) or
+``huber_delta`` (``robust="huber"``: the Huber IRLS weight ``min(1, delta/|e|)``, up to a constant).
+
+Jacobian chain (all analytic, per pixel): bilinear-patch image gradient ``dI/d(u, v)`` (the exact
+derivative of the four-neighbour interpolation that ``grid_sample(align_corners=True)`` evaluates;
+zero across the clamp of :func:`docvo.warp.clamp_to_image`) -> projection ``d(u, v)/dq`` for
+``q = A [X; 1]`` in the source frame -> ``dq/dA = [X; 1]^T`` per row of ``A``.  The 12 entries of
+each warp's ``A`` are then mapped to the paper's pose vector ``(r, t)`` by a small autograd Jacobian
+of :func:`docvo.geometry.pose_exp`, :func:`docvo.geometry.pose_inverse` and the DOC+ composition
+(exact, one ``(B, 12, P)`` matrix per warp, no manifold re-parametrisation).
+
+Everything is batched over ``B`` independent problems: ``H (B, P, P)``, ``g (B, P)`` with ``P = 6``
+(DOC) or ``12`` (DOC+, previous pose first).
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Sequence
+
+import torch
+from torch import Tensor
+
+from docvo.energy import EnergyTerms, Frame, warp_term
+from docvo.geometry import pose_exp, pose_inverse
+from docvo.warp import Z_EPS
+
+#: IRLS floor on ``|e|`` (image units) for the L1 weights ``1 / max(|e|, IRLS_EPS)``.
+IRLS_EPS = 1e-3
+
+
+def bilinear_gradient(image: Tensor, uv: Tensor) -> Tensor:
+    """Derivative of bilinear sampling w.r.t. the sample position.
+
+    Args:
+        image: ``(B, C, H, W)`` with ``H, W >= 2``.
+        uv: ``(B, N, 2)`` pixel coordinates (unclamped).
+
+    Returns:
+        ``(B, C, N, 2)`` = ``(dI/du, dI/dv)`` of the patch containing ``clamp_to_image(uv)``, zero in
+        an axis where the clamp is active (as the autograd derivative of the clamp).
+    """
+    B, C, H, W = image.shape
+    u, v = uv[..., 0], uv[..., 1]
+    uc, vc = u.clamp(0, W - 1), v.clamp(0, H - 1)
+    u0 = uc.floor().clamp(max=W - 2)
+    v0 = vc.floor().clamp(max=H - 2)
+    a, b = (uc - u0)[:, None], (vc - v0)[:, None]
+    i00 = (v0 * W + u0).long()[:, None].expand(B, C, -1)
+    flat = image.reshape(B, C, H * W)
+    I00, I01 = flat.gather(2, i00), flat.gather(2, i00 + 1)
+    I10, I11 = flat.gather(2, i00 + W), flat.gather(2, i00 + W + 1)
+    gu = (1 - b) * (I01 - I00) + b * (I11 - I10)
+    gv = (1 - a) * (I10 - I00) + a * (I11 - I01)
+    gu = gu * ((u >= 0) & (u <= W - 1))[:, None].to(image.dtype)
+    gv = gv * ((v >= 0) & (v <= H - 1))[:, None].to(image.dtype)
+    return torch.stack([gu, gv], dim=-1)
+
+
+def warp_residuals(src: Frame, tgt: Frame, T_src_tgt: Tensor, K: Tensor, terms: EnergyTerms) -> tuple[Tensor, Tensor, Tensor, Tensor]:
+    """Residuals of one directional error and their Jacobian w.r.t. ``A = T_src_tgt[:, :3, :]``.
+
+    Args:
+        src, tgt: prepared frames (``B`` problems).
+        T_src_tgt: ``(B, 4, 4)`` maps target-frame points into the source frame.
+        K: ``(B, 3, 3)``.
+        terms: the energy's terms (masks, loss).
+
+    Returns:
+        ``e (B, C, N)`` per-channel residuals ``warped - target`` (``N = H W``, target pixels),
+        ``J (B, C, N, 12)`` their derivative w.r.t. row-major ``A``, ``w (B, N)`` the energy's
+        detached pixel weights (0 off the valid set), and ``n (B,)`` the valid-pixel count (>= 1).
+    """
+    term = warp_term(src, tgt, T_src_tgt, K, terms)
+    B, C = term.warped.shape[:2]
+    X = tgt.points.points  # (B, 3, N) target frame
+    A = T_src_tgt[:, :3, :]
+    Xh = torch.cat([X, torch.ones_like(X[:, :1])], dim=1)  # (B, 4, N)
+    p = K @ (A @ Xh)  # (B, 3, N) homogeneous source pixels
+    z = p[:, 2].clamp_min(Z_EPS)
+    uv = p[:, :2] / z[:, None]  # (B, 2, N)
+    # d(u, v)/dp = [[1/z, 0, -u/z], [0, 1/z, -v/z]], then d/dq = d/dp @ K.
+    zero = torch.zeros_like(z)
+    duv_dp = torch.stack(
+        [torch.stack([1 / z, zero, -uv[:, 0] / z], -1), torch.stack([zero, 1 / z, -uv[:, 1] / z], -1)], dim=-2
+    )  # (B, N, 2, 3)
+    duv_dq = duv_dp @ K[:, None]
+    grad = bilinear_gradient(src.image, uv.transpose(1, 2))  # (B, C, N, 2)
+    dI_dq = torch.einsum("bcnk,bnkj->bcnj", grad, duv_dq)  # (B, C, N, 3)
+    J = (dI_dq[..., :, None] * Xh.transpose(1, 2)[:, None, :, None, :]).reshape(B, C, -1, 12)
+    e = (term.warped - tgt.image).reshape(B, C, -1)
+    n = term.valid.flatten(1).sum(1).clamp_min(1).to(e.dtype)
+    return e, J, term.weight.reshape(B, -1), n
+
+
+def normal_equations_A(
+    src: Frame, tgt: Frame, T_src_tgt: Tensor, K: Tensor, terms: EnergyTerms, eps: float
+) -> tuple[Tensor, Tensor]:
+    """IRLS normal equations of one directional error in ``A``: ``H (B, 12, 12)``, ``g (B, 12)``.
+
+    ``g`` is the gradient of the error (the energy's, where no residual is below ``eps``) and ``H``
+    the Gauss-Newton matrix ``sum omega J J^T`` with ``omega = w / (C n max(|e|, eps))``.
+    """
+    e, J, w, n = warp_residuals(src, tgt, T_src_tgt, K, terms)
+    C = e.shape[1]
+    omega = w[:, None] / (C * n[:, None, None] * e.abs().clamp_min(eps))  # (B, C, N)
+    H = torch.einsum("bcni,bcn,bcnj->bij", J, omega, J)
+    g = torch.einsum("bcni,bcn->bi", J, omega * e)
+    return H, g
+
+
+def _warps_jacobian(poses: Callable[[Tensor], Tensor], x: Tensor) -> Tensor:
+    """``d poses(x) / d x`` per problem: ``poses`` maps ``x (B, P)`` to ``(B, k, 4, 4)`` transforms;
+    returns ``(B, k, 12, P)`` for their top ``3 x 4`` rows (problems are independent, so the
+    Jacobian of the batch sum is the per-problem Jacobian)."""
+    x = x.detach()
+
+    def top(y: Tensor) -> Tensor:
+        return poses(y)[..., :3, :].reshape(y.shape[0], -1).sum(0)
+
+    jac = torch.autograd.functional.jacobian(top, x, vectorize=True)  # (k * 12, B, P)
+    return jac.permute(1, 0, 2).reshape(x.shape[0], -1, 12, x.shape[1])
+
+
+def pair_poses(xi: Tensor) -> Tensor:
+    """DOC warps of ``xi (B, 6)`` (``T_prev_cur``): ``(B, 2, 4, 4)`` = (``T_prev_cur``, ``T_cur_prev``)."""
+    T = pose_exp(xi)
+    return torch.stack([T, pose_inverse(T)], dim=1)
+
+
+def triplet_poses(x: Tensor) -> Tensor:
+    """DOC+ warps of ``x (B, 12)`` = (``xi_prev`` of ``T_{i-2<-i-1}``, ``xi_cur`` of ``T_{i-1<-i}``):
+    ``(B, 4, 4, 4)`` = (``T_21``, ``T_12``, ``T_20``, ``T_02``) with ``2 = i``, ``1 = i-1``, ``0 = i-2``."""
+    T_10, T_21 = pose_exp(x[:, :6]), pose_exp(x[:, 6:])
+    T_20 = T_10 @ T_21
+    return torch.stack([T_21, pose_inverse(T_21), T_20, pose_inverse(T_20)], dim=1)
+
+
+def normal_equations(
+    x: Tensor,
+    poses: Callable[[Tensor], Tensor],
+    warps: Sequence[tuple[Frame, Frame, float]],
+    K: Tensor,
+    terms: EnergyTerms,
+    eps: float,
+) -> tuple[Tensor, Tensor]:
+    """Normal equations of a weighted sum of directional errors in the pose vector(s) ``x (B, P)``.
+
+    ``poses(x)`` gives the ``(B, k, 4, 4)`` transforms ``T_src_tgt`` of the ``k`` warps, listed in
+    ``warps`` as ``(src, tgt, weight)``.  Returns ``H (B, P, P)`` and ``g (B, P)``.
+    """
+    with torch.no_grad():
+        T = poses(x)
+    D = _warps_jacobian(poses, x)  # (B, k, 12, P)
+    P = x.shape[1]
+    H = x.new_zeros(x.shape[0], P, P)
+    g = x.new_zeros(x.shape[0], P)
+    with torch.no_grad():
+        for k, (src, tgt, weight) in enumerate(warps):
+            H_A, g_A = normal_equations_A(src, tgt, T[:, k], K, terms, eps)
+            Dk = D[:, k]
+            H = H + weight * Dk.transpose(1, 2) @ H_A @ Dk
+            g = g + weight * (Dk.transpose(1, 2) @ g_A[..., None])[..., 0]
+    return H, g
+
+
+def damped_iterations(
+    energy: Callable[[Tensor], Tensor],
+    linearise: Callable[[Tensor], tuple[Tensor, Tensor]],
+    x0: Tensor,
+    iterations: int,
+    marquardt: bool,
+    lambda0: float,
+    up: float,
+    down: float,
+    extra_damping: Tensor,
+) -> tuple[Tensor, Tensor, Tensor]:
+    """Gauss-Newton (``marquardt=False``) or Levenberg-Marquardt iterations from ``x0 (B, P)``.
+
+    Step: ``(H + (lambda + extra_damping) diag(H) + rho I) dx = -g`` with ``rho`` a ``1e-9``
+    relative ridge (so an unobserved coordinate does not move).  ``extra_damping (P,)`` is a fixed
+    extra Marquardt damping per coordinate (DOC+'s previous pose).  GN: ``lambda = 0`` and every
+    finite step is taken.  LM: a step is accepted only if ``energy`` strictly decreases; then
+    ``lambda *= down``, else the pose stays and ``lambda *= up``.  A non-finite step or candidate
+    energy is never taken (and is flagged).
+
+    Returns ``loss_history (N + 1, B)`` (inf where non-finite), ``param_history (N + 1, B, P)`` and
+    ``nonfinite (B,)``.
+    """
+    with torch.no_grad():
+        x = x0.detach().clone()
+        B, P = x.shape
+        e = energy(x)
+        nonfinite = ~torch.isfinite(e)
+        e = torch.where(nonfinite, torch.full_like(e, float("inf")), e)
+        losses, history = [e.clone()], [x.clone()]
+        lam = torch.full((B,), lambda0 if marquardt else 0.0, dtype=x.dtype, device=x.device)
+        eye = torch.eye(P, dtype=x.dtype, device=x.device)
+        H = g = None
+        moved = torch.ones(B, dtype=torch.bool, device=x.device)
+        for _ in range(iterations):
+            if moved.any():
+                H, g = linearise(x)
+            diag = torch.diagonal(H, dim1=-2, dim2=-1)
+            ridge = 1e-9 * diag.mean(-1, keepdim=True) + torch.finfo(x.dtype).tiny
+            damp = (lam[:, None] + extra_damping) * diag + ridge
+            step = -torch.linalg.solve(H + torch.diag_embed(damp), g[..., None])[..., 0]
+            ok = torch.isfinite(step).all(-1)
+            cand = x + torch.where(ok[:, None], step, torch.zeros_like(step))
+            e_c = energy(cand)
+            ok &= torch.isfinite(e_c)
+            nonfinite |= ~ok
+            accept = ok & (e_c < e) if marquardt else ok
+            if marquardt:
+                lam = torch.where(accept, lam * down, lam * up)
+            moved = accept
+            x = torch.where(accept[:, None], cand, x)
+            e = torch.where(accept, e_c, e)
+            losses.append(e.clone())
+            history.append(x.clone())
+    return torch.stack(losses), torch.stack(history), nonfinite

@@ -1,0 +1,172 @@
+"""Gauss-Newton / Levenberg-Marquardt correction: exact Jacobians, never worse, converging, monotone."""
+
+import pytest
+import torch
+from hypothesis import assume, given, strategies as st
+
+from docvo.correction import DOCConfig, refine_pair, refine_triplet
+from docvo.energy import EnergyTerms, pair_energy, prepare_frame, triplet_energy, warp_term
+from docvo.gauss_newton import _warps_jacobian, normal_equations, pair_poses, triplet_poses, warp_residuals
+from docvo.geometry import pose_exp, pose_inverse, relative_pose_error
+from docvo.testing import strategies as sd
+from docvo.testing.analytic import default_intrinsics, render_planes, two_planes
+from test_correction import SCENE, XI_GT, _perturbed, _scene
+from test_warp import off_kink_pixels
+
+SECOND_ORDER = ["gauss-newton", "levenberg-marquardt"]
+
+
+@given(
+    sd.intrinsics(12, 16),
+    sd.depth_maps(12, 16, min_depth=3.0, max_depth=10.0),
+    sd.depth_maps(12, 16, min_depth=3.0, max_depth=10.0),
+    sd.images(12, 16),
+    sd.images(12, 16),
+    sd.small_pose_vectors(0.02, 0.1),
+    st.integers(0, 1),
+)
+def test_analytic_jacobian_matches_autograd(K, depth_a, depth_b, image_a, image_b, xi, direction):
+    """d(residuals)/d(r, t) from the bilinear-patch / projection chain equals autograd (float64), for
+    the forward (``T``) and the backward (``inv(T)``) warp of DOC, samples kept off integer kinks."""
+    Kb = K[None]
+    prev, cur = prepare_frame(image_a[None], depth_a[None], Kb), prepare_frame(image_b[None], depth_b[None], Kb)
+    src, tgt = (prev, cur) if direction == 0 else (cur, prev)
+    xi = xi[None]
+    T = pair_poses(xi)[:, direction]
+    keep = off_kink_pixels(tgt.depth, K, T)[0].flatten()
+    assume(keep.sum() >= 10)
+    terms = EnergyTerms(loss="l1")
+
+    def residuals(x):
+        w = warp_term(src, tgt, pair_poses(x)[:, direction], Kb, terms).warped - tgt.image
+        return w.flatten(2)[0][:, keep]  # (C, M)
+
+    expected = torch.autograd.functional.jacobian(residuals, xi)[:, :, 0]  # (C, M, 6)
+    _, J_A, _, _ = warp_residuals(src, tgt, T, Kb, terms)
+    D = _warps_jacobian(pair_poses, xi)[:, direction]  # (1, 12, 6)
+    analytic = (J_A @ D[:, None])[0][:, keep]
+    assert torch.allclose(analytic, expected, rtol=1e-6, atol=1e-9)
+
+
+def _frames64(n):
+    K = default_intrinsics(24, 64)
+    planes = two_planes(seed=4, near=2.0, far=5.0)
+    poses = [pose_exp(XI_GT * i) for i in range(n)]
+    frames = []
+    for T in poses:
+        img, dep, _ = render_planes(planes, T, K, 24, 64)
+        frames.append(prepare_frame(img[None], dep[None], K[None]))
+    return frames, K[None], poses
+
+
+@pytest.mark.parametrize("loss", ["l1", "l1_truncated"])
+def test_irls_gradient_is_the_energy_gradient(loss):
+    """With a vanishing IRLS floor, ``g`` of the normal equations is autograd's gradient of the DOC
+    and DOC+ energies (so the chain through inverse and composition is exact too)."""
+    (f0, f1, f2), K, poses = _frames64(3)
+    terms = EnergyTerms(loss=loss)
+    g0 = torch.Generator().manual_seed(0)
+    xi = XI_GT[None] + 0.01 * torch.randn(1, 6, generator=g0, dtype=torch.float64)
+    _, g = normal_equations(xi, pair_poses, [(f1, f2, 1.0), (f2, f1, 1.0)], K, terms, eps=1e-12)
+    x = xi.clone().requires_grad_(True)
+    (grad,) = torch.autograd.grad(pair_energy(x, f1, f2, K, terms).sum(), x)
+    assert torch.allclose(g, grad, rtol=1e-6, atol=1e-10)
+
+    x12 = torch.cat([XI_GT[None], xi], -1)
+    warps = [(f1, f2, 0.8), (f2, f1, 0.8), (f0, f2, 0.2), (f2, f0, 0.2)]
+    _, g = normal_equations(x12, triplet_poses, warps, K, terms, eps=1e-12)
+    x = x12.clone().requires_grad_(True)
+    (grad,) = torch.autograd.grad(triplet_energy(x[:, :6], x[:, 6:], f0, f1, f2, K, terms, 0.8).sum(), x)
+    assert torch.allclose(g, grad, rtol=1e-6, atol=1e-10)
+
+
+@given(
+    st.floats(0.0, 5.0),
+    st.floats(0.0, 0.3),
+    st.integers(1, 4),
+    st.integers(0, 1000),
+    st.sampled_from(SECOND_ORDER),
+    st.sampled_from(["truncation", "huber"]),
+    st.sampled_from(["l1_truncated", "l1"]),
+)
+def test_second_order_never_above_initial(rot_deg, trans_m, B, seed, optimizer, robust, loss):
+    """GN and LM return a finite pose whose DOC energy is <= the start's, for any perturbation."""
+    ip, ic, dp, dc, K, T_gt = SCENE
+    T0 = _perturbed(T_gt, B, rot_deg, trans_m, seed)
+    cfg = DOCConfig(optimizer=optimizer, iterations=4, robust=robust, loss=loss)
+    res = refine_pair(ip, ic, dp, dc, K, T0, cfg)
+    assert torch.isfinite(res.T).all() and torch.isfinite(res.loss).all()
+    assert (res.loss <= res.loss_initial).all()
+    assert res.loss_history.shape == (5, B) and res.xi_history.shape == (5, B, 6)
+    assert torch.equal(res.loss, res.loss_history.min(0).values)
+
+
+@pytest.mark.parametrize("optimizer", SECOND_ORDER)
+def test_second_order_halves_rotation_error(optimizer):
+    """Two-planes scene, 1 deg + 5 cm, 10 iterations: rotation error more than halved in >= 90% of
+    16 trials."""
+    ip, ic, dp, dc, K, T_gt = SCENE
+    T0 = _perturbed(T_gt, 16, 1.0, 0.05, 2)
+    res = refine_pair(ip, ic, dp, dc, K, T0, DOCConfig(optimizer=optimizer, iterations=10))
+    r0, _ = relative_pose_error(T0, T_gt)
+    r1, _ = relative_pose_error(res.T, T_gt)
+    assert (r1 < 0.5 * r0).float().mean() >= 0.9
+
+
+@given(st.integers(0, 1000), st.floats(0.5, 4.0), st.sampled_from([1e-6, 1e-3, 1.0, 100.0]))
+def test_lm_energy_is_monotone(seed, rot_deg, lambda0):
+    """LM's history holds only accepted iterates: its energy never increases."""
+    ip, ic, dp, dc, K, T_gt = SCENE
+    T0 = _perturbed(T_gt, 3, rot_deg, 0.05, seed)
+    res = refine_pair(ip, ic, dp, dc, K, T0, DOCConfig(optimizer="levenberg-marquardt", iterations=6, lm_lambda0=lambda0))
+    assert (res.loss_history[1:] <= res.loss_history[:-1]).all()
+
+
+def test_second_order_batch_is_independent_problems():
+    """A batch of B problems gives the same poses as B separate calls (float64)."""
+    ip, ic, dp, dc, K, T_gt = _scene(torch.float64)
+    T0 = _perturbed(T_gt, 3, 1.0, 0.05, 0)
+    cfg = DOCConfig(optimizer="levenberg-marquardt", iterations=5)
+    batched = refine_pair(ip, ic, dp, dc, K, T0, cfg)
+    for b in range(3):
+        single = refine_pair(ip, ic, dp, dc, K, T0[b : b + 1], cfg)
+        assert torch.allclose(single.T[0], batched.T[b], atol=1e-9)
+
+
+@pytest.mark.parametrize("optimizer", SECOND_ORDER)
+def test_second_order_triplet_moves_previous_less(optimizer):
+    """DOC+ with GN/LM corrects the current pose; the more damped previous pose moves much less."""
+    frames, K, poses = _frames64(3)
+    img = [f.image.float() for f in frames]
+    dep = [f.depth.float() for f in frames]
+    T10 = (pose_inverse(poses[0]) @ poses[1]).float()[None].expand(6, 4, 4)
+    T21_gt = (pose_inverse(poses[1]) @ poses[2]).float()
+    T21 = _perturbed(T21_gt, 6, 1.0, 0.05, 3)
+    res = refine_triplet(*img, *dep, K[0].float(), T10, T21, DOCConfig(optimizer=optimizer, iterations=10))
+    r0, _ = relative_pose_error(T21, T21_gt)
+    r1, _ = relative_pose_error(res.T_cur, T21_gt)
+    assert r1.median() < 0.5 * r0.median()
+    assert relative_pose_error(res.T_prev, T10)[0].median() < 0.5 * relative_pose_error(res.T_cur, T21)[0].median()
+
+
+def test_all_invalid_pixels_fall_back():
+    """No valid pixel: flat energy, zero normal equations, the initial pose is returned as fallback."""
+    ip, ic, dp, dc, K, T_gt = SCENE
+    T0 = _perturbed(T_gt, 2, 1.0, 0.05, 4)
+    for optimizer in SECOND_ORDER:
+        res = refine_pair(ip, ic, torch.zeros_like(dp), torch.zeros_like(dc), K, T0, DOCConfig(optimizer=optimizer))
+        assert res.fell_back.all() and torch.equal(res.T, T0) and not res.nonfinite.any()
+
+
+@pytest.mark.parametrize(
+    "field,value",
+    [("optimizer", "sgd"), ("lm_lambda0", -1.0), ("lm_up", 1.0), ("lm_down", 1.0), ("robust", "cauchy"), ("huber_delta", 0.0)],
+)
+def test_bad_second_order_config_is_rejected(field, value):
+    with pytest.raises(ValueError, match=field):
+        DOCConfig(**{field: value})
+
+
+def test_ssim_is_not_supported_by_second_order():
+    with pytest.raises(ValueError, match="not supported by optimizer 'gauss-newton'"):
+        DOCConfig(optimizer="gauss-newton", loss="ssim")
