@@ -254,7 +254,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 # -- study -------------------------------------------------------------------------------------
-STUDY_PRESETS = ("basin", "lr", "masks", "ablation", "sweeps")  # = docvo.study.presets.PRESETS
+STUDY_PRESETS = ("basin", "lr", "masks", "ablation", "sweeps", "optimizers")  # = docvo.study.presets.PRESETS
 
 
 def cmd_study(args: argparse.Namespace) -> int:

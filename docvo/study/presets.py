@@ -12,6 +12,9 @@
 * ``sweeps``: the loss (truncated L1, L1, SSIM), the depth source (exact; log-normal noise of
   sigma 0.05 and 0.1; a +5 % scale bias), photometric nuisances (exposure change, sensor noise,
   moving cars) and the scene (``street``, ``room``) on one shared table.
+* ``optimizers``: Adam (the paper), Gauss-Newton and Levenberg-Marquardt (truncation and Huber IRLS
+  weights) on the basin table, each with the paper's 20 iterations; the summary's ``seconds`` and
+  ``trial_iterations_per_second`` give the wall time of each.
 
 Scenes are rendered into memory with ``sim`` (this layer joins ``docvo`` and ``sim``).
 """
@@ -293,6 +296,24 @@ def preset_sweeps(out: Path, s: PresetSettings) -> dict[str, Any]:
     return write_study(out, records, s.criterion, {"preset": "sweeps", "settings": _settings_dict(s), "sweep_rows": rows})
 
 
+#: The ``optimizers`` preset's configurations: label -> DOCConfig changes.
+OPTIMIZER_ROWS: dict[str, dict[str, Any]] = {
+    "Adam (paper)": {},
+    "Gauss-Newton": {"optimizer": "gauss-newton"},
+    "Levenberg-Marquardt": {"optimizer": "levenberg-marquardt"},
+    "Levenberg-Marquardt, Huber": {"optimizer": "levenberg-marquardt", "robust": "huber"},
+}
+
+
+def preset_optimizers(out: Path, s: PresetSettings) -> dict[str, Any]:
+    seq = render_study_sequence(s.scene)
+    pairs = [pair_from_sequence(seq, i) for i in s.scene.pair_frames]
+    table = make_table(ROTATION_DEG, TRANSLATION_M, COMBINED, trials=s.trials, seed=s.seed)
+    configs = {label: ("doc", replace(DOCConfig(), **changes)) for label, changes in OPTIMIZER_ROWS.items()}
+    records = _run_configs(pairs, table, configs, s.progress)
+    return write_study(out, records, s.criterion, {"preset": "optimizers", "settings": _settings_dict(s)})
+
+
 def _settings_dict(s: PresetSettings) -> dict[str, Any]:
     d = asdict(s)
     d["scene"]["size"] = list(s.scene.size)
@@ -305,6 +326,7 @@ PRESETS: dict[str, Callable[[Path, PresetSettings], dict[str, Any]]] = {
     "masks": preset_masks,
     "ablation": preset_ablation,
     "sweeps": preset_sweeps,
+    "optimizers": preset_optimizers,
 }
 
 

@@ -11,7 +11,7 @@ TOY = ["--size", "64x24", "--frames", "4", "--pairs", "2", "3", "--trials", "1",
 
 
 @pytest.mark.gl
-@pytest.mark.parametrize("preset", ["basin", "lr", "masks", "sweeps"])
+@pytest.mark.parametrize("preset", ["basin", "lr", "masks", "sweeps", "optimizers"])
 def test_preset_writes_csv_json_and_plots(preset, tmp_path, capsys):
     """Each pair preset writes trials.csv, summary.json and its plots, and prints one line per configuration."""
     assert main(["study", "--preset", preset, "--out", str(tmp_path), *TOY]) == 0
@@ -27,6 +27,8 @@ def test_preset_writes_csv_json_and_plots(preset, tmp_path, capsys):
         assert len(summary["energy_minimum"]) == 2
     if preset == "sweeps":
         assert set(summary["configurations"]) == set(summary["sweep_rows"])
+    if preset == "optimizers":
+        assert {c["config"]["optimizer"] for c in summary["configurations"].values()} == {"adam", "gauss-newton", "levenberg-marquardt"}
     if preset == "masks":
         q = summary["mask_quality"][0]
         assert {"occlusion_printed_paper_dm", "occlusion_compensated_no_dm", "truncation_vs_unexplainable"} <= set(q)
