@@ -24,14 +24,16 @@ Everything is batched over ``B`` independent problems: ``H (B, P, P)``, ``g (B, 
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Callable, Sequence
 
 import torch
+import torch.nn.functional as F
 from torch import Tensor
 
 from docvo.energy import EnergyTerms, Frame, warp_term
 from docvo.geometry import pose_exp, pose_inverse
-from docvo.warp import Z_EPS
+from docvo.warp import Z_EPS, sample_bilinear
 
 #: IRLS floor on ``|e|`` (image units) for the L1 weights ``1 / max(|e|, IRLS_EPS)``.
 IRLS_EPS = 1e-3
@@ -46,59 +48,80 @@ def bilinear_gradient(image: Tensor, uv: Tensor) -> Tensor:
 
     Returns:
         ``(B, C, N, 2)`` = ``(dI/du, dI/dv)`` of the patch containing ``clamp_to_image(uv)``, zero in
-        an axis where the clamp is active (as the autograd derivative of the clamp).
+        an axis where the clamp is active (as the autograd derivative of the clamp).  ``dI/du`` is the
+        horizontal difference image read at the patch's left column ``u0`` and interpolated in ``v``
+        (and vice versa), so both come from two bilinear samples at integer ``u0`` / ``v0``.
     """
-    B, C, H, W = image.shape
+    H, W = image.shape[-2:]
     u, v = uv[..., 0], uv[..., 1]
     uc, vc = u.clamp(0, W - 1), v.clamp(0, H - 1)
     u0 = uc.floor().clamp(max=W - 2)
     v0 = vc.floor().clamp(max=H - 2)
-    a, b = (uc - u0)[:, None], (vc - v0)[:, None]
-    i00 = (v0 * W + u0).long()[:, None].expand(B, C, -1)
-    flat = image.reshape(B, C, H * W)
-    I00, I01 = flat.gather(2, i00), flat.gather(2, i00 + 1)
-    I10, I11 = flat.gather(2, i00 + W), flat.gather(2, i00 + W + 1)
-    gu = (1 - b) * (I01 - I00) + b * (I11 - I10)
-    gv = (1 - a) * (I10 - I00) + a * (I11 - I01)
+    dx = F.pad(image[..., 1:] - image[..., :-1], (0, 1))
+    dy = F.pad(image[..., 1:, :] - image[..., :-1, :], (0, 0, 0, 1))
+    gu = sample_bilinear(dx, torch.stack([u0, vc], -1)[:, None])[:, :, 0]  # (B, C, N)
+    gv = sample_bilinear(dy, torch.stack([uc, v0], -1)[:, None])[:, :, 0]
     gu = gu * ((u >= 0) & (u <= W - 1))[:, None].to(image.dtype)
     gv = gv * ((v >= 0) & (v <= H - 1))[:, None].to(image.dtype)
     return torch.stack([gu, gv], dim=-1)
 
 
-def warp_residuals(src: Frame, tgt: Frame, T_src_tgt: Tensor, K: Tensor, terms: EnergyTerms) -> tuple[Tensor, Tensor, Tensor, Tensor]:
-    """Residuals of one directional error and their Jacobian w.r.t. ``A = T_src_tgt[:, :3, :]``.
+@dataclass(frozen=True)
+class WarpLinearisation:
+    """One directional error linearised in ``A = T_src_tgt[:, :3, :]`` (``N = H W`` target pixels).
+
+    The residual Jacobian factorises per pixel: ``de_pc/dA_ij = (grad_pc @ duv_dq_p)_i * Xh_pj``.
+
+    Attributes:
+        e: ``(B, C, N)`` per-channel residuals ``warped - target``.
+        grad: ``(B, C, N, 2)`` bilinear-patch image gradient ``dI_src/d(u, v)`` at the samples.
+        duv_dq: ``(B, N, 2, 3)`` projection derivative w.r.t. the source-frame point ``q = A Xh``.
+        Xh: ``(B, N, 4)`` homogeneous target-frame points.
+        w: ``(B, N)`` the energy's detached pixel weights (0 off the valid set).
+        n: ``(B,)`` valid-pixel count (>= 1), the energy's denominator.
+    """
+
+    e: Tensor
+    grad: Tensor
+    duv_dq: Tensor
+    Xh: Tensor
+    w: Tensor
+    n: Tensor
+
+    def jacobian(self) -> Tensor:
+        """``(B, C, N, 12)`` residual Jacobian w.r.t. row-major ``A`` (large: for checks and plots)."""
+        dI_dq = torch.einsum("bcnk,bnkj->bcnj", self.grad, self.duv_dq)  # (B, C, N, 3)
+        B, C, N = self.e.shape
+        return (dI_dq[..., :, None] * self.Xh[:, None, :, None, :]).reshape(B, C, N, 12)
+
+
+def linearise_warp(src: Frame, tgt: Frame, T_src_tgt: Tensor, K: Tensor, terms: EnergyTerms) -> WarpLinearisation:
+    """Residuals of the directional error ``E_src^tgt`` and the factors of their Jacobian.
 
     Args:
         src, tgt: prepared frames (``B`` problems).
         T_src_tgt: ``(B, 4, 4)`` maps target-frame points into the source frame.
         K: ``(B, 3, 3)``.
         terms: the energy's terms (masks, loss).
-
-    Returns:
-        ``e (B, C, N)`` per-channel residuals ``warped - target`` (``N = H W``, target pixels),
-        ``J (B, C, N, 12)`` their derivative w.r.t. row-major ``A``, ``w (B, N)`` the energy's
-        detached pixel weights (0 off the valid set), and ``n (B,)`` the valid-pixel count (>= 1).
     """
     term = warp_term(src, tgt, T_src_tgt, K, terms)
     B, C = term.warped.shape[:2]
     X = tgt.points.points  # (B, 3, N) target frame
-    A = T_src_tgt[:, :3, :]
     Xh = torch.cat([X, torch.ones_like(X[:, :1])], dim=1)  # (B, 4, N)
-    p = K @ (A @ Xh)  # (B, 3, N) homogeneous source pixels
+    p = K @ (T_src_tgt[:, :3, :] @ Xh)  # (B, 3, N) homogeneous source pixels
     z = p[:, 2].clamp_min(Z_EPS)
     uv = p[:, :2] / z[:, None]  # (B, 2, N)
-    # d(u, v)/dp = [[1/z, 0, -u/z], [0, 1/z, -v/z]], then d/dq = d/dp @ K.
-    zero = torch.zeros_like(z)
-    duv_dp = torch.stack(
-        [torch.stack([1 / z, zero, -uv[:, 0] / z], -1), torch.stack([zero, 1 / z, -uv[:, 1] / z], -1)], dim=-2
-    )  # (B, N, 2, 3)
-    duv_dq = duv_dp @ K[:, None]
-    grad = bilinear_gradient(src.image, uv.transpose(1, 2))  # (B, C, N, 2)
-    dI_dq = torch.einsum("bcnk,bnkj->bcnj", grad, duv_dq)  # (B, C, N, 3)
-    J = (dI_dq[..., :, None] * Xh.transpose(1, 2)[:, None, :, None, :]).reshape(B, C, -1, 12)
-    e = (term.warped - tgt.image).reshape(B, C, -1)
-    n = term.valid.flatten(1).sum(1).clamp_min(1).to(e.dtype)
-    return e, J, term.weight.reshape(B, -1), n
+    # d(u, v)/dp = [[1/z, 0, -u/z], [0, 1/z, -v/z]], then d/dq = d/dp @ K: row k is (K_k - uv_k K_2) / z.
+    inv_z = (1 / z)[..., None]  # (B, N, 1)
+    duv_dq = torch.stack([(K[:, None, k] - uv[:, k, :, None] * K[:, None, 2]) * inv_z for k in (0, 1)], dim=-2)
+    return WarpLinearisation(
+        e=(term.warped - tgt.image).reshape(B, C, -1),
+        grad=bilinear_gradient(src.image, uv.transpose(1, 2)),
+        duv_dq=duv_dq,
+        Xh=Xh.transpose(1, 2),
+        w=term.weight.reshape(B, -1),
+        n=term.valid.flatten(1).sum(1).clamp_min(1).to(p.dtype),
+    )
 
 
 def normal_equations_A(
@@ -107,13 +130,23 @@ def normal_equations_A(
     """IRLS normal equations of one directional error in ``A``: ``H (B, 12, 12)``, ``g (B, 12)``.
 
     ``g`` is the gradient of the error (the energy's, where no residual is below ``eps``) and ``H``
-    the Gauss-Newton matrix ``sum omega J J^T`` with ``omega = w / (C n max(|e|, eps))``.
+    the Gauss-Newton matrix ``sum omega J J^T`` with ``omega = w / (C n max(|e|, eps))``, formed
+    without the per-residual Jacobian: per pixel ``S = sum_c omega g g^T (2 x 2)``, then
+    ``G = duv_dq^T S duv_dq (3 x 3)`` and ``H = sum_p G (x) Xh Xh^T`` as one batched product.
     """
-    e, J, w, n = warp_residuals(src, tgt, T_src_tgt, K, terms)
-    C = e.shape[1]
-    omega = w[:, None] / (C * n[:, None, None] * e.abs().clamp_min(eps))  # (B, C, N)
-    H = torch.einsum("bcni,bcn,bcnj->bij", J, omega, J)
-    g = torch.einsum("bcni,bcn->bi", J, omega * e)
+    lin = linearise_warp(src, tgt, T_src_tgt, K, terms)
+    B, C, N = lin.e.shape
+    omega = lin.w[:, None] / (C * lin.n[:, None, None] * lin.e.abs().clamp_min(eps))  # (B, C, N)
+    gu, gv = lin.grad[..., 0], lin.grad[..., 1]
+    # S = [[S_uu, S_uv], [S_uv, S_vv]] and s = (s_u, s_v) per pixel, (B, N, 1) each.
+    S_uu, S_uv, S_vv = ((omega * a * b).sum(1)[..., None] for a, b in ((gu, gu), (gu, gv), (gv, gv)))
+    s_u, s_v = ((omega * lin.e * a).sum(1)[..., None] for a in (gu, gv))
+    q_u, q_v = lin.duv_dq[..., 0, :], lin.duv_dq[..., 1, :]  # (B, N, 3) rows of duv_dq
+    m_u, m_v = S_uu * q_u + S_uv * q_v, S_uv * q_u + S_vv * q_v  # rows of S duv_dq
+    G = q_u[..., :, None] * m_u[..., None, :] + q_v[..., :, None] * m_v[..., None, :]  # (B, N, 3, 3)
+    outer = (lin.Xh[..., :, None] * lin.Xh[..., None, :]).reshape(B, N, 16)
+    H = (G.reshape(B, N, 9).transpose(1, 2) @ outer).reshape(B, 3, 3, 4, 4).permute(0, 1, 3, 2, 4).reshape(B, 12, 12)
+    g = ((s_u * q_u + s_v * q_v).transpose(1, 2) @ lin.Xh).reshape(B, 12)
     return H, g
 
 

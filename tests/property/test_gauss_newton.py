@@ -6,7 +6,7 @@ from hypothesis import assume, given, strategies as st
 
 from docvo.correction import DOCConfig, refine_pair, refine_triplet
 from docvo.energy import EnergyTerms, pair_energy, prepare_frame, triplet_energy, warp_term
-from docvo.gauss_newton import _warps_jacobian, normal_equations, pair_poses, triplet_poses, warp_residuals
+from docvo.gauss_newton import IRLS_EPS, _warps_jacobian, linearise_warp, normal_equations, normal_equations_A, pair_poses, triplet_poses
 from docvo.geometry import pose_exp, pose_inverse, relative_pose_error
 from docvo.testing import strategies as sd
 from docvo.testing.analytic import default_intrinsics, render_planes, two_planes
@@ -42,10 +42,25 @@ def test_analytic_jacobian_matches_autograd(K, depth_a, depth_b, image_a, image_
         return w.flatten(2)[0][:, keep]  # (C, M)
 
     expected = torch.autograd.functional.jacobian(residuals, xi)[:, :, 0]  # (C, M, 6)
-    _, J_A, _, _ = warp_residuals(src, tgt, T, Kb, terms)
+    J_A = linearise_warp(src, tgt, T, Kb, terms).jacobian()
     D = _warps_jacobian(pair_poses, xi)[:, direction]  # (1, 12, 6)
     analytic = (J_A @ D[:, None])[0][:, keep]
     assert torch.allclose(analytic, expected, rtol=1e-6, atol=1e-9)
+
+
+@pytest.mark.parametrize("robust_eps", [IRLS_EPS, 0.02])
+def test_factorised_normal_equations_match_residual_jacobian(robust_eps):
+    """``H, g`` formed from the per-pixel factors equal ``sum omega J J^T`` and ``sum omega e J``."""
+    (f1, f2), K, _ = _frames64(2)
+    terms = EnergyTerms()
+    T = pose_exp(XI_GT[None] + 0.01)
+    lin = linearise_warp(f1, f2, T, K, terms)
+    J = lin.jacobian()
+    C = lin.e.shape[1]
+    omega = lin.w[:, None] / (C * lin.n[:, None, None] * lin.e.abs().clamp_min(robust_eps))
+    H, g = normal_equations_A(f1, f2, T, K, terms, robust_eps)
+    assert torch.allclose(H, torch.einsum("bcni,bcn,bcnj->bij", J, omega, J), rtol=1e-10)
+    assert torch.allclose(g, torch.einsum("bcni,bcn->bi", J, omega * lin.e), rtol=1e-10, atol=1e-14)
 
 
 def _frames64(n):
