@@ -12,9 +12,9 @@
 * ``sweeps``: the loss (truncated L1, L1, SSIM), the depth source (exact; log-normal noise of
   sigma 0.05 and 0.1; a +5 % scale bias), photometric nuisances (exposure change, sensor noise,
   moving cars) and the scene (``street``, ``room``) on one shared table.
-* ``optimizers``: Adam (the paper), Gauss-Newton and Levenberg-Marquardt (truncation and Huber IRLS
-  weights) on the basin table, each with the paper's 20 iterations; the summary's ``seconds`` and
-  ``trial_iterations_per_second`` give the wall time of each.
+* ``optimizers``: Adam (the paper; also with 60 iterations), Gauss-Newton and Levenberg-Marquardt
+  (truncation and Huber IRLS weights) on the basin table; the summary's ``seconds`` give the wall
+  time of each, and ``error_vs_time.png`` the mean error against wall time.
 
 Scenes are rendered into memory with ``sim`` (this layer joins ``docvo`` and ``sim``).
 """
@@ -299,6 +299,7 @@ def preset_sweeps(out: Path, s: PresetSettings) -> dict[str, Any]:
 #: The ``optimizers`` preset's configurations: label -> DOCConfig changes.
 OPTIMIZER_ROWS: dict[str, dict[str, Any]] = {
     "Adam (paper)": {},
+    "Adam, 60 iterations": {"iterations": 60},
     "Gauss-Newton": {"optimizer": "gauss-newton"},
     "Levenberg-Marquardt": {"optimizer": "levenberg-marquardt"},
     "Levenberg-Marquardt, Huber": {"optimizer": "levenberg-marquardt", "robust": "huber"},
@@ -311,7 +312,30 @@ def preset_optimizers(out: Path, s: PresetSettings) -> dict[str, Any]:
     table = make_table(ROTATION_DEG, TRANSLATION_M, COMBINED, trials=s.trials, seed=s.seed)
     configs = {label: ("doc", replace(DOCConfig(), **changes)) for label, changes in OPTIMIZER_ROWS.items()}
     records = _run_configs(pairs, table, configs, s.progress)
-    return write_study(out, records, s.criterion, {"preset": "optimizers", "settings": _settings_dict(s)})
+    doc = write_study(out, records, s.criterion, {"preset": "optimizers", "settings": _settings_dict(s)})
+    _plot_error_vs_time(out / "error_vs_time.png", doc["configurations"])
+    return doc
+
+
+def _plot_error_vs_time(path: Path, summary: dict[str, Any]) -> None:
+    """Mean rotation and translation error of the table against wall time (iterations spread evenly
+    over each configuration's measured ``seconds``)."""
+    from docvo.figures import new_figure, save_figure
+
+    fig = new_figure(figsize=(9, 3.4))
+    a, b = fig.subplots(1, 2)
+    for label, c in summary.items():
+        rot = c["mean_rot_err_deg_per_iteration"]
+        t = np.linspace(0, c["seconds"], len(rot))
+        a.plot(t, rot, label=label)
+        b.plot(t, c["mean_trans_err_m_per_iteration"], label=label)
+    a.set(xlabel="wall time for the table (s)", ylabel="mean rotation error (deg)", yscale="log")
+    b.set(xlabel="wall time for the table (s)", ylabel="mean translation error (m)", yscale="log")
+    for ax in (a, b):
+        ax.grid(alpha=0.3)
+    b.legend(fontsize=7)
+    fig.tight_layout()
+    save_figure(fig, path, dpi=110)
 
 
 def _settings_dict(s: PresetSettings) -> dict[str, Any]:

@@ -29,6 +29,7 @@ def test_preset_writes_csv_json_and_plots(preset, tmp_path, capsys):
         assert set(summary["configurations"]) == set(summary["sweep_rows"])
     if preset == "optimizers":
         assert {c["config"]["optimizer"] for c in summary["configurations"].values()} == {"adam", "gauss-newton", "levenberg-marquardt"}
+        assert (tmp_path / "error_vs_time.png").stat().st_size > 0
     if preset == "masks":
         q = summary["mask_quality"][0]
         assert {"occlusion_printed_paper_dm", "occlusion_compensated_no_dm", "truncation_vs_unexplainable"} <= set(q)
