@@ -59,11 +59,12 @@ class DOCConfig:
     """Settings of the online correction; defaults are the paper's where it gives them.
 
     Attributes:
-        iterations: Adam steps ``N`` (paper: 20).
+        iterations: optimiser steps ``N`` (paper: 20 Adam steps; GN/LM: linearisations).
         lr: Adam learning rate of the current pose (not given by the paper; chosen by the
             learning-rate study, see ``DEFAULT_LR``).
         lr_translation: separate rate for the translation coordinates; ``None`` = ``lr`` (paper).
-        prev_lr_scale: DOC+ rate of the previous pose relative to ``lr`` (paper: 10x smaller).
+        prev_lr_scale: DOC+ rate of the previous pose relative to ``lr`` (paper: 10x smaller); GN/LM
+            damp the previous pose by an extra ``(1 / prev_lr_scale - 1) diag(H)`` instead.
         alpha: DOC+ weight of the consecutive pair (paper: 0.8).
         loss: ``"l1_truncated"`` (paper's ``M_std`` of L1), ``"l1"``, or ``"ssim"`` (Monodepth2's
             0.85 SSIM + 0.15 L1, 3x3 windows).
