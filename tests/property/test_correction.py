@@ -4,10 +4,11 @@ import math
 
 import pytest
 import torch
-from hypothesis import given, strategies as st
+from hypothesis import example, given, strategies as st
 
 from docvo.correction import DOCConfig, _adam_best_iterate, refine_pair, refine_triplet
 from docvo.energy import pair_energy, prepare_frame
+from docvo.fast_energy import fused_pair_energy
 from docvo.geometry import pose_exp, pose_inverse, relative_pose_error
 from docvo.testing.analytic import default_intrinsics, render_planes, two_planes
 
@@ -37,20 +38,32 @@ def _perturbed(T_gt, B, rot_deg, trans_m, seed):
     return (T_gt.double() @ pose_exp(torch.cat([r, t], -1))).to(T_gt.dtype)
 
 
-@given(st.floats(-6, 0).map(lambda e: 10**e), st.integers(1, 5), st.integers(0, 1000), st.sampled_from(["l1_truncated", "l1", "ssim"]))
-def test_refined_loss_never_above_initial(lr, B, seed, loss):
-    """For any Adam rate in [1e-6, 1] and batch size, the returned pose's energy <= the initial one,
-    and the returned pose is finite and is exactly the iterate whose loss is reported."""
+@given(
+    st.floats(-6, 0).map(lambda e: 10**e),
+    st.integers(1, 5),
+    st.integers(0, 1000),
+    st.sampled_from([("l1_truncated", "fused"), ("l1", "fused"), ("l1_truncated", "autograd"), ("l1", "autograd"), ("ssim", "autograd")]),
+)
+@example(10**-0.4, 2, 364, ("l1_truncated", "fused"))  # 2 kept pixels, one exactly at mean + std
+@example(10**-0.4, 2, 364, ("l1_truncated", "autograd"))
+def test_refined_loss_never_above_initial(lr, B, seed, loss_backend):
+    """For any Adam rate in [1e-6, 1] and batch size, on either backend, the returned pose's energy
+    <= the initial one, and the returned pose is finite and is exactly the iterate whose loss is
+    reported (recomputed with the same backend: far from the truth only a few pixels may pass the
+    masks, and then a pixel exactly at the truncation threshold mean + std can fall either way
+    under the two backends' different round-off)."""
+    loss, backend = loss_backend
     ip, ic, dp, dc, K, T_gt = SCENE
     T0 = _perturbed(T_gt, B, 2.0, 0.1, seed)
-    cfg = DOCConfig(lr=lr, iterations=5, loss=loss)
+    cfg = DOCConfig(lr=lr, iterations=5, loss=loss, backend=backend)
     res = refine_pair(ip, ic, dp, dc, K, T0, cfg)
     assert torch.isfinite(res.T).all() and torch.isfinite(res.loss).all()
     assert (res.loss <= res.loss_initial).all()
     prev, cur = prepare_frame(ip.expand(B, -1, -1, -1), dp.expand(B, -1, -1, -1), K.expand(B, 3, 3)), prepare_frame(
         ic.expand(B, -1, -1, -1), dc.expand(B, -1, -1, -1), K.expand(B, 3, 3)
     )
-    again = pair_energy(res.xi, prev, cur, K.expand(B, 3, 3), cfg.terms)
+    energy = fused_pair_energy if backend == "fused" else pair_energy
+    again = energy(res.xi, prev, cur, K.expand(B, 3, 3), cfg.terms)
     assert torch.allclose(again, res.loss, rtol=1e-5, atol=1e-7)
 
 
