@@ -33,7 +33,7 @@ from docvo.correction import DOCConfig
 from docvo.energy import EnergyTerms, prepare_frame, warp_term
 from docvo.study.perturbations import PerturbationTable, make_table
 from docvo.study.problems import PairProblem, pair_from_sequence, triplet_from_sequence
-from docvo.study.report import write_study
+from docvo.study.report import plot_error_per_iteration, write_study
 from docvo.study.success import SuccessCriterion
 from docvo.study.trials import TrialRecord, energy_minimum, run_trials
 
@@ -313,29 +313,8 @@ def preset_optimizers(out: Path, s: PresetSettings) -> dict[str, Any]:
     configs = {label: ("doc", replace(DOCConfig(), **changes)) for label, changes in OPTIMIZER_ROWS.items()}
     records = _run_configs(pairs, table, configs, s.progress)
     doc = write_study(out, records, s.criterion, {"preset": "optimizers", "settings": _settings_dict(s)})
-    _plot_error_vs_time(out / "error_vs_time.png", doc["configurations"])
+    plot_error_per_iteration(doc["configurations"], out / "error_vs_time.png", against="time")
     return doc
-
-
-def _plot_error_vs_time(path: Path, summary: dict[str, Any]) -> None:
-    """Mean rotation and translation error of the table against wall time (iterations spread evenly
-    over each configuration's measured ``seconds``)."""
-    from docvo.figures import new_figure, save_figure
-
-    fig = new_figure(figsize=(9, 3.4))
-    a, b = fig.subplots(1, 2)
-    for label, c in summary.items():
-        rot = c["mean_rot_err_deg_per_iteration"]
-        t = np.linspace(0, c["seconds"], len(rot))
-        a.plot(t, rot, label=label)
-        b.plot(t, c["mean_trans_err_m_per_iteration"], label=label)
-    a.set(xlabel="wall time for the table (s)", ylabel="mean rotation error (deg)", yscale="log")
-    b.set(xlabel="wall time for the table (s)", ylabel="mean translation error (m)", yscale="log")
-    for ax in (a, b):
-        ax.grid(alpha=0.3)
-    b.legend(fontsize=7)
-    fig.tight_layout()
-    save_figure(fig, path, dpi=110)
 
 
 def _settings_dict(s: PresetSettings) -> dict[str, Any]:

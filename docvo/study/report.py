@@ -110,14 +110,22 @@ def plot_convergence_frequency(summary: dict[str, Any], path: Path, criterion: S
     save_figure(fig, path, dpi=110)
 
 
-def plot_error_per_iteration(summary: dict[str, Any], path: Path) -> None:
+def plot_error_per_iteration(summary: dict[str, Any], path: Path, against: str = "iteration") -> None:
+    """Mean rotation and translation error of the table per iterate, against the iteration or
+    (``against="time"``) the wall time, the iterations spread evenly over each configuration's
+    measured ``seconds``."""
+    if against not in ("iteration", "time"):
+        raise ValueError(f"against must be 'iteration' or 'time', got {against!r}")
     fig = new_figure(figsize=(9, 3.4))
     a, b = fig.subplots(1, 2)
     for label, s in summary.items():
-        a.plot(s["mean_rot_err_deg_per_iteration"], label=label)
-        b.plot(s["mean_trans_err_m_per_iteration"], label=label)
-    a.set(xlabel="iteration", ylabel="mean rotation error (deg)", yscale="log")
-    b.set(xlabel="iteration", ylabel="mean translation error (m)", yscale="log")
+        rot = s["mean_rot_err_deg_per_iteration"]
+        x = np.arange(len(rot)) if against == "iteration" else np.linspace(0, s["seconds"], len(rot))
+        a.plot(x, rot, label=label)
+        b.plot(x, s["mean_trans_err_m_per_iteration"], label=label)
+    xlabel = "iteration" if against == "iteration" else "wall time for the table (s)"
+    a.set(xlabel=xlabel, ylabel="mean rotation error (deg)", yscale="log")
+    b.set(xlabel=xlabel, ylabel="mean translation error (m)", yscale="log")
     for ax in (a, b):
         ax.grid(alpha=0.3)
     b.legend(fontsize=7)
