@@ -73,7 +73,10 @@ def fused_unsupported_reason(image: Tensor, terms: EnergyTerms) -> str | None:
 
 
 if NUMBA_AVAILABLE:
-    # "reassoc" lets LLVM vectorise the per-row sums (float64 accumulators); it also lets it regroup
+    # Arithmetic and per-row sums are in the storage dtype (float32 inputs: 16 AVX-512 lanes instead
+    # of 8; the rows are then summed in float64).  Every literal comes from ``c`` in that dtype, as a
+    # Python float literal would promote the whole pixel to float64.
+    # "reassoc" lets LLVM vectorise the per-row sums; it also lets it regroup
     # the per-pixel arithmetic, which changes round-off only, except exactly at the kinks of the
     # energy (sample positions on integer pixel coordinates, e.g. the identity pose), where the two
     # paths may take different one-sided derivatives.  NaN/inf semantics stay IEEE (no
@@ -85,36 +88,36 @@ if NUMBA_AVAILABLE:
         """One target pixel of one warp, branch-free, so that the row loops vectorise (gathers).
 
         ``sf`` the padded source plane, ``Wp = W + 1``, ``tp (7, H, W)`` the target planes, ``y`` the row, ``a`` the 12
-        entries of ``A = K [R | t]``, ``c`` the 12 constants of :func:`_constants`.  Returns ``(valid, keep, e, q0, q1, q2,
-        X0, X1, X2)``: validity, ``valid & occlusion mask``, the L1 error, ``g = de/dp'``
-        (unweighted) and the target point.
+        entries of ``A = K [R | t]``, ``c`` the 14 constants of :func:`_constants` (all in the storage dtype).
+        Returns ``(valid, keep, e, q0, q1, q2, X0, X1, X2)``: validity, ``valid & occlusion mask``, the
+        L1 error, ``g = de/dp'`` (unweighted) and the target point.
         """
         a00, a01, a02, a03, a10, a11, a12, a13, a20, a21, a22, a23 = a
-        z_eps, edge_tol, d_max, omt, inv_c, occ_mode, wm1, hm1, sx, sy, hx, hy = c
-        X0 = np.float64(tp[0, y, x])
-        X1 = np.float64(tp[1, y, x])
-        X2 = np.float64(tp[2, y, x])
-        d = np.float64(tp[3, y, x])
+        z_eps, edge_tol, d_max, omt, inv_c, occ_mode, wm1, hm1, sx, sy, hx, hy, zero, one = c
+        X0 = tp[0, y, x]
+        X1 = tp[1, y, x]
+        X2 = tp[2, y, x]
+        d = tp[3, y, x]
         p0 = a00 * X0 + a01 * X1 + a02 * X2 + a03
         p1 = a10 * X0 + a11 * X1 + a12 * X2 + a13
         z = a20 * X0 + a21 * X1 + a22 * X2 + a23
         zpos = z > z_eps
-        zs = z if zpos else 1.0
+        zs = z if zpos else one
         # True divisions, as the reference: the sample position (and its floor at integer positions,
         # e.g. the identity pose) must be the same bits.  The gradient may use the reciprocal.
         u = p0 / zs
         v = p1 / zs
-        iz = 1.0 / zs
-        valid = (d > 0.0) & zpos & (u >= -edge_tol) & (u <= wm1 + edge_tol) & (v >= -edge_tol) & (v <= hm1 + edge_tol)
+        iz = one / zs
+        valid = (d > zero) & zpos & (u >= -edge_tol) & (u <= wm1 + edge_tol) & (v >= -edge_tol) & (v <= hm1 + edge_tol)
         # clamp_to_image, then sample_bilinear's normalisation and grid_sample's unnormalisation.
-        xs = (min(max(u, 0.0), wm1) * sx - 1.0 + 1.0) * hx
-        ys = (min(max(v, 0.0), hm1) * sy - 1.0 + 1.0) * hy
+        xs = (min(max(u, zero), wm1) * sx - one + one) * hx
+        ys = (min(max(v, zero), hm1) * sy - one + one) * hy
         xf = np.floor(xs)
         yf = np.floor(ys)
         ax = xs - xf
         ay = ys - yf
-        bx = 1.0 - ax
-        by = 1.0 - ay
+        bx = one - ax
+        by = one - ay
         w00 = by * bx
         w01 = by * ax
         w10 = ay * bx
@@ -122,40 +125,40 @@ if NUMBA_AVAILABLE:
         # Source planes carry one zero column and row: grid_sample's zero padding.
         k0 = (np.int64(yf) * Wp + np.int64(xf)) * 4
         k1 = k0 + Wp * 4
-        e = 0.0
-        dxs = 0.0
-        dys = 0.0
+        e = zero
+        dxs = zero
+        dys = zero
         for ch in range(3):
-            i00 = np.float64(sf[k0 + ch])
-            i01 = np.float64(sf[k0 + 4 + ch])
-            i10 = np.float64(sf[k1 + ch])
-            i11 = np.float64(sf[k1 + 4 + ch])
-            diff = i00 * w00 + i01 * w01 + i10 * w10 + i11 * w11 - np.float64(tp[4 + ch, y, x])
-            sg = (1.0 if diff > 0.0 else 0.0) - (1.0 if diff < 0.0 else 0.0)  # d|diff|/d diff, sign(0) = 0
+            i00 = sf[k0 + ch]
+            i01 = sf[k0 + 4 + ch]
+            i10 = sf[k1 + ch]
+            i11 = sf[k1 + 4 + ch]
+            diff = i00 * w00 + i01 * w01 + i10 * w10 + i11 * w11 - tp[4 + ch, y, x]
+            sg = (one if diff > zero else zero) - (one if diff < zero else zero)  # d|diff|/d diff, sign(0) = 0
             e += abs(diff)
             dxs += sg * ((i01 - i00) * by + (i11 - i10) * ay)
             dys += sg * ((i10 - i00) * bx + (i11 - i01) * ax)
         e *= inv_c
-        sd = np.float64(sf[k0 + 3]) * w00 + np.float64(sf[k0 + 7]) * w01 + np.float64(sf[k1 + 3]) * w10 + np.float64(sf[k1 + 7]) * w11
-        ref = d if occ_mode == 1.0 else z
-        keep = valid & ((occ_mode == 0.0) | (sd > ref * omt) | (d > d_max))
+        sd = sf[k0 + 3] * w00 + sf[k0 + 7] * w01 + sf[k1 + 3] * w10 + sf[k1 + 7] * w11
+        ref = d if occ_mode == one else z
+        keep = valid & ((occ_mode == zero) | (sd > ref * omt) | (d > d_max))
         # Through the clamp (torch.clamp's gradient is 0 on and beyond the bounds), then the
         # perspective division.
-        gu = dxs * (inv_c * hx * sx) if (u > 0.0) & (u < wm1) else 0.0
-        gv = dys * (inv_c * hy * sy) if (v > 0.0) & (v < hm1) else 0.0
+        gu = dxs * (inv_c * hx * sx) if (u > zero) & (u < wm1) else zero
+        gv = dys * (inv_c * hy * sy) if (v > zero) & (v < hm1) else zero
         q0 = gu * iz
         q1 = gv * iz
         q2 = -(q0 * u + q1 * v)
         return valid, keep, e, q0, q1, q2, X0, X1, X2
 
     @njit(inline="always")
-    def _row_consts(c):  # pragma: no cover - compiled
-        return c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9], c[10], c[11]
-
-    @njit(inline="always")
     def _row_pose(A, j):  # pragma: no cover - compiled
         return (A[j, 0, 0], A[j, 0, 1], A[j, 0, 2], A[j, 0, 3], A[j, 1, 0], A[j, 1, 1], A[j, 1, 2], A[j, 1, 3],
                 A[j, 2, 0], A[j, 2, 1], A[j, 2, 2], A[j, 2, 3])
+
+    @njit(inline="always")
+    def _row_consts(c):  # pragma: no cover - compiled
+        return c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9], c[10], c[11], c[12], c[13]
 
     @njit(parallel=True, fastmath=_FASTMATH, cache=True)
     def _stats(src, tgt, src_idx, tgt_idx, A, c, acc):  # pragma: no cover - compiled
@@ -172,23 +175,19 @@ if NUMBA_AVAILABLE:
             y = jr - j * H
             a = _row_pose(A, j)
             cc = _row_consts(c)
+            zero = cc[12]
+            one = cc[13]
             sf = src[src_idx[j]]
             tp = tgt[tgt_idx[j]]
-            n_valid = 0.0
-            n_keep = 0.0
-            se = 0.0
-            se2 = 0.0
+            n_valid = n_keep = se = se2 = zero
             for x in range(W):
                 valid, keep, e, _, _, _, _, _, _ = _pixel(x, sf, W + 1, tp, y, a, cc)
-                kf = 1.0 if keep else 0.0
-                n_valid += 1.0 if valid else 0.0
+                kf = one if keep else zero
+                n_valid += one if valid else zero
                 n_keep += kf
                 se += kf * e
                 se2 += kf * e * e
-            acc[jr, 0] = n_valid
-            acc[jr, 1] = n_keep
-            acc[jr, 2] = se
-            acc[jr, 3] = se2
+            acc[jr, 0], acc[jr, 1], acc[jr, 2], acc[jr, 3] = n_valid, n_keep, se, se2
 
     @njit(parallel=True, fastmath=_FASTMATH, cache=True)
     def _accumulate(src, tgt, expl, src_idx, tgt_idx, expl_idx, A, c, thr, acc):  # pragma: no cover - compiled
@@ -196,8 +195,8 @@ if NUMBA_AVAILABLE:
         ``acc (J*H, 14)``, with ``w = keep * (e < thr[j]) * explain`` (``thr = inf``: untruncated L1).
 
         ``src (F, (H+1)*(W+1)*4)`` padded, interleaved image and depth; ``tgt (F, 7, H, W)`` target
-        point, depth and image; ``expl (E, H, W)``; ``*_idx (J,)`` planes of each warp; ``A (J, 3, 4)``
-        float64; ``c`` from :func:`_constants`.
+        point, depth and image; ``expl (E, H, W)``; ``*_idx (J,)`` planes of each warp; ``A (J, 3, 4)``,
+        ``c`` (:func:`_constants`), ``thr (J,)`` and ``acc`` in the storage dtype.
         """
         J = A.shape[0]
         H = tgt.shape[2]
@@ -207,17 +206,19 @@ if NUMBA_AVAILABLE:
             y = jr - j * H
             a = _row_pose(A, j)
             cc = _row_consts(c)
+            zero = cc[12]
+            one = cc[13]
             th = thr[j]
             sf = src[src_idx[j]]
             tp = tgt[tgt_idx[j]]
             er = expl[expl_idx[j], y]
-            n_valid = 0.0
-            loss = 0.0
-            g00 = g01 = g02 = g03 = g10 = g11 = g12 = g13 = g20 = g21 = g22 = g23 = 0.0
+            n_valid = zero
+            loss = zero
+            g00 = g01 = g02 = g03 = g10 = g11 = g12 = g13 = g20 = g21 = g22 = g23 = zero
             for x in range(W):
                 valid, keep, e, q0, q1, q2, X0, X1, X2 = _pixel(x, sf, W + 1, tp, y, a, cc)
-                n_valid += 1.0 if valid else 0.0
-                wgt = np.float64(er[x]) if keep & (e < th) else 0.0
+                n_valid += one if valid else zero
+                wgt = er[x] if keep & (e < th) else zero
                 loss += wgt * e
                 q0 *= wgt
                 q1 *= wgt
@@ -299,14 +300,15 @@ class FusedFrames:
 
 
 def _constants(frames: FusedFrames, terms: EnergyTerms) -> np.ndarray:
-    """Kernel constants: ``z_eps, edge_tol, d_max, 1 - tol, 1/C, occlusion code, W-1, H-1``, and the
-    normalisation factors ``2/(W-1), 2/(H-1)`` and ``(W-1)/2, (H-1)/2`` of sample_bilinear/grid_sample."""
+    """Kernel constants in the storage dtype: ``z_eps, edge_tol, d_max, 1 - tol, 1/C, occlusion code,
+    W-1, H-1``, the normalisation factors ``2/(W-1), 2/(H-1)`` and ``(W-1)/2, (H-1)/2`` of
+    sample_bilinear/grid_sample, and ``0, 1`` (the kernels' literals)."""
     W, H = frames.W, frames.H
     occ = _OCC_NONE if not terms.occlusion else (_OCC_PRINTED if terms.occlusion_form == "printed" else _OCC_COMPENSATED)
     return np.array(
         [Z_EPS, EDGE_TOL, terms.d_max, 1.0 - terms.occlusion_tol, 1.0 / frames.channels, occ,
-         W - 1, H - 1, 2.0 / max(W - 1, 1), 2.0 / max(H - 1, 1), (W - 1) / 2, (H - 1) / 2],
-        dtype=np.float64,
+         W - 1, H - 1, 2.0 / max(W - 1, 1), 2.0 / max(H - 1, 1), (W - 1) / 2, (H - 1) / 2, 0.0, 1.0],
+        dtype=frames.tgt.dtype,
     )
 
 
@@ -316,7 +318,8 @@ def fused_warp_losses(
     """Directional errors of ``J`` warps and their gradients w.r.t. ``A = K [R | t]``.
 
     Args:
-        A: ``(J, 3, 4)`` float64 projection matrices of the warps (source <- target).
+        A: ``(J, 3, 4)`` projection matrices of the warps (source <- target); the kernels use them
+            in the storage dtype of ``frames``.
         frames: the problem's :class:`FusedFrames`.
         jobs: ``(J,)`` int64 planes of each warp's source frame, target frame and target
             explainability mask (0 = none).
@@ -332,18 +335,20 @@ def fused_warp_losses(
     if not terms.explainability:
         expl_idx = np.zeros_like(expl_idx)
     c = _constants(frames, terms)
-    thr = np.full(J, np.inf)
+    dt = c.dtype
+    A_k = np.ascontiguousarray(A, dtype=dt)
+    thr = np.full(J, np.inf, dtype=dt)
     if terms.loss == "l1_truncated":
         # masked_mean_std over the kept pixels (population std); mean + std is the threshold.
-        acc = np.empty((J * H, 4), dtype=np.float64)
-        _stats(frames.src, frames.tgt, src_idx, tgt_idx, A, c, acc)
-        sums = acc.reshape(J, H, 4).sum(1)
+        acc = np.empty((J * H, 4), dtype=dt)
+        _stats(frames.src, frames.tgt, src_idx, tgt_idx, A_k, c, acc)
+        sums = acc.reshape(J, H, 4).sum(1, dtype=np.float64)
         n_keep = np.maximum(sums[:, 1], 1.0)
         mean = sums[:, 2] / n_keep
-        thr = mean + np.sqrt(np.maximum(sums[:, 3] / n_keep - mean * mean, 0.0))
-    acc = np.empty((J * H, 14), dtype=np.float64)
-    _accumulate(frames.src, frames.tgt, frames.explain, src_idx, tgt_idx, expl_idx, A, c, thr, acc)
-    tot = acc.reshape(J, H, 14).sum(1)
+        thr = (mean + np.sqrt(np.maximum(sums[:, 3] / n_keep - mean * mean, 0.0))).astype(dt)
+    acc = np.empty((J * H, 14), dtype=dt)
+    _accumulate(frames.src, frames.tgt, frames.explain, src_idx, tgt_idx, expl_idx, A_k, c, thr, acc)
+    tot = acc.reshape(J, H, 14).sum(1, dtype=np.float64)
     n_valid = np.maximum(tot[:, 0], 1.0)
     loss = tot[:, 1] / n_valid
     # A pose with a non-finite entry has a non-finite energy (as in the reference, where NaN
