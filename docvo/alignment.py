@@ -57,7 +57,10 @@ def check_poses(poses: ArrayLike, name: str = "poses", tol: float = RIGID_TOLERA
 
     The message names ``name``, the first offending pose and why (see :func:`find_invalid_pose`).
     """
-    T = np.asarray(poses, dtype=np.float64)
+    try:
+        T = np.asarray(poses, dtype=np.float64)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"{name}: expected an (N, 4, 4) array of numbers ({e})") from None
     if T.ndim != 3 or T.shape[1:] != (4, 4):
         raise ValueError(f"{name}: expected an (N, 4, 4) array of poses, got shape {T.shape}")
     invalid = find_invalid_pose(T, tol)

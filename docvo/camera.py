@@ -58,5 +58,7 @@ def scale_intrinsics(K: Tensor, sx: float, sy: float) -> Tensor:
     ``cx' = (cx + 0.5) sx - 0.5`` (likewise for y).  This matches ``cv2.resize`` and
     ``F.interpolate(align_corners=False)``.
     """
+    if not (0 < sx < float("inf") and 0 < sy < float("inf")):
+        raise ValueError(f"scale_intrinsics: scale factors must be positive and finite, got sx={sx}, sy={sy}")
     S = torch.tensor([[sx, 0.0, 0.5 * sx - 0.5], [0.0, sy, 0.5 * sy - 0.5], [0.0, 0.0, 1.0]], dtype=K.dtype, device=K.device)
     return S @ K

@@ -155,7 +155,10 @@ class NetworkDepth:
                 return np.asarray(x, dtype=np.float32).reshape(x.shape[-2:])
 
             d = _check_depth(to_numpy(depth), f"{self.name} depth of frame {i}")
-            self._last = (i, d, None if explain is None else to_numpy(explain))
+            m = None if explain is None else to_numpy(explain)
+            if m is not None and not (np.isfinite(m).all() and m.min() >= 0 and m.max() <= 1):
+                raise DepthSourceError(f"{self.name} explainability of frame {i}: values must be finite and in [0, 1]")
+            self._last = (i, d, m)
         return self._last[1], self._last[2]
 
     def depth(self, i: int, image: Tensor) -> NDArray[np.float32]:

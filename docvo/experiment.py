@@ -147,6 +147,8 @@ def run_experiment(
     """Run every method of ``settings`` on ``seq`` and write all outputs into ``out_dir``."""
     if seq.poses is None:
         raise ValueError("the sequence has no ground-truth poses: nothing to evaluate against (use docvo eval)")
+    if len(seq.poses) != len(seq):
+        raise ValueError(f"the sequence has {len(seq.poses)} ground-truth poses for {len(seq)} frames")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     n = len(seq) if settings.frames is None else settings.frames

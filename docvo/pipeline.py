@@ -32,7 +32,8 @@ from docvo.depth_source import DepthSource
 from docvo.error_maps import ErrorMaps, error_maps
 from docvo.geometry import pose_exp
 from docvo.pose_init import PoseSource
-from docvo.sequence import Sequence, at_resolution, resize_nearest
+from docvo.alignment import check_poses
+from docvo.sequence import Sequence, at_resolution, check_frame_image, resize_nearest
 
 METHODS: tuple[str, ...] = ("none", "doc", "doc+")
 
@@ -92,24 +93,47 @@ class _FrameCache:
 
     def __getitem__(self, i: int) -> _Frame:
         if i not in self._frames:
-            image = torch.from_numpy(np.ascontiguousarray(self.seq.image(i), dtype=np.float32)).permute(2, 0, 1)[None]
+            # Every frame is checked here, with its index in the message, so a bad frame is named as
+            # such instead of surfacing as "image_cur" / "depth_prev" from the correction.
+            size = tuple(self.seq.size)
+            img = check_frame_image(self.seq.image(i), size, f"image of frame {i}")
+            image = torch.from_numpy(np.ascontiguousarray(img, dtype=np.float32)).permute(2, 0, 1)[None]
             depth = explain = None
             if self.depth_source is not None:
-                size = tuple(self.seq.size)
-                d = resize_nearest(self.depth_source.depth(i, image), size)
+                d = np.asarray(self.depth_source.depth(i, image), dtype=np.float32)
+                if d.ndim != 2 or not np.isfinite(d).all() or (d < 0).any():
+                    raise ValueError(f"depth of frame {i}: expected a finite (H, W) map >= 0 (0 = invalid), got shape {d.shape}")
+                d = resize_nearest(d, size)
                 depth = torch.from_numpy(np.ascontiguousarray(d, dtype=np.float32))[None, None]
                 m = self.depth_source.explainability(i, image) if self.explainability else None
                 if m is not None:
-                    m = resize_nearest(np.asarray(m, dtype=np.float32), size)
+                    m = np.asarray(m, dtype=np.float32)
+                    if m.ndim != 2 or not np.isfinite(m).all() or m.min() < 0 or m.max() > 1:
+                        raise ValueError(f"explainability of frame {i}: expected a finite (H, W) map in [0, 1], got shape {m.shape}")
+                    m = resize_nearest(m, size)
                     explain = torch.from_numpy(np.ascontiguousarray(m, dtype=np.float32))[None, None]
             self._frames = {k: v for k, v in self._frames.items() if k >= i - 2}
             self._frames[i] = _Frame(image, depth, explain)
         return self._frames[i]
 
 
-def _as_matrix(xi: Tensor, kept: bool, initial: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The refined ``T`` in float64: ``initial`` itself where the correction kept it."""
-    return initial.copy() if kept else pose_exp(xi.detach().to(torch.float64))[0].numpy()
+def _as_matrix(xi: Tensor, kept: bool, initial: NDArray[np.float64]) -> tuple[NDArray[np.float64], bool]:
+    """The refined ``T`` in float64 and whether ``initial`` is kept instead: where the correction kept
+    it, and (a guard: the correction promises finite poses) where the refined pose is not finite."""
+    if kept:
+        return initial.copy(), True
+    T = pose_exp(xi.detach().to(torch.float64))[0].numpy()
+    if not np.isfinite(T).all():
+        return initial.copy(), True
+    return T, False
+
+
+def _initial_pose(pose_source: PoseSource, i: int, prev: _Frame, cur: _Frame) -> NDArray[np.float64]:
+    """``T_{i-1<-i}`` from the pose source, checked: a finite rigid ``(4, 4)`` transform."""
+    T = np.asarray(pose_source.relative_pose(i, prev.image, cur.image), dtype=np.float64)
+    if T.shape != (4, 4):
+        raise ValueError(f"initial pose of frame {i}: expected a (4, 4) transform, got shape {T.shape}")
+    return check_poses(T[None], f"initial pose of frame {i}")[0]
 
 
 def run_sequence(
@@ -170,24 +194,29 @@ def run_sequence(
     try:
         for i in bar:
             prev, cur = frames[i - 1], frames[i]
-            rel_init[i - 1] = pose_source.relative_pose(i, prev.image, cur.image)
+            rel_init[i - 1] = _initial_pose(pose_source, i, prev, cur)
             T0 = torch.from_numpy(rel_init[i - 1]).to(torch.float32)[None]
             if method == "none":
                 rel[i - 1] = rel_init[i - 1]
             elif method == "doc" or i == 1:
                 r = refine_pair(prev.image, cur.image, prev.depth, cur.depth, K, T0, config, prev.explain, cur.explain)
-                rel[i - 1] = _as_matrix(r.xi, bool(r.fell_back[0]), rel_init[i - 1])
-                loss0[i - 1], loss1[i - 1], fell_back[i - 1] = float(r.loss_initial[0]), float(r.loss[0]), bool(r.fell_back[0])
+                rel[i - 1], kept = _as_matrix(r.xi, bool(r.fell_back[0]), rel_init[i - 1])
+                loss0[i - 1], fell_back[i - 1] = float(r.loss_initial[0]), kept
+                loss1[i - 1] = loss0[i - 1] if kept else float(r.loss[0])
             else:
                 pp = frames[i - 2]
                 T_pp_prev = torch.from_numpy(rel[i - 2]).to(torch.float32)[None]
                 r = refine_triplet(pp.image, prev.image, cur.image, pp.depth, prev.depth, cur.depth, K, T_pp_prev, T0, config,
                                    pp.explain, prev.explain, cur.explain)
                 kept = bool(r.fell_back[0])
-                rel[i - 2] = _as_matrix(r.xi_prev, kept, rel[i - 2])
-                rel[i - 1] = _as_matrix(r.xi_cur, kept, rel_init[i - 1])
+                T_prev, kept_prev = _as_matrix(r.xi_prev, kept, rel[i - 2])
+                T_cur, kept_cur = _as_matrix(r.xi_cur, kept, rel_init[i - 1])
+                if kept_prev or kept_cur:  # both or neither: the pair was refined jointly
+                    T_prev, T_cur, kept = rel[i - 2].copy(), rel_init[i - 1].copy(), True
+                rel[i - 2], rel[i - 1] = T_prev, T_cur
                 poses[i - 1] = poses[i - 2] @ rel[i - 2]
-                loss0[i - 1], loss1[i - 1], fell_back[i - 1] = float(r.loss_initial[0]), float(r.loss[0]), kept
+                loss0[i - 1], fell_back[i - 1] = float(r.loss_initial[0]), kept
+                loss1[i - 1] = loss0[i - 1] if kept else float(r.loss[0])
             poses[i] = poses[i - 1] @ rel[i - 1]
             done = i + 1
             if i in samples_wanted:

@@ -151,7 +151,10 @@ class NetworkPoses:
     def relative_pose(self, i: int, image_prev: Tensor, image_cur: Tensor) -> NDArray[np.float64]:
         T = self.network(image_prev, image_cur)
         T = T.detach().cpu().numpy() if isinstance(T, Tensor) else np.asarray(T)
-        return check_poses(np.asarray(T, dtype=np.float64).reshape(1, 4, 4), f"{self.name} pose of frame {i}")[0]
+        what = f"{self.name} pose of frame {i}"
+        if T.shape not in ((4, 4), (1, 4, 4)):
+            raise ValueError(f"{what}: expected a (4, 4) or (1, 4, 4) transform, got {type(T).__name__} of shape {T.shape}")
+        return check_poses(np.asarray(T, dtype=np.float64).reshape(1, 4, 4), what)[0]
 
     def describe(self) -> dict[str, Any]:
         return {"source": "network", "name": self.name}

@@ -56,6 +56,20 @@ def parse_size(text: str) -> tuple[int, int]:
     return W, H
 
 
+def check_frame_image(image: object, size: tuple[int, int], what: str) -> np.ndarray:
+    """``image`` as a float ``(H, W, 3)`` array of finite values with ``size = (W, H)``, or ``ValueError``
+    naming ``what`` (e.g. ``"image of frame 3"``) and the problem."""
+    arr = np.asarray(image)
+    W, H = size
+    if arr.shape != (H, W, 3):
+        raise ValueError(f"{what}: expected an (H, W, 3) = ({H}, {W}, 3) RGB image, got shape {arr.shape}")
+    if not np.issubdtype(arr.dtype, np.floating):
+        raise ValueError(f"{what}: expected a float image in [0, 1], got dtype {arr.dtype} (divide 8-bit images by 255)")
+    if not np.isfinite(arr).all():
+        raise ValueError(f"{what}: contains {int((~np.isfinite(arr)).sum())} non-finite value(s) (NaN or inf)")
+    return arr
+
+
 def resize_image(image: np.ndarray, size: tuple[int, int]) -> np.ndarray:
     """``(H, W, C)`` float image to ``size = (W', H')`` (area average when shrinking)."""
     if (image.shape[1], image.shape[0]) == tuple(size):
@@ -84,6 +98,8 @@ class ResizedSequence:
     """A view of ``seq`` at the working resolution ``size = (W, H)``; poses and metadata unchanged."""
 
     def __init__(self, seq: Sequence, size: tuple[int, int]) -> None:
+        if len(size) != 2 or min(int(size[0]), int(size[1])) < 1:
+            raise ValueError(f"working size must be (W, H) with W, H >= 1, got {tuple(size)}")
         self.base = seq
         self.size = (int(size[0]), int(size[1]))
         self.K = scaled_intrinsics(seq.K, tuple(seq.size), self.size)
@@ -94,7 +110,8 @@ class ResizedSequence:
         return len(self.base)
 
     def image(self, i: int) -> np.ndarray:
-        return resize_image(self.base.image(i), self.size)
+        # Checked at the stored size: resizing would hide a wrong-size frame and smear a NaN.
+        return resize_image(check_frame_image(self.base.image(i), tuple(self.base.size), f"image of frame {i}"), self.size)
 
     def depth(self, i: int) -> np.ndarray | None:
         d = self.base.depth(i)

@@ -6,16 +6,27 @@ import torch
 from torch import Tensor
 
 
+#: Floating-point types the core computes in.  Half precision is refused up front: ``torch.linalg``
+#: (rotation checks, ``inv(K)``) has no CPU kernels for it and the energies lose the sub-pixel
+#: precision that the correction relies on.
+SUPPORTED_DTYPES = (torch.float32, torch.float64)
+
+
 def check_tensor(name: str, x: object, ndim: int | None = None, channels: int | None = None) -> Tensor:
-    """Check that ``x`` is a finite floating-point tensor with ``ndim`` dims (and ``channels`` at dim 1)."""
+    """Check that ``x`` is a non-empty, finite float32/float64 tensor with ``ndim`` dims (and
+    ``channels`` at dim 1)."""
     if not isinstance(x, Tensor):
         raise TypeError(f"{name}: expected a torch.Tensor, got {type(x).__name__}")
     if not x.is_floating_point():
         raise TypeError(f"{name}: expected a floating-point tensor (float32 or float64), got {x.dtype}")
+    if x.dtype not in SUPPORTED_DTYPES:
+        raise TypeError(f"{name}: expected float32 or float64, got {x.dtype} (convert with .float())")
     if ndim is not None and x.ndim != ndim:
         raise ValueError(f"{name}: expected {ndim} dimensions, got shape {tuple(x.shape)}")
     if channels is not None and x.shape[1] != channels:
         raise ValueError(f"{name}: expected {channels} channel(s) at dim 1, got shape {tuple(x.shape)}")
+    if x.numel() == 0:
+        raise ValueError(f"{name}: empty tensor of shape {tuple(x.shape)} (every dimension must be >= 1)")
     if not torch.isfinite(x).all():
         bad = int((~torch.isfinite(x)).sum())
         raise ValueError(f"{name}: contains {bad} non-finite value(s) (NaN or inf)")
@@ -52,7 +63,13 @@ def check_pose(name: str, x: object) -> Tensor:
 
 
 def check_intrinsics(name: str, K: object, batch: int) -> Tensor:
-    """``K`` as ``(3, 3)`` or ``(B, 3, 3)``, returned as ``(batch, 3, 3)``; focal lengths must be > 0."""
+    """``K`` as ``(3, 3)`` or ``(B, 3, 3)``, returned as ``(batch, 3, 3)``.
+
+    ``K`` must be a pinhole matrix ``[[fx, s, cx], [0, fy, cy], [0, 0, 1]]`` with ``fx, fy > 0``:
+    :func:`docvo.camera.project` divides by the point's z (not by ``(K p)_z``), which equals the
+    homogeneous coordinate only when the last row is ``[0, 0, 1]``; and an upper-triangular ``K`` with
+    positive focal lengths is invertible (``backproject`` uses ``inv(K)``).
+    """
     K = check_tensor(name, K)
     if K.shape == (3, 3):
         K = K.expand(batch, 3, 3)
@@ -61,6 +78,11 @@ def check_intrinsics(name: str, K: object, batch: int) -> Tensor:
     K = K.expand(batch, 3, 3)
     if (K[:, 0, 0] <= 0).any() or (K[:, 1, 1] <= 0).any():
         raise ValueError(f"{name}: focal lengths fx, fy must be positive")
+    last = torch.tensor([0.0, 0.0, 1.0], dtype=K.dtype, device=K.device)
+    if (K[:, 2, :] - last).abs().max() > 1e-6:
+        raise ValueError(f"{name}: last row must be [0, 0, 1], got {K[0, 2, :].tolist()}")
+    if K[:, 1, 0].abs().max() > 1e-6:
+        raise ValueError(f"{name}: K[1, 0] must be 0 (upper-triangular pinhole matrix: zero lower triangle)")
     return K
 
 
