@@ -12,11 +12,14 @@ Both take a batch of ``B`` independent problems (or ``B`` hypotheses for one ima
 batch 1 broadcast against ``B`` initial poses).  Adam acts per coordinate and each problem's loss
 only depends on its own pose, so a batch is exactly ``B`` separate optimisations.  The result keeps
 the best iterate by loss (never worse than the start) and never holds a non-finite pose.
+
+``DOCConfig.pyramid_levels > 1`` runs any optimiser coarse-to-fine on an image pyramid
+(:mod:`docvo.pyramid`); the guarantees then hold for the finest level's energy.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Callable, Literal, Sequence
 
 import torch
@@ -27,6 +30,7 @@ from docvo.fast_energy import FusedProblem, fused_unsupported_reason
 from docvo.gauss_newton import IRLS_EPS, damped_iterations, normal_equations, pair_poses, triplet_poses
 from docvo.geometry import pose_exp, pose_log
 from docvo.masks import OcclusionForm
+from docvo.pyramid import build_pyramid
 from docvo.validation import (
     broadcast_batch,
     check_depth,
@@ -94,6 +98,17 @@ class DOCConfig:
             the energy), ``"huber"`` = Huber weights ``1 / max(|e|, huber_delta)`` on top of the same
             masks.  Adam ignores it.
         huber_delta: Huber threshold on a channel residual (image units in [0, 1]).
+        pyramid_levels: coarse-to-fine levels (:mod:`docvo.pyramid`), for every optimiser; 1 (default)
+            = the input resolution only, exactly the single-level optimisation.  Level ``l`` has
+            images, explainability and intrinsics at ``1/2^l`` (2x2 block means, half-pixel rule)
+            and depth by the harmonic mean of one-surface 2x2 blocks (mixed blocks invalid).  The
+            optimiser runs coarsest first; each level starts from the previous level's best iterate
+            (by that level's energy), and the returned pose is the best, by the *finest* level's
+            energy, of the initial pose and the finest level's iterates.
+        pyramid_iterations: iterations per level, coarsest first (length ``pyramid_levels``); None =
+            ``iterations`` at every level, which costs about ``4/3`` of one level's time (a level has
+            a quarter of the pixels of the next).  The finest entry is what ``iterations`` is for one
+            level.
     """
 
     iterations: int = 20
@@ -116,6 +131,8 @@ class DOCConfig:
     lm_down: float = 0.1
     robust: Robust = "truncation"
     huber_delta: float = 0.02
+    pyramid_levels: int = 1
+    pyramid_iterations: tuple[int, ...] | None = None
 
     def __post_init__(self) -> None:
         if self.iterations < 0:
@@ -150,6 +167,23 @@ class DOCConfig:
             raise ValueError(f"DOCConfig.robust must be one of {ROBUST}, got {self.robust!r}")
         if not 0 < self.huber_delta < float("inf"):
             raise ValueError(f"DOCConfig.huber_delta must be a positive finite number, got {self.huber_delta}")
+        if isinstance(self.pyramid_levels, bool) or not isinstance(self.pyramid_levels, int) or self.pyramid_levels < 1:
+            raise ValueError(f"DOCConfig.pyramid_levels must be an integer >= 1, got {self.pyramid_levels!r}")
+        if self.pyramid_iterations is not None:
+            its = tuple(self.pyramid_iterations)
+            if len(its) != self.pyramid_levels or not all(isinstance(n, int) and not isinstance(n, bool) and n >= 0 for n in its):
+                raise ValueError(
+                    f"DOCConfig.pyramid_iterations must be None or {self.pyramid_levels} integer(s) >= 0 "
+                    f"(one per level, coarsest first), got {self.pyramid_iterations!r}"
+                )
+            object.__setattr__(self, "pyramid_iterations", its)  # a list from JSON becomes a tuple
+
+    @property
+    def level_iterations(self) -> tuple[int, ...]:
+        """Iterations of each pyramid level, coarsest first (``(iterations,)`` for one level)."""
+        if self.pyramid_iterations is None:
+            return (self.iterations,) * self.pyramid_levels
+        return self.pyramid_iterations
 
     @property
     def terms(self) -> EnergyTerms:
@@ -182,6 +216,13 @@ class CorrectionResult:
         fell_back: ``(B,)`` True where the initial pose is returned (no iterate improved on it, or
             its energy was not finite).
         nonfinite: ``(B,)`` True where some iterate had a non-finite energy or gradient (divergence).
+        level_loss_history, level_xi_history: with a pyramid (``DOCConfig.pyramid_levels = L > 1``),
+            the coarse levels' own histories, coarsest first: ``(N_l + 1, B)`` energies *at level l*
+            and ``(N_l + 1, B, 6)`` poses (row 0 = the level's start); empty for one level.
+
+    With a pyramid, ``loss_history``/``xi_history`` are ``(N_0 + 2, ...)``: row 0 = the initial pose,
+    then the finest level's run (row 1 = the pose handed down by the coarse levels), all energies on
+    the finest level; ``best_iteration`` indexes these rows.
     """
 
     T: Tensor
@@ -193,6 +234,8 @@ class CorrectionResult:
     best_iteration: Tensor
     fell_back: Tensor
     nonfinite: Tensor
+    level_loss_history: tuple[Tensor, ...] = ()
+    level_xi_history: tuple[Tensor, ...] = ()
 
 
 @dataclass
@@ -200,7 +243,7 @@ class TripletResult:
     """Outcome of :func:`refine_triplet`; as :class:`CorrectionResult`, for both poses.
 
     ``T_prev`` is the re-refined ``T_{i-2<-i-1}``, ``T_cur`` the refined ``T_{i-1<-i}``;
-    ``xi_history`` is ``(N + 1, B, 12)`` = (previous, current) pose vectors.
+    ``xi_history`` is ``(N + 1, B, 12)`` = (previous, current) pose vectors (pyramid rows as there).
     """
 
     T_prev: Tensor
@@ -214,6 +257,8 @@ class TripletResult:
     best_iteration: Tensor
     fell_back: Tensor
     nonfinite: Tensor
+    level_loss_history: tuple[Tensor, ...] = ()
+    level_xi_history: tuple[Tensor, ...] = ()
 
 
 @dataclass
@@ -223,6 +268,8 @@ class _Trace:
     best_iteration: Tensor
     best_params: Tensor
     nonfinite: Tensor
+    level_loss_history: tuple[Tensor, ...] = ()
+    level_param_history: tuple[Tensor, ...] = ()
 
 
 def _adam_best_iterate(
@@ -311,6 +358,57 @@ def _minimise(
     return _best_trace(*histories)
 
 
+#: What one pyramid level gives the optimiser: the energy of parameter blocks (``(B,)``) and the
+#: normal equations of the concatenated blocks (second-order optimisers).
+LevelProblem = tuple[Callable[[Sequence[Tensor]], Tensor], Callable[[Tensor], tuple[Tensor, Tensor]]]
+
+
+def _coarse_to_fine(
+    make_level: Callable[[int], LevelProblem],
+    levels: int,
+    init: Sequence[Tensor],
+    lrs: Sequence[float],
+    config: DOCConfig,
+    extra_damping: Tensor,
+) -> _Trace:
+    """Run ``config.optimizer`` on pyramid levels ``levels - 1`` (coarsest) down to 0 (finest).
+
+    ``make_level(l)`` builds level ``l``'s problem.  Each level starts from the previous level's
+    best iterate by that level's energy.  The returned trace is on level 0: row 0 = ``init``, then
+    level 0's own history (its row 0 = the hand-off), so the best iterate is chosen by the finest
+    energy among the initial pose and the finest iterates, and a pyramid is never worse at full
+    resolution than its start.  One level is exactly :func:`_minimise`.
+    """
+    its = config.level_iterations
+    if levels == 1:
+        energy, linearise = make_level(0)
+        cfg = config if its[-1] == config.iterations else replace(config, iterations=its[-1])
+        return _minimise(energy, init, lrs, cfg, linearise, extra_damping)
+    sizes = [p.shape[-1] for p in init]
+    x: Sequence[Tensor] = list(init)
+    nonfinite = torch.zeros(init[0].shape[0], dtype=torch.bool, device=init[0].device)
+    coarse_losses, coarse_params = [], []
+    for level, n in zip(range(levels - 1, 0, -1), its[:-1]):
+        energy, linearise = make_level(level)
+        tr = _minimise(energy, x, lrs, replace(config, iterations=n), linearise, extra_damping)
+        nonfinite |= tr.nonfinite
+        coarse_losses.append(tr.loss_history)
+        coarse_params.append(tr.param_history)
+        x = list(torch.split(tr.best_params, sizes, dim=-1))
+    energy, linearise = make_level(0)
+    tr = _minimise(energy, x, lrs, replace(config, iterations=its[-1]), linearise, extra_damping)
+    with torch.no_grad():
+        e0 = energy([p.detach() for p in init]).detach()
+    x0 = torch.cat([p.detach() for p in init], dim=-1)
+    ok = torch.isfinite(e0) & torch.isfinite(x0).all(-1)
+    e0 = torch.where(ok, e0, torch.full_like(e0, float("inf")))
+    out = _best_trace(
+        torch.cat([e0[None], tr.loss_history]), torch.cat([x0[None], tr.param_history]), nonfinite | tr.nonfinite | ~ok
+    )
+    out.level_loss_history, out.level_param_history = tuple(coarse_losses), tuple(coarse_params)
+    return out
+
+
 def _irls_eps(config: DOCConfig) -> float:
     return config.huber_delta if config.robust == "huber" else IRLS_EPS
 
@@ -390,24 +488,32 @@ def refine_pair(
     B = max(T_prev_cur.shape[0], image_prev.shape[0], image_cur.shape[0])
     T_prev_cur = broadcast_batch("T_prev_cur", T_prev_cur, B)
     K = check_intrinsics("K", K, B).to(image_prev.dtype)
-    prev, cur = _frames([image_prev, image_cur], [depth_prev, depth_cur], [explain_prev, explain_cur], K, B)
+    # The pyramid is built before broadcasting, so batch-1 images stay batch 1 at every level.
+    pyramid = build_pyramid((image_prev, image_cur), (depth_prev, depth_cur), (explain_prev, explain_cur), K, config.pyramid_levels)
     terms = config.terms
     xi0 = pose_log(T_prev_cur)
-    if _use_fused(config, image_prev):
-        problem = FusedProblem.build([prev, cur], K, terms)
 
-        def energy(p: Sequence[Tensor]) -> Tensor:
-            return problem.pair_energy(torch.cat(p, dim=-1))
+    def make_level(level: int) -> LevelProblem:
+        lv = pyramid[level]
+        Kl = lv.K
+        prev, cur = _frames(lv.images, lv.depths, lv.explains, Kl, B)
+        if _use_fused(config, lv.images[0]):
+            problem = FusedProblem.build([prev, cur], Kl, terms)
 
-    else:
+            def energy(p: Sequence[Tensor]) -> Tensor:
+                return problem.pair_energy(torch.cat(p, dim=-1))
 
-        def energy(p: Sequence[Tensor]) -> Tensor:
-            return pair_energy(torch.cat(p, dim=-1), prev, cur, K, terms)
+        else:
 
-    def linearise(x: Tensor) -> tuple[Tensor, Tensor]:
-        return normal_equations(x, pair_poses, [(prev, cur, 1.0), (cur, prev, 1.0)], K, terms, _irls_eps(config))
+            def energy(p: Sequence[Tensor]) -> Tensor:
+                return pair_energy(torch.cat(p, dim=-1), prev, cur, Kl, terms)
 
-    tr = _minimise(energy, [xi0[:, :3], xi0[:, 3:]], _lrs(config), config, linearise, xi0.new_zeros(6))
+        def linearise(x: Tensor) -> tuple[Tensor, Tensor]:
+            return normal_equations(x, pair_poses, [(prev, cur, 1.0), (cur, prev, 1.0)], Kl, terms, _irls_eps(config))
+
+        return energy, linearise
+
+    tr = _coarse_to_fine(make_level, config.pyramid_levels, [xi0[:, :3], xi0[:, 3:]], _lrs(config), config, xi0.new_zeros(6))
     idx = torch.arange(B, device=xi0.device)
     xi = tr.best_params
     T = pose_exp(xi)
@@ -424,6 +530,8 @@ def refine_pair(
         best_iteration=tr.best_iteration,
         fell_back=kept,
         nonfinite=tr.nonfinite,
+        level_loss_history=tr.level_loss_history,
+        level_xi_history=tr.level_param_history,
     )
 
 
@@ -458,34 +566,42 @@ def refine_triplet(
     T_pp_prev = broadcast_batch("T_pp_prev", T_pp_prev, B)
     T_prev_cur = broadcast_batch("T_prev_cur", T_prev_cur, B)
     K = check_intrinsics("K", K, B).to(image_pp.dtype)
-    f0, f1, f2 = _frames(
-        [image_pp, image_prev, image_cur], [depth_pp, depth_prev, depth_cur], [explain_pp, explain_prev, explain_cur], K, B
+    pyramid = build_pyramid(
+        (image_pp, image_prev, image_cur), (depth_pp, depth_prev, depth_cur), (explain_pp, explain_prev, explain_cur), K, config.pyramid_levels
     )
     terms = config.terms
     xp, xc = pose_log(T_pp_prev), pose_log(T_prev_cur)
-    if _use_fused(config, image_pp):
-        problem = FusedProblem.build([f0, f1, f2], K, terms)
+    a = config.alpha
 
-        def energy(p: Sequence[Tensor]) -> Tensor:
-            return problem.triplet_energy(torch.cat(p[:2], -1), torch.cat(p[2:], -1), config.alpha)
+    def make_level(level: int) -> LevelProblem:
+        lv = pyramid[level]
+        Kl = lv.K
+        f0, f1, f2 = _frames(lv.images, lv.depths, lv.explains, Kl, B)
+        if _use_fused(config, lv.images[0]):
+            problem = FusedProblem.build([f0, f1, f2], Kl, terms)
 
-    else:
+            def energy(p: Sequence[Tensor]) -> Tensor:
+                return problem.triplet_energy(torch.cat(p[:2], -1), torch.cat(p[2:], -1), a)
 
-        def energy(p: Sequence[Tensor]) -> Tensor:
-            return triplet_energy(torch.cat(p[:2], -1), torch.cat(p[2:], -1), f0, f1, f2, K, terms, config.alpha)
+        else:
+
+            def energy(p: Sequence[Tensor]) -> Tensor:
+                return triplet_energy(torch.cat(p[:2], -1), torch.cat(p[2:], -1), f0, f1, f2, Kl, terms, a)
+
+        warps = [(f1, f2, a), (f2, f1, a), (f0, f2, 1 - a), (f2, f0, 1 - a)]
+
+        def linearise(x: Tensor) -> tuple[Tensor, Tensor]:
+            return normal_equations(x, triplet_poses, warps, Kl, terms, _irls_eps(config))
+
+        return energy, linearise
 
     lrs = _lrs(config, config.prev_lr_scale) + _lrs(config)
-    a = config.alpha
-    warps = [(f1, f2, a), (f2, f1, a), (f0, f2, 1 - a), (f2, f0, 1 - a)]
-
-    def linearise(x: Tensor) -> tuple[Tensor, Tensor]:
-        return normal_equations(x, triplet_poses, warps, K, terms, _irls_eps(config))
 
     # Second-order DOC+: the previous pose gets an extra Marquardt damping 1/prev_lr_scale - 1, so
     # that (were the two poses decoupled) its step is prev_lr_scale times its Gauss-Newton step, as
     # Adam's 10x smaller rate scales its steps.
     extra = torch.cat([xp.new_full((6,), 1 / config.prev_lr_scale - 1), xp.new_zeros(6)])
-    tr = _minimise(energy, [xp[:, :3], xp[:, 3:], xc[:, :3], xc[:, 3:]], lrs, config, linearise, extra)
+    tr = _coarse_to_fine(make_level, config.pyramid_levels, [xp[:, :3], xp[:, 3:], xc[:, :3], xc[:, 3:]], lrs, config, extra)
     idx = torch.arange(B, device=xp.device)
     kept = tr.best_iteration == 0
     xi_prev, xi_cur = tr.best_params[:, :6], tr.best_params[:, 6:]
@@ -503,4 +619,6 @@ def refine_triplet(
         best_iteration=tr.best_iteration,
         fell_back=kept,
         nonfinite=tr.nonfinite,
+        level_loss_history=tr.level_loss_history,
+        level_xi_history=tr.level_param_history,
     )

@@ -1,0 +1,188 @@
+"""Coarse-to-fine pyramid: one level is today's optimisation, a pyramid is never worse at full
+resolution, its depth decimation is exact on planes, and bad settings are rejected."""
+
+import pytest
+import torch
+from hypothesis import given, strategies as st
+
+from docvo.camera import scale_intrinsics
+from docvo.correction import OPTIMIZERS, DOCConfig, refine_pair, refine_triplet
+from docvo.energy import pair_energy, prepare_frame, triplet_energy
+from docvo.geometry import pose_exp, pose_log
+from docvo.pyramid import DEPTH_RATIO, build_pyramid, downsample_depth, downsample_image
+from docvo.testing.analytic import default_intrinsics, render_planes, textured_plane, two_planes
+from test_correction import SCENE, XI_GT, _perturbed
+
+
+def _same_result(a, b):
+    for name in ("T", "xi", "loss", "loss_initial", "loss_history", "xi_history", "best_iteration", "fell_back", "nonfinite"):
+        assert torch.equal(getattr(a, name), getattr(b, name)), name
+
+
+@given(st.integers(0, 1000), st.floats(0.0, 4.0), st.integers(1, 3), st.sampled_from(OPTIMIZERS), st.integers(0, 6))
+def test_one_level_is_the_single_level_optimisation(seed, rot_deg, B, optimizer, iterations):
+    """``pyramid_levels=1`` (with or without explicit per-level iterations) gives bit-identical
+    results to the plain configuration, for every optimiser."""
+    ip, ic, dp, dc, K, T_gt = SCENE
+    T0 = _perturbed(T_gt, B, rot_deg, 0.05, seed)
+    base = DOCConfig(optimizer=optimizer, iterations=iterations)
+    plain = refine_pair(ip, ic, dp, dc, K, T0, base)
+    assert plain.level_loss_history == () and plain.loss_history.shape[0] == iterations + 1
+    _same_result(plain, refine_pair(ip, ic, dp, dc, K, T0, DOCConfig(optimizer=optimizer, iterations=99, pyramid_iterations=(iterations,))))
+    _same_result(plain, refine_pair(ip, ic, dp, dc, K, T0, DOCConfig(optimizer=optimizer, iterations=iterations, pyramid_levels=1)))
+
+
+def _scene32(dtype=torch.float32):
+    """Two planes at 32 x 96, so that three levels (coarsest 8 x 24) fit."""
+    H, W = 32, 96
+    K = default_intrinsics(H, W)
+    planes = two_planes(seed=4, near=2.0, far=5.0)
+    T_gt = pose_exp(XI_GT)
+    ip, dp, _ = render_planes(planes, torch.eye(4, dtype=torch.float64), K, H, W)
+    ic, dc, _ = render_planes(planes, T_gt, K, H, W)
+    cast = lambda x: x[None].to(dtype)
+    return cast(ip), cast(ic), cast(dp), cast(dc), K.to(dtype), T_gt.to(dtype)
+
+
+SCENE32 = _scene32()
+
+
+@given(
+    st.floats(0.0, 8.0),
+    st.floats(0.0, 0.3),
+    st.integers(1, 3),
+    st.integers(0, 1000),
+    st.sampled_from(OPTIMIZERS),
+    st.sampled_from([2, 3]),
+    st.sampled_from(["l1_truncated", "l1"]),
+)
+def test_pyramid_never_worse_at_full_resolution(rot_deg, trans_m, B, seed, optimizer, levels, loss):
+    """For any start, optimiser and level count, the returned pose is finite, its energy recomputed
+    on the full-resolution frames is <= the start's full-resolution energy, and it is the best row
+    of the returned (full-resolution) history."""
+    ip, ic, dp, dc, K, T_gt = SCENE32
+    T0 = _perturbed(T_gt, B, rot_deg, trans_m, seed)
+    cfg = DOCConfig(optimizer=optimizer, pyramid_levels=levels, pyramid_iterations=(3,) * (levels - 1) + (2,), loss=loss, backend="autograd")
+    res = refine_pair(ip, ic, dp, dc, K, T0, cfg)
+    assert torch.isfinite(res.T).all() and torch.isfinite(res.xi).all()
+    Kb = K.expand(B, 3, 3)
+    prev = prepare_frame(ip.expand(B, -1, -1, -1), dp.expand(B, -1, -1, -1), Kb)
+    cur = prepare_frame(ic.expand(B, -1, -1, -1), dc.expand(B, -1, -1, -1), Kb)
+    start = pair_energy(pose_log(T0), prev, cur, Kb, cfg.terms)
+    final = pair_energy(res.xi, prev, cur, Kb, cfg.terms)
+    assert torch.allclose(res.loss_initial, start, rtol=1e-6)
+    assert (final <= start + 1e-7).all()
+    assert torch.allclose(final, res.loss, rtol=1e-5, atol=1e-7)
+    assert res.loss_history.shape == (2 + 2, B) and len(res.level_loss_history) == levels - 1
+    assert torch.equal(res.loss, res.loss_history.min(0).values)
+    assert torch.equal(res.fell_back, res.best_iteration == 0)
+
+
+@pytest.mark.parametrize("optimizer", OPTIMIZERS)
+def test_pyramid_triplet_never_worse(optimizer):
+    """DOC+ with two levels: finite poses, full-resolution energy <= the start's."""
+    ip, ic, dp, dc, K, T_gt = SCENE32
+    T10 = pose_exp(XI_GT.float() * 0.5)[None].expand(3, 4, 4)
+    T0 = _perturbed(T_gt, 3, 2.0, 0.05, 7)
+    cfg = DOCConfig(optimizer=optimizer, pyramid_levels=2, pyramid_iterations=(4, 2), backend="autograd")
+    res = refine_triplet(ip, ip, ic, dp, dp, dc, K, T10, T0, cfg)
+    assert torch.isfinite(res.T_prev).all() and torch.isfinite(res.T_cur).all()
+    Kb = K.expand(3, 3, 3)
+    fr = [prepare_frame(i.expand(3, -1, -1, -1), d.expand(3, -1, -1, -1), Kb) for i, d in ((ip, dp), (ip, dp), (ic, dc))]
+    start = triplet_energy(pose_log(T10), pose_log(T0), *fr, Kb, cfg.terms, cfg.alpha)
+    final = triplet_energy(res.xi_prev, res.xi_cur, *fr, Kb, cfg.terms, cfg.alpha)
+    assert (final <= start + 1e-7).all()
+
+
+def test_pyramid_all_invalid_falls_back():
+    """No valid depth at any level: every level is flat, the initial pose comes back flagged."""
+    ip, ic, dp, dc, K, T_gt = SCENE32
+    T0 = _perturbed(T_gt, 2, 1.0, 0.05, 4)
+    for optimizer in OPTIMIZERS:
+        cfg = DOCConfig(optimizer=optimizer, pyramid_levels=3, iterations=3)
+        res = refine_pair(ip, ic, torch.zeros_like(dp), torch.zeros_like(dc), K, T0, cfg)
+        assert res.fell_back.all() and torch.equal(res.T, T0) and not res.nonfinite.any()
+
+
+def test_pyramid_batch_is_independent_problems():
+    """A batch with a pyramid gives the same poses as separate calls (float64)."""
+    ip, ic, dp, dc, K, T_gt = _scene32(torch.float64)
+    T0 = _perturbed(T_gt, 3, 2.0, 0.05, 1)
+    for optimizer in ("adam", "levenberg-marquardt"):
+        cfg = DOCConfig(optimizer=optimizer, pyramid_levels=3, iterations=4)
+        batched = refine_pair(ip, ic, dp, dc, K, T0, cfg)
+        for b in range(3):
+            single = refine_pair(ip, ic, dp, dc, K, T0[b : b + 1], cfg)
+            assert torch.allclose(single.T[0], batched.T[b], atol=1e-9)
+
+
+@given(st.integers(0, 100), st.floats(-0.3, 0.3), st.floats(-0.3, 0.3), st.floats(2.0, 8.0))
+def test_depth_decimation_is_exact_on_a_plane(seed, tx, ty, distance):
+    """On a plane the coarse depth (harmonic mean of 2x2 blocks) equals the plane's ray-cast depth at
+    the coarse pixel centres with the half-pixel-scaled K, wherever the block is kept; and the plane
+    is kept everywhere its depth varies by less than ``DEPTH_RATIO`` within a block."""
+    H, W = 16, 24
+    K = default_intrinsics(H, W)
+    planes = textured_plane(seed=seed, distance=distance, tilt=(tx, ty))
+    _, depth, _ = render_planes(planes, torch.eye(4, dtype=torch.float64), K, H, W)
+    coarse = downsample_depth(depth[None])[0]
+    Kc = scale_intrinsics(K, 0.5, 0.5)
+    _, expected, _ = render_planes(planes, torch.eye(4, dtype=torch.float64), Kc, H // 2, W // 2)
+    kept = coarse > 0
+    assert torch.allclose(coarse[kept], expected[kept], rtol=1e-10)
+    blocks = depth[0].reshape(H // 2, 2, W // 2, 2).permute(0, 2, 1, 3).reshape(H // 2, W // 2, 4)
+    one_surface = (blocks.min(-1).values > 0) & (blocks.max(-1).values <= DEPTH_RATIO * blocks.min(-1).values)
+    assert torch.equal(kept[0], one_surface)
+
+
+def test_depth_decimation_drops_edges_and_holes():
+    """Blocks across a depth edge (ratio above DEPTH_RATIO) or touching an invalid pixel are invalid;
+    a one-surface block keeps its harmonic mean."""
+    d = torch.tensor([[2.0, 2.0, 2.0, 6.0, 3.0, 0.0], [2.0, 2.0, 2.0, 6.0, 3.0, 3.0]], dtype=torch.float64)[None, None]
+    out = downsample_depth(d)[0, 0, 0]
+    assert out[0] == 2.0 and out[1] == 0.0 and out[2] == 0.0
+    d2 = torch.tensor([[1.0, 1.1], [1.2, 1.0]], dtype=torch.float64)[None, None]
+    harmonic = 4 / (1 / 1.0 + 1 / 1.1 + 1 / 1.2 + 1 / 1.0)
+    assert torch.isclose(downsample_depth(d2)[0, 0, 0, 0], torch.tensor(harmonic, dtype=torch.float64))
+
+
+def test_pyramid_levels_halve_images_and_keep_broadcast_batch():
+    """Each level halves H and W (odd rows/columns dropped), scales K by the half-pixel rule and
+    keeps batch-1 inputs at batch 1."""
+    img = torch.rand(1, 3, 35, 50)
+    dep = torch.rand(1, 1, 35, 50) + 1
+    K = default_intrinsics(35, 50, torch.float32)[None].expand(4, 3, 3)
+    lv = build_pyramid((img,), (dep,), (None,), K, 3)
+    assert [l.size for l in lv] == [(35, 50), (17, 25), (8, 12)]
+    assert lv[2].images[0].shape[0] == 1 and lv[2].explains == (None,)
+    assert torch.allclose(lv[1].K, scale_intrinsics(K, 0.5, 0.5))
+    assert torch.allclose(lv[1].images[0], downsample_image(img))
+
+
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        ({"pyramid_levels": 0}, "pyramid_levels"),
+        ({"pyramid_levels": 2.0}, "pyramid_levels"),
+        ({"pyramid_levels": 2, "pyramid_iterations": (5,)}, "pyramid_iterations"),
+        ({"pyramid_levels": 2, "pyramid_iterations": (5, -1)}, "pyramid_iterations"),
+    ],
+)
+def test_bad_pyramid_config_is_rejected(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        DOCConfig(**kwargs)
+
+
+def test_too_many_levels_for_the_image_is_rejected():
+    """24 x 64 has room for two levels (12 x 32), not three (6 x 16): the error names the setting."""
+    ip, ic, dp, dc, K, T_gt = SCENE
+    with pytest.raises(ValueError, match="pyramid_levels=3 makes the coarsest level 6x16"):
+        refine_pair(ip, ic, dp, dc, K, T_gt[None], DOCConfig(pyramid_levels=3))
+
+
+def test_pyramid_iterations_list_becomes_tuple():
+    """A list (e.g. from JSON) is accepted and stored as a tuple, so the config stays hashable."""
+    cfg = DOCConfig(pyramid_levels=2, pyramid_iterations=[3, 4])
+    assert cfg.pyramid_iterations == (3, 4) and cfg.level_iterations == (3, 4)
+    hash(cfg)
+    assert DOCConfig(pyramid_levels=3, iterations=7).level_iterations == (7, 7, 7)
