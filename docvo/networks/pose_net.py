@@ -3,8 +3,9 @@
 As Monodepth2's separate-ResNet pose network: the frames are concatenated along channels
 (``prev`` then ``cur``, 6 channels) into a :class:`ResNetEncoder`; the decoder squeezes the deepest
 feature with a 1x1 conv to ``256 * width`` channels, applies two 3x3 convs (ReLU), a 1x1 conv to 6
-channels, averages over space and multiplies by 0.01 (Monodepth2's output scaling, which keeps the
-initial motion small).  The 6-vector is ``xi = (r, t)``: axis-angle and translation in metres,
+channels, averages over space and multiplies the rotation by ``rotation_scale`` and the translation by
+``translation_scale`` (both 0.01 by default: Monodepth2's output scaling, which keeps the initial
+motion small).  The 6-vector is ``xi = (r, t)``: axis-angle and translation in metres,
 and ``T_prev_cur = docvo.geometry.pose_exp(xi)`` maps points of the current frame into the
 previous one (the paper's ``T_i^{i-1}``).
 """
@@ -33,6 +34,10 @@ class PoseNetConfig:
         num_stages: encoder stages (1-4).
         blocks_per_stage: basic blocks per encoder stage.
         height, width_px: input size the network was trained at; :meth:`PoseNet.predict` resizes to it.
+        rotation_scale, translation_scale: factors on the decoder's axis-angle (rad) and translation (m)
+            outputs. Monodepth2 uses 0.01 for both; a larger translation factor lets a short training
+            run reach metric speeds (a 1 m step needs a raw output of 100 at 0.01, which Adam at a
+            small rate takes thousands of steps to grow).
     """
 
     width: float = 1.0
@@ -40,8 +45,12 @@ class PoseNetConfig:
     blocks_per_stage: int = 2
     height: int = 192
     width_px: int = 640
+    rotation_scale: float = POSE_SCALE
+    translation_scale: float = POSE_SCALE
 
     def __post_init__(self) -> None:
+        if not (self.rotation_scale > 0 and self.translation_scale > 0):
+            raise ValueError(f"rotation_scale and translation_scale must be > 0, got {self.rotation_scale}, {self.translation_scale}")
         stride = 2 ** (self.num_stages + 1)
         if self.height % stride or self.width_px % stride:
             raise ValueError(f"input size {self.height}x{self.width_px} must be a multiple of the stride {stride}")
@@ -70,7 +79,9 @@ class PoseNet(nn.Module):
         check_rgb("image_prev", image_prev)
         check_rgb("image_cur", image_cur)
         x = normalise_image(torch.cat([image_prev, image_cur], dim=1))
-        return POSE_SCALE * self.decoder(self.encoder(x)[-1]).mean(dim=(2, 3))
+        raw = self.decoder(self.encoder(x)[-1]).mean(dim=(2, 3))
+        scale = raw.new_tensor([self.config.rotation_scale] * 3 + [self.config.translation_scale] * 3)
+        return raw * scale
 
     def forward(self, image_prev: Tensor, image_cur: Tensor) -> Tensor:
         """``T_prev_cur (B, 4, 4)``: points of the current frame into the previous frame."""

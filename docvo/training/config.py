@@ -66,6 +66,8 @@ class TrainConfig:
             raise ValueError(f"supervision must be 'self' or 'supervised', got {self.supervision!r}")
         if self.steps < 1 or self.batch_size < 1:
             raise ValueError(f"steps and batch_size must be >= 1, got {self.steps}, {self.batch_size}")
+        if self.num_threads < 0:
+            raise ValueError(f"num_threads (--threads) must be >= 0 (0 = torch's default), got {self.num_threads}")
 
     @property
     def lr_drop_step(self) -> int:
@@ -105,13 +107,17 @@ def tiny() -> TrainConfig:
     batch 4 (0.5 M depth + 0.6 M pose parameters), 2000 steps at lr 5e-4 (5x the paper's rate: the schedule is ~100x shorter than the
     paper's 20 epochs and starts from scratch instead of ImageNet weights; the 10x drop for the
     last quarter is kept).  A step takes about 0.5 s on one (shared) CPU core.
+
+    The Pose-CNN's translation output is scaled by 0.1 instead of Monodepth2's 0.01: at 0.01 a
+    1 m/frame street drive was still predicted at about 0.1 m after 1000 steps (translation RMSE
+    0.88 m), at 0.1 the RMSE is 0.06 m after 400 steps (held-out street, same data and seed).
     """
     H, W = 64, 192
     return TrainConfig(
         height=H,
         width=W,
         depth=DepthNetConfig(width=0.5, num_stages=3, blocks_per_stage=1, num_scales=3, height=H, width_px=W),
-        pose=PoseNetConfig(width=0.5, num_stages=3, blocks_per_stage=1, height=H, width_px=W),
+        pose=PoseNetConfig(width=0.5, num_stages=3, blocks_per_stage=1, height=H, width_px=W, translation_scale=0.1),
         steps=2000,
         batch_size=4,
         lr=5e-4,

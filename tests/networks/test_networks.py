@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import pytest
 import torch
 
@@ -74,6 +76,22 @@ def test_pose_net_returns_rigid_transform() -> None:
     assert net.forward_xi(a, b).abs().max() < 0.1
     # Temporal order matters: swapping the frames changes the prediction.
     assert not torch.allclose(net.forward_xi(a, b), net.forward_xi(b, a))
+
+
+def test_pose_output_scales_apply_per_component() -> None:
+    """``rotation_scale`` multiplies the axis-angle and ``translation_scale`` the translation of the
+    same raw decoder output (same weights, so the ratio is exactly the ratio of the scales)."""
+    torch.manual_seed(0)
+    cfg = PoseNetConfig(width=0.25, num_stages=3, blocks_per_stage=1, height=32, width_px=96)
+    a = PoseNet(cfg)
+    b = PoseNet(replace(cfg, rotation_scale=0.02, translation_scale=0.5))
+    b.load_state_dict(a.state_dict())
+    x, y = torch.rand(2, 3, 32, 96), torch.rand(2, 3, 32, 96)
+    xa, xb = a.forward_xi(x, y), b.forward_xi(x, y)
+    torch.testing.assert_close(xb[:, :3], 2.0 * xa[:, :3])
+    torch.testing.assert_close(xb[:, 3:], 50.0 * xa[:, 3:])
+    with pytest.raises(ValueError, match="translation_scale"):
+        PoseNetConfig(translation_scale=0.0)
 
 
 def test_pose_predict_resizes_and_matches_forward_in_eval() -> None:
