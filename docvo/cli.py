@@ -75,6 +75,9 @@ def _add_render_options(p: argparse.ArgumentParser, frames: int = 200, size: str
 def _render(args: argparse.Namespace, out: Path, progress: bool = True) -> Path:
     from sim.sequence import render_to_directory
 
+    if not args.mono and not 0 < args.baseline < float("inf"):  # checked before the progress bar starts
+        raise ValueError(f"--baseline must be a positive number of metres (or use --mono), got {args.baseline}")
+
     return render_to_directory(
         args.scene, args.frames, args.size, args.seed, out, scene_params=dict(args.param) or None,
         baseline=None if args.mono else args.baseline, shading=args.shading, fps=args.fps,

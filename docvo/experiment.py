@@ -78,6 +78,17 @@ class ExperimentSettings:
         unknown = [m for m in self.methods if m not in METHODS]
         if unknown or not self.methods:
             raise ValueError(f"unknown method(s) {unknown}; choose from {', '.join(METHODS)}")
+        # Checked here, before any frame is processed (they used to fail only after the whole run).
+        if self.error_map_frames < 0:
+            raise ValueError(f"error_map_frames (--error-map-frames) must be >= 0, got {self.error_map_frames}")
+        if self.map_stride < 1:
+            raise ValueError(f"map_stride (--map-stride) must be >= 1, got {self.map_stride}")
+        if self.checkpoint_every < 1:
+            raise ValueError(f"checkpoint_every must be >= 1, got {self.checkpoint_every}")
+        if self.segment_lengths is not None:
+            lengths = [float(x) for x in self.segment_lengths]
+            if not lengths or not all(0 < x < float("inf") for x in lengths) or len(set(lengths)) != len(lengths):
+                raise ValueError(f"segment lengths (--lengths) must be distinct positive finite numbers, got {lengths}")
 
     def to_dict(self) -> dict:
         return asdict(self)

@@ -61,7 +61,12 @@ def save_checkpoint(
 
 def load_checkpoint(path: str | os.PathLike, map_location: str | torch.device = "cpu") -> dict[str, Any]:
     """Read a checkpoint dict (``weights_only=True``) and check its format."""
-    ckpt = torch.load(Path(path), map_location=map_location, weights_only=True)
+    try:
+        ckpt = torch.load(Path(path), map_location=map_location, weights_only=True)
+    except FileNotFoundError:
+        raise
+    except Exception as e:  # torch raises UnpicklingError, RuntimeError, EOFError, ... for a non-checkpoint
+        raise ValueError(f"{path}: not a readable torch checkpoint ({type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''})") from None
     if not isinstance(ckpt, dict) or ckpt.get("format") != FORMAT:
         found = ckpt.get("format") if isinstance(ckpt, dict) else type(ckpt).__name__
         raise ValueError(f"{path}: not a docvo network checkpoint (format {found!r}, expected {FORMAT!r})")
