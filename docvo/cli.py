@@ -19,6 +19,8 @@ from typing import Any, Sequence
 METHODS = ("none", "doc", "doc+")  # = docvo.pipeline.METHODS, repeated to keep this import light
 DEMO_FRAMES = 150
 DEMO_SIZE = "416x128"
+#: Shipped tiny networks, trained on street seeds 1-3 (the demo's seed 0 is held out); `make checkpoint`.
+DEMO_CHECKPOINT = "checkpoints/tiny_street/networks.pt"
 
 
 class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
@@ -253,11 +255,26 @@ def cmd_demo(args: argparse.Namespace) -> int:
     print(f"running {', '.join(METHODS)} with ground-truth depth and noisy initial poses "
           f"(scale bias {args.pose_scale_bias:+.0%}, {args.pose_rotation_deg} deg, {args.pose_translation_m} m per frame)")
     _print_result(run_experiment(seq, settings, args.out), started)
+    if args.no_networks:
+        return 0
+    checkpoint = Path(args.network_checkpoint)
+    if not checkpoint.is_file():
+        print(f"\nno networks checkpoint at {checkpoint}: network rows skipped "
+              f"(`make checkpoint` trains one; see README, Networks)")
+        return 0
+    from docvo.network_rows import run_network_rows
+
+    started = time.perf_counter()
+    print(f"\nrunning the Pose-CNN alone, then DOC and DOC+ from its poses on Depth-CNN and exact depth ({checkpoint})")
+    rows = run_network_rows(seq, settings, checkpoint, Path(args.out) / "networks")
+    print()
+    print(rows.table())
+    print(f"\noutputs in {Path(args.out) / 'networks'}/ (wall time {time.perf_counter() - started:.0f} s)")
     return 0
 
 
 # -- study -------------------------------------------------------------------------------------
-STUDY_PRESETS = ("basin", "lr", "masks", "ablation", "sweeps", "optimizers")  # = docvo.study.presets.PRESETS
+STUDY_PRESETS = ("basin", "lr", "masks", "ablation", "sweeps", "optimizers", "optimizers-sequence")  # = docvo.study.presets.PRESETS
 
 
 def cmd_study(args: argparse.Namespace) -> int:
@@ -333,6 +350,9 @@ def build_parser() -> argparse.ArgumentParser:
                                    "DOC and DOC+ with ground-truth depth, print a table like the paper's Table II.")
     _add_render_options(p, frames=DEMO_FRAMES)
     p.add_argument("--data", default="data/demo", help="where the rendered sequence is cached")
+    p.add_argument("--network-checkpoint", default=DEMO_CHECKPOINT,
+                   help="networks for the network rows (Pose-CNN alone, DOC/DOC+ from its poses); skipped when missing")
+    p.add_argument("--no-networks", action="store_true", help="skip the network rows")
     _add_source_options(p)
     _add_correction_options(p)
     _add_output_options(p, "out/demo")

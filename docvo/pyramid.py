@@ -82,6 +82,14 @@ class PyramidLevel:
         return tuple(self.images[0].shape[-2:])  # type: ignore[return-value]
 
 
+def max_pyramid_levels(H: int, W: int) -> int:
+    """The most levels an ``H x W`` image allows (coarsest sides >= ``MIN_LEVEL_SIDE``); at least 1."""
+    levels = 1
+    while min(H >> levels, W >> levels) >= MIN_LEVEL_SIDE:
+        levels += 1
+    return levels
+
+
 def check_pyramid_size(levels: int, H: int, W: int) -> None:
     """Raise a ValueError naming ``pyramid_levels`` when the coarsest level would be too small."""
     h, w = H >> (levels - 1), W >> (levels - 1)

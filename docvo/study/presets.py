@@ -15,6 +15,10 @@
 * ``optimizers``: Adam (the paper; also with 60 iterations), Gauss-Newton and Levenberg-Marquardt
   (truncation and Huber IRLS weights) on the basin table; the summary's ``seconds`` give the wall
   time of each, and ``error_vs_time.png`` the mean error against wall time.
+* ``optimizers-sequence``: DOC and DOC+ over whole rendered ``street`` and ``room`` sequences
+  (RTE, RRE, ATE) per optimiser (Adam, Gauss-Newton, Levenberg-Marquardt), each on one level and
+  on a coarse-to-fine pyramid, from seeded noisy initial poses at the demo's noise and at three
+  times its random part; ``optimizers_sequence.{json,csv,png}``.
 
 Scenes are rendered into memory with ``sim`` (this layer joins ``docvo`` and ``sim``).
 """
@@ -317,6 +321,152 @@ def preset_optimizers(out: Path, s: PresetSettings) -> dict[str, Any]:
     return doc
 
 
+#: ``optimizers-sequence``: optimisers (DOCConfig changes), pyramid depths, scenes and pose-noise
+#: models.  The demo's noise (``PoseNoise()``: 5 % scale bias, 0.15 deg and 2 cm per axis and frame)
+#: is inside every optimiser's basin; three times its random part probes the basin's edge.
+SEQUENCE_OPTIMIZERS: dict[str, dict[str, Any]] = {
+    "Adam": {},
+    "Gauss-Newton": {"optimizer": "gauss-newton"},
+    "Levenberg-Marquardt": {"optimizer": "levenberg-marquardt"},
+}
+SEQUENCE_PYRAMID_LEVELS = (1, 3)
+SEQUENCE_SCENES = ("street", "room")
+SEQUENCE_NOISE: dict[str, dict[str, float]] = {
+    "demo noise": {"scale_bias": 0.05, "rotation_deg": 0.15, "translation_m": 0.02},
+    "3x noise": {"scale_bias": 0.05, "rotation_deg": 0.45, "translation_m": 0.06},
+}
+SEQUENCE_CSV_COLUMNS = (
+    "scene", "noise", "method", "optimizer", "levels", "rte_percent", "rre_deg_per_100m", "ate_rmse_m",
+    "rpe_trans_rmse_m", "rpe_rot_rmse_deg", "fell_back", "seconds",
+)
+
+
+_SHORT_STEPS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.25, 0.5)
+
+
+def sequence_segment_lengths(gt_w_c: np.ndarray) -> tuple[float, ...]:
+    """:func:`docvo.segments.default_segment_lengths`, extended to paths under 13 m (a 40-frame room
+    walk is about 1.4 m): ``step * (1..8)`` with ``step`` the largest of 0.01, 0.02, 0.05, 0.1, 0.2,
+    0.25, 0.5 m such that ``8 step <= 0.6 * path length`` (0.01 m if none)."""
+    from docvo.metrics import path_distances
+    from docvo.segments import default_segment_lengths
+
+    length = float(path_distances(np.asarray(gt_w_c, dtype=np.float64))[-1])
+    if 8 * 1.0 <= 0.6 * length:
+        return default_segment_lengths(gt_w_c)
+    fitting = [st for st in _SHORT_STEPS if 8 * st <= 0.6 * length]
+    step = fitting[-1] if fitting else _SHORT_STEPS[0]
+    return tuple(round(step * k, 6) for k in range(1, 9))
+
+
+def _sequence_label(scene: str, noise: str, method: str, optimizer: str | None, levels: int | None) -> str:
+    if method == "none":
+        return f"{scene}, {noise}: initial poses"
+    return f"{scene}, {noise}: {method.upper()} {optimizer}, {levels} level{'s' if levels != 1 else ''}"
+
+
+def preset_optimizers_sequence(out: Path, s: PresetSettings) -> dict[str, Any]:
+    """Whole-sequence accuracy of each optimiser with and without a pyramid (ground-truth depth, no
+    explainability mask, every run of a scene and noise model from the same initial poses).
+
+    The pyramid has ``SEQUENCE_PYRAMID_LEVELS[-1]`` levels, or fewer where the image is too small
+    (the row records the levels used), with ``DOCConfig().iterations`` per level."""
+    import csv
+    import io
+    import time
+
+    from docvo.atomic_write import write_bytes_atomic
+    from docvo.depth_source import GroundTruthDepth
+    from docvo.metrics import evaluate
+    from docvo.pipeline import run_sequence
+    from docvo.pose_init import NoisyGroundTruthPoses, PoseNoise
+    from docvo.pyramid import max_pyramid_levels
+
+    W, H = s.scene.size
+    levels = sorted({min(n, max_pyramid_levels(H, W)) for n in SEQUENCE_PYRAMID_LEVELS})
+    rows: dict[str, dict[str, Any]] = {}
+    scenes_used: dict[str, Any] = {}
+    jobs = [
+        (sc, nz, m, o, lv)
+        for sc in SEQUENCE_SCENES for nz in SEQUENCE_NOISE for m in ("doc", "doc+") for o in SEQUENCE_OPTIMIZERS for lv in levels
+    ]
+    bar = tqdm(total=len(jobs), desc="optimizers-sequence", unit="run", disable=not s.progress)
+    for scene_name in SEQUENCE_SCENES:
+        scene = replace(s.scene, scene=scene_name, frames=s.sequence_frames, scene_params={} if scene_name != s.scene.scene else s.scene.scene_params)
+        seq = render_study_sequence(scene)
+        scenes_used[scene_name] = {**asdict(scene), "size": list(scene.size)}
+        gt = np.asarray(seq.poses, dtype=np.float64)
+        lengths = sequence_segment_lengths(gt)
+        depth = GroundTruthDepth(seq)
+        for noise_name, noise in SEQUENCE_NOISE.items():
+            init = NoisyGroundTruthPoses(gt, PoseNoise(**noise), seed=s.seed)
+            base = evaluate(gt, run_sequence(seq, "none", None, init, progress=False).poses, lengths, "se3").to_dict()
+            rows[_sequence_label(scene_name, noise_name, "none", None, None)] = {
+                **base, "scene": scene_name, "noise": noise_name, "method": "none", "optimizer": None, "levels": None, "fell_back": 0, "seconds": 0.0,
+            }
+            for method in ("doc", "doc+"):
+                for opt_name, changes in SEQUENCE_OPTIMIZERS.items():
+                    for lv in levels:
+                        cfg = replace(DOCConfig(), **changes, pyramid_levels=lv)
+                        t0 = time.perf_counter()
+                        run = run_sequence(seq, method, depth, init, cfg, progress=False)
+                        seconds = time.perf_counter() - t0
+                        rows[_sequence_label(scene_name, noise_name, method, opt_name, lv)] = {
+                            **evaluate(gt, run.poses, lengths, "se3").to_dict(), "scene": scene_name, "noise": noise_name,
+                            "method": method, "optimizer": cfg.optimizer, "levels": lv, "fell_back": int(run.fell_back.sum()),
+                            "seconds": seconds, "segment_lengths_m": list(lengths),
+                        }
+                        bar.update()
+    bar.close()
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(SEQUENCE_CSV_COLUMNS)
+    for r in rows.values():
+        w.writerow([r["scene"], r["noise"], r["method"], r["optimizer"] or "", r["levels"] or "", f"{r['rte_percent']:.6g}",
+                    f"{r['rre_deg_per_100m']:.6g}", f"{r['ate']['rmse']:.6g}", f"{r['rpe_trans']['rmse']:.6g}",
+                    f"{r['rpe_rot']['rmse']:.6g}", r["fell_back"], f"{r['seconds']:.3f}"])
+    out.mkdir(parents=True, exist_ok=True)
+    write_bytes_atomic(out / "optimizers_sequence.csv", buf.getvalue().encode())
+    doc = {
+        "preset": "optimizers-sequence", "settings": _settings_dict(s), "scenes": scenes_used, "pose_noise": SEQUENCE_NOISE,
+        "pyramid_levels": levels, "optimizers": SEQUENCE_OPTIMIZERS, "depth": "ground truth", "alignment": "se3", "rows": rows,
+    }
+    write_json_atomic(out / "optimizers_sequence.json", doc)
+    plot_sequence_accuracy(rows, out / "optimizers_sequence.png")
+    return doc
+
+
+def plot_sequence_accuracy(rows: dict[str, dict[str, Any]], path: Path) -> None:
+    """RTE (%) and ATE (m) per configuration: one panel per (scene, noise) and metric, one bar group
+    per method and optimiser, pyramid depths side by side, the initial poses as a dashed line."""
+    from docvo.figures import new_figure, save_figure
+
+    groups = list(dict.fromkeys((r["scene"], r["noise"]) for r in rows.values()))
+    opts = list(dict.fromkeys(r["optimizer"] for r in rows.values() if r["method"] != "none"))
+    levels = sorted({r["levels"] for r in rows.values() if r["method"] != "none"})
+    names = {"adam": "Adam", "gauss-newton": "GN", "levenberg-marquardt": "LM"}
+    fig = new_figure(figsize=(4.6 * len(groups), 6.2))
+    axes = fig.subplots(2, len(groups), squeeze=False)
+    width = 0.8 / max(len(levels), 1)
+    for col, (scene, noise) in enumerate(groups):
+        sel = [r for r in rows.values() if r["scene"] == scene and r["noise"] == noise]
+        base = next(r for r in sel if r["method"] == "none")
+        ticks = [(m, o) for m in ("doc", "doc+") for o in opts]
+        for row_i, (metric, label) in enumerate(((lambda r: r["rte_percent"], "RTE (%)"), (lambda r: r["ate"]["rmse"], "ATE RMSE (m)"))):
+            ax = axes[row_i][col]
+            for k, lv in enumerate(levels):
+                vals = [next((metric(r) for r in sel if r["method"] == m and r["optimizer"] == o and r["levels"] == lv), np.nan) for m, o in ticks]
+                ax.bar(np.arange(len(ticks)) + (k - (len(levels) - 1) / 2) * width, vals, width, label=f"{lv} level{'s' if lv != 1 else ''}", color=f"C{k}")
+            ax.axhline(metric(base), color="k", ls="--", lw=0.8, label="initial poses")
+            ax.set_xticks(range(len(ticks)), [f"{m.upper()}\n{names.get(o, o)}" for m, o in ticks], fontsize=7)
+            ax.set(ylabel=label, yscale="log")
+            ax.set_title(f"{scene}, {noise}", fontsize=9)
+            ax.grid(alpha=0.3, axis="y")
+    axes[0][-1].legend(fontsize=7)
+    fig.tight_layout()
+    save_figure(fig, path, dpi=110)
+
+
 def _settings_dict(s: PresetSettings) -> dict[str, Any]:
     d = asdict(s)
     d["scene"]["size"] = list(s.scene.size)
@@ -330,6 +480,7 @@ PRESETS: dict[str, Callable[[Path, PresetSettings], dict[str, Any]]] = {
     "ablation": preset_ablation,
     "sweeps": preset_sweeps,
     "optimizers": preset_optimizers,
+    "optimizers-sequence": preset_optimizers_sequence,
 }
 
 

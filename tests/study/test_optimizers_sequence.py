@@ -1,0 +1,52 @@
+"""``docvo study --preset optimizers-sequence`` end to end at toy size (rendered scenes: needs GL)."""
+
+import csv
+import json
+
+import pytest
+
+from docvo.cli import main
+from docvo.study.presets import SEQUENCE_NOISE, SEQUENCE_OPTIMIZERS, SEQUENCE_SCENES
+
+TOY = ["--size", "64x24", "--frames", "4", "--pairs", "2", "3", "--trials", "1", "--no-progress"]
+
+
+@pytest.mark.gl
+@pytest.mark.slow  # 48 sequence runs: about 45 s on two busy cores
+def test_optimizers_sequence_rows_csv_and_plot(tmp_path, capsys, gl_context):
+    """Every (scene, noise) has the initial-pose row and DOC / DOC+ rows for each optimiser and each
+    pyramid depth that fits the image (64 x 24: 1 and 2 levels), each with RTE, RRE and ATE; the CSV
+    has one line per row and the plot is written; the CLI prints every row."""
+    assert main(["study", "--preset", "optimizers-sequence", "--sequence-frames", "4", "--out", str(tmp_path), *TOY]) == 0
+    doc = json.loads((tmp_path / "optimizers_sequence.json").read_text())
+    assert doc["pyramid_levels"] == [1, 2]
+    expected = len(SEQUENCE_SCENES) * len(SEQUENCE_NOISE) * (1 + 2 * len(SEQUENCE_OPTIMIZERS) * 2)
+    assert len(doc["rows"]) == expected
+    assert all("rte_percent" in r and "rre_deg_per_100m" in r and "ate" in r for r in doc["rows"].values())
+    done = {(r["scene"], r["method"], r["optimizer"], r["levels"]) for r in doc["rows"].values() if r["method"] != "none"}
+    assert ("room", "doc+", "levenberg-marquardt", 2) in done and ("street", "doc", "adam", 1) in done
+    with open(tmp_path / "optimizers_sequence.csv", newline="") as f:
+        assert len(list(csv.DictReader(f))) == expected
+    assert (tmp_path / "optimizers_sequence.png").stat().st_size > 0
+    out = capsys.readouterr().out
+    assert all(label in out for label in doc["rows"])
+
+
+def test_sequence_segment_lengths_fit_short_paths():
+    """Paths under 13 m (and over 0.13 m) get eight evenly spaced lengths whose longest is <= 60 % of
+    the path; longer paths get the default lengths."""
+    import numpy as np
+
+    from docvo.segments import default_segment_lengths
+    from docvo.study.presets import sequence_segment_lengths
+
+    def straight(length, n=41):
+        P = np.tile(np.eye(4), (n, 1, 1))
+        P[:, 2, 3] = np.linspace(0, length, n)
+        return P
+
+    for length in (0.2, 1.4, 5.0, 12.0):
+        L = sequence_segment_lengths(straight(length))
+        assert len(L) == 8 and L[-1] <= 0.6 * length + 1e-12 and np.allclose(np.diff(L), L[0])
+    assert sequence_segment_lengths(straight(0.05))[0] == 0.01  # too short for any step: the smallest
+    assert sequence_segment_lengths(straight(150.0)) == default_segment_lengths(straight(150.0))
