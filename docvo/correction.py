@@ -20,13 +20,14 @@ the best iterate by loss (never worse than the start) and never holds a non-fini
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, replace
+from functools import partial
 from typing import Callable, Literal, Sequence
 
 import torch
 from torch import Tensor
 
 from docvo.energy import LOSSES, EnergyTerms, Frame, LossName, pair_energy, prepare_frame, triplet_energy
-from docvo.fast_energy import FusedProblem, fused_unsupported_reason
+from docvo.fast_energy import FusedProblem, fused_adam, fused_pair_energy_grad, fused_triplet_energy_grad, fused_unsupported_reason
 from docvo.gauss_newton import IRLS_EPS, damped_iterations, normal_equations, pair_poses, triplet_poses
 from docvo.geometry import pose_exp, pose_log
 from docvo.masks import OcclusionForm
@@ -282,7 +283,13 @@ def _adam_best_iterate(
 
     Records every iterate, keeps the best by loss, and zeroes the gradient of any problem whose
     energy or gradient is not finite (its pose then stays where it was).
+
+    An energy of the fused backend carries ``fused_energy_grad`` (numpy energy and analytic gradient,
+    :mod:`docvo.fast_energy`): the same Adam then runs in numpy, without a torch graph per iteration.
     """
+    fast = getattr(energy, "fused_energy_grad", None)
+    if fast is not None:
+        return _best_trace(*fused_adam(fast, init, lrs, config.iterations, config.betas, config.eps))
     params = [p.detach().clone().requires_grad_(True) for p in init]
     opt = torch.optim.Adam(
         [{"params": [p], "lr": lr} for p, lr in zip(params, lrs)], betas=config.betas, eps=config.eps
@@ -503,6 +510,8 @@ def refine_pair(
             def energy(p: Sequence[Tensor]) -> Tensor:
                 return problem.pair_energy(torch.cat(p, dim=-1))
 
+            energy.fused_energy_grad = partial(fused_pair_energy_grad, problem)  # type: ignore[attr-defined]
+
         else:
 
             def energy(p: Sequence[Tensor]) -> Tensor:
@@ -582,6 +591,8 @@ def refine_triplet(
 
             def energy(p: Sequence[Tensor]) -> Tensor:
                 return problem.triplet_energy(torch.cat(p[:2], -1), torch.cat(p[2:], -1), a)
+
+            energy.fused_energy_grad = lambda x: fused_triplet_energy_grad(problem, x[:, :6], x[:, 6:], a)  # type: ignore[attr-defined]
 
         else:
 

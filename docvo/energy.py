@@ -39,7 +39,6 @@ class EnergyTerms:
     occlusion_tol: float = 0.02
 
 
-@dataclass(frozen=True)
 class Frame:
     """One frame prepared for the energy.
 
@@ -47,26 +46,39 @@ class Frame:
         image: ``(B, C, H, W)``.
         depth: ``(B, 1, H, W)`` metres, 0 = invalid.
         explain: ``(B, 1, H, W)`` explainability ``M_e`` in [0, 1], or None (all ones).
-        points: back-projection of ``depth`` (pose-free, computed once).
-        image_depth: ``(B, C + 1, H, W)`` image and depth stacked, sampled together in one pass.
+        K: ``(B, 3, 3)`` intrinsics.
+        points: back-projection of ``depth`` (pose-free, computed once, on first use).
+        image_depth: ``(B, C + 1, H, W)`` image and depth stacked, sampled together in one pass
+            (computed on first use).
+
+    ``points`` and ``image_depth`` are built lazily: the fused backend (:mod:`docvo.fast_energy`)
+    packs its own layout straight from ``image``, ``depth`` and ``K`` and never needs them, which
+    saves their full-image tensors on every call.
     """
 
-    image: Tensor
-    depth: Tensor
-    explain: Tensor | None
-    points: TargetPoints
-    image_depth: Tensor
+    __slots__ = ("image", "depth", "explain", "K", "_points", "_image_depth")
+
+    def __init__(self, image: Tensor, depth: Tensor, explain: Tensor | None, K: Tensor) -> None:
+        self.image, self.depth, self.explain, self.K = image, depth, explain, K
+        self._points: TargetPoints | None = None
+        self._image_depth: Tensor | None = None
+
+    @property
+    def points(self) -> TargetPoints:
+        if self._points is None:
+            self._points = unproject_target(self.depth, self.K)
+        return self._points
+
+    @property
+    def image_depth(self) -> Tensor:
+        if self._image_depth is None:
+            self._image_depth = torch.cat([self.image, self.depth], dim=1)
+        return self._image_depth
 
 
 def prepare_frame(image: Tensor, depth: Tensor, K: Tensor, explain: Tensor | None = None) -> Frame:
-    """Precompute the pose-free parts of a frame (inputs already checked and broadcast)."""
-    return Frame(
-        image=image,
-        depth=depth,
-        explain=explain,
-        points=unproject_target(depth, K),
-        image_depth=torch.cat([image, depth], dim=1),
-    )
+    """Precompute the pose-free parts of a frame (inputs already checked and broadcast); ``K (B, 3, 3)``."""
+    return Frame(image=image, depth=depth, explain=explain, K=K)
 
 
 @dataclass(frozen=True)

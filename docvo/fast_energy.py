@@ -25,22 +25,30 @@ sum e^2`` (float64 accumulators); pass 2 applies the threshold and accumulates t
 ``dE/dA``.  The untruncated L1 needs pass 1 only.
 
 Scope: CPU tensors, float32 or float64, losses ``"l1"`` and ``"l1_truncated"`` (SSIM needs 3x3
-windows and stays on the autograd path).  Per-pixel arithmetic is float64 whatever the storage
-dtype.  Frames shared by a batch of hypotheses (batch-1 inputs broadcast against ``B`` poses) are
-stored once.  Kernels are compiled at first use and cached on disk (``cache=True``).
+windows and stays on the autograd path).  Per-pixel arithmetic and per-row sums are in the storage
+dtype (float32 inputs: float32, the row sums then added in float64; float64 inputs: float64
+throughout, which is what the tight equality tests use).  Frames shared by a batch of hypotheses
+(batch-1 inputs broadcast against ``B`` poses) are stored once; :class:`FusedFrames` is packed by one
+kernel straight from the images, depths and ``K`` (the autograd path's back-projection tensors are
+never built).  Kernels are compiled at first use and cached on disk (``cache=True``).
+
+For the correction loop itself, :func:`fused_pair_energy_grad` / :func:`fused_triplet_energy_grad`
+give the energy and its gradient w.r.t. the pose vectors with the pose chain differentiated by hand
+in numpy, and :func:`fused_adam` is ``torch.optim.Adam``'s iteration in numpy: no torch graph, no
+``autograd.Function`` and no optimiser object per iteration.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 import torch
 from torch import Tensor
 
 from docvo.energy import EnergyTerms, Frame
-from docvo.geometry import pose_exp, pose_inverse
+from docvo.geometry import _SMALL_ANGLE, pose_exp, pose_inverse
 from docvo.warp import EDGE_TOL, Z_EPS
 
 try:  # numba is a runtime dependency; without it the autograd path is used.
@@ -83,7 +91,7 @@ if NUMBA_AVAILABLE:
     # "nnan"/"ninf"); no FMA contraction.
     _FASTMATH = {"reassoc", "nsz"}
 
-    @njit(inline="always", fastmath=_FASTMATH)
+    @njit(inline="always", fastmath=_FASTMATH, error_model="numpy")
     def _pixel(x, sf, Wp, tp, y, a, c):  # pragma: no cover - compiled
         """One target pixel of one warp, branch-free, so that the row loops vectorise (gathers).
 
@@ -160,12 +168,13 @@ if NUMBA_AVAILABLE:
     def _row_consts(c):  # pragma: no cover - compiled
         return c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9], c[10], c[11], c[12], c[13]
 
-    @njit(parallel=True, fastmath=_FASTMATH, cache=True)
+    @njit(parallel=True, fastmath=_FASTMATH, error_model="numpy", cache=True)
     def _stats(src, tgt, src_idx, tgt_idx, A, c, acc):  # pragma: no cover - compiled
         """Pass 1 of the truncated L1: per row ``n_valid, n_kept, sum e, sum e^2`` into ``acc (J*H, 4)``.
 
-        Arguments as :func:`_accumulate`.  (Storing per-pixel results for pass 2 would stop the
-        loop from vectorising: stores next to gathers from arrays that may alias.)
+        Arguments as :func:`_accumulate`.  (Storing per-pixel results for pass 2 stops the loop from
+        vectorising, stores next to gathers from arrays that may alias: such a one-pass form was
+        measured 4x slower than this pass, whose AVX-512 gathers make it about as fast as pass 2.)
         """
         J = A.shape[0]
         H = tgt.shape[2]
@@ -189,7 +198,7 @@ if NUMBA_AVAILABLE:
                 se2 += kf * e * e
             acc[jr, 0], acc[jr, 1], acc[jr, 2], acc[jr, 3] = n_valid, n_keep, se, se2
 
-    @njit(parallel=True, fastmath=_FASTMATH, cache=True)
+    @njit(parallel=True, fastmath=_FASTMATH, error_model="numpy", cache=True)
     def _accumulate(src, tgt, expl, src_idx, tgt_idx, expl_idx, A, c, thr, acc):  # pragma: no cover - compiled
         """Per row ``n_valid``, ``sum w e`` and ``sum w g [X; 1]^T`` (12, row-major) into
         ``acc (J*H, 14)``, with ``w = keep * (e < thr[j]) * explain`` (``thr = inf``: untruncated L1).
@@ -242,6 +251,42 @@ if NUMBA_AVAILABLE:
             acc[jr, 10], acc[jr, 11], acc[jr, 12], acc[jr, 13] = g20, g21, g22, g23
 
 
+    @njit(parallel=True, cache=True)
+    def _pack(image, depth, kinv, xs, ys, src, tgt):  # pragma: no cover - compiled
+        """Lay out ``n`` frames for the kernels in one pass (see :class:`FusedFrames`).
+
+        ``image (n, C, H, W)``, ``depth (n, H, W)``, ``kinv (n, 3, 3)``, pixel coordinates ``xs (W,)``,
+        ``ys (H,)``, all in the storage dtype; writes ``src (n, H+1, W+1, 4)`` and ``tgt (n, 7, H, W)``
+        (every entry, padding included).  The target point is ``(K^-1 [x, y, 1]) * d``, the
+        operations of :func:`docvo.warp.unproject_target` in the same dtype.
+        """
+        n, C, H, W = image.shape
+        for fy in prange(n * (H + 1)):
+            f = fy // (H + 1)
+            y = fy - f * (H + 1)
+            if y == H:  # the zero row of grid_sample's padding
+                for x in range(W + 1):
+                    for ch in range(4):
+                        src[f, H, x, ch] = 0
+                continue
+            k = kinv[f]
+            yv = ys[y]
+            for x in range(W):
+                d = depth[f, y, x]
+                xv = xs[x]
+                for ch in range(3):
+                    v = image[f, ch, y, x] if ch < C else 0
+                    src[f, y, x, ch] = v
+                    tgt[f, 4 + ch, y, x] = v
+                src[f, y, x, 3] = d
+                tgt[f, 3, y, x] = d
+                tgt[f, 0, y, x] = (k[0, 0] * xv + k[0, 1] * yv + k[0, 2]) * d
+                tgt[f, 1, y, x] = (k[1, 0] * xv + k[1, 1] * yv + k[1, 2]) * d
+                tgt[f, 2, y, x] = (k[2, 0] * xv + k[2, 1] * yv + k[2, 2]) * d
+            for ch in range(4):
+                src[f, y, W, ch] = 0
+
+
 def _shared(frame: Frame, K: Tensor) -> bool:
     """True when every batch element of ``frame`` holds the same data (broadcast batch-1 inputs)."""
     def bc(x: Tensor) -> bool:
@@ -259,8 +304,8 @@ class FusedFrames:
         src: ``(F, (H+1) * (W+1) * 4)`` source planes: image (3 channels, zero-filled when ``C < 3``)
             and depth interleaved per pixel, one zero row and column appended (grid_sample's zero
             padding), so the four bilinear neighbours of a sample are two 32-byte runs.
-        tgt: ``(F, 7, H, W)`` target planes: back-projected point (from
-            :class:`docvo.warp.TargetPoints`, bit for bit), depth, image (3 channels).
+        tgt: ``(F, 7, H, W)`` target planes: back-projected point ``(K^-1 [x, y, 1]) d`` (as
+            :class:`docvo.warp.TargetPoints`, to round-off), depth, image (3 channels).
         explain: ``(E, H, W)``; plane 0 is all ones (frames without a mask, or masks switched off).
         index, explain_index: ``[k][b]`` = plane of frame ``k``, batch element ``b``.
         channels: ``C``.
@@ -273,9 +318,13 @@ class FusedFrames:
         counts = [1 if _shared(f, K) else B for f in frames]
         n_explain = 1 + sum(n for f, n in zip(frames, counts) if f.explain is not None)
         dt = np.float32 if frames[0].image.dtype == torch.float32 else np.float64
-        src = np.zeros((sum(counts), H + 1, W + 1, 4), dtype=dt)
-        tgt = np.zeros((sum(counts), 7, H, W), dtype=dt)
+        src = np.empty((sum(counts), H + 1, W + 1, 4), dtype=dt)
+        tgt = np.empty((sum(counts), 7, H, W), dtype=dt)
         explain = np.ones((n_explain, H, W), dtype=dt)
+        # K^-1 as unproject_target gets it (torch.linalg.inv in the storage dtype), so the target
+        # points are the autograd path's up to the order of three products.
+        kinv = torch.linalg.inv(K.detach()).numpy()
+        xs, ys = np.arange(W, dtype=dt), np.arange(H, dtype=dt)
         self.index: list[list[int]] = []
         self.explain_index: list[list[int]] = []
         k = 0
@@ -283,13 +332,9 @@ class FusedFrames:
         for f, n in zip(frames, counts):
             self.index.append([k + (0 if n == 1 else b) for b in range(B)])
             self.explain_index.append([0 if f.explain is None else e + (0 if n == 1 else b) for b in range(B)])
-            image = f.image[:n].detach().numpy()
-            depth = f.depth[:n, 0].detach().numpy()
-            src[k : k + n, :H, :W, :C] = image.transpose(0, 2, 3, 1)
-            src[k : k + n, :H, :W, 3] = depth
-            tgt[k : k + n, :3] = f.points.points[:n].detach().numpy().reshape(n, 3, H, W)
-            tgt[k : k + n, 3] = depth
-            tgt[k : k + n, 4 : 4 + C] = image
+            image = np.ascontiguousarray(f.image[:n].detach().numpy())
+            depth = np.ascontiguousarray(f.depth[:n, 0].detach().numpy())
+            _pack(image, depth, np.ascontiguousarray(kinv[:n]), xs, ys, src[k : k + n], tgt[k : k + n])
             if f.explain is not None:
                 explain[e : e + n] = f.explain[:n, 0].detach().numpy()
                 e += n
@@ -425,3 +470,190 @@ def fused_triplet_energy(
 ) -> Tensor:
     """Fused-kernel :func:`docvo.energy.triplet_energy` (same arguments, same value and gradient)."""
     return FusedProblem.build([f0, f1, f2], K, terms).triplet_energy(xi_prev, xi_cur, alpha)
+
+
+# ----------------------------------------------------------------------------- numpy Adam path
+#
+# The same energy and gradient without any torch graph: the pose chain (Rodrigues with its Taylor
+# branch, inverse, DOC+ composition, K [R | t]) is differentiated by hand on the (B, 3, 3) blocks,
+# and Adam is torch.optim.Adam's update (single-tensor CPU form) in numpy.  This removes the
+# per-iteration cost of the autograd.Function, the tiny-tensor graph and the optimiser (about
+# 1.5 ms per iteration at any image size).  Tests check it against the torch path.
+
+_SKEW_BASIS = np.zeros((3, 3, 3))
+_SKEW_BASIS[0, 2, 1], _SKEW_BASIS[0, 1, 2] = 1.0, -1.0
+_SKEW_BASIS[1, 0, 2], _SKEW_BASIS[1, 2, 0] = 1.0, -1.0
+_SKEW_BASIS[2, 1, 0], _SKEW_BASIS[2, 0, 1] = 1.0, -1.0
+
+
+def _skew_np(r: np.ndarray) -> np.ndarray:
+    """``[r]_x``: ``(B, 3) -> (B, 3, 3)``."""
+    return np.einsum("kij,bk->bij", _SKEW_BASIS, r)
+
+
+def so3_exp_and_jacobian(r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rodrigues ``R(r)`` and ``dR/dr``: ``r (B, 3) float64 -> R (B, 3, 3), dR (B, 3, 3, 3)`` with
+    ``dR[b, k] = dR / dr_k``; the same formula and Taylor branch as :func:`docvo.geometry.so3_exp`.
+
+    ``R = I + A [r]_x + B [r]_x^2`` with ``A(s), B(s)`` of ``s = theta^2``, so
+    ``dR/dr_k = 2 r_k (A'(s) [r]_x + B'(s) [r]_x^2) + A E_k + B (E_k [r]_x + [r]_x E_k)``,
+    ``E_k = [e_k]_x``.
+    """
+    s = (r * r).sum(-1)
+    small = s < _SMALL_ANGLE**2
+    s_safe = np.where(small, 1.0, s)
+    th = np.sqrt(s_safe)
+    sn, cs = np.sin(th), np.cos(th)
+    A = np.where(small, 1 - s / 6 + s**2 / 120, sn / th)
+    Bc = np.where(small, 0.5 - s / 24 + s**2 / 720, (1 - cs) / s_safe)
+    dA = np.where(small, -1 / 6 + s / 60, (th * cs - sn) / (2 * th * s_safe))
+    dB = np.where(small, -1 / 24 + s / 360, sn / (2 * th * s_safe) - (1 - cs) / s_safe**2)
+    Kr = _skew_np(r)
+    Kr2 = Kr @ Kr
+    R = np.eye(3) + A[:, None, None] * Kr + Bc[:, None, None] * Kr2
+    EK = np.einsum("kij,bjl->bkil", _SKEW_BASIS, Kr)  # E_k [r]_x
+    KE = np.einsum("bij,kjl->bkil", Kr, _SKEW_BASIS)  # [r]_x E_k
+    dR = (
+        (2 * r)[:, :, None, None] * (dA[:, None, None, None] * Kr[:, None] + dB[:, None, None, None] * Kr2[:, None])
+        + A[:, None, None, None] * _SKEW_BASIS[None]
+        + Bc[:, None, None, None] * (EK + KE)
+    )
+    return R, dR
+
+
+def _inverse_rt(R: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``inv([R | t]) = [R^T | -R^T t]`` (as :func:`docvo.geometry.pose_inverse`)."""
+    Ri = R.transpose(0, 2, 1)
+    return Ri, -(Ri @ t[..., None])[..., 0]
+
+
+def _through_inverse(R: np.ndarray, t: np.ndarray, GRi: np.ndarray, Gti: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Gradient w.r.t. ``(R, t)`` of a function of ``inv([R | t])`` with gradient ``(GRi, Gti)``."""
+    GR = GRi.transpose(0, 2, 1) - t[:, :, None] * Gti[:, None, :]
+    Gt = -(R @ Gti[..., None])[..., 0]
+    return GR, Gt
+
+
+class _PoseBlocks:
+    """``(R, t, dR/dr)`` of pose vectors ``xi (B, 6)`` float64."""
+
+    def __init__(self, xi: np.ndarray) -> None:
+        self.R, self.dR = so3_exp_and_jacobian(xi[:, :3])
+        self.t = xi[:, 3:]
+
+    def grad_xi(self, GR: np.ndarray, Gt: np.ndarray) -> np.ndarray:
+        """``dE/dxi (B, 6)`` from ``dE/dR (B, 3, 3)`` and ``dE/dt (B, 3)``."""
+        return np.concatenate([np.einsum("bij,bkij->bk", GR, self.dR), Gt], -1)
+
+
+def _rt_matrix(R: np.ndarray, t: np.ndarray) -> np.ndarray:
+    return np.concatenate([R, t[:, :, None]], -1)
+
+
+def _fused_problem_np(self: "FusedProblem") -> None:
+    """Numpy copies of ``K`` (float64) and the warp jobs of DOC and DOC+ (cached on the problem)."""
+    if getattr(self, "_K64", None) is None:
+        self._K64 = self.K.detach().to(torch.float64).numpy()
+        self._jobs_pair = self._jobs(((0, 1), (1, 0)))
+        self._jobs_triplet = self._jobs(((1, 2), (2, 1), (0, 2), (2, 0))) if len(self.frames.index) >= 3 else None
+
+
+def _warps_and_grads(self: "FusedProblem", Rs, ts, jobs) -> tuple[np.ndarray, list[tuple[np.ndarray, np.ndarray]]]:
+    """Losses ``(J, B)`` of warps with ``[R_j | t_j]`` and their gradients w.r.t. each ``(R_j, t_j)``."""
+    K = self._K64
+    M = np.concatenate([_rt_matrix(R, t) for R, t in zip(Rs, ts)], 0)
+    A = np.tile(K, (len(Rs), 1, 1)) @ M
+    loss, G = fused_warp_losses(A, self.frames, jobs, self.terms)
+    GM = np.tile(K.transpose(0, 2, 1), (len(Rs), 1, 1)) @ G  # dE/d[R | t] = K^T dE/dA
+    B = Rs[0].shape[0]
+    grads = [(GM[j * B : (j + 1) * B, :, :3], GM[j * B : (j + 1) * B, :, 3]) for j in range(len(Rs))]
+    return loss.reshape(len(Rs), B), grads
+
+
+def fused_pair_energy_grad(problem: "FusedProblem", xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """DOC energy ``(B,)`` and its gradient ``(B, 6)`` at pose vectors ``xi (B, 6)`` of
+    ``T_prev_cur`` (float64), as :meth:`FusedProblem.pair_energy` and autograd give them."""
+    _fused_problem_np(problem)
+    P = _PoseBlocks(xi)
+    Ri, ti = _inverse_rt(P.R, P.t)
+    loss, ((GR0, Gt0), (GR1, Gt1)) = _warps_and_grads(problem, [P.R, Ri], [P.t, ti], problem._jobs_pair)
+    GRb, Gtb = _through_inverse(P.R, P.t, GR1, Gt1)
+    return loss[0] + loss[1], P.grad_xi(GR0 + GRb, Gt0 + Gtb)
+
+
+def fused_triplet_energy_grad(
+    problem: "FusedProblem", xi_prev: np.ndarray, xi_cur: np.ndarray, alpha: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """DOC+ energy ``(B,)`` and its gradient ``(B, 12)`` w.r.t. ``(xi_prev, xi_cur)`` (float64), as
+    :meth:`FusedProblem.triplet_energy` and autograd give them."""
+    _fused_problem_np(problem)
+    P10, P21 = _PoseBlocks(xi_prev), _PoseBlocks(xi_cur)
+    R20 = P10.R @ P21.R
+    t20 = (P10.R @ P21.t[..., None])[..., 0] + P10.t
+    R12, t12 = _inverse_rt(P21.R, P21.t)
+    R02, t02 = _inverse_rt(R20, t20)
+    loss, g = _warps_and_grads(problem, [P21.R, R12, R20, R02], [P21.t, t12, t20, t02], problem._jobs_triplet)
+    w = (alpha, alpha, 1 - alpha, 1 - alpha)
+    (GR0, Gt0), (GR1, Gt1), (GR2, Gt2), (GR3, Gt3) = [(w[j] * a, w[j] * b) for j, (a, b) in enumerate(g)]
+    a1, b1 = _through_inverse(P21.R, P21.t, GR1, Gt1)
+    a3, b3 = _through_inverse(R20, t20, GR3, Gt3)
+    GR20, Gt20 = GR2 + a3, Gt2 + b3
+    # T_20 = T_10 @ T_21: R20 = R10 R21, t20 = R10 t21 + t10.
+    GR10 = GR20 @ P21.R.transpose(0, 2, 1) + Gt20[:, :, None] * P21.t[:, None, :]
+    GR21 = GR0 + a1 + P10.R.transpose(0, 2, 1) @ GR20
+    Gt21 = Gt0 + b1 + (P10.R.transpose(0, 2, 1) @ Gt20[..., None])[..., 0]
+    e = alpha * (loss[0] + loss[1]) + (1 - alpha) * (loss[2] + loss[3])
+    return e, np.concatenate([P10.grad_xi(GR10, Gt20), P21.grad_xi(GR21, Gt21)], -1)
+
+
+def fused_adam(
+    energy_grad: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]],
+    init: Sequence[Tensor],
+    lrs: Sequence[float],
+    iterations: int,
+    betas: tuple[float, float],
+    eps: float,
+) -> tuple[Tensor, Tensor, Tensor]:
+    """Adam on parameter blocks ``init[k] (B, P_k)`` with rates ``lrs[k]``, every iterate recorded.
+
+    The same iteration as :func:`docvo.correction._adam_best_iterate` with ``torch.optim.Adam``
+    (``m <- lerp(m, g, 1 - b1)``, ``v <- b2 v + (1 - b2) g^2``, ``x <- x - lr / (1 - b1^k) * m /
+    (sqrt(v) / sqrt(1 - b2^k) + eps)``, in the parameters' dtype), including its rule for
+    divergence: a problem whose energy, pose or gradient is not finite gets a zero gradient and is
+    flagged.  ``energy_grad(x (B, P) float64) -> (energy (B,), gradient (B, P))``.
+
+    Returns ``loss_history (N + 1, B)`` (inf where not finite), ``param_history (N + 1, B, P)`` and
+    ``nonfinite (B,)``, as tensors in the parameters' dtype.
+    """
+    tdt = init[0].dtype
+    dt = np.float32 if tdt == torch.float32 else np.float64
+    x = np.concatenate([p.detach().numpy() for p in init], -1).astype(dt)
+    lr = np.concatenate([np.full(p.shape[-1], float(r)) for p, r in zip(init, lrs)])
+    B, P = x.shape
+    b1, b2 = betas
+    m = np.zeros_like(x)
+    v = np.zeros_like(x)
+    losses = np.empty((iterations + 1, B), dtype=dt)
+    history = np.empty((iterations + 1, B, P), dtype=dt)
+    nonfinite = np.zeros(B, dtype=bool)
+    with np.errstate(all="ignore"):
+        for it in range(iterations + 1):
+            e, g = energy_grad(x.astype(np.float64))
+            e = e.astype(dt)
+            finite = np.isfinite(e) & np.isfinite(x).all(-1)
+            nonfinite |= ~finite
+            losses[it] = np.where(finite, e, np.inf)
+            history[it] = x
+            if it == iterations:
+                break
+            g = np.where(finite[:, None], g, 0.0).astype(dt)
+            grad_ok = np.isfinite(g).all(-1)
+            nonfinite |= ~grad_ok
+            g[~grad_ok] = 0
+            k = it + 1
+            m += (g - m) * dt(1 - b1)
+            v = v * dt(b2) + dt(1 - b2) * g * g
+            step = (lr / (1 - b1**k)).astype(dt)
+            denom = np.sqrt(v) / dt((1 - b2**k) ** 0.5) + dt(eps)
+            x = x - step * m / denom
+    return torch.from_numpy(losses), torch.from_numpy(history), torch.from_numpy(nonfinite)
