@@ -13,8 +13,9 @@
   sigma 0.05 and 0.1; a +5 % scale bias), photometric nuisances (exposure change, sensor noise,
   moving cars) and the scene (``street``, ``room``) on one shared table.
 * ``optimizers``: Adam (the paper; also with 60 iterations), Gauss-Newton and Levenberg-Marquardt
-  (truncation and Huber IRLS weights) on the basin table; the summary's ``seconds`` give the wall
-  time of each, and ``error_vs_time.png`` the mean error against wall time.
+  (truncation and Huber IRLS weights), and each optimiser on a 3-level pyramid, on the basin
+  table; the summary's ``seconds`` give the wall time of each, and ``error_vs_time.png`` the mean
+  error against wall time.
 * ``optimizers-sequence``: DOC and DOC+ over whole rendered ``street`` and ``room`` sequences
   (RTE, RRE, ATE) per optimiser (Adam, Gauss-Newton, Levenberg-Marquardt), each on one level and
   on a coarse-to-fine pyramid, from seeded noisy initial poses at the demo's noise and at three
@@ -307,6 +308,9 @@ OPTIMIZER_ROWS: dict[str, dict[str, Any]] = {
     "Gauss-Newton": {"optimizer": "gauss-newton"},
     "Levenberg-Marquardt": {"optimizer": "levenberg-marquardt"},
     "Levenberg-Marquardt, Huber": {"optimizer": "levenberg-marquardt", "robust": "huber"},
+    "Adam, 3 levels": {"pyramid_levels": 3},
+    "Gauss-Newton, 3 levels": {"optimizer": "gauss-newton", "pyramid_levels": 3},
+    "Levenberg-Marquardt, 3 levels": {"optimizer": "levenberg-marquardt", "pyramid_levels": 3},
 }
 
 
@@ -314,7 +318,15 @@ def preset_optimizers(out: Path, s: PresetSettings) -> dict[str, Any]:
     seq = render_study_sequence(s.scene)
     pairs = [pair_from_sequence(seq, i) for i in s.scene.pair_frames]
     table = make_table(ROTATION_DEG, TRANSLATION_M, COMBINED, trials=s.trials, seed=s.seed)
-    configs = {label: ("doc", replace(DOCConfig(), **changes)) for label, changes in OPTIMIZER_ROWS.items()}
+    from docvo.pyramid import max_pyramid_levels
+
+    # Pyramid rows keep their label; on images too small for 3 levels they use the most that fit
+    # (the summary's config records the levels used).
+    fit = max_pyramid_levels(s.scene.size[1], s.scene.size[0])
+    configs = {}
+    for label, changes in OPTIMIZER_ROWS.items():
+        ch = {**changes, "pyramid_levels": min(changes.get("pyramid_levels", 1), fit)}
+        configs[label] = ("doc", replace(DOCConfig(), **ch))
     records = _run_configs(pairs, table, configs, s.progress)
     doc = write_study(out, records, s.criterion, {"preset": "optimizers", "settings": _settings_dict(s)})
     plot_error_per_iteration(doc["configurations"], out / "error_vs_time.png", against="time")
