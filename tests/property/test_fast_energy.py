@@ -1,16 +1,26 @@
 """The fused kernels (docvo.fast_energy) give the autograd reference's energy and gradient, and the
-same refined poses; the backend switch of DOCConfig picks and refuses them as documented."""
+same refined poses; their numpy pose-chain gradient and numpy Adam equal the torch ones; the backend
+switch of DOCConfig picks and refuses them as documented."""
 
 import math
 
+import numpy as np
 import pytest
 import torch
 from hypothesis import given, strategies as st
 
-from docvo.correction import DOCConfig, refine_pair, refine_triplet
+from docvo.correction import DOCConfig, _adam_best_iterate, refine_pair, refine_triplet
 from docvo.energy import EnergyTerms, pair_energy, prepare_frame, triplet_energy
-from docvo.fast_energy import NUMBA_AVAILABLE, FusedProblem
-from docvo.geometry import pose_exp, pose_inverse, pose_log
+from docvo.fast_energy import (
+    NUMBA_AVAILABLE,
+    FusedFrames,
+    FusedProblem,
+    fused_adam,
+    fused_pair_energy_grad,
+    fused_triplet_energy_grad,
+    so3_exp_and_jacobian,
+)
+from docvo.geometry import pose_exp, pose_inverse, pose_log, so3_exp
 from docvo.testing.analytic import default_intrinsics, render_planes, two_planes
 from docvo.testing import strategies as sd
 
@@ -161,3 +171,119 @@ def test_backend_selection():
         refine_pair(*args, DOCConfig(backend="fused", loss="ssim"))
     with pytest.raises(ValueError, match="backend"):
         DOCConfig(backend="gpu")
+
+
+# ----------------------------------------------------------------------------- numpy pose chain and Adam
+
+
+@given(st.one_of(sd.small_pose_vectors(1e-4, 0.1), sd.small_pose_vectors(0.5, 0.1), sd.small_pose_vectors(3.0, 0.1)))
+def test_so3_jacobian_equals_autograd(xi):
+    """Rodrigues and its Jacobian in numpy (both branches: |r| < 1e-3 Taylor, generic) equal
+    so3_exp and its autograd Jacobian in float64."""
+    r = xi[:3].to(torch.float64)[None]
+    R, dR = so3_exp_and_jacobian(r.numpy())
+    J = torch.autograd.functional.jacobian(so3_exp, r)[0, :, :, 0, :].permute(2, 0, 1)  # (k, i, j)
+    np.testing.assert_allclose(R, so3_exp(r).numpy(), rtol=0, atol=1e-14)
+    np.testing.assert_allclose(dR[0], J.numpy(), rtol=0, atol=1e-12)
+
+
+def test_so3_jacobian_at_zero():
+    """At r = 0 the Jacobian is the skew generator (the Taylor branch), as autograd gives it."""
+    _, dR = so3_exp_and_jacobian(np.zeros((1, 3)))
+    J = torch.autograd.functional.jacobian(so3_exp, torch.zeros(1, 3, dtype=torch.float64))[0, :, :, 0, :].permute(2, 0, 1)
+    np.testing.assert_array_equal(dR[0], J.numpy())
+
+
+@given(sd.small_pose_vectors(0.05, 0.2), terms_strategy, st.booleans(), st.integers(0, 50), st.sampled_from([1, 3]))
+def test_numpy_pair_gradient_equals_autograd(delta, terms, explain, seed, B):
+    """DOC energy and gradient from the numpy pose chain == the autograd reference (float64, 1e-9)."""
+    (_, prev, cur), K, poses = _frames(seed, B, explain)
+    xi = pose_log(pose_inverse(poses[1]) @ poses[2] @ pose_exp(delta)).expand(B, 6).clone()
+    xi = xi + 0.002 * torch.arange(B, dtype=xi.dtype)[:, None]
+    e_ref, g_ref = _energy_and_grad(lambda x: pair_energy(x, prev, cur, K, terms), xi)
+    e, g = fused_pair_energy_grad(FusedProblem.build([prev, cur], K, terms), xi.numpy())
+    _assert_close(torch.from_numpy(e), e_ref)
+    _assert_close(torch.from_numpy(g), g_ref)
+
+
+@given(sd.small_pose_vectors(0.03, 0.1), sd.small_pose_vectors(0.03, 0.1), terms_strategy, st.booleans(), st.integers(0, 50))
+def test_numpy_triplet_gradient_equals_autograd(d_prev, d_cur, terms, explain, seed):
+    """DOC+ energy and gradient w.r.t. both poses from the numpy chain (inverse, composition)
+    == the autograd reference (float64, 1e-9)."""
+    (f0, f1, f2), K, poses = _frames(seed, 2, explain)
+    xp = pose_log(pose_inverse(poses[0]) @ poses[1] @ pose_exp(d_prev)).expand(2, 6).clone()
+    xc = pose_log(pose_inverse(poses[1]) @ poses[2] @ pose_exp(d_cur)).expand(2, 6).clone()
+    e_ref, g_ref = _energy_and_grad(lambda a, b: triplet_energy(a, b, f0, f1, f2, K, terms, 0.7), xp, xc)
+    e, g = fused_triplet_energy_grad(FusedProblem.build([f0, f1, f2], K, terms), xp.numpy(), xc.numpy(), 0.7)
+    _assert_close(torch.from_numpy(e), e_ref)
+    _assert_close(torch.from_numpy(g), g_ref)
+
+
+def test_packed_points_equal_target_points():
+    """FusedFrames' target points equal docvo.warp's back-projection (float64: to round-off;
+    float32: within 2 ulp of the coordinate)."""
+    for dtype, tol in ((torch.float64, 1e-13), (torch.float32, 3e-7)):
+        (_, prev, cur), K, _ = _frames(5, 2, False, dtype=dtype)
+        fr = FusedFrames([prev, cur], K)
+        for k, f in enumerate((prev, cur)):
+            for b in range(2):
+                ref = f.points.points[b].reshape(3, H, W).numpy()
+                got = fr.tgt[fr.index[k][b], :3]
+                assert np.abs(got - ref).max() <= tol * np.abs(ref).max()
+
+
+def _adam_both_ways(dtype, kind, nan_problem=False):
+    """Histories of the same problem by torch Adam on the fused energy and by the numpy Adam."""
+    (f0, f1, f2), K, poses = _frames(7, 3, True, dtype=dtype)
+    terms = EnergyTerms()
+    g = torch.Generator().manual_seed(0)
+    xc = (pose_log(pose_inverse(poses[1]) @ poses[2]) + 0.02 * torch.randn(3, 6, generator=g, dtype=torch.float64)).to(dtype)
+    xp = (pose_log(pose_inverse(poses[0]) @ poses[1]) + 0.01 * torch.randn(3, 6, generator=g, dtype=torch.float64)).to(dtype)
+    if nan_problem:
+        xc[1, 4] = float("nan")
+    cfg = DOCConfig(iterations=20)
+    if kind == "pair":
+        problem = FusedProblem.build([f1, f2], K, terms)
+        init, lrs = [xc[:, :3], xc[:, 3:]], [5e-3, 1e-2]
+
+        def energy(p):
+            return problem.pair_energy(torch.cat(p, -1))
+
+        def energy_grad(x):
+            return fused_pair_energy_grad(problem, x)
+    else:
+        problem = FusedProblem.build([f0, f1, f2], K, terms)
+        init, lrs = [xp[:, :3], xp[:, 3:], xc[:, :3], xc[:, 3:]], [5e-4, 1e-3, 5e-3, 1e-2]
+
+        def energy(p):
+            return problem.triplet_energy(torch.cat(p[:2], -1), torch.cat(p[2:], -1), 0.8)
+
+        def energy_grad(x):
+            return fused_triplet_energy_grad(problem, x[:, :6], x[:, 6:], 0.8)
+
+    torch_trace = _adam_best_iterate(energy, init, lrs, cfg)  # no fused_energy_grad attribute: torch.optim.Adam
+    np_hist = fused_adam(energy_grad, init, lrs, cfg.iterations, cfg.betas, cfg.eps)
+    return torch_trace, np_hist
+
+
+@pytest.mark.parametrize("kind", ["pair", "triplet"])
+def test_numpy_adam_equals_torch_adam_float64(kind):
+    """20 Adam iterations, float64: the numpy loop's every iterate and energy equal torch.optim.Adam's
+    on the same energy (1e-10), and so does the best iterate."""
+    tr, (loss, params, nonfinite) = _adam_both_ways(torch.float64, kind)
+    assert params.shape == tr.param_history.shape and loss.dtype == tr.loss_history.dtype
+    assert (params - tr.param_history).abs().max() < 1e-10
+    _assert_close(loss, tr.loss_history, rtol=1e-10)
+    assert torch.equal(loss.argmin(0), tr.best_iteration) and not nonfinite.any()
+
+
+def test_numpy_adam_equals_torch_adam_float32_and_divergence():
+    """float32, with one problem started at a NaN pose: iterates agree to float32 round-off, the NaN
+    problem is flagged, keeps inf energies and never moves the other problems."""
+    tr, (loss, params, nonfinite) = _adam_both_ways(torch.float32, "pair", nan_problem=True)
+    assert params.dtype == torch.float32
+    ok = torch.tensor([True, False, True])
+    assert (params[:, ok] - tr.param_history[:, ok]).abs().max() < 1e-5
+    assert torch.allclose(loss[:, ok], tr.loss_history[:, ok], rtol=1e-4)
+    assert torch.equal(nonfinite, tr.nonfinite) and nonfinite.tolist() == [False, True, False]
+    assert torch.isinf(loss[:, 1]).all() and torch.isinf(tr.loss_history[:, 1]).all()
