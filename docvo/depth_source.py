@@ -115,7 +115,7 @@ class DirectoryDepth:
         if path.suffix.lower() == ".npy":
             try:
                 d = np.load(path, allow_pickle=False)
-            except (OSError, ValueError) as e:
+            except Exception as e:  # numpy raises OSError, ValueError, EOFError, SyntaxError, TokenError, ... on a bad file
                 raise DepthSourceError(f"{path}: cannot read depth map: {e}") from e
         else:
             raw = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)

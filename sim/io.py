@@ -136,12 +136,30 @@ def library_versions() -> dict[str, str]:
 
 
 # -- reading ----------------------------------------------------------------------------------
+def _read_text(path: Path, what: str) -> str:
+    """The UTF-8 text of ``path``; an unreadable or non-text file is a :class:`SequenceFormatError` naming it."""
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SequenceFormatError(f"{path}: cannot read {what} ({type(exc).__name__}: {exc})") from None
+
+
+def _check_projection(path: Path, key: str, P: np.ndarray) -> None:
+    """A rectified projection ``P = K [I | t]``: finite, ``K`` upper-triangular with last row
+    ``[0, 0, 1]`` and positive focal lengths (else the camera offset and every warp are undefined)."""
+    K = P[:, :3]
+    if not np.isfinite(P).all():
+        raise SequenceFormatError(f"{path}: {key} has non-finite values")
+    if not (K[0, 0] > 0 and K[1, 1] > 0) or abs(K[1, 0]) > 1e-9 or np.abs(K[2] - [0.0, 0.0, 1.0]).max() > 1e-9:
+        raise SequenceFormatError(f"{path}: {key} is not a pinhole projection K [I | t] with fx, fy > 0 and K's last row [0, 0, 1]")
+
+
 def read_calib(path: Path) -> dict[str, np.ndarray]:
     """KITTI calib.txt -> {'P0': (3, 4), ...}; every 'KEY: 12 floats' line is kept."""
     if not path.is_file():
         raise SequenceFormatError(f"missing calibration file {path}")
     out = {}
-    for n, line in enumerate(path.read_text().splitlines(), 1):
+    for n, line in enumerate(_read_text(path, "calibration").splitlines(), 1):
         if not line.strip():
             continue
         key, sep, rest = line.partition(":")
@@ -157,13 +175,14 @@ def read_calib(path: Path) -> dict[str, np.ndarray]:
     for k in ("P2", "P3"):
         if k not in out:
             raise SequenceFormatError(f"{path}: no {k} line (need 'P2: 12 floats' and 'P3: ...')")
+        _check_projection(path, k, out[k])
     return out
 
 
 def read_kitti_poses(path: Path) -> np.ndarray:
-    """KITTI poses file -> (N, 4, 4) float64."""
+    """KITTI poses file -> (N, 4, 4) float64; every pose finite and rigid (to 1e-4, as docvo's reader)."""
     rows = []
-    for n, line in enumerate(path.read_text().splitlines(), 1):
+    for n, line in enumerate(_read_text(path, "poses").splitlines(), 1):
         if not line.strip():
             continue
         try:
@@ -172,19 +191,28 @@ def read_kitti_poses(path: Path) -> np.ndarray:
             raise SequenceFormatError(f"{path}:{n}: non-numeric pose values") from None
         if len(vals) != 12:
             raise SequenceFormatError(f"{path}:{n}: a KITTI pose line has 12 numbers, got {len(vals)}")
-        rows.append(vals)
+        if not np.isfinite(vals).all():
+            raise SequenceFormatError(f"{path}:{n}: non-finite pose values")
+        R = np.array(vals).reshape(3, 4)[:, :3]
+        if np.abs(R.T @ R - np.eye(3)).max() > 1e-4 or abs(np.linalg.det(R) - 1.0) > 1e-4:
+            raise SequenceFormatError(f"{path}:{n}: the rotation block is not a rotation (R^T R != I or det R != 1)")
+        rows.append((n, vals))
     if not rows:
         raise SequenceFormatError(f"{path}: no poses")
     P = np.tile(np.eye(4), (len(rows), 1, 1))
-    P[:, :3] = np.array(rows).reshape(-1, 3, 4)
+    P[:, :3] = np.array([vals for _, vals in rows]).reshape(-1, 3, 4)
     return P
 
 
 def read_times(path: Path) -> np.ndarray:
+    """times.txt -> (N,) seconds, finite."""
     try:
-        return np.array([float(x) for x in path.read_text().split()])
+        times = np.array([float(x) for x in _read_text(path, "times").split()])
     except ValueError:
         raise SequenceFormatError(f"{path}: times must be one number per line") from None
+    if not np.isfinite(times).all():
+        raise SequenceFormatError(f"{path}: non-finite times")
+    return times
 
 
 def _camera_offset(P: np.ndarray) -> np.ndarray:
@@ -203,9 +231,11 @@ class DiskSequence(Sequence):
         self.rendered = meta_path.is_file()
         if self.rendered:
             try:
-                self.meta = json.loads(meta_path.read_text())
+                self.meta = json.loads(_read_text(meta_path, "metadata"))
             except json.JSONDecodeError as exc:
                 raise SequenceFormatError(f"{meta_path}: not valid JSON ({exc})") from None
+            if not isinstance(self.meta, dict):
+                raise SequenceFormatError(f"{meta_path}: expected a JSON object, got {type(self.meta).__name__}")
         else:
             self.meta = {"source": "kitti-odometry", "path": str(self.path)}
         left = self.path / "image_2"
@@ -276,7 +306,7 @@ class DiskSequence(Sequence):
     def _npy(self, path: Path, shape: tuple[int, ...]) -> np.ndarray:
         try:
             arr = np.load(path, allow_pickle=False)
-        except (ValueError, OSError) as exc:
+        except Exception as exc:  # numpy raises ValueError, OSError, EOFError, SyntaxError, TokenError, ... on a bad file
             raise SequenceFormatError(f"{path}: not a valid .npy file ({exc})") from None
         if arr.shape != shape or arr.dtype != np.float32:
             raise SequenceFormatError(f"{path}: expected float32 {shape}, got {arr.dtype} {arr.shape}")
@@ -299,7 +329,12 @@ class DiskSequence(Sequence):
 
     def depth(self, i: int) -> np.ndarray | None:
         path = self._optional("depth", self._check(i), ".npy")
-        return None if path is None else self._npy(path, (self.size[1], self.size[0]))
+        if path is None:
+            return None
+        d = self._npy(path, (self.size[1], self.size[0]))
+        if not np.isfinite(d).all() or (d < 0).any():
+            raise SequenceFormatError(f"{path}: depth must be finite and >= 0 (0 = no geometry)")
+        return d
 
     @property
     def poses(self) -> np.ndarray | None:
