@@ -8,12 +8,15 @@ One subprocess test at the end checks the same on a real process (exit code and 
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+
+from reliability_data import write_tiny_sequence
 
 from docvo.cli import main
 from docvo.trajectory_io import write_kitti
@@ -44,6 +47,12 @@ def _files(tmp: Path) -> dict[str, str]:
     (tmp / "empty_dir").mkdir()
     (tmp / "not_a_sequence").mkdir()
     (tmp / "not_a_sequence" / "image_2").mkdir()
+    seq = write_tiny_sequence(tmp / "seq")  # a valid 3-frame sequence, and copies with one bad file
+    for name, member, content in (("bad_calib", "calib.txt", b"P2: 1 2 3\n"), ("bad_poses", "poses.txt", b"\x80\x81"),
+                                  ("bad_image", "image_2/000001.png", b"not a png"), ("bad_depth", "depth/000001.npy", b""),
+                                  ("bad_meta", "meta.json", b"[1, 2]")):
+        shutil.copytree(seq, tmp / name)
+        (tmp / name / member).write_bytes(content)
     return {"tmp": str(tmp), "unwritable": str(tmp / "a_file" / "out"), "proc": "/proc/docvo-cannot-write"}
 
 
@@ -115,6 +124,16 @@ ROWS: list[tuple[str, list[str], int, str]] = [
     ("run/map-stride 0", [*RUN, "--map-stride", "0"], 1, "--map-stride"),
     ("run/out under a file", [*RUN, "--out", "{unwritable}"], 1, "a_file"),
     ("run/out in /proc", [*RUN, "--out", "{proc}"], 1, "docvo-cannot-write"),
+    ("run/frames beyond the sequence", ["run", "{tmp}/seq", "--frames", "9", "--no-progress"], 1, "between 2 and 3"),
+    ("run/bad calib.txt", ["run", "{tmp}/bad_calib", "--no-progress"], 1, "calib.txt:1: P2 needs 12 numbers"),
+    ("run/poses.txt not text", ["run", "{tmp}/bad_poses", "--no-progress"], 1, "poses.txt: cannot read poses"),
+    ("run/meta.json not an object", ["run", "{tmp}/bad_meta", "--no-progress"], 1, "meta.json: expected a JSON object"),
+    ("run/image not a PNG", ["run", "{tmp}/bad_image", "--no-progress", "--method", "none", "--lengths", "0.5"], 1,
+     "unreadable image"),
+    ("run/depth file empty", ["run", "{tmp}/bad_depth", "--no-progress", "--method", "doc", "--lengths", "0.5"], 1,
+     "000001.npy: not a valid .npy"),
+    ("run/depth dir of RGB PNGs", ["run", "{tmp}/seq", "--no-progress", "--depth", "dir:{tmp}/seq/image_3"], 1,
+     "depth PNG must be single-channel 16-bit"),
     # --- eval -------------------------------------------------------------------------------
     ("eval/missing gt", ["eval", "{tmp}/missing.txt", "{tmp}/gt.txt"], 1, "no such trajectory file"),
     ("eval/missing est", ["eval", "{tmp}/gt.txt", "{tmp}/missing.txt"], 1, "no such trajectory file"),
@@ -141,6 +160,8 @@ ROWS: list[tuple[str, list[str], int, str]] = [
                              "--out", "{tmp}/r"], 1, "baseline"),
     ("render/out under a file", ["render", "--scene", "plane", "--frames", "2", "--size", "16x8", "--out", "{unwritable}"], 1,
      "a_file"),
+    ("demo/unknown scene", ["demo", "--scene", "moon", "--frames", "3", "--size", "16x8", "--data", "{tmp}/d2", "--out", "{tmp}/o2",
+                            "--no-progress"], 1, "unknown scene 'moon'"),
     ("demo/frames 1", ["demo", "--scene", "plane", "--frames", "1", "--size", "16x8", "--data", "{tmp}/d", "--out", "{tmp}/o",
                        "--no-progress"], 1, "frames"),
     # --- study ------------------------------------------------------------------------------
@@ -152,6 +173,10 @@ ROWS: list[tuple[str, list[str], int, str]] = [
     ("study/threads 0", [*STUDY, "--threads", "0", "--out", "{tmp}/s"], 1, "--threads must be >= 1"),
     ("study/out under a file", [*STUDY, "--out", "{unwritable}"], 1, "a_file"),
     # --- train ------------------------------------------------------------------------------
+    ("train/out under a file", ["train", "--data", "{tmp}/seq", "--out", "{unwritable}", "--no-progress"], 1, "a_file"),
+    ("train/data with a bad file", ["train", "--data", "{tmp}/bad_calib", "--out", "{tmp}/t2", "--no-progress"], 1, "calib.txt"),
+    ("train/resume with nothing to resume", ["train", "--data", "{tmp}/seq", "--out", "{tmp}/t3", "--resume", "--no-progress"], 1,
+     "nothing to resume"),
     ("train/missing data", ["train", "--data", "{tmp}/missing", "--out", "{tmp}/t", "--no-progress"], 1, "missing"),
     ("train/data not a sequence", ["train", "--data", "{tmp}/empty_dir", "--out", "{tmp}/t", "--no-progress"], 1,
      "missing image directory"),

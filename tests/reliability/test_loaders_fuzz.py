@@ -14,7 +14,6 @@ import os
 import shutil
 import tempfile
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -27,26 +26,11 @@ from docvo.depth_source import DirectoryDepth
 from docvo.pose_init import read_trajectory
 from docvo.testing.analytic_sequence import corridor_sequence
 from docvo.trajectory_io import read_kitti, read_tum, write_kitti, write_tum
-from sim.io import SequenceWriter, load_sequence
+from sim.io import load_sequence
+from reliability_data import FRAMES, SIZE, write_tiny_sequence
 
-FRAMES, SIZE = 3, (24, 16)
 #: examples per fuzzed file; DOCVO_FUZZ_SCALE=10 for a deeper run (the suite's default keeps it fast)
 SCALE = int(os.environ.get("DOCVO_FUZZ_SCALE", "1"))
-
-
-def write_tiny_sequence(out: Path) -> Path:
-    """A 3-frame 24x16 sequence in the sim.io layout (the analytic corridor, no GL), every file present."""
-    seq = corridor_sequence(FRAMES, SIZE, seed=0)
-    writer = SequenceWriter(out)
-    for i in range(FRAMES):
-        img = (seq.image(i) * 255).round().astype(np.uint8)
-        d = seq.depth(i)
-        writer.write_frame(SimpleNamespace(
-            index=i, image=img, image_right=img, depth=d, dynamic=np.zeros(d.shape, bool), explainable=d > 0,
-            occlusion=None if i == 0 else np.zeros(d.shape, bool),
-            flow=None if i == 0 else np.zeros((*d.shape, 2), np.float32)))
-    writer.finish(seq.K, 0.5, seq.poses, np.arange(FRAMES) / 10.0, {"seed": 0, "frames": FRAMES, "size": list(SIZE)})
-    return out
 
 
 @pytest.fixture(scope="module")
