@@ -398,6 +398,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ValueError, TypeError, OSError, ImportError, NotImplementedError) as e:
         print(f"docvo: error: {e}", file=sys.stderr)
         return 1
+    except RuntimeError as e:  # no off-screen GL is the user's environment, not a bug: one line too
+        if type(e).__name__ != "GLUnavailableError":  # (matched by name: sim is not imported here)
+            raise
+        print(f"docvo: error: {e}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

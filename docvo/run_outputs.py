@@ -41,9 +41,10 @@ def trajectory_paths(out_dir: str | Path, name: str) -> tuple[Path, Path]:
 
 
 def timestamps(n: int, meta: Mapping[str, Any]) -> NDArray[np.float64]:
-    """``i / fps`` for ``i < n`` (``meta["fps"]`` if present and positive, else 10 Hz)."""
+    """``i / fps`` for ``i < n`` (``meta["fps"]`` if present, positive and finite, else 10 Hz)."""
     fps = meta.get("fps")
-    fps = float(fps) if isinstance(fps, (int, float)) and fps > 0 else DEFAULT_FPS
+    # a missing, non-numeric, non-positive or non-finite rate (a hand-edited meta.json) means 10 Hz
+    fps = float(fps) if isinstance(fps, (int, float)) and not isinstance(fps, bool) and 0 < fps < float("inf") else DEFAULT_FPS
     return np.arange(n, dtype=np.float64) / fps
 
 

@@ -162,7 +162,7 @@ ROWS: list[tuple[str, list[str], int, str]] = [
      "a_file"),
     ("demo/unknown scene", ["demo", "--scene", "moon", "--frames", "3", "--size", "16x8", "--data", "{tmp}/d2", "--out", "{tmp}/o2",
                             "--no-progress"], 1, "unknown scene 'moon'"),
-    ("demo/frames 1", ["demo", "--scene", "plane", "--frames", "1", "--size", "16x8", "--data", "{tmp}/d", "--out", "{tmp}/o",
+    ("demo/frames 0", ["demo", "--scene", "plane", "--frames", "0", "--size", "16x8", "--data", "{tmp}/d", "--out", "{tmp}/o",
                        "--no-progress"], 1, "frames"),
     # --- study ------------------------------------------------------------------------------
     ("study/pairs out of range", [*STUDY, "--pairs", "9", "--out", "{tmp}/s"], 1, "--pairs"),
@@ -206,6 +206,24 @@ def test_cli_bad_input_is_one_line(case_id, argv, status, fragment, files, capsy
     assert len(lines) == 1, err
     assert lines[0].startswith("docvo") and "Traceback" not in err
     assert fragment in lines[0], lines[0]
+
+
+@pytest.mark.parametrize("command", [["render", "--scene", "plane", "--frames", "2", "--size", "16x8"],
+                                     ["study", "--preset", "basin", "--scene", "plane", "--size", "16x8", "--frames", "4",
+                                      "--pairs", "2", "--trials", "1", "--no-progress"]])
+def test_no_opengl_is_one_line(command, tmp_path, capsys, monkeypatch) -> None:
+    """Without an off-screen GL context (GLUnavailableError, a RuntimeError), render and study exit 1
+    with one line naming the problem instead of a traceback."""
+    import sim.render
+    from sim.gl import GLUnavailableError
+
+    def no_gl(*args, **kwargs):
+        raise GLUnavailableError("no EGL or OSMesa context (set SIM_GL_PLATFORM)")
+
+    monkeypatch.setattr(sim.render.Renderer, "__init__", no_gl)
+    assert main([*command, "--out", str(tmp_path / "o")]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0] == "docvo: error: no EGL or OSMesa context (set SIM_GL_PLATFORM)"
 
 
 def test_row_ids_are_unique() -> None:

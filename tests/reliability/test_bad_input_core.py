@@ -500,6 +500,14 @@ def test_pipeline_with_all_invalid_depth_keeps_the_initial_poses(method: str) ->
     np.testing.assert_array_equal(r.poses, chained)
 
 
+@pytest.mark.parametrize("fps", [None, 0, -5, math.nan, math.inf, "fast", True])
+def test_timestamps_with_a_bad_frame_rate_use_10_hz(fps) -> None:
+    """Documented: a missing or invalid meta["fps"] (absent, <= 0, NaN, inf, not a number) gives 10 Hz TUM stamps."""
+    from docvo.run_outputs import timestamps
+
+    np.testing.assert_array_equal(timestamps(3, {} if fps is None else {"fps": fps}), [0.0, 0.1, 0.2])
+
+
 def test_one_pose_ground_truth_gives_no_relative_poses() -> None:
     """Documented: NoisyGroundTruthPoses of one pose holds no relative pose (run_sequence refuses < 2 frames)."""
     assert len(NoisyGroundTruthPoses(GT[:1]).poses) == 0

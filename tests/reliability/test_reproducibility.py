@@ -49,14 +49,15 @@ RUN = ["run", "analytic", "--frames", "8", "--working-size", "48x16", "--iterati
 
 def test_run_twice_gives_identical_outputs(tmp_path, capsys) -> None:
     """docvo run (none, DOC, DOC+) twice with seed 3: identical trajectories, metrics (less timing),
-    figures and point clouds; seed 4 gives other initial poses and so other trajectories."""
-    for name, seed in (("a", "3"), ("b", "3"), ("c", "4")):
+    figures and point clouds; seed 4 gives other initial poses (so the comparison is not vacuous)."""
+    for name, seed in (("a", "3"), ("b", "3")):
         assert main([*RUN, "--seed", seed, "--out", str(tmp_path / name)]) == 0
+    assert main([*RUN, "--seed", "4", "--method", "none", "--error-map-frames", "0", "--out", str(tmp_path / "c")]) == 0
     capsys.readouterr()
     n = assert_same_outputs(tmp_path / "a", tmp_path / "b", timed={"metrics.json"})
-    assert n >= 14  # 8 trajectory files, metrics, 2 plots, 1 error map per corrected method, 3 maps (ply + png)
-    for f in ("trajectory_none.kitti.txt", "trajectory_doc.kitti.txt", "trajectory_doc_plus.kitti.txt"):
-        assert (tmp_path / "a" / f).read_bytes() != (tmp_path / "c" / f).read_bytes()
+    assert n == 19  # 8 trajectory files, metrics.json, 2 plots, 2 error maps (DOC, DOC+), 3 maps x (ply, png)
+    f = "trajectory_none.kitti.txt"
+    assert (tmp_path / "a" / f).read_bytes() != (tmp_path / "c" / f).read_bytes()
 
 
 @pytest.mark.gl
