@@ -76,6 +76,8 @@ class FrameTriplets(Dataset):
 
     def __init__(self, sequences: SequenceType[SequenceLike], height: int, width: int) -> None:
         self.sequences = list(sequences)
+        if not self.sequences:
+            raise ValueError("no training sequences (pass at least one --data directory)")
         self.height, self.width = height, width
         self.index: list[tuple[int, int]] = []
         for s, seq in enumerate(self.sequences):
@@ -101,6 +103,8 @@ class FrameTriplets(Dataset):
                 value = None if d is None else torch.from_numpy(resize_depth(np.asarray(d, np.float32), self.height, self.width))[None]
             else:
                 img = seq.image(i) if kind == "left" else seq.image_right(i)
+                if img is not None and not np.isfinite(img).all():  # named here, not as "image_src" deep in the loss
+                    raise ValueError(f"sequence {s}, frame {i}: {kind} image has non-finite values (NaN or inf)")
                 value = None if img is None else torch.from_numpy(
                     np.ascontiguousarray(resize_image(np.asarray(img, np.float32), self.height, self.width))
                 ).permute(2, 0, 1).contiguous()

@@ -511,3 +511,59 @@ def test_timestamps_with_a_bad_frame_rate_use_10_hz(fps) -> None:
 def test_one_pose_ground_truth_gives_no_relative_poses() -> None:
     """Documented: NoisyGroundTruthPoses of one pose holds no relative pose (run_sequence refuses < 2 frames)."""
     assert len(NoisyGroundTruthPoses(GT[:1]).poses) == 0
+
+
+# ---------------------------------------------------------------------------------------------
+# Training entry points (docvo train's library side), on the in-memory stereo corridor.
+# ---------------------------------------------------------------------------------------------
+def _train_case(sequences_fn, **overrides):
+    def call():
+        import sys
+        import tempfile
+        from dataclasses import replace
+        from pathlib import Path
+
+        sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "networks"))
+        from analytic_data import make_config
+
+        from docvo.training.trainer import train
+
+        return train(replace(make_config(steps=1), **overrides), sequences_fn(), tempfile.mkdtemp(), progress=False)
+
+    return call
+
+
+def _analytic(n: int, nan_frame: int | None = None):
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "networks"))
+    from analytic_data import AnalyticSequence
+
+    class WithNaN(AnalyticSequence):
+        def image(self, i):
+            im = super().image(i)
+            if i == nan_frame:
+                im = im.copy()
+                im[0, 0, 0] = np.nan
+            return im
+
+    return lambda: [WithNaN(n)]
+
+
+TRAIN_CASES = [
+    Bad("train/no sequences", _train_case(lambda: []), ValueError, "no training sequences"),
+    Bad("train/2-frame sequence", _train_case(_analytic(2)), ValueError, "has 2 frames; training needs at least 3"),
+    Bad("train/NaN image", _train_case(_analytic(4, nan_frame=1)), ValueError, "frame 1: left image has non-finite"),
+    Bad("train/steps 0", _train_case(_analytic(4), steps=0), ValueError, "steps and batch_size must be >= 1"),
+    Bad("train/unknown supervision", _train_case(_analytic(4), supervision="magic"), ValueError, "supervision must be"),
+    Bad("train/unknown preset", lambda: __import__("docvo.training.config", fromlist=["preset"]).preset("huge"), ValueError,
+        "unknown config 'huge'"),
+]
+
+
+@pytest.mark.parametrize("case", [_param(c) for c in TRAIN_CASES])
+def test_bad_training_input_raises_a_named_error(case: Bad) -> None:
+    """Malformed training input is refused with a ValueError naming it (before any step is taken)."""
+    with pytest.raises(case.exc, match=case.match):
+        case.call()
