@@ -85,8 +85,9 @@ class DOCConfig:
             float32/float64, losses ``"l1"``/``"l1_truncated"``; an error where it cannot run),
             ``"autograd"`` (:mod:`docvo.energy` through PyTorch autograd: every device, dtype and
             loss, the reference), or ``"auto"`` (fused where it can run, else autograd).
-            Gauss-Newton/LM use the backend for the energy (acceptance and best iterate) only; their
-            normal equations always come from :mod:`docvo.gauss_newton`.
+            Gauss-Newton/LM use the backend for the energy (acceptance and best iterate); their
+            normal equations come from :mod:`docvo.gauss_newton`, assembled by the numba kernel of
+            :mod:`docvo.fast_normal_equations` except with ``"autograd"`` (eager PyTorch throughout).
         optimizer: ``"adam"`` (the paper), ``"gauss-newton"`` (IRLS Gauss-Newton step on the same
             energy, :mod:`docvo.gauss_newton`) or ``"levenberg-marquardt"`` (the same step with
             Marquardt damping ``H + lambda diag(H)``, accepted only where the DOC energy decreases).
@@ -416,6 +417,12 @@ def _coarse_to_fine(
     return out
 
 
+def _fused_ne(config: DOCConfig) -> bool | None:
+    """Normal-equation assembly: eager with ``backend="autograd"`` (the reference), else the numba
+    kernel where it can run."""
+    return False if config.backend == "autograd" else None
+
+
 def _irls_eps(config: DOCConfig) -> float:
     return config.huber_delta if config.robust == "huber" else IRLS_EPS
 
@@ -518,7 +525,7 @@ def refine_pair(
                 return pair_energy(torch.cat(p, dim=-1), prev, cur, Kl, terms)
 
         def linearise(x: Tensor) -> tuple[Tensor, Tensor]:
-            return normal_equations(x, pair_poses, [(prev, cur, 1.0), (cur, prev, 1.0)], Kl, terms, _irls_eps(config))
+            return normal_equations(x, pair_poses, [(prev, cur, 1.0), (cur, prev, 1.0)], Kl, terms, _irls_eps(config), _fused_ne(config))
 
         return energy, linearise
 
@@ -602,7 +609,7 @@ def refine_triplet(
         warps = [(f1, f2, a), (f2, f1, a), (f0, f2, 1 - a), (f2, f0, 1 - a)]
 
         def linearise(x: Tensor) -> tuple[Tensor, Tensor]:
-            return normal_equations(x, triplet_poses, warps, Kl, terms, _irls_eps(config))
+            return normal_equations(x, triplet_poses, warps, Kl, terms, _irls_eps(config), _fused_ne(config))
 
         return energy, linearise
 

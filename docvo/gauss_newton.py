@@ -32,6 +32,8 @@ import torch.nn.functional as F
 from torch import Tensor
 
 from docvo.energy import EnergyTerms, Frame, warp_term
+from docvo.fast_normal_equations import assemble_normal_equations
+from docvo.fast_normal_equations import fused_unsupported_reason as fused_ne_unsupported_reason
 from docvo.geometry import pose_exp, pose_inverse
 from docvo.warp import Z_EPS, sample_bilinear
 
@@ -125,16 +127,22 @@ def linearise_warp(src: Frame, tgt: Frame, T_src_tgt: Tensor, K: Tensor, terms: 
 
 
 def normal_equations_A(
-    src: Frame, tgt: Frame, T_src_tgt: Tensor, K: Tensor, terms: EnergyTerms, eps: float
+    src: Frame, tgt: Frame, T_src_tgt: Tensor, K: Tensor, terms: EnergyTerms, eps: float, fused: bool | None = None
 ) -> tuple[Tensor, Tensor]:
     """IRLS normal equations of one directional error in ``A``: ``H (B, 12, 12)``, ``g (B, 12)``.
 
     ``g`` is the gradient of the error (the energy's, where no residual is below ``eps``) and ``H``
     the Gauss-Newton matrix ``sum omega J J^T`` with ``omega = w / (C n max(|e|, eps))``, formed
     without the per-residual Jacobian: per pixel ``S = sum_c omega g g^T (2 x 2)``, then
-    ``G = duv_dq^T S duv_dq (3 x 3)`` and ``H = sum_p G (x) Xh Xh^T`` as one batched product.
+    ``G = duv_dq^T S duv_dq (3 x 3)`` and ``H = sum_p G (x) Xh Xh^T``.  ``fused``: assemble with the
+    numba kernel of :mod:`docvo.fast_normal_equations` (float64 accumulation; None = where it can
+    run) or, False, eagerly with one batched PyTorch product (the reference).
     """
     lin = linearise_warp(src, tgt, T_src_tgt, K, terms)
+    if fused is None:
+        fused = fused_ne_unsupported_reason(lin.e) is None
+    if fused:
+        return assemble_normal_equations(lin.e, lin.grad, lin.duv_dq, lin.Xh, lin.w, lin.n, eps)
     B, C, N = lin.e.shape
     omega = lin.w[:, None] / (C * lin.n[:, None, None] * lin.e.abs().clamp_min(eps))  # (B, C, N)
     gu, gv = lin.grad[..., 0], lin.grad[..., 1]
@@ -184,11 +192,13 @@ def normal_equations(
     K: Tensor,
     terms: EnergyTerms,
     eps: float,
+    fused: bool | None = None,
 ) -> tuple[Tensor, Tensor]:
     """Normal equations of a weighted sum of directional errors in the pose vector(s) ``x (B, P)``.
 
     ``poses(x)`` gives the ``(B, k, 4, 4)`` transforms ``T_src_tgt`` of the ``k`` warps, listed in
-    ``warps`` as ``(src, tgt, weight)``.  Returns ``H (B, P, P)`` and ``g (B, P)``.
+    ``warps`` as ``(src, tgt, weight)``.  Returns ``H (B, P, P)`` and ``g (B, P)``.  ``fused`` as in
+    :func:`normal_equations_A`.
     """
     with torch.no_grad():
         T = poses(x)
@@ -198,7 +208,7 @@ def normal_equations(
     g = x.new_zeros(x.shape[0], P)
     with torch.no_grad():
         for k, (src, tgt, weight) in enumerate(warps):
-            H_A, g_A = normal_equations_A(src, tgt, T[:, k], K, terms, eps)
+            H_A, g_A = normal_equations_A(src, tgt, T[:, k], K, terms, eps, fused)
             Dk = D[:, k]
             H = H + weight * Dk.transpose(1, 2) @ H_A @ Dk
             g = g + weight * (Dk.transpose(1, 2) @ g_A[..., None])[..., 0]

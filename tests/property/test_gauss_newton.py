@@ -185,3 +185,31 @@ def test_bad_second_order_config_is_rejected(field, value):
 def test_ssim_is_not_supported_by_second_order():
     with pytest.raises(ValueError, match="not supported by optimizer 'gauss-newton'"):
         DOCConfig(optimizer="gauss-newton", loss="ssim")
+
+
+@given(st.integers(0, 1000), st.sampled_from([IRLS_EPS, 0.02]), st.integers(1, 3), st.sampled_from(["l1_truncated", "l1"]))
+def test_fused_assembly_equals_eager_float64(seed, robust_eps, B, loss):
+    """The numba assembly of ``H, g`` (docvo.fast_normal_equations) equals the eager batched product
+    in float64 to 1e-10 (relative to the largest entry), for both warp directions and any pose."""
+    (f1, f2), K, _ = _frames64(2)
+    g0 = torch.Generator().manual_seed(seed)
+    xi = XI_GT[None] + 0.02 * torch.randn(B, 6, generator=g0, dtype=torch.float64)
+    T = pair_poses(xi)
+    fb = [prepare_frame(f.image.expand(B, -1, -1, -1), f.depth.expand(B, -1, -1, -1), K.expand(B, 3, 3)) for f in (f1, f2)]
+    terms = EnergyTerms(loss=loss)
+    for k, (src, tgt) in enumerate([(fb[0], fb[1]), (fb[1], fb[0])]):
+        H_e, g_e = normal_equations_A(src, tgt, T[:, k], K.expand(B, 3, 3), terms, robust_eps, fused=False)
+        H_f, g_f = normal_equations_A(src, tgt, T[:, k], K.expand(B, 3, 3), terms, robust_eps, fused=True)
+        assert H_f.dtype == torch.float64 and torch.equal(H_f, H_f.transpose(1, 2))
+        assert (H_f - H_e).abs().max() <= 1e-10 * H_e.abs().max()
+        assert (g_f - g_e).abs().max() <= 1e-10 * g_e.abs().max().clamp_min(1e-300)
+
+
+def test_second_order_fused_and_eager_assembly_agree():
+    """GN with the fused assembly (backend auto) and with the eager one (backend autograd) reach the
+    same poses on the float64 scene (the energies differ only by round-off between backends)."""
+    ip, ic, dp, dc, K, T_gt = _scene(torch.float64)
+    T0 = _perturbed(T_gt, 3, 1.0, 0.05, 5)
+    a = refine_pair(ip, ic, dp, dc, K, T0, DOCConfig(optimizer="gauss-newton", iterations=5))
+    b = refine_pair(ip, ic, dp, dc, K, T0, DOCConfig(optimizer="gauss-newton", iterations=5, backend="autograd"))
+    assert torch.allclose(a.T, b.T, atol=1e-8)
