@@ -128,21 +128,25 @@ def test_pipeline_never_writes_a_nan_pose_with_absurd_rates(method, tiny_corrido
     assert np.isfinite(read_kitti(checkpoint.kitti)).all()
 
 
-def test_pipeline_falls_back_when_the_correction_returns_nan(monkeypatch, tiny_corridor) -> None:
-    """Guard: if the correction ever returned a non-finite pose vector, the pipeline keeps the initial
-    pose for that frame and flags it, instead of chaining NaN into the trajectory."""
+@pytest.mark.parametrize("method", ["doc", "doc+"])
+def test_pipeline_falls_back_when_the_correction_returns_nan(method, monkeypatch, tiny_corridor) -> None:
+    """Guard: if the correction ever returned a non-finite pose vector (unflagged), the pipeline keeps
+    the initial pose(s) for that frame and flags it, instead of chaining NaN into the trajectory."""
     import docvo.pipeline as pipeline
 
-    real = pipeline.refine_pair
+    def breaking(real, fields):
+        def broken(*args, **kwargs):
+            r = real(*args, **kwargs)
+            for name in fields:
+                setattr(r, name, torch.full_like(getattr(r, name), math.nan))
+            r.fell_back = torch.zeros_like(r.fell_back)
+            return r
 
-    def broken(*args, **kwargs):
-        r = real(*args, **kwargs)
-        r.xi = torch.full_like(r.xi, math.nan)
-        r.fell_back = torch.zeros_like(r.fell_back)
-        return r
+        return broken
 
-    monkeypatch.setattr(pipeline, "refine_pair", broken)
+    monkeypatch.setattr(pipeline, "refine_pair", breaking(pipeline.refine_pair, ["xi"]))
+    monkeypatch.setattr(pipeline, "refine_triplet", breaking(pipeline.refine_triplet, ["xi_cur"]))
     init = NoisyGroundTruthPoses(tiny_corridor.poses, PoseNoise(), seed=0)
-    r = run_sequence(tiny_corridor, "doc", GroundTruthDepth(tiny_corridor), init, DOCConfig(iterations=1), progress=False)
+    r = run_sequence(tiny_corridor, method, GroundTruthDepth(tiny_corridor), init, DOCConfig(iterations=1), progress=False)
     assert np.isfinite(r.poses).all() and r.fell_back.all()
     np.testing.assert_array_equal(r.relative, r.relative_initial)
