@@ -12,12 +12,19 @@ project's defaults):
 
 Reported: median milliseconds per Adam iteration over repetitions (a call's whole time, set-up
 included, divided by the iterations), frames per second (one frame = one ``refine_*`` call), the
-ratio of each method's time to ``docvo fused``, and peak memory: the growth of the resident set
-during one call over its size before the call (``/proc/self/statm`` sampled every millisecond), so it
-counts every allocator (torch, numpy, numba).  Then batched trials (``B`` hypotheses for one image pair, the studies' workload)
-against one problem at a time, in trial-iterations per second.  Timings are wall clock; other
-processes on the machine inflate them, so the load average is printed at start and end: compare the
-ratios, which are measured interleaved in the same run.
+ratio of each method's time to ``docvo fused``, and peak memory, measured for each method in a fresh
+subprocess (one call at full size after a warm-up at a small size, so that kernels are compiled and
+libraries loaded): the peak of the resident set (every allocator: torch, numpy, numba) sampled every
+millisecond, over its size before the call (glibc told to map every allocation of 64 KiB or more on its own and to unmap it when freed,
+so that the resident set follows live memory), and ``tracemalloc``'s peak (numpy and Python allocations only; torch's CPU allocator is
+not traced).  Then batched trials (``B`` hypotheses for one image pair, the studies' workload)
+against one problem at a time, in trial-iterations per second, and the whole pipeline
+(:func:`docvo.pipeline.run_sequence` on an analytic corridor sequence) per frame, with
+ground-truth depth and noisy ground-truth initial poses (correction only) and with Depth-CNN and
+Pose-CNN inference (untrained networks of the default size: the time, not the accuracy, is what
+is measured).  Timings are wall clock; other processes on the machine inflate them, so the load
+average is printed before and after every section: compare the ratios, which are measured
+interleaved in the same run.
 
 Run: ``.venv/bin/python benchmarks/bench_correction.py`` (``--quick`` for a smoke run).
 """
@@ -25,6 +32,7 @@ Run: ``.venv/bin/python benchmarks/bench_correction.py`` (``--quick`` for a smok
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import platform
 import statistics
@@ -213,10 +221,9 @@ def _rss_bytes() -> int:
         return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
 
 
-def peak_memory_mib(f: Callable[[], object]) -> float:
-    """Peak resident memory (MiB) one call adds over the resident memory before it, sampled from
-    ``/proc/self/statm`` every millisecond by a thread (counts every allocator: torch, numpy,
-    numba).  Call after a warm-up, so that kernels and thread pools are already loaded."""
+def _sampled_peak(f: Callable[[], object]) -> int:
+    """Peak resident bytes during ``f()`` over the resident bytes before it (``/proc/self/statm``
+    read every millisecond by a thread)."""
     import threading
 
     base = _rss_bytes()
@@ -235,7 +242,80 @@ def peak_memory_mib(f: Callable[[], object]) -> float:
     finally:
         done.set()
         th.join()
-    return (max(peak[0], _rss_bytes()) - base) / 2**20
+    return max(peak[0], _rss_bytes()) - base
+
+
+def memory_child(method: str, scene_file: str) -> None:
+    """In a fresh process: warm ``method`` up at 104x32, load the inputs saved in ``scene_file`` (so
+    that rendering them raised no high-water mark here), then measure one call; prints one JSON
+    line ``{"sampled_mib", "tracemalloc_mib"}``.  (``ru_maxrss`` is no use here: the imports leave a
+    higher high-water mark than any of the calls.)"""
+    import json
+    import tracemalloc
+
+    methods(scene("two-planes", 32, 104))[method]()  # compile kernels, load libraries
+    call = methods(torch.load(scene_file))[method]
+    gc.collect()
+    tracemalloc.start()
+    sampled = _sampled_peak(call)
+    _, traced = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    print(json.dumps({"sampled_mib": sampled / 2**20, "tracemalloc_mib": traced / 2**20}))
+
+
+def peak_memory(method: str, sc: dict) -> dict[str, float]:
+    """Peak memory of one call of ``method`` on scene ``sc`` (see :func:`memory_child`), in a fresh
+    subprocess so that no other method's allocations or cached pools count."""
+    import json
+    import subprocess
+    import sys
+    import tempfile
+
+    # Every allocation of 64 KiB or more gets its own mapping, returned to the system when freed, so
+    # that the resident set follows live memory instead of staying at glibc's heap high-water mark
+    # (torch's CPU allocator and numpy both allocate through malloc).
+    env = dict(os.environ, MALLOC_MMAP_THRESHOLD_="65536", MALLOC_TRIM_THRESHOLD_="0")
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "scene.pt")
+        torch.save(sc, path)
+        out = subprocess.run(
+            [sys.executable, os.path.abspath(__file__), "--memory-child", method, path],
+            capture_output=True, text=True, check=True, env=env,
+        ).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
+# ----------------------------------------------------------------------------- pipeline
+
+
+def pipeline_per_frame(H: int, W: int, n_frames: int, reps: int) -> dict[str, float]:
+    """Seconds per frame of :func:`docvo.pipeline.run_sequence` (none / DOC / DOC+) on an analytic
+    corridor at ``W x H``, without networks (ground-truth depth and explainability, noisy
+    ground-truth initial poses) and with Depth-CNN + Pose-CNN inference (default-size networks,
+    random weights, built for ``W x H``); median over ``reps`` runs after a warm-up run."""
+    from docvo.depth_source import GroundTruthDepth, NetworkDepth
+    from docvo.networks.depth_net import DepthNet, DepthNetConfig
+    from docvo.networks.pose_net import PoseNet, PoseNetConfig
+    from docvo.pipeline import run_sequence
+    from docvo.pose_init import NetworkPoses, NoisyGroundTruthPoses, PoseNoise
+
+    seq = corridor_sequence(n_frames=n_frames, size=(W, H), seed=0)
+    torch.manual_seed(0)
+    depth_net = DepthNet(DepthNetConfig(height=H, width_px=W)).eval()
+    pose_net = PoseNet(PoseNetConfig(height=H, width_px=W)).eval()
+    sources = {
+        "no network": (GroundTruthDepth(seq), NoisyGroundTruthPoses(seq.poses, PoseNoise(), 0)),
+        "Depth-CNN + Pose-CNN": (NetworkDepth(depth_net.predict), NetworkPoses(pose_net.predict)),
+    }
+    calls: dict[str, Callable[[], object]] = {}
+    for src_name, (depth, init) in sources.items():
+        for method in ("none", "doc", "doc+"):
+            def run(method=method, depth=depth, init=init) -> object:
+                with torch.inference_mode(False):
+                    return run_sequence(seq, method, depth, init, DOCConfig(backend="fused"), progress=False)
+            calls[f"{method:5s} {src_name}"] = run
+    t = time_interleaved(calls, reps)
+    return {k: v / (n_frames - 1) for k, v in t.items()}
 
 
 def machine() -> str:
@@ -263,47 +343,70 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--reps", type=int, default=5, help="timed repetitions per method (median reported)")
     ap.add_argument("--quick", action="store_true", help="one repetition, small sizes only")
-    ap.add_argument("--no-memory", action="store_true", help="skip the peak-memory calls")
+    ap.add_argument("--no-memory", action="store_true", help="skip the peak-memory subprocesses")
+    ap.add_argument("--no-pipeline", action="store_true", help="skip the whole-pipeline section")
+    ap.add_argument("--sections", default="single,batched,pipeline", help="comma-separated: single, batched, pipeline")
     ap.add_argument("--scenes", default="two-planes,corridor")
+    ap.add_argument("--memory-child", nargs=2, metavar=("METHOD", "SCENE_FILE"), help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.memory_child:
+        memory_child(*args.memory_child)
+        return
+    sections = set(args.sections.split(","))
+    if args.no_pipeline:
+        sections.discard("pipeline")
     reps = 1 if args.quick else args.reps
     sizes = [(128, 416)] if args.quick else [(256, 832), (128, 416)]
     print(f"machine: {machine()}")
     print(f"load average at start (1, 5, 15 min): {load()}")
     print(f"{ITERS} Adam iterations per call, float32, truncated L1 + compensated occlusion; median of {reps}")
 
-    for scene_name in args.scenes.split(","):
-        for H, W in sizes:
-            sc = scene(scene_name, H, W)
-            calls = methods(sc)
-            t = time_interleaved(calls, reps)
-            print(f"\n== {scene_name} {W}x{H}, B = 1 ==")
-            print(f"{'method':36s} {'ms/iter':>9s} {'FPS':>7s} {'x fused':>8s} {'peak MiB':>9s}")
-            for k, v in t.items():
-                base = t["DOC+ docvo fused"] if k.startswith("DOC+") else t["DOC docvo fused"]
-                mem = "" if args.no_memory else f"{peak_memory_mib(calls[k]):9.1f}"
-                print(f"{k:36s} {v / ITERS * 1e3:9.2f} {1 / v:7.2f} {v / base:8.2f} {mem:>9s}")
+    if "single" in sections:
+        for scene_name in args.scenes.split(","):
+            for H, W in sizes:
+                sc = scene(scene_name, H, W)
+                calls = methods(sc)
+                t = time_interleaved(calls, reps)
+                print(f"\n== {scene_name} {W}x{H}, B = 1 (load before/after: {load()}) ==")
+                print(f"{'method':36s} {'ms/iter':>9s} {'FPS':>7s} {'x fused':>8s} {'peak RSS MiB':>13s} {'numpy MiB':>10s}")
+                for k, v in t.items():
+                    base = t["DOC+ docvo fused"] if k.startswith("DOC+") else t["DOC docvo fused"]
+                    mem = ""
+                    if not args.no_memory:
+                        m = peak_memory(k, sc)
+                        mem = f"{m['sampled_mib']:13.1f} {m['tracemalloc_mib']:10.1f}"
+                    print(f"{k:36s} {v / ITERS * 1e3:9.2f} {1 / v:7.2f} {v / base:8.2f} {mem}")
 
-    # Batched trials: B hypotheses for one image pair (the convergence studies' workload).
-    H, W = 64, 208
-    B = 16 if args.quick else 64
-    sc = scene("two-planes", H, W)
-    batched = methods(sc, B)
-    single = methods(sc, 1)
-    n_single = 4 if args.quick else 8
-    calls = {
-        "docvo fused, batched": batched["DOC docvo fused"],
-        "docvo autograd, batched": batched["DOC docvo autograd"],
-        "reference, batched": batched["DOC reference (Monodepth2 layers)"],
-        "docvo fused, one at a time": lambda: [single["DOC docvo fused"]() for _ in range(n_single)],
-        "reference, one at a time": lambda: [single["DOC reference (Monodepth2 layers)"]() for _ in range(n_single)],
-    }
-    t = time_interleaved(calls, reps)
-    rate = {k: (n_single if "one at a time" in k else B) * ITERS / v for k, v in t.items()}
-    print(f"\n== batched trials, two-planes {W}x{H}: B = {B} hypotheses of one pair vs {n_single} problems one at a time ==")
-    print(f"{'method':36s} {'trial-it/s':>11s} {'x reference batched':>20s}")
-    for k, r in rate.items():
-        print(f"{k:36s} {r:11.0f} {r / rate['reference, batched']:20.2f}")
+    if "batched" in sections:
+        # Batched trials: B hypotheses for one image pair (the convergence studies' workload).
+        H, W = 64, 208
+        B = 16 if args.quick else 64
+        sc = scene("two-planes", H, W)
+        batched = methods(sc, B)
+        single = methods(sc, 1)
+        n_single = 4 if args.quick else 8
+        calls = {
+            "docvo fused, batched": batched["DOC docvo fused"],
+            "docvo autograd, batched": batched["DOC docvo autograd"],
+            "reference, batched": batched["DOC reference (Monodepth2 layers)"],
+            "docvo fused, one at a time": lambda: [single["DOC docvo fused"]() for _ in range(n_single)],
+            "reference, one at a time": lambda: [single["DOC reference (Monodepth2 layers)"]() for _ in range(n_single)],
+        }
+        t = time_interleaved(calls, reps)
+        rate = {k: (n_single if "one at a time" in k else B) * ITERS / v for k, v in t.items()}
+        print(f"\n== batched trials, two-planes {W}x{H}: B = {B} hypotheses of one pair vs {n_single} problems one at a time (load: {load()}) ==")
+        print(f"{'method':36s} {'trial-it/s':>11s} {'x reference batched':>20s}")
+        for k, r in rate.items():
+            print(f"{k:36s} {r:11.0f} {r / rate['reference, batched']:20.2f}")
+
+    if "pipeline" in sections:
+        H, W = (128, 416) if args.quick else (256, 832)
+        n_frames = 4 if args.quick else 8
+        t = pipeline_per_frame(H, W, n_frames, reps)
+        print(f"\n== whole pipeline (run_sequence), corridor {W}x{H}, {n_frames} frames, per frame (load: {load()}) ==")
+        print(f"{'method and sources':36s} {'ms/frame':>9s} {'FPS':>7s}")
+        for k, v in t.items():
+            print(f"{k:36s} {v * 1e3:9.1f} {1 / v:7.2f}")
     print(f"\nload average at end (1, 5, 15 min): {load()}")
 
 
