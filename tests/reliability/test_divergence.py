@@ -16,6 +16,7 @@ moves every point out of view has energy 0, and a huge step "improves" on any st
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -34,6 +35,8 @@ from docvo.run_outputs import TrajectoryCheckpoint
 from docvo.warp import inverse_warp
 
 (I0, I1, I2), (D0, D1, D2), K, T = plane_frames()
+#: examples per property; DOCVO_FUZZ_SCALE=10 for a deeper run (as the loader fuzzing)
+SCALE = int(os.environ.get("DOCVO_FUZZ_SCALE", "1"))
 COMBOS = [(o, b) for o in ("adam", "gauss-newton", "levenberg-marquardt") for b in ("fused", "autograd")]
 
 # Perturbation: a direction (unit 6-vector) and a size spanning 1e-4 .. 1e2 (radians / metres,
@@ -71,7 +74,7 @@ def assert_well_behaved(r, T0: torch.Tensor, config: DOCConfig) -> None:
 
 
 @pytest.mark.parametrize("optimizer,backend", COMBOS)
-@settings(max_examples=12)
+@settings(max_examples=12 * SCALE)
 @given(direction=directions, size=sizes, lr=rates)
 def test_pair_result_is_finite_no_worse_and_flagged(optimizer, backend, direction, size, lr) -> None:
     """refine_pair under any perturbation (up to 100 m / rad) and rate (up to 1e6): finite rigid pose,
@@ -83,7 +86,7 @@ def test_pair_result_is_finite_no_worse_and_flagged(optimizer, backend, directio
 
 
 @pytest.mark.parametrize("optimizer", ["adam", "gauss-newton", "levenberg-marquardt"])
-@settings(max_examples=8)
+@settings(max_examples=8 * SCALE)
 @given(direction=directions, size=sizes, lr=rates)
 def test_triplet_result_is_finite_no_worse_and_flagged(optimizer, direction, size, lr) -> None:
     """refine_triplet likewise: both poses finite, energy no higher than the start, fell_back exactly
