@@ -64,16 +64,28 @@ class PerturbationTable:
         path = Path(path)
         if not path.is_file():
             raise FileNotFoundError(f"perturbation table not found: {path}")
-        lines = path.read_text().splitlines()
+        try:
+            lines = path.read_text(encoding="utf-8").splitlines()
+        except UnicodeDecodeError as e:
+            raise ValueError(f"{path}: not a perturbation table (not UTF-8 text: {e})") from None
         if not lines or not lines[0].startswith("# seed="):
             raise ValueError(f"{path}: not a perturbation table (first line must be '# seed=N')")
-        seed = int(lines[0].split("=", 1)[1])
-        rows = list(csv.DictReader(lines[1:]))
+        try:
+            seed = int(lines[0].split("=", 1)[1])
+        except ValueError:
+            raise ValueError(f"{path}: not a perturbation table (first line must be '# seed=N' with an integer N)") from None
+        try:
+            rows = list(csv.DictReader(lines[1:]))
+        except csv.Error as e:
+            raise ValueError(f"{path}: malformed CSV ({e})") from None
         if not rows or tuple(rows[0].keys()) != COLUMNS:
             raise ValueError(f"{path}: expected columns {COLUMNS}")
+        bad = [i for i, r in enumerate(rows) if None in r or None in r.values() or r["kind"] not in ("rotation", "translation", "combined")]
+        if bad:
+            raise ValueError(f"{path}: malformed row {bad[0]} (wrong number of fields or unknown kind)")
         try:
             delta = np.array([[float(r[c]) for c in COLUMNS[4:]] for r in rows])
-            return PerturbationTable(
+            table = PerturbationTable(
                 kind=np.array([r["kind"] for r in rows]),
                 rot_deg=np.array([float(r["rot_deg"]) for r in rows]),
                 trans_m=np.array([float(r["trans_m"]) for r in rows]),
@@ -82,6 +94,9 @@ class PerturbationTable:
             )
         except ValueError as e:
             raise ValueError(f"{path}: malformed row ({e})") from None
+        if not (np.isfinite(table.delta).all() and np.isfinite(table.rot_deg).all() and np.isfinite(table.trans_m).all()):
+            raise ValueError(f"{path}: non-finite values in the table")
+        return table
 
 
 def _directions(rng: np.random.Generator, n: int) -> np.ndarray:

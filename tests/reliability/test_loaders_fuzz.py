@@ -216,3 +216,32 @@ def test_checkpoint_loader_names_a_bad_file(checkpoint_bytes, data) -> None:
             load_checkpoint(path)
         except Exception as e:  # noqa: BLE001
             assert_named_error(e, "fuzzed.pt")
+
+
+@pytest.fixture(scope="module")
+def perturbation_bytes(tmp_path_factory) -> bytes:
+    """A real perturbation table (docvo.study: 2 magnitudes x 2 trials each of rotation and translation)."""
+    from docvo.study.perturbations import make_table
+
+    path = tmp_path_factory.mktemp("pert") / "perturbations.csv"
+    make_table(rotation_deg=(1.0, 2.0), translation_m=(0.1,), trials=2, seed=4).save(path)
+    return path.read_bytes()
+
+
+@FUZZ
+@given(data=st.data())
+def test_perturbation_table_loader_accepts_or_names_the_file(perturbation_bytes, data) -> None:
+    """PerturbationTable.load on a mutated perturbations.csv: a table of finite rows or an error naming the file."""
+    from docvo.study.perturbations import PerturbationTable
+
+    blob = data.draw(mutations(perturbation_bytes))
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "fuzzed.csv"
+        path.write_bytes(blob)
+        try:
+            table = PerturbationTable.load(path)
+        except Exception as e:  # noqa: BLE001
+            assert_named_error(e, "fuzzed.csv")
+        else:
+            assert len(table) >= 1 and table.delta.shape == (len(table), 6) and np.isfinite(table.delta).all()
+            assert set(table.kind) <= {"rotation", "translation", "combined"}
