@@ -110,6 +110,25 @@ def test_killed_run_leaves_readable_outputs_and_reruns_cleanly(tmp_path, capsys)
     assert set(metrics["results"]) == {"none", "doc"}
 
 
+@pytest.mark.slow
+def test_ctrl_c_exits_130_with_one_line_and_keeps_the_trajectory(tmp_path) -> None:
+    """docvo run sent SIGINT (Ctrl-C) after its first DOC checkpoint: exit 130, one stderr line, no
+    traceback, and the trajectory written so far (at least the 10 checkpointed frames) is readable."""
+    out = tmp_path / "run"
+    proc = start(["-m", "docvo.cli", *RUN, "--out", str(out)])
+    deadline = time.monotonic() + 120
+    while not (out / "trajectory_doc.kitti.txt").exists():
+        assert proc.poll() is None and time.monotonic() < deadline, "the run ended before it could be interrupted"
+        time.sleep(0.005)
+    proc.send_signal(signal.SIGINT)
+    proc.wait(60)
+    err = proc.stderr.read().decode()
+    assert proc.returncode == 130, err
+    assert err.strip().splitlines() == ["docvo: interrupted (trajectories written so far are kept)"]
+    assert_all_readable(out)
+    assert 10 <= len(read_kitti(out / "trajectory_doc.kitti.txt")) <= 40
+
+
 def test_killed_training_resumes_to_the_end(tmp_path) -> None:
     """Training (docvo train's ``train()``, on the in-memory stereo corridor with a checkpoint every 2
     steps, so no render and no 250-step wait) SIGKILLed after its first checkpoint: checkpoint.pt,
