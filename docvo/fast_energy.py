@@ -83,39 +83,37 @@ def fused_unsupported_reason(image: Tensor, terms: EnergyTerms) -> str | None:
 if NUMBA_AVAILABLE:
     # Arithmetic and per-row sums are in the storage dtype (float32 inputs: 16 AVX-512 lanes instead
     # of 8; the rows are then summed in float64).  Every literal comes from ``c`` in that dtype, as a
-    # Python float literal would promote the whole pixel to float64.
-    # "reassoc" lets LLVM vectorise the per-row sums; it also lets it regroup
-    # the per-pixel arithmetic, which changes round-off only, except exactly at the kinks of the
-    # energy (sample positions on integer pixel coordinates, e.g. the identity pose), where the two
-    # paths may take different one-sided derivatives.  NaN/inf semantics stay IEEE (no
-    # "nnan"/"ninf"); no FMA contraction.
-    _FASTMATH = {"reassoc", "nsz"}
+    # Python float literal would promote the whole pixel to float64.  "reassoc" lets LLVM vectorise
+    # the row loops (sums; gathers for the bilinear taps), "contract" lets it fuse multiply-adds.
+    # Both change round-off only, except exactly at the kinks of the energy (sample positions on
+    # integer pixel coordinates, e.g. the identity pose), where the two paths may take different
+    # one-sided derivatives.  NaN/inf semantics stay IEEE (no "nnan"/"ninf").  error_model="numpy":
+    # no ZeroDivisionError branch in the loops (a division by zero gives inf, as in torch).
+    _FASTMATH = {"reassoc", "nsz", "contract"}
 
     @njit(inline="always", fastmath=_FASTMATH, error_model="numpy")
-    def _pixel(x, sf, Wp, tp, y, a, c):  # pragma: no cover - compiled
+    def _pixel(x, xv, sf, Wp, tp, y, r, c):  # pragma: no cover - compiled
         """One target pixel of one warp, branch-free, so that the row loops vectorise (gathers).
 
-        ``sf`` the padded source plane, ``Wp = W + 1``, ``tp (7, H, W)`` the target planes, ``y`` the row, ``a`` the 12
-        entries of ``A = K [R | t]``, ``c`` the 14 constants of :func:`_constants` (all in the storage dtype).
-        Returns ``(valid, keep, e, q0, q1, q2, X0, X1, X2)``: validity, ``valid & occlusion mask``, the
-        L1 error, ``g = de/dp'`` (unweighted) and the target point.
+        ``x`` the column and ``xv`` its coordinate, ``sf`` the padded source plane, ``Wp = W + 1``,
+        ``tp (4, H, W)`` the target planes (depth, image), ``y`` the row, ``r`` the row's 9 projection
+        constants of :func:`_row_pose`, ``c`` the 14 constants of :func:`_constants` (all in the
+        storage dtype).  The target point is ``X = d K^-1 [x, y, 1]``, so
+        ``p' = A [X; 1] = d (M [x, y, 1]) + a_3`` with ``M = A_{:3} K^-1``: per pixel one product and
+        sum per coordinate instead of loading ``X``.  Returns ``(valid, keep, e, q0, q1, q2, d)``:
+        validity, ``valid & occlusion mask``, the L1 error, ``g = de/dp'`` (unweighted) and the depth.
         """
-        a00, a01, a02, a03, a10, a11, a12, a13, a20, a21, a22, a23 = a
+        m0, r0, a03, m1, r1, a13, m2, r2, a23 = r
         z_eps, edge_tol, d_max, omt, inv_c, occ_mode, wm1, hm1, sx, sy, hx, hy, zero, one = c
-        X0 = tp[0, y, x]
-        X1 = tp[1, y, x]
-        X2 = tp[2, y, x]
-        d = tp[3, y, x]
-        p0 = a00 * X0 + a01 * X1 + a02 * X2 + a03
-        p1 = a10 * X0 + a11 * X1 + a12 * X2 + a13
-        z = a20 * X0 + a21 * X1 + a22 * X2 + a23
+        d = tp[0, y, x]
+        p0 = d * (m0 * xv + r0) + a03
+        p1 = d * (m1 * xv + r1) + a13
+        z = d * (m2 * xv + r2) + a23
         zpos = z > z_eps
         zs = z if zpos else one
-        # True divisions, as the reference: the sample position (and its floor at integer positions,
-        # e.g. the identity pose) must be the same bits.  The gradient may use the reciprocal.
-        u = p0 / zs
-        v = p1 / zs
         iz = one / zs
+        u = p0 * iz
+        v = p1 * iz
         valid = (d > zero) & zpos & (u >= -edge_tol) & (u <= wm1 + edge_tol) & (v >= -edge_tol) & (v <= hm1 + edge_tol)
         # clamp_to_image, then sample_bilinear's normalisation and grid_sample's unnormalisation.
         xs = (min(max(u, zero), wm1) * sx - one + one) * hx
@@ -141,7 +139,7 @@ if NUMBA_AVAILABLE:
             i01 = sf[k0 + 4 + ch]
             i10 = sf[k1 + ch]
             i11 = sf[k1 + 4 + ch]
-            diff = i00 * w00 + i01 * w01 + i10 * w10 + i11 * w11 - tp[4 + ch, y, x]
+            diff = i00 * w00 + i01 * w01 + i10 * w10 + i11 * w11 - tp[1 + ch, y, x]
             sg = (one if diff > zero else zero) - (one if diff < zero else zero)  # d|diff|/d diff, sign(0) = 0
             e += abs(diff)
             dxs += sg * ((i01 - i00) * by + (i11 - i10) * ay)
@@ -157,32 +155,35 @@ if NUMBA_AVAILABLE:
         q0 = gu * iz
         q1 = gv * iz
         q2 = -(q0 * u + q1 * v)
-        return valid, keep, e, q0, q1, q2, X0, X1, X2
+        return valid, keep, e, q0, q1, q2, d
 
     @njit(inline="always")
-    def _row_pose(A, j):  # pragma: no cover - compiled
-        return (A[j, 0, 0], A[j, 0, 1], A[j, 0, 2], A[j, 0, 3], A[j, 1, 0], A[j, 1, 1], A[j, 1, 2], A[j, 1, 3],
-                A[j, 2, 0], A[j, 2, 1], A[j, 2, 2], A[j, 2, 3])
+    def _row_pose(P, j, yv):  # pragma: no cover - compiled
+        """Row constants of warp ``j`` at row coordinate ``yv`` from ``P (J, 3, 4) = [M | a_3]``:
+        ``(m_k0, m_k1 y + m_k2, a_k3)`` for ``k = 0, 1, 2``."""
+        return (P[j, 0, 0], P[j, 0, 1] * yv + P[j, 0, 2], P[j, 0, 3],
+                P[j, 1, 0], P[j, 1, 1] * yv + P[j, 1, 2], P[j, 1, 3],
+                P[j, 2, 0], P[j, 2, 1] * yv + P[j, 2, 2], P[j, 2, 3])
 
     @njit(inline="always")
     def _row_consts(c):  # pragma: no cover - compiled
         return c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9], c[10], c[11], c[12], c[13]
 
     @njit(parallel=True, fastmath=_FASTMATH, error_model="numpy", cache=True)
-    def _stats(src, tgt, src_idx, tgt_idx, A, c, acc):  # pragma: no cover - compiled
+    def _stats(src, tgt, xs, ys, src_idx, tgt_idx, P, c, acc):  # pragma: no cover - compiled
         """Pass 1 of the truncated L1: per row ``n_valid, n_kept, sum e, sum e^2`` into ``acc (J*H, 4)``.
 
         Arguments as :func:`_accumulate`.  (Storing per-pixel results for pass 2 stops the loop from
         vectorising, stores next to gathers from arrays that may alias: such a one-pass form was
         measured 4x slower than this pass, whose AVX-512 gathers make it about as fast as pass 2.)
         """
-        J = A.shape[0]
+        J = P.shape[0]
         H = tgt.shape[2]
         W = tgt.shape[3]
         for jr in prange(J * H):
             j = jr // H
             y = jr - j * H
-            a = _row_pose(A, j)
+            r = _row_pose(P, j, ys[y])
             cc = _row_consts(c)
             zero = cc[12]
             one = cc[13]
@@ -190,7 +191,7 @@ if NUMBA_AVAILABLE:
             tp = tgt[tgt_idx[j]]
             n_valid = n_keep = se = se2 = zero
             for x in range(W):
-                valid, keep, e, _, _, _, _, _, _ = _pixel(x, sf, W + 1, tp, y, a, cc)
+                valid, keep, e, _, _, _, _ = _pixel(x, xs[x], sf, W + 1, tp, y, r, cc)
                 kf = one if keep else zero
                 n_valid += one if valid else zero
                 n_keep += kf
@@ -199,21 +200,24 @@ if NUMBA_AVAILABLE:
             acc[jr, 0], acc[jr, 1], acc[jr, 2], acc[jr, 3] = n_valid, n_keep, se, se2
 
     @njit(parallel=True, fastmath=_FASTMATH, error_model="numpy", cache=True)
-    def _accumulate(src, tgt, expl, src_idx, tgt_idx, expl_idx, A, c, thr, acc):  # pragma: no cover - compiled
-        """Per row ``n_valid``, ``sum w e`` and ``sum w g [X; 1]^T`` (12, row-major) into
-        ``acc (J*H, 14)``, with ``w = keep * (e < thr[j]) * explain`` (``thr = inf``: untruncated L1).
+    def _accumulate(src, tgt, expl, xs, ys, src_idx, tgt_idx, expl_idx, P, c, thr, acc):  # pragma: no cover - compiled
+        """Per row ``n_valid``, ``sum w e`` and, for ``k = 0, 1, 2``, ``sum w g_k d x``,
+        ``sum w g_k d``, ``sum w g_k`` into ``acc (J*H, 11)``, with ``w = keep * (e < thr[j]) *
+        explain`` (``thr = inf``: untruncated L1); :func:`fused_warp_losses` turns these into
+        ``dE/dA``.
 
-        ``src (F, (H+1)*(W+1)*4)`` padded, interleaved image and depth; ``tgt (F, 7, H, W)`` target
-        point, depth and image; ``expl (E, H, W)``; ``*_idx (J,)`` planes of each warp; ``A (J, 3, 4)``,
-        ``c`` (:func:`_constants`), ``thr (J,)`` and ``acc`` in the storage dtype.
+        ``src (F, (H+1)*(W+1)*4)`` padded, interleaved image and depth; ``tgt (F, 4, H, W)`` target
+        depth and image; ``expl (E, H, W)``; ``xs (W,)``, ``ys (H,)`` pixel coordinates; ``*_idx (J,)``
+        planes of each warp; ``P (J, 3, 4) = [A_{:3} K^-1 | a_3]``, ``c`` (:func:`_constants`),
+        ``thr (J,)`` and ``acc`` in the storage dtype.
         """
-        J = A.shape[0]
+        J = P.shape[0]
         H = tgt.shape[2]
         W = tgt.shape[3]
         for jr in prange(J * H):
             j = jr // H
             y = jr - j * H
-            a = _row_pose(A, j)
+            r = _row_pose(P, j, ys[y])
             cc = _row_consts(c)
             zero = cc[12]
             one = cc[13]
@@ -223,42 +227,39 @@ if NUMBA_AVAILABLE:
             er = expl[expl_idx[j], y]
             n_valid = zero
             loss = zero
-            g00 = g01 = g02 = g03 = g10 = g11 = g12 = g13 = g20 = g21 = g22 = g23 = zero
+            s0x = s0d = s0 = s1x = s1d = s1 = s2x = s2d = s2 = zero
             for x in range(W):
-                valid, keep, e, q0, q1, q2, X0, X1, X2 = _pixel(x, sf, W + 1, tp, y, a, cc)
+                xv = xs[x]
+                valid, keep, e, q0, q1, q2, d = _pixel(x, xv, sf, W + 1, tp, y, r, cc)
                 n_valid += one if valid else zero
                 wgt = er[x] if keep & (e < th) else zero
                 loss += wgt * e
                 q0 *= wgt
                 q1 *= wgt
                 q2 *= wgt
-                g00 += q0 * X0
-                g01 += q0 * X1
-                g02 += q0 * X2
-                g03 += q0
-                g10 += q1 * X0
-                g11 += q1 * X1
-                g12 += q1 * X2
-                g13 += q1
-                g20 += q2 * X0
-                g21 += q2 * X1
-                g22 += q2 * X2
-                g23 += q2
-            acc[jr, 0] = n_valid
-            acc[jr, 1] = loss
-            acc[jr, 2], acc[jr, 3], acc[jr, 4], acc[jr, 5] = g00, g01, g02, g03
-            acc[jr, 6], acc[jr, 7], acc[jr, 8], acc[jr, 9] = g10, g11, g12, g13
-            acc[jr, 10], acc[jr, 11], acc[jr, 12], acc[jr, 13] = g20, g21, g22, g23
-
+                s0 += q0
+                s1 += q1
+                s2 += q2
+                q0 *= d
+                q1 *= d
+                q2 *= d
+                s0x += q0 * xv
+                s0d += q0
+                s1x += q1 * xv
+                s1d += q1
+                s2x += q2 * xv
+                s2d += q2
+            acc[jr, 0], acc[jr, 1] = n_valid, loss
+            acc[jr, 2], acc[jr, 3], acc[jr, 4] = s0x, s0d, s0
+            acc[jr, 5], acc[jr, 6], acc[jr, 7] = s1x, s1d, s1
+            acc[jr, 8], acc[jr, 9], acc[jr, 10] = s2x, s2d, s2
 
     @njit(parallel=True, cache=True)
-    def _pack(image, depth, kinv, xs, ys, src, tgt):  # pragma: no cover - compiled
+    def _pack(image, depth, src, tgt):  # pragma: no cover - compiled
         """Lay out ``n`` frames for the kernels in one pass (see :class:`FusedFrames`).
 
-        ``image (n, C, H, W)``, ``depth (n, H, W)``, ``kinv (n, 3, 3)``, pixel coordinates ``xs (W,)``,
-        ``ys (H,)``, all in the storage dtype; writes ``src (n, H+1, W+1, 4)`` and ``tgt (n, 7, H, W)``
-        (every entry, padding included).  The target point is ``(K^-1 [x, y, 1]) * d``, the
-        operations of :func:`docvo.warp.unproject_target` in the same dtype.
+        ``image (n, C, H, W)``, ``depth (n, H, W)`` in the storage dtype; writes ``src (n, H+1, W+1, 4)``
+        and ``tgt (n, 4, H, W)`` (every entry, padding included).
         """
         n, C, H, W = image.shape
         for fy in prange(n * (H + 1)):
@@ -269,20 +270,14 @@ if NUMBA_AVAILABLE:
                     for ch in range(4):
                         src[f, H, x, ch] = 0
                 continue
-            k = kinv[f]
-            yv = ys[y]
             for x in range(W):
                 d = depth[f, y, x]
-                xv = xs[x]
                 for ch in range(3):
                     v = image[f, ch, y, x] if ch < C else 0
                     src[f, y, x, ch] = v
-                    tgt[f, 4 + ch, y, x] = v
+                    tgt[f, 1 + ch, y, x] = v
                 src[f, y, x, 3] = d
-                tgt[f, 3, y, x] = d
-                tgt[f, 0, y, x] = (k[0, 0] * xv + k[0, 1] * yv + k[0, 2]) * d
-                tgt[f, 1, y, x] = (k[1, 0] * xv + k[1, 1] * yv + k[1, 2]) * d
-                tgt[f, 2, y, x] = (k[2, 0] * xv + k[2, 1] * yv + k[2, 2]) * d
+                tgt[f, 0, y, x] = d
             for ch in range(4):
                 src[f, y, W, ch] = 0
 
@@ -304,8 +299,10 @@ class FusedFrames:
         src: ``(F, (H+1) * (W+1) * 4)`` source planes: image (3 channels, zero-filled when ``C < 3``)
             and depth interleaved per pixel, one zero row and column appended (grid_sample's zero
             padding), so the four bilinear neighbours of a sample are two 32-byte runs.
-        tgt: ``(F, 7, H, W)`` target planes: back-projected point ``(K^-1 [x, y, 1]) d`` (as
-            :class:`docvo.warp.TargetPoints`, to round-off), depth, image (3 channels).
+        tgt: ``(F, 4, H, W)`` target planes: depth, image (3 channels).  The back-projected point
+            ``d K^-1 [x, y, 1]`` is not stored: the kernels fold ``K^-1`` into the projection.
+        kinv: ``(B, 3, 3)`` float64 ``K^-1`` of each batch element.
+        xs, ys: ``(W,)``, ``(H,)`` pixel coordinates in the storage dtype.
         explain: ``(E, H, W)``; plane 0 is all ones (frames without a mask, or masks switched off).
         index, explain_index: ``[k][b]`` = plane of frame ``k``, batch element ``b``.
         channels: ``C``.
@@ -319,12 +316,10 @@ class FusedFrames:
         n_explain = 1 + sum(n for f, n in zip(frames, counts) if f.explain is not None)
         dt = np.float32 if frames[0].image.dtype == torch.float32 else np.float64
         src = np.empty((sum(counts), H + 1, W + 1, 4), dtype=dt)
-        tgt = np.empty((sum(counts), 7, H, W), dtype=dt)
+        tgt = np.empty((sum(counts), 4, H, W), dtype=dt)
         explain = np.ones((n_explain, H, W), dtype=dt)
-        # K^-1 as unproject_target gets it (torch.linalg.inv in the storage dtype), so the target
-        # points are the autograd path's up to the order of three products.
-        kinv = torch.linalg.inv(K.detach()).numpy()
-        xs, ys = np.arange(W, dtype=dt), np.arange(H, dtype=dt)
+        self.kinv = np.linalg.inv(K.detach().to(torch.float64).numpy())
+        self.xs, self.ys = np.arange(W, dtype=dt), np.arange(H, dtype=dt)
         self.index: list[list[int]] = []
         self.explain_index: list[list[int]] = []
         k = 0
@@ -334,7 +329,7 @@ class FusedFrames:
             self.explain_index.append([0 if f.explain is None else e + (0 if n == 1 else b) for b in range(B)])
             image = np.ascontiguousarray(f.image[:n].detach().numpy())
             depth = np.ascontiguousarray(f.depth[:n, 0].detach().numpy())
-            _pack(image, depth, np.ascontiguousarray(kinv[:n]), xs, ys, src[k : k + n], tgt[k : k + n])
+            _pack(image, depth, src[k : k + n], tgt[k : k + n])
             if f.explain is not None:
                 explain[e : e + n] = f.explain[:n, 0].detach().numpy()
                 e += n
@@ -381,25 +376,33 @@ def fused_warp_losses(
         expl_idx = np.zeros_like(expl_idx)
     c = _constants(frames, terms)
     dt = c.dtype
-    A_k = np.ascontiguousarray(A, dtype=dt)
+    # Warps are pair-major over the batch (FusedProblem._jobs): warp j belongs to element j % B.
+    kinv = frames.kinv[np.arange(J) % frames.kinv.shape[0]]
+    A64 = np.asarray(A, dtype=np.float64)
+    P = np.concatenate([A64[:, :, :3] @ kinv, A64[:, :, 3:]], -1).astype(dt)
     thr = np.full(J, np.inf, dtype=dt)
     if terms.loss == "l1_truncated":
         # masked_mean_std over the kept pixels (population std); mean + std is the threshold.
         acc = np.empty((J * H, 4), dtype=dt)
-        _stats(frames.src, frames.tgt, src_idx, tgt_idx, A_k, c, acc)
+        _stats(frames.src, frames.tgt, frames.xs, frames.ys, src_idx, tgt_idx, P, c, acc)
         sums = acc.reshape(J, H, 4).sum(1, dtype=np.float64)
         n_keep = np.maximum(sums[:, 1], 1.0)
         mean = sums[:, 2] / n_keep
         thr = (mean + np.sqrt(np.maximum(sums[:, 3] / n_keep - mean * mean, 0.0))).astype(dt)
-    acc = np.empty((J * H, 14), dtype=dt)
-    _accumulate(frames.src, frames.tgt, frames.explain, src_idx, tgt_idx, expl_idx, A_k, c, thr, acc)
-    tot = acc.reshape(J, H, 14).sum(1, dtype=np.float64)
-    n_valid = np.maximum(tot[:, 0], 1.0)
-    loss = tot[:, 1] / n_valid
+    acc = np.empty((J * H, 11), dtype=dt)
+    _accumulate(frames.src, frames.tgt, frames.explain, frames.xs, frames.ys, src_idx, tgt_idx, expl_idx, P, c, thr, acc)
+    rows = acc.reshape(J, H, 11).astype(np.float64)
+    n_valid = np.maximum(rows[:, :, 0].sum(1), 1.0)
+    loss = rows[:, :, 1].sum(1) / n_valid
+    # dE/dM_k = sum_p w g_k d [x, y, 1] (the y factor per row), dE/dA_{k,:3} = dE/dM_k K^-T.
+    s = rows[:, :, 2:].reshape(J, H, 3, 3)  # (.., k, [sum g d x, sum g d, sum g])
+    y = np.arange(H, dtype=np.float64)
+    dM = np.stack([s[..., 0].sum(1), (s[..., 1] * y[None, :, None]).sum(1), s[..., 1].sum(1)], -1)  # (J, 3, 3)
+    grad = np.concatenate([dM @ kinv.transpose(0, 2, 1), s[..., 2].sum(1)[..., None]], -1)
     # A pose with a non-finite entry has a non-finite energy (as in the reference, where NaN
     # coordinates reach grid_sample), not a silently empty one.
-    loss[~np.isfinite(A).reshape(J, -1).all(1)] = np.nan
-    return loss, tot[:, 2:].reshape(J, 3, 4) / n_valid[:, None, None]
+    loss[~np.isfinite(A64).reshape(J, -1).all(1)] = np.nan
+    return loss, grad / n_valid[:, None, None]
 
 
 class _FusedWarpLoss(torch.autograd.Function):

@@ -13,7 +13,6 @@ from docvo.correction import DOCConfig, _adam_best_iterate, refine_pair, refine_
 from docvo.energy import EnergyTerms, pair_energy, prepare_frame, triplet_energy
 from docvo.fast_energy import (
     NUMBA_AVAILABLE,
-    FusedFrames,
     FusedProblem,
     fused_adam,
     fused_pair_energy_grad,
@@ -140,19 +139,32 @@ def _perturbed(T, B, rot_deg, trans_m, seed):
 
 @pytest.mark.parametrize("loss", ["l1_truncated", "l1"])
 def test_refined_poses_agree_after_20_iterations(loss):
-    """float32 fused vs float32 autograd, 20 Adam iterations, DOC and DOC+: poses within 1e-4."""
+    """20 Adam iterations, DOC and DOC+: float64 fused == float64 autograd (every iterate's energy
+    to 1e-10, poses to 1e-10); float32 fused vs float32 autograd: poses within 1e-4, and both
+    float32 energy histories within 3e-3 of the float64 one (float32 round-off: the truncation's
+    threshold moves pixels in and out, by 1e-3 for the autograd path itself)."""
     img, dep, K, poses = _scene32()
-    T10 = (pose_inverse(poses[0]) @ poses[1]).float()[None].expand(4, 4, 4)
     T21_gt = pose_inverse(poses[1]) @ poses[2]
-    T0 = _perturbed(T21_gt, 4, 1.0, 0.05, 0)
+    T0 = pose_exp(pose_log(_perturbed(T21_gt, 4, 1.0, 0.05, 0).double()))  # rigid in float64 too
+    T10 = (pose_inverse(poses[0]) @ poses[1])[None].expand(4, 4, 4)
     fused, ref = DOCConfig(loss=loss, backend="fused"), DOCConfig(loss=loss, backend="autograd")
-    a = refine_pair(img[1], img[2], dep[1], dep[2], K, T0, fused)
-    b = refine_pair(img[1], img[2], dep[1], dep[2], K, T0, ref)
-    assert (a.xi - b.xi).abs().max() < 1e-4
-    assert torch.allclose(a.loss_history, b.loss_history, rtol=1e-3)
-    a = refine_triplet(*img, *dep, K, T10, T0, fused)
-    b = refine_triplet(*img, *dep, K, T10, T0, ref)
-    assert (a.xi_cur - b.xi_cur).abs().max() < 1e-4 and (a.xi_prev - b.xi_prev).abs().max() < 1e-4
+    f64 = [x.double() for x in img], [x.double() for x in dep], K.double()
+    a = refine_pair(f64[0][1], f64[0][2], f64[1][1], f64[1][2], f64[2], T0, fused)
+    b = refine_pair(f64[0][1], f64[0][2], f64[1][1], f64[1][2], f64[2], T0, ref)
+    assert (a.xi - b.xi).abs().max() < 1e-10
+    _assert_close(a.loss_history, b.loss_history, rtol=1e-10)
+    a3 = refine_triplet(*f64[0], *f64[1], f64[2], T10, T0, fused)
+    b3 = refine_triplet(*f64[0], *f64[1], f64[2], T10, T0, ref)
+    assert (a3.xi_cur - b3.xi_cur).abs().max() < 1e-10 and (a3.xi_prev - b3.xi_prev).abs().max() < 1e-10
+    T0f, T10f = T0.float(), T10.float()
+    af = refine_pair(img[1], img[2], dep[1], dep[2], K, T0f, fused)
+    bf = refine_pair(img[1], img[2], dep[1], dep[2], K, T0f, ref)
+    assert (af.xi - bf.xi).abs().max() < 1e-4
+    for r in (af, bf):
+        assert ((r.loss_history.double() - b.loss_history).abs() <= 3e-3 * b.loss_history).all()
+    af = refine_triplet(*img, *dep, K, T10f, T0f, fused)
+    bf = refine_triplet(*img, *dep, K, T10f, T0f, ref)
+    assert (af.xi_cur - bf.xi_cur).abs().max() < 1e-4 and (af.xi_prev - bf.xi_prev).abs().max() < 1e-4
 
 
 def test_backend_selection():
@@ -217,19 +229,6 @@ def test_numpy_triplet_gradient_equals_autograd(d_prev, d_cur, terms, explain, s
     e, g = fused_triplet_energy_grad(FusedProblem.build([f0, f1, f2], K, terms), xp.numpy(), xc.numpy(), 0.7)
     _assert_close(torch.from_numpy(e), e_ref)
     _assert_close(torch.from_numpy(g), g_ref)
-
-
-def test_packed_points_equal_target_points():
-    """FusedFrames' target points equal docvo.warp's back-projection (float64: to round-off;
-    float32: within 2 ulp of the coordinate)."""
-    for dtype, tol in ((torch.float64, 1e-13), (torch.float32, 3e-7)):
-        (_, prev, cur), K, _ = _frames(5, 2, False, dtype=dtype)
-        fr = FusedFrames([prev, cur], K)
-        for k, f in enumerate((prev, cur)):
-            for b in range(2):
-                ref = f.points.points[b].reshape(3, H, W).numpy()
-                got = fr.tgt[fr.index[k][b], :3]
-                assert np.abs(got - ref).max() <= tol * np.abs(ref).max()
 
 
 def _adam_both_ways(dtype, kind, nan_problem=False):
