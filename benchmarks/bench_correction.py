@@ -26,6 +26,10 @@ is measured).  Timings are wall clock; other processes on the machine inflate th
 average is printed before and after every section: compare the ratios, which are measured
 interleaved in the same run.
 
+OpenMP's default wait policy lets idle worker threads spin; torch and numba each have such a pool,
+so on a loaded 2-core machine ``OMP_WAIT_POLICY=PASSIVE`` (set in the environment before Python
+starts) makes the fused path several times faster; the setting is printed with the machine.
+
 Run: ``.venv/bin/python benchmarks/bench_correction.py`` (``--quick`` for a smoke run).
 """
 
@@ -332,7 +336,8 @@ def machine() -> str:
     except (ImportError, ValueError):
         nb = "numba not installed or no parallel layer loaded yet"
     return (f"{platform.platform()} | {cpu} | {os.cpu_count()} logical CPUs | torch {torch.__version__} "
-            f"({torch.get_num_threads()} threads) | {nb} | Python {platform.python_version()}")
+            f"({torch.get_num_threads()} threads) | {nb} | Python {platform.python_version()} | "
+            f"OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY', '(unset)')}")
 
 
 def load() -> str:
