@@ -352,6 +352,7 @@ def main() -> None:
     ap.add_argument("--no-pipeline", action="store_true", help="skip the whole-pipeline section")
     ap.add_argument("--sections", default="single,batched,pipeline", help="comma-separated: single, batched, pipeline")
     ap.add_argument("--scenes", default="two-planes,corridor")
+    ap.add_argument("--figure", help="write a bar chart of the first scene's 832x256 times here (e.g. docs/figures/speed.png)")
     ap.add_argument("--memory-child", nargs=2, metavar=("METHOD", "SCENE_FILE"), help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.memory_child:
@@ -366,12 +367,15 @@ def main() -> None:
     print(f"load average at start (1, 5, 15 min): {load()}")
     print(f"{ITERS} Adam iterations per call, float32, truncated L1 + compensated occlusion; median of {reps}")
 
+    first: dict[str, float] = {}
     if "single" in sections:
         for scene_name in args.scenes.split(","):
             for H, W in sizes:
                 sc = scene(scene_name, H, W)
                 calls = methods(sc)
                 t = time_interleaved(calls, reps)
+                if not first:
+                    first = dict(t, title=f"{scene_name} {W}x{H}, 20 iterations, load {load().split()[0]}")  # type: ignore[arg-type]
                 print(f"\n== {scene_name} {W}x{H}, B = 1 (load before/after: {load()}) ==")
                 print(f"{'method':36s} {'ms/iter':>9s} {'FPS':>7s} {'x fused':>8s} {'peak RSS MiB':>13s} {'numpy MiB':>10s}")
                 for k, v in t.items():
@@ -413,6 +417,25 @@ def main() -> None:
         for k, v in t.items():
             print(f"{k:36s} {v * 1e3:9.1f} {1 / v:7.2f}")
     print(f"\nload average at end (1, 5, 15 min): {load()}")
+    if args.figure and first:
+        speed_figure(first, args.figure)
+
+
+def speed_figure(t: dict, path: str) -> None:
+    """Horizontal bars: milliseconds per iteration of each method (one ``time_interleaved`` result)."""
+    from docvo.figures import new_figure, save_figure
+
+    title = t.pop("title")
+    names = list(t)[::-1]
+    ms = [t[k] / ITERS * 1e3 for k in names]
+    fig = new_figure(figsize=(7, 3.2), layout="constrained")
+    ax = fig.subplots()
+    bars = ax.barh(names, ms, color=["tab:blue" if "fused" in k else "tab:gray" for k in names])
+    ax.bar_label(bars, labels=[f"{m:.1f} ms ({1e3 / (m * ITERS):.1f} FPS)" for m in ms], padding=3, fontsize=8)
+    ax.set_xlabel("milliseconds per iteration (whole call / 20)")
+    ax.set_xlim(0, max(ms) * 1.45)
+    ax.set_title(title, fontsize=9)
+    save_figure(fig, path)
 
 
 if __name__ == "__main__":
