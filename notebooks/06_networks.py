@@ -49,6 +49,7 @@ import tempfile
 import time
 import warnings
 from dataclasses import replace
+from pathlib import Path
 
 warnings.filterwarnings("ignore", message="IProgress not found")  # tqdm.auto without ipywidgets
 import matplotlib.pyplot as plt
@@ -202,10 +203,55 @@ for name, T in cases.items():
 # Pose-CNN lands within a few centimetres and the Depth-CNN's depth is good enough, which is the
 # regime where DOC's 20 iterations pay off (lesson 5).
 #
+# ## The shipped networks: 1000 steps instead of 40
+#
+# The repository carries the `tiny` networks trained for 1000 steps on three other rendered streets
+# (`checkpoints/tiny_street/`, reproduced by `make checkpoint`; about 15 CPU minutes).  Here they
+# meet a street they have never seen (seed 0, at the 416x128 of their training renders) and the same
+# estimates are compared.  Now the Pose-CNN lands within a few centimetres and the Depth-CNN's
+# abs. rel. error is under 0.1: DOC's 20 default iterations shrink the translation error (by about
+# half with network depth, more with exact depth).  On one frame the rotation, already within
+# about 0.05 deg, may move either way: a fraction of a tenth of a degree is the size of the
+# energy's own offset from the truth (lesson 4).  Over a whole drive the gain shows in both (the
+# README's network table, which `make demo` computes over 150 frames: RTE 7.4 % -> 1.6 %).
+
+# %%
+import docvo
+
+shipped = Path(docvo.__file__).resolve().parents[1] / "checkpoints" / "tiny_street" / "networks.pt"
+if not shipped.is_file():
+    print(f"no shipped checkpoint at {shipped} (an installed, non-editable docvo has none): skipping")
+else:
+    depth_net, pose_net = load_networks(shipped)
+    held_out = generate_sequence("street", 3, (416, 128), 0, progress=False)
+    imgs = [tensor(held_out.image(i)) for i in range(3)]
+    with torch.no_grad():
+        (dp, ep), (dc, ec) = depth_net.predict(imgs[1]), depth_net.predict(imgs[2])
+        T_cnn = pose_net.predict(imgs[1], imgs[2]).float()
+    T_gt = torch.from_numpy(np.linalg.inv(held_out.poses[1]) @ held_out.poses[2]).float()[None]
+    K = torch.from_numpy(held_out.K).float()
+    exact = [torch.from_numpy(held_out.depth(i))[None, None] for i in (1, 2)]
+    d_true = held_out.depth(2)
+    valid = d_true > 0
+    d_pred = dc[0, 0].numpy()
+    print(f"Depth-CNN abs. rel. error on this frame: {np.mean(np.abs(d_pred[valid] - d_true[valid]) / d_true[valid]):.3f}")
+    cases = {
+        "Pose-CNN (shipped)": T_cnn,
+        "DOC, Depth-CNN depth and M_e": refine_pair(imgs[1], imgs[2], dp, dc, K, T_cnn, DOCConfig(), ep, ec).T,
+        "DOC, exact depth": refine_pair(imgs[1], imgs[2], *exact, K, T_cnn, DOCConfig()).T,
+    }
+    print(f"true motion: {T_gt[0, :3, 3].norm():.2f} m; Pose-CNN says {T_cnn[0, :3, 3].norm():.2f} m\n")
+    print(f"{'estimate':40s} {'rotation error (deg)':>21s} {'translation error (m)':>22s}")
+    for name, T in cases.items():
+        r, t = relative_pose_error(T.double(), T_gt.double())
+        print(f"{name:40s} {np.degrees(r.item()):21.3f} {t.item():22.3f}")
+
+# %% [markdown]
 # **Summary.** `docvo.training.trainer.train` (or `docvo train`) trains the Depth-CNN and Pose-CNN
 # self-supervised from rendered stereo sequences; `load_networks` gives frozen networks with
 # `predict` hooks for depth, explainability and pose; DOC refines the Pose-CNN's pose with the
-# Depth-CNN's depth.  Train for much longer than this notebook before believing any number.
+# Depth-CNN's depth.  Train for much longer than forty steps before believing any number: the shipped 1000-step networks
+# are the smallest run here that DOC can improve on.
 
 # %%
 if not KEEP_OUTPUTS:
