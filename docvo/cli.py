@@ -89,7 +89,7 @@ def _render(args: argparse.Namespace, out: Path, progress: bool = True) -> Path:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
-    out = _render(args, Path(args.out))
+    out = _render(args, Path(args.out), progress=not args.no_progress)
     print(f"rendered {args.frames} frames of {args.scene!r} into {out}")
     return 0
 
@@ -251,6 +251,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     _set_threads(args.threads)
     settings = _settings(args, METHODS)
+    if args.frames < 3:  # checked before rendering: DOC+ needs three frames
+        raise ValueError(f"--frames must be >= 3 for the demo (DOC+ uses three frames), got {args.frames}")
     seq = _demo_sequence(args)
     print(f"running {', '.join(METHODS)} with ground-truth depth and noisy initial poses "
           f"(scale bias {args.pose_scale_bias:+.0%}, {args.pose_rotation_deg} deg, {args.pose_translation_m} m per frame)")
@@ -321,6 +323,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Render a sequence (images, depth, poses, masks, flow) in the KITTI odometry layout.")
     _add_render_options(p)
     p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_render)
 
     p = sub.add_parser("run", formatter_class=_Formatter, help="run none / DOC / DOC+ over a sequence",
