@@ -164,8 +164,8 @@ ROWS: list[tuple[str, list[str], int, str]] = [
                             "--no-progress"], 1, "unknown scene 'moon'"),
     ("demo/frames 0", ["demo", "--scene", "plane", "--frames", "0", "--size", "16x8", "--data", "{tmp}/d", "--out", "{tmp}/o",
                        "--no-progress"], 1, "frames"),
-    ("demo/frames 2 (refused before rendering)", ["demo", "--scene", "plane", "--frames", "2", "--size", "16x8", "--data",
-                                                  "{tmp}/d3", "--out", "{tmp}/o3", "--no-progress"], 1, "DOC+ uses three frames"),
+    ("demo/frames 2", ["demo", "--scene", "plane", "--frames", "2", "--size", "16x8", "--data",
+                            "{tmp}/d3", "--out", "{tmp}/o3", "--no-progress"], 1, "DOC+ uses three frames"),
     # --- study ------------------------------------------------------------------------------
     ("study/pairs out of range", [*STUDY, "--pairs", "9", "--out", "{tmp}/s"], 1, "--pairs"),
     ("study/pairs 1", [*STUDY, "--pairs", "1", "--out", "{tmp}/s"], 1, "--pairs"),
