@@ -378,8 +378,8 @@ def _sequence_label(scene: str, noise: str, method: str, optimizer: str | None, 
 
 
 def preset_optimizers_sequence(out: Path, s: PresetSettings) -> dict[str, Any]:
-    """Whole-sequence accuracy of each optimiser with and without a pyramid (ground-truth depth, no
-    explainability mask, every run of a scene and noise model from the same initial poses).
+    """Whole-sequence accuracy of each optimiser with and without a pyramid (the renderer's exact
+    depth and explainability mask, every run of a scene and noise model from the same initial poses).
 
     The pyramid has ``SEQUENCE_PYRAMID_LEVELS[-1]`` levels, or fewer where the image is too small
     (the row records the levels used), with ``DOCConfig().iterations`` per level."""
@@ -441,7 +441,8 @@ def preset_optimizers_sequence(out: Path, s: PresetSettings) -> dict[str, Any]:
     write_bytes_atomic(out / "optimizers_sequence.csv", buf.getvalue().encode())
     doc = {
         "preset": "optimizers-sequence", "settings": _settings_dict(s), "scenes": scenes_used, "pose_noise": SEQUENCE_NOISE,
-        "pyramid_levels": levels, "optimizers": SEQUENCE_OPTIMIZERS, "depth": "ground truth", "alignment": "se3", "rows": rows,
+        "pyramid_levels": levels, "optimizers": SEQUENCE_OPTIMIZERS, "depth": "ground truth (with its explainability mask)",
+        "alignment": "se3", "rows": rows,
     }
     write_json_atomic(out / "optimizers_sequence.json", doc)
     plot_sequence_accuracy(rows, out / "optimizers_sequence.png")
