@@ -27,8 +27,9 @@ average is printed before and after every section: compare the ratios, which are
 interleaved in the same run.
 
 OpenMP's default wait policy lets idle worker threads spin; torch and numba each have such a pool,
-so on a loaded 2-core machine ``OMP_WAIT_POLICY=PASSIVE`` (set in the environment before Python
-starts) makes the fused path several times faster; the setting is printed with the machine.
+and on a loaded 2-core machine that made the fused path 3.5x slower.  ``docvo`` (and this script,
+before it imports torch) therefore default ``OMP_WAIT_POLICY`` to ``PASSIVE``; the setting is
+printed with the machine (``OMP_WAIT_POLICY=active`` in the environment measures the other way).
 
 Run: ``.venv/bin/python benchmarks/bench_correction.py`` (``--quick`` for a smoke run).
 """
@@ -38,6 +39,9 @@ from __future__ import annotations
 import argparse
 import gc
 import os
+
+# As docvo/__init__.py does, before torch is imported (see there); this script imports torch first.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 import platform
 import statistics
 import time
