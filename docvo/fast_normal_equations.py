@@ -1,16 +1,14 @@
-"""Fused assembly of the IRLS normal equations of one warp (numba), for Gauss-Newton / LM.
+"""Fused IRLS normal equations of one warp (numba), for Gauss-Newton / LM.
 
-:func:`docvo.gauss_newton.normal_equations_A` forms ``H = sum_p G_p (x) Xh_p Xh_p^T`` and
-``g = sum_p b_p (x) Xh_p`` from the per-pixel factors of :class:`~docvo.gauss_newton.WarpLinearisation`
-with about a dozen full-image PyTorch tensors (``omega``, ``S``, ``G``, the ``(B, N, 16)`` outer
-products and one ``(B, 9, N) @ (B, N, 16)`` product); that assembly is about three quarters of a
-linearisation's time.  Here one kernel pass per problem reads the factors and accumulates the 78
-upper-triangle entries of ``H`` and the 12 of ``g`` per pixel in float64, so the result equals the
-eager one to round-off (checked in float64 by ``tests/property/test_gauss_newton.py``).
-
-What stays eager: the residuals, the bilinear-patch gradients and the masks
-(:func:`~docvo.gauss_newton.linearise_warp`, which reuses :func:`docvo.energy.warp_term`), so the
-energy, its masks and its truncation are defined in one place only.
+:func:`docvo.gauss_newton.normal_equations_A` builds, eagerly, the per-pixel factors of
+:class:`~docvo.gauss_newton.WarpLinearisation` (projection derivative ``duv_dq``, bilinear-patch
+image gradient from two extra ``grid_sample`` passes) and then
+``H = sum_p G_p (x) Xh_p Xh_p^T``, ``g = sum_p b_p (x) Xh_p`` with about a dozen full-image tensors.
+Here the energy's own :func:`docvo.energy.warp_term` still gives the residuals, masks and
+truncation (so they are defined in one place only), and one kernel pass per problem does the rest:
+projection, ``duv_dq``, image gradient and the accumulation of the 78 upper-triangle entries of
+``H`` and the 12 of ``g`` in float64.  It equals the eager result to round-off (float64 test in
+``tests/property/test_gauss_newton.py``).
 
 Per pixel ``p`` (``C`` channels, ``omega_c = w_p / (C n max(|e_c|, eps))``):
 ``S = sum_c omega_c g_c g_c^T`` (2x2), ``s = sum_c omega_c e_c g_c``, ``G = duv_dq^T S duv_dq``
@@ -23,6 +21,9 @@ from __future__ import annotations
 import numpy as np
 import torch
 from torch import Tensor
+
+from docvo.energy import EnergyTerms, Frame, warp_term
+from docvo.warp import Z_EPS
 
 try:  # numba is a runtime dependency; without it the eager assembly is used.
     from numba import njit, prange
@@ -37,13 +38,18 @@ CHUNK = 4096
 if NUMBA_AVAILABLE:
 
     @njit(parallel=True, cache=True, error_model="numpy")
-    def _assemble(e, grad, duv, Xh, w, n, eps, chunk, out):  # pragma: no cover - compiled
-        """``out (B * n_chunks, 90)`` partial sums: 78 upper-triangle entries of ``H`` then ``g``.
+    def _linearise_assemble(img, img_idx, X, x_idx, A, Kd, e, w, n, eps, z_eps, chunk, out):  # pragma: no cover - compiled
+        """``out (B * n_chunks, 90)`` partial sums (78 upper-triangle entries of ``H``, then ``g``) from
+        the projection, its derivative ``duv_dq``, the bilinear-patch image gradient
+        (:func:`docvo.gauss_newton.bilinear_gradient`) and the residuals, per pixel.
 
-        ``e (B, C, N)``, ``grad (B, C, N, 2)``, ``duv (B, N, 2, 3)``, ``Xh (B, N, 4)``, ``w (B, N)``,
-        ``n (B,)`` arrays of one dtype (float32 or float64); sums in float64.
+        ``img (F, C, H, W)`` source images (plane ``img_idx[b]`` for problem ``b``), ``X (G, 3, N)``
+        target points (plane ``x_idx[b]``), ``A (B, 3, 4)`` = ``T_src_tgt[:3]``, ``Kd (B, 3, 3)``, ``e (B, C, N)``,
+        ``w (B, N)``, ``n (B,)``; sums in float64.
         """
         B, C, N = e.shape
+        H = img.shape[2]
+        W = img.shape[3]
         n_chunks = (N + chunk - 1) // chunk
         for job in prange(B * n_chunks):
             b = job // n_chunks
@@ -53,32 +59,63 @@ if NUMBA_AVAILABLE:
             Gm = np.empty((3, 3))
             bv = np.empty(3)
             xh = np.empty(4)
+            qu = np.empty(3)
+            qv = np.empty(3)
             scale = 1.0 / (C * n[b])
+            f = img_idx[b]
+            g = x_idx[b]
             for p in range(start, stop):
                 wp = w[b, p]
                 if wp == 0.0:
                     continue
+                xh[0] = X[g, 0, p]
+                xh[1] = X[g, 1, p]
+                xh[2] = X[g, 2, p]
+                xh[3] = 1.0
+                q0 = A[b, 0, 0] * xh[0] + A[b, 0, 1] * xh[1] + A[b, 0, 2] * xh[2] + A[b, 0, 3]
+                q1 = A[b, 1, 0] * xh[0] + A[b, 1, 1] * xh[1] + A[b, 1, 2] * xh[2] + A[b, 1, 3]
+                q2 = A[b, 2, 0] * xh[0] + A[b, 2, 1] * xh[1] + A[b, 2, 2] * xh[2] + A[b, 2, 3]
+                z = max(Kd[b, 2, 0] * q0 + Kd[b, 2, 1] * q1 + Kd[b, 2, 2] * q2, z_eps)
+                u = (Kd[b, 0, 0] * q0 + Kd[b, 0, 1] * q1 + Kd[b, 0, 2] * q2) / z
+                v = (Kd[b, 1, 0] * q0 + Kd[b, 1, 1] * q1 + Kd[b, 1, 2] * q2) / z
+                for i in range(3):
+                    qu[i] = (Kd[b, 0, i] - u * Kd[b, 2, i]) / z
+                    qv[i] = (Kd[b, 1, i] - v * Kd[b, 2, i]) / z
+                uc = min(max(u, 0.0), W - 1.0)
+                vc = min(max(v, 0.0), H - 1.0)
+                fu = np.floor(uc)
+                fv = np.floor(vc)
+                ax = uc - fu
+                ay = vc - fv
+                fui = int(fu)
+                fvi = int(fv)
+                u0 = min(fui, W - 2)
+                v0 = min(fvi, H - 2)
+                u_in = (u >= 0.0) and (u <= W - 1.0)
+                v_in = (v >= 0.0) and (v <= H - 1.0)
                 suu = suv = svv = su = sv = 0.0
                 for c in range(C):
+                    gu = 0.0
+                    gv = 0.0
+                    if u_in:
+                        gu = (1.0 - ay) * (img[f, c, fvi, u0 + 1] - img[f, c, fvi, u0])
+                        if fvi + 1 < H:
+                            gu += ay * (img[f, c, fvi + 1, u0 + 1] - img[f, c, fvi + 1, u0])
+                    if v_in:
+                        gv = (1.0 - ax) * (img[f, c, v0 + 1, fui] - img[f, c, v0, fui])
+                        if fui + 1 < W:
+                            gv += ax * (img[f, c, v0 + 1, fui + 1] - img[f, c, v0, fui + 1])
                     ec = e[b, c, p]
                     om = wp * scale / max(abs(ec), eps)
-                    gu = grad[b, c, p, 0]
-                    gv = grad[b, c, p, 1]
                     suu += om * gu * gu
                     suv += om * gu * gv
                     svv += om * gv * gv
                     su += om * ec * gu
                     sv += om * ec * gv
                 for i in range(3):
-                    qui = duv[b, p, 0, i]
-                    qvi = duv[b, p, 1, i]
-                    bv[i] = su * qui + sv * qvi
+                    bv[i] = su * qu[i] + sv * qv[i]
                     for j in range(3):
-                        quj = duv[b, p, 0, j]
-                        qvj = duv[b, p, 1, j]
-                        Gm[i, j] = qui * (suu * quj + suv * qvj) + qvi * (suv * quj + svv * qvj)
-                for k in range(4):
-                    xh[k] = Xh[b, p, k]
+                        Gm[i, j] = qu[i] * (suu * qu[j] + suv * qv[j]) + qv[i] * (suv * qu[j] + svv * qv[j])
                 m = 0
                 for r in range(12):
                     i = r // 4
@@ -116,32 +153,45 @@ def _np(t: Tensor, dtype: torch.dtype) -> np.ndarray:
     return np.ascontiguousarray(t.detach().to(dtype).numpy())
 
 
-def assemble_normal_equations(
-    e: Tensor, grad: Tensor, duv_dq: Tensor, Xh: Tensor, w: Tensor, n: Tensor, eps: float
-) -> tuple[Tensor, Tensor]:
-    """IRLS normal equations in ``A`` from one warp's linearisation factors.
+def _shared_planes(image: Tensor) -> tuple[Tensor, np.ndarray]:
+    """The distinct planes of a batch and each problem's plane: a broadcast batch (stride 0 or
+    batch 1) is passed once, not copied per problem."""
+    B = image.shape[0]
+    if B == 1 or image.stride(0) == 0:
+        return image[:1], np.zeros(B, dtype=np.int64)
+    return image, np.arange(B, dtype=np.int64)
 
-    Args:
-        e: ``(B, C, N)`` residuals; grad: ``(B, C, N, 2)`` image gradients at the samples;
-        duv_dq: ``(B, N, 2, 3)``; Xh: ``(B, N, 4)`` homogeneous target points; w: ``(B, N)`` pixel
-        weights; n: ``(B,)`` valid counts (the fields of
-        :class:`~docvo.gauss_newton.WarpLinearisation`); eps: IRLS floor on ``|e|``.
 
-    Returns:
-        ``H (B, 12, 12)`` and ``g (B, 12)`` in ``e``'s dtype (accumulated in float64).
-    """
-    reason = fused_unsupported_reason(e, grad, duv_dq, Xh, w, n)
-    if reason is not None:
-        raise ValueError(f"fused normal equations cannot run: {reason}")
-    if not eps > 0:
-        raise ValueError(f"eps must be positive, got {eps}")
-    B, C, N = e.shape
-    n_chunks = max((N + CHUNK - 1) // CHUNK, 1)
-    out = np.zeros((B * n_chunks, 90))
-    dt = torch.float32 if e.dtype == torch.float32 else torch.float64
-    _assemble(*(_np(t, dt) for t in (e, grad, duv_dq, Xh, w, n)), float(eps), CHUNK, out)
+def _finish(out: np.ndarray, B: int, n_chunks: int, dtype: torch.dtype) -> tuple[Tensor, Tensor]:
     sums = out.reshape(B, n_chunks, 90).sum(1)
     H = np.zeros((B, 12, 12))
     H[:, _TRIU[0], _TRIU[1]] = sums[:, :78]
     H = H + np.triu(H, 1).transpose(0, 2, 1)
-    return torch.from_numpy(H).to(e.dtype), torch.from_numpy(sums[:, 78:].copy()).to(e.dtype)
+    return torch.from_numpy(H).to(dtype), torch.from_numpy(sums[:, 78:].copy()).to(dtype)
+
+
+def fused_normal_equations_A(src: Frame, tgt: Frame, T_src_tgt: Tensor, K: Tensor, terms: EnergyTerms, eps: float) -> tuple[Tensor, Tensor]:
+    """:func:`docvo.gauss_newton.normal_equations_A` with everything after the energy's own
+    :func:`~docvo.energy.warp_term` (residuals, masks, truncation) in one kernel pass: projection,
+    ``duv_dq``, bilinear-patch image gradient and the assembly.  Images need ``H, W >= 2``.
+
+    Returns ``H (B, 12, 12)``, ``g (B, 12)`` in the frames' dtype.
+    """
+    term = warp_term(src, tgt, T_src_tgt, K, terms)
+    B, C, Hh, Ww = term.warped.shape
+    if Hh < 2 or Ww < 2:
+        raise ValueError(f"fused normal equations need images of at least 2 x 2 pixels, got {Hh} x {Ww}")
+    dt = torch.float32 if term.warped.dtype == torch.float32 else torch.float64
+    planes, idx = _shared_planes(src.image)
+    points, x_idx = _shared_planes(tgt.points.points)
+    e = (term.warped - tgt.image).reshape(B, C, -1)
+    w = term.weight.reshape(B, -1)
+    n = term.valid.flatten(1).sum(1).clamp_min(1).to(dt)
+    N = e.shape[-1]
+    n_chunks = max((N + CHUNK - 1) // CHUNK, 1)
+    out = np.zeros((B * n_chunks, 90))
+    _linearise_assemble(
+        _np(planes, dt), idx, _np(points, dt), x_idx, _np(T_src_tgt[:, :3, :], torch.float64), _np(K, torch.float64),
+        _np(e, dt), _np(w, dt), _np(n, dt), float(eps), float(Z_EPS), CHUNK, out,
+    )
+    return _finish(out, B, n_chunks, e.dtype)

@@ -32,7 +32,7 @@ import torch.nn.functional as F
 from torch import Tensor
 
 from docvo.energy import EnergyTerms, Frame, warp_term
-from docvo.fast_normal_equations import assemble_normal_equations
+from docvo.fast_normal_equations import fused_normal_equations_A
 from docvo.fast_normal_equations import fused_unsupported_reason as fused_ne_unsupported_reason
 from docvo.geometry import pose_exp, pose_inverse
 from docvo.warp import Z_EPS, sample_bilinear
@@ -134,15 +134,16 @@ def normal_equations_A(
     ``g`` is the gradient of the error (the energy's, where no residual is below ``eps``) and ``H``
     the Gauss-Newton matrix ``sum omega J J^T`` with ``omega = w / (C n max(|e|, eps))``, formed
     without the per-residual Jacobian: per pixel ``S = sum_c omega g g^T (2 x 2)``, then
-    ``G = duv_dq^T S duv_dq (3 x 3)`` and ``H = sum_p G (x) Xh Xh^T``.  ``fused``: assemble with the
-    numba kernel of :mod:`docvo.fast_normal_equations` (float64 accumulation; None = where it can
-    run) or, False, eagerly with one batched PyTorch product (the reference).
+    ``G = duv_dq^T S duv_dq (3 x 3)`` and ``H = sum_p G (x) Xh Xh^T``.  ``fused``: everything after
+    the energy's ``warp_term`` in the numba kernel of :mod:`docvo.fast_normal_equations` (float64
+    sums; None = where it can run: CPU, images of at least 2 x 2) or, False, eagerly with one batched
+    PyTorch product (the reference).
     """
-    lin = linearise_warp(src, tgt, T_src_tgt, K, terms)
     if fused is None:
-        fused = fused_ne_unsupported_reason(lin.e) is None
+        fused = fused_ne_unsupported_reason(src.image) is None and min(src.image.shape[-2:]) >= 2
     if fused:
-        return assemble_normal_equations(lin.e, lin.grad, lin.duv_dq, lin.Xh, lin.w, lin.n, eps)
+        return fused_normal_equations_A(src, tgt, T_src_tgt, K, terms, eps)
+    lin = linearise_warp(src, tgt, T_src_tgt, K, terms)
     B, C, N = lin.e.shape
     omega = lin.w[:, None] / (C * lin.n[:, None, None] * lin.e.abs().clamp_min(eps))  # (B, C, N)
     gu, gv = lin.grad[..., 0], lin.grad[..., 1]

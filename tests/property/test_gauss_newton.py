@@ -188,14 +188,19 @@ def test_ssim_is_not_supported_by_second_order():
 
 
 @given(st.integers(0, 1000), st.sampled_from([IRLS_EPS, 0.02]), st.integers(1, 3), st.sampled_from(["l1_truncated", "l1"]))
-def test_fused_assembly_equals_eager_float64(seed, robust_eps, B, loss):
-    """The numba assembly of ``H, g`` (docvo.fast_normal_equations) equals the eager batched product
-    in float64 to 1e-10 (relative to the largest entry), for both warp directions and any pose."""
+def test_fused_normal_equations_equal_eager_float64(seed, robust_eps, B, loss):
+    """The numba normal equations (docvo.fast_normal_equations: projection, image gradient and
+    assembly in one pass) equal the eager PyTorch ones in float64 to 1e-10 (relative to the largest
+    entry), for both warp directions, any pose, and frames shared by the batch or distinct per problem."""
     (f1, f2), K, _ = _frames64(2)
     g0 = torch.Generator().manual_seed(seed)
     xi = XI_GT[None] + 0.02 * torch.randn(B, 6, generator=g0, dtype=torch.float64)
     T = pair_poses(xi)
-    fb = [prepare_frame(f.image.expand(B, -1, -1, -1), f.depth.expand(B, -1, -1, -1), K.expand(B, 3, 3)) for f in (f1, f2)]
+    if seed % 2:  # shared (broadcast) frames
+        fb = [prepare_frame(f.image.expand(B, -1, -1, -1), f.depth.expand(B, -1, -1, -1), K.expand(B, 3, 3)) for f in (f1, f2)]
+    else:  # a different brightness per problem
+        gain = torch.linspace(0.8, 1.0, B, dtype=torch.float64)[:, None, None, None]
+        fb = [prepare_frame(f.image * gain, f.depth.expand(B, -1, -1, -1).clone(), K.expand(B, 3, 3)) for f in (f1, f2)]
     terms = EnergyTerms(loss=loss)
     for k, (src, tgt) in enumerate([(fb[0], fb[1]), (fb[1], fb[0])]):
         H_e, g_e = normal_equations_A(src, tgt, T[:, k], K.expand(B, 3, 3), terms, robust_eps, fused=False)
