@@ -6,8 +6,8 @@ image gradient from two extra ``grid_sample`` passes) and then
 ``H = sum_p G_p (x) Xh_p Xh_p^T``, ``g = sum_p b_p (x) Xh_p`` with about a dozen full-image tensors.
 Here the energy's own :func:`docvo.energy.warp_term` still gives the residuals, masks and
 truncation (so they are defined in one place only), and one kernel pass per problem does the rest:
-projection, ``duv_dq``, image gradient and the accumulation of the 78 upper-triangle entries of
-``H`` and the 12 of ``g`` in float64.  It equals the eager result to round-off (float64 test in
+projection, ``duv_dq``, image gradient and the accumulation, in float64, of ``g`` and of the 60
+sums from which ``H`` is unpacked (6 unique entries of the symmetric ``G`` times 10 of ``Xh Xh^T``).  It equals the eager result to round-off (float64 test in
 ``tests/property/test_gauss_newton.py``).
 
 Per pixel ``p`` (``C`` channels, ``omega_c = w_p / (C n max(|e_c|, eps))``):
@@ -38,8 +38,9 @@ CHUNK = 4096
 if NUMBA_AVAILABLE:
 
     @njit(parallel=True, cache=True, error_model="numpy")
-    def _linearise_assemble(img, img_idx, X, x_idx, A, Kd, e, w, n, eps, z_eps, chunk, out):  # pragma: no cover - compiled
-        """``out (B * n_chunks, 90)`` partial sums (78 upper-triangle entries of ``H``, then ``g``) from
+    def _linearise_assemble(img, img_idx, X, x_idx, A, Kd, e, w, n, eps, z_eps, g6, o10, chunk, out):  # pragma: no cover - compiled
+        """``out (B * n_chunks, 72)`` partial sums (60 products of ``G`` and ``Xh Xh^T`` entries, see
+        :func:`_finish`, then the 12 of ``g``) from
         the projection, its derivative ``duv_dq``, the bilinear-patch image gradient
         (:func:`docvo.gauss_newton.bilinear_gradient`) and the residuals, per pixel.
 
@@ -55,9 +56,9 @@ if NUMBA_AVAILABLE:
             b = job // n_chunks
             start = (job - b * n_chunks) * chunk
             stop = min(start + chunk, N)
-            acc = np.zeros(90)
-            Gm = np.empty((3, 3))
-            bv = np.empty(3)
+            acc = np.zeros(72)
+            gm = np.empty(6)
+            o = np.empty(10)
             xh = np.empty(4)
             qu = np.empty(3)
             qv = np.empty(3)
@@ -112,28 +113,40 @@ if NUMBA_AVAILABLE:
                     svv += om * gv * gv
                     su += om * ec * gu
                     sv += om * ec * gv
+                # 6 unique entries of the symmetric G (rows of _G6) and 10 of Xh Xh^T (_O10): H is
+                # 60 sums of their products (constant trip counts, so the inner loop vectorises).
+                for a in range(6):
+                    i = g6[a, 0]
+                    j = g6[a, 1]
+                    gm[a] = qu[i] * (suu * qu[j] + suv * qv[j]) + qv[i] * (suv * qu[j] + svv * qv[j])
+                for c in range(10):
+                    o[c] = xh[o10[c, 0]] * xh[o10[c, 1]]
+                for a in range(6):
+                    ga = gm[a]
+                    for c in range(10):
+                        acc[a * 10 + c] += ga * o[c]
                 for i in range(3):
-                    bv[i] = su * qu[i] + sv * qv[i]
-                    for j in range(3):
-                        Gm[i, j] = qu[i] * (suu * qu[j] + suv * qv[j]) + qv[i] * (suv * qu[j] + svv * qv[j])
-                m = 0
-                for r in range(12):
-                    i = r // 4
-                    k = r - 4 * i
-                    for s in range(r, 12):
-                        j = s // 4
-                        l = s - 4 * j
-                        acc[m] += Gm[i, j] * xh[k] * xh[l]
-                        m += 1
-                for r in range(12):
-                    i = r // 4
-                    k = r - 4 * i
-                    acc[78 + r] += bv[i] * xh[k]
-            for m in range(90):
+                    bi = su * qu[i] + sv * qv[i]
+                    for k in range(4):
+                        acc[60 + 4 * i + k] += bi * xh[k]
+            for m in range(72):
                 out[job, m] = acc[m]
 
 
-_TRIU = np.triu_indices(12)
+#: Unique entries of the symmetric 3x3 ``G`` and 4x4 ``Xh Xh^T``, and where ``H[(i,k), (j,l)]``
+#: lies among the kernel's 60 sums ``sum_p G_a O_c`` (``a * 10 + c``).
+_G6 = np.array([(i, j) for i in range(3) for j in range(i, 3)], dtype=np.int64)
+_O10 = np.array([(k, l) for k in range(4) for l in range(k, 4)], dtype=np.int64)
+_H_INDEX = np.array(
+    [
+        [
+            [tuple(r) for r in _G6].index((min(i, j), max(i, j))) * 10 + [tuple(r) for r in _O10].index((min(k, l), max(k, l)))
+            for j in range(3) for l in range(4)
+        ]
+        for i in range(3) for k in range(4)
+    ],
+    dtype=np.int64,
+)
 
 
 def fused_unsupported_reason(*tensors: Tensor) -> str | None:
@@ -163,11 +176,10 @@ def _shared_planes(image: Tensor) -> tuple[Tensor, np.ndarray]:
 
 
 def _finish(out: np.ndarray, B: int, n_chunks: int, dtype: torch.dtype) -> tuple[Tensor, Tensor]:
-    sums = out.reshape(B, n_chunks, 90).sum(1)
-    H = np.zeros((B, 12, 12))
-    H[:, _TRIU[0], _TRIU[1]] = sums[:, :78]
-    H = H + np.triu(H, 1).transpose(0, 2, 1)
-    return torch.from_numpy(H).to(dtype), torch.from_numpy(sums[:, 78:].copy()).to(dtype)
+    """Add the chunks' partial sums and unpack ``H (B, 12, 12)`` (exactly symmetric) and ``g``."""
+    sums = out.reshape(B, n_chunks, 72).sum(1)
+    H = sums[:, _H_INDEX]
+    return torch.from_numpy(H).to(dtype), torch.from_numpy(sums[:, 60:].copy()).to(dtype)
 
 
 def fused_normal_equations_A(src: Frame, tgt: Frame, T_src_tgt: Tensor, K: Tensor, terms: EnergyTerms, eps: float) -> tuple[Tensor, Tensor]:
@@ -189,9 +201,9 @@ def fused_normal_equations_A(src: Frame, tgt: Frame, T_src_tgt: Tensor, K: Tenso
     n = term.valid.flatten(1).sum(1).clamp_min(1).to(dt)
     N = e.shape[-1]
     n_chunks = max((N + CHUNK - 1) // CHUNK, 1)
-    out = np.zeros((B * n_chunks, 90))
+    out = np.zeros((B * n_chunks, 72))
     _linearise_assemble(
         _np(planes, dt), idx, _np(points, dt), x_idx, _np(T_src_tgt[:, :3, :], torch.float64), _np(K, torch.float64),
-        _np(e, dt), _np(w, dt), _np(n, dt), float(eps), float(Z_EPS), CHUNK, out,
+        _np(e, dt), _np(w, dt), _np(n, dt), float(eps), float(Z_EPS), _G6, _O10, CHUNK, out,
     )
     return _finish(out, B, n_chunks, e.dtype)
