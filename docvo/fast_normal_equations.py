@@ -38,7 +38,7 @@ CHUNK = 4096
 if NUMBA_AVAILABLE:
 
     @njit(parallel=True, cache=True, error_model="numpy")
-    def _linearise_assemble(img, img_idx, X, x_idx, A, Kd, e, w, n, eps, z_eps, g6, o10, chunk, out):  # pragma: no cover - compiled
+    def _linearise_assemble(img, img_idx, X, x_idx, A, Kd, e, w, n, eps, z_eps, chunk, out):  # pragma: no cover - compiled
         """``out (B * n_chunks, 72)`` partial sums (60 products of ``G`` and ``Xh Xh^T`` entries, see
         :func:`_finish`, then the 12 of ``g``) from
         the projection, its derivative ``duv_dq``, the bilinear-patch image gradient
@@ -57,31 +57,37 @@ if NUMBA_AVAILABLE:
             start = (job - b * n_chunks) * chunk
             stop = min(start + chunk, N)
             acc = np.zeros(72)
-            gm = np.empty(6)
-            o = np.empty(10)
-            xh = np.empty(4)
-            qu = np.empty(3)
-            qv = np.empty(3)
             scale = 1.0 / (C * n[b])
             f = img_idx[b]
             g = x_idx[b]
+            # The pose and K are loop invariants: scalars, so they stay in registers.
+            a00, a01, a02, a03 = A[b, 0, 0], A[b, 0, 1], A[b, 0, 2], A[b, 0, 3]
+            a10, a11, a12, a13 = A[b, 1, 0], A[b, 1, 1], A[b, 1, 2], A[b, 1, 3]
+            a20, a21, a22, a23 = A[b, 2, 0], A[b, 2, 1], A[b, 2, 2], A[b, 2, 3]
+            k00, k01, k02 = Kd[b, 0, 0], Kd[b, 0, 1], Kd[b, 0, 2]
+            k10, k11, k12 = Kd[b, 1, 0], Kd[b, 1, 1], Kd[b, 1, 2]
+            k20, k21, k22 = Kd[b, 2, 0], Kd[b, 2, 1], Kd[b, 2, 2]
             for p in range(start, stop):
                 wp = w[b, p]
                 if wp == 0.0:
                     continue
-                xh[0] = X[g, 0, p]
-                xh[1] = X[g, 1, p]
-                xh[2] = X[g, 2, p]
-                xh[3] = 1.0
-                q0 = A[b, 0, 0] * xh[0] + A[b, 0, 1] * xh[1] + A[b, 0, 2] * xh[2] + A[b, 0, 3]
-                q1 = A[b, 1, 0] * xh[0] + A[b, 1, 1] * xh[1] + A[b, 1, 2] * xh[2] + A[b, 1, 3]
-                q2 = A[b, 2, 0] * xh[0] + A[b, 2, 1] * xh[1] + A[b, 2, 2] * xh[2] + A[b, 2, 3]
-                z = max(Kd[b, 2, 0] * q0 + Kd[b, 2, 1] * q1 + Kd[b, 2, 2] * q2, z_eps)
-                u = (Kd[b, 0, 0] * q0 + Kd[b, 0, 1] * q1 + Kd[b, 0, 2] * q2) / z
-                v = (Kd[b, 1, 0] * q0 + Kd[b, 1, 1] * q1 + Kd[b, 1, 2] * q2) / z
-                for i in range(3):
-                    qu[i] = (Kd[b, 0, i] - u * Kd[b, 2, i]) / z
-                    qv[i] = (Kd[b, 1, i] - v * Kd[b, 2, i]) / z
+                x0 = X[g, 0, p] * 1.0
+                x1 = X[g, 1, p] * 1.0
+                x2 = X[g, 2, p] * 1.0
+                q0 = a00 * x0 + a01 * x1 + a02 * x2 + a03
+                q1 = a10 * x0 + a11 * x1 + a12 * x2 + a13
+                q2 = a20 * x0 + a21 * x1 + a22 * x2 + a23
+                z = max(k20 * q0 + k21 * q1 + k22 * q2, z_eps)
+                # True divisions for the sample position (its floor picks the bilinear patch).
+                u = (k00 * q0 + k01 * q1 + k02 * q2) / z
+                v = (k10 * q0 + k11 * q1 + k12 * q2) / z
+                iz = 1.0 / z
+                qu0 = (k00 - u * k20) * iz
+                qu1 = (k01 - u * k21) * iz
+                qu2 = (k02 - u * k22) * iz
+                qv0 = (k10 - v * k20) * iz
+                qv1 = (k11 - v * k21) * iz
+                qv2 = (k12 - v * k22) * iz
                 uc = min(max(u, 0.0), W - 1.0)
                 vc = min(max(v, 0.0), H - 1.0)
                 fu = np.floor(uc)
@@ -106,35 +112,44 @@ if NUMBA_AVAILABLE:
                         gv = (1.0 - ax) * (img[f, c, v0 + 1, fui] - img[f, c, v0, fui])
                         if fui + 1 < W:
                             gv += ax * (img[f, c, v0 + 1, fui + 1] - img[f, c, v0, fui + 1])
-                    ec = e[b, c, p]
+                    ec = e[b, c, p] * 1.0
                     om = wp * scale / max(abs(ec), eps)
                     suu += om * gu * gu
                     suv += om * gu * gv
                     svv += om * gv * gv
                     su += om * ec * gu
                     sv += om * ec * gv
-                # 6 unique entries of the symmetric G (rows of _G6) and 10 of Xh Xh^T (_O10): H is
-                # 60 sums of their products (constant trip counts, so the inner loop vectorises).
+                # m_u = S q_u-part, m_v: rows of S duv_dq; G = q_u m_u^T + q_v m_v^T (symmetric).
+                mu0 = suu * qu0 + suv * qv0
+                mu1 = suu * qu1 + suv * qv1
+                mu2 = suu * qu2 + suv * qv2
+                mv0 = suv * qu0 + svv * qv0
+                mv1 = suv * qu1 + svv * qv1
+                mv2 = suv * qu2 + svv * qv2
+                gt = (
+                    qu0 * mu0 + qv0 * mv0, qu0 * mu1 + qv0 * mv1, qu0 * mu2 + qv0 * mv2,
+                    qu1 * mu1 + qv1 * mv1, qu1 * mu2 + qv1 * mv2, qu2 * mu2 + qv2 * mv2,
+                )
+                ot = (x0 * x0, x0 * x1, x0 * x2, x0, x1 * x1, x1 * x2, x1, x2 * x2, x2, 1.0)
                 for a in range(6):
-                    i = g6[a, 0]
-                    j = g6[a, 1]
-                    gm[a] = qu[i] * (suu * qu[j] + suv * qv[j]) + qv[i] * (suv * qu[j] + svv * qv[j])
-                for c in range(10):
-                    o[c] = xh[o10[c, 0]] * xh[o10[c, 1]]
-                for a in range(6):
-                    ga = gm[a]
+                    ga = gt[a]
                     for c in range(10):
-                        acc[a * 10 + c] += ga * o[c]
+                        acc[a * 10 + c] += ga * ot[c]
+                b0 = su * qu0 + sv * qv0
+                b1 = su * qu1 + sv * qv1
+                b2 = su * qu2 + sv * qv2
+                bt = (b0, b1, b2)
+                xt = (x0, x1, x2, 1.0)
                 for i in range(3):
-                    bi = su * qu[i] + sv * qv[i]
                     for k in range(4):
-                        acc[60 + 4 * i + k] += bi * xh[k]
+                        acc[60 + 4 * i + k] += bt[i] * xt[k]
             for m in range(72):
                 out[job, m] = acc[m]
 
 
-#: Unique entries of the symmetric 3x3 ``G`` and 4x4 ``Xh Xh^T``, and where ``H[(i,k), (j,l)]``
-#: lies among the kernel's 60 sums ``sum_p G_a O_c`` (``a * 10 + c``).
+#: Unique entries of the symmetric 3x3 ``G`` and 4x4 ``Xh Xh^T``, in the order of the kernel's
+#: ``gt`` and ``ot`` tuples, and where ``H[(i,k), (j,l)]`` lies among its 60 sums
+#: ``sum_p G_a O_c`` (index ``a * 10 + c``).
 _G6 = np.array([(i, j) for i in range(3) for j in range(i, 3)], dtype=np.int64)
 _O10 = np.array([(k, l) for k in range(4) for l in range(k, 4)], dtype=np.int64)
 _H_INDEX = np.array(
@@ -204,6 +219,6 @@ def fused_normal_equations_A(src: Frame, tgt: Frame, T_src_tgt: Tensor, K: Tenso
     out = np.zeros((B * n_chunks, 72))
     _linearise_assemble(
         _np(planes, dt), idx, _np(points, dt), x_idx, _np(T_src_tgt[:, :3, :], torch.float64), _np(K, torch.float64),
-        _np(e, dt), _np(w, dt), _np(n, dt), float(eps), float(Z_EPS), _G6, _O10, CHUNK, out,
+        _np(e, dt), _np(w, dt), _np(n, dt), float(eps), float(Z_EPS), CHUNK, out,
     )
     return _finish(out, B, n_chunks, e.dtype)
