@@ -12,7 +12,7 @@ TOY = ["--size", "64x24", "--frames", "4", "--pairs", "2", "3", "--trials", "1",
 
 
 @pytest.mark.gl
-@pytest.mark.slow  # 48 sequence runs: about 45 s on two busy cores
+@pytest.mark.slow  # 48 sequence runs: about 20 s on two busy cores
 def test_optimizers_sequence_rows_csv_and_plot(tmp_path, capsys, gl_context):
     """Every (scene, noise) has the initial-pose row and DOC / DOC+ rows for each optimiser and each
     pyramid depth that fits the image (64 x 24: 1 and 2 levels), each with RTE, RRE and ATE; the CSV
