@@ -19,6 +19,8 @@ the best iterate by loss (never worse than the start) and never holds a non-fini
 
 from __future__ import annotations
 
+import numbers
+
 from dataclasses import asdict, dataclass, replace
 from functools import partial
 from typing import Callable, Literal, Sequence
@@ -137,6 +139,9 @@ class DOCConfig:
     pyramid_iterations: tuple[int, ...] | None = None
 
     def __post_init__(self) -> None:
+        if isinstance(self.iterations, bool) or not isinstance(self.iterations, numbers.Integral):
+            raise TypeError(f"DOCConfig.iterations must be an integer, got {self.iterations!r}")
+        object.__setattr__(self, "iterations", int(self.iterations))  # numpy integers become int
         if self.iterations < 0:
             raise ValueError(f"DOCConfig.iterations must be >= 0, got {self.iterations}")
         for name in ("lr", "prev_lr_scale"):
@@ -427,6 +432,11 @@ def _irls_eps(config: DOCConfig) -> float:
     return config.huber_delta if config.robust == "huber" else IRLS_EPS
 
 
+def _check_config(config: object) -> None:
+    if not isinstance(config, DOCConfig):
+        raise TypeError(f"config: expected a DOCConfig, got {type(config).__name__}")
+
+
 def _check_frames(images: Sequence[Tensor], depths: Sequence[Tensor], explains: Sequence[Tensor | None], names: Sequence[str]) -> None:
     ref = images[0]
     for img, d, m, n in zip(images, depths, explains, names):
@@ -496,6 +506,7 @@ def refine_pair(
     Returns:
         :class:`CorrectionResult`.
     """
+    _check_config(config)
     _check_frames([image_prev, image_cur], [depth_prev, depth_cur], [explain_prev, explain_cur], ["prev", "cur"])
     T_prev_cur = check_pose("T_prev_cur", T_prev_cur)
     check_same_device_dtype(image_prev=image_prev, T_prev_cur=T_prev_cur)
@@ -572,6 +583,7 @@ def refine_triplet(
     energy is ``alpha (E_{i-1}^i + E_i^{i-1}) + (1 - alpha)(E_{i-2}^i + E_i^{i-2})``; the previous
     pose moves with rate ``prev_lr_scale * lr`` (second-order optimisers: extra damping, see below).
     """
+    _check_config(config)
     _check_frames(
         [image_pp, image_prev, image_cur], [depth_pp, depth_prev, depth_cur], [explain_pp, explain_prev, explain_cur], ["pp", "prev", "cur"]
     )
