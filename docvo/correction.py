@@ -34,6 +34,7 @@ from docvo.gauss_newton import IRLS_EPS, damped_iterations, normal_equations, pa
 from docvo.geometry import pose_exp, pose_log
 from docvo.masks import OcclusionForm
 from docvo.pyramid import build_pyramid
+from docvo.warp import project_to_source
 from docvo.validation import (
     broadcast_batch,
     check_depth,
@@ -432,6 +433,42 @@ def _irls_eps(config: DOCConfig) -> float:
     return config.huber_delta if config.robust == "huber" else IRLS_EPS
 
 
+#: A returned pose must keep at least this fraction of the starting overlap (pixels with depth that
+#: land inside the other image, worst warp of the energy), else the start is returned, flagged
+#: ``fell_back``.  The energy is a mean over valid pixels, so an iterate that moves every point out
+#: of view scores 0 and would otherwise win; a genuine correction changes the overlap by a few
+#: per cent at most.
+MIN_OVERLAP_RATIO = 0.5
+
+
+def _overlap(warps: Sequence[tuple[Frame, Frame]], poses: Tensor) -> Tensor:
+    """``(B,)`` smallest, over the warps ``(src, tgt)`` with poses ``(B, P, 4, 4)`` = ``T_src_tgt``,
+    of the number of target pixels with depth whose projection lies inside the source image."""
+    counts = []
+    for (src, tgt), T in zip(warps, poses.unbind(1)):
+        _, _, valid = project_to_source(tgt.points, T, tgt.K)
+        counts.append(valid.flatten(1).sum(1))
+    return torch.stack(counts, dim=1).min(dim=1).values
+
+
+def _refuse_lost_overlap(
+    tr: _Trace, x0: Tensor, poses: Callable[[Tensor], Tensor], warps: Sequence[tuple[Frame, Frame]]
+) -> _Trace:
+    """``tr`` with the start (iteration 0, ``x0 (B, D)``) as its result wherever the best iterate kept
+    less than :data:`MIN_OVERLAP_RATIO` of the start's overlap."""
+    with torch.no_grad():
+        start = _overlap(warps, poses(x0))
+        best = _overlap(warps, poses(tr.best_params))
+    lost = best < MIN_OVERLAP_RATIO * start
+    if not bool(lost.any()):
+        return tr
+    return replace(
+        tr,
+        best_iteration=torch.where(lost, torch.zeros_like(tr.best_iteration), tr.best_iteration),
+        best_params=torch.where(lost[:, None], x0, tr.best_params),
+    )
+
+
 def _check_config(config: object) -> None:
     if not isinstance(config, DOCConfig):
         raise TypeError(f"config: expected a DOCConfig, got {type(config).__name__}")
@@ -541,6 +578,9 @@ def refine_pair(
         return energy, linearise
 
     tr = _coarse_to_fine(make_level, config.pyramid_levels, [xi0[:, :3], xi0[:, 3:]], _lrs(config), config, xi0.new_zeros(6))
+    lv = pyramid[0]
+    prev, cur = _frames(lv.images, lv.depths, lv.explains, lv.K, B)
+    tr = _refuse_lost_overlap(tr, xi0, pair_poses, [(prev, cur), (cur, prev)])
     idx = torch.arange(B, device=xi0.device)
     xi = tr.best_params
     T = pose_exp(xi)
@@ -632,6 +672,9 @@ def refine_triplet(
     # Adam's 10x smaller rate scales its steps.
     extra = torch.cat([xp.new_full((6,), 1 / config.prev_lr_scale - 1), xp.new_zeros(6)])
     tr = _coarse_to_fine(make_level, config.pyramid_levels, [xp[:, :3], xp[:, 3:], xc[:, :3], xc[:, 3:]], lrs, config, extra)
+    lv = pyramid[0]
+    f0, f1, f2 = _frames(lv.images, lv.depths, lv.explains, lv.K, B)
+    tr = _refuse_lost_overlap(tr, torch.cat([xp, xc], -1), triplet_poses, [(f1, f2), (f2, f1), (f0, f2), (f2, f0)])
     idx = torch.arange(B, device=xp.device)
     kept = tr.best_iteration == 0
     xi_prev, xi_cur = tr.best_params[:, :6], tr.best_params[:, 6:]

@@ -107,13 +107,11 @@ def _visible_fraction(Tq: torch.Tensor) -> float:
     return float(valid.float().mean())
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "docvo/correction.py + docvo/energy.py: the energy is a mean over valid pixels, so an iterate that moves every "
-    "point out of view has energy 0 and is returned as the best iterate (fell_back=False, nonfinite=False); "
-    "e.g. Adam lr=1 (5 steps) from the exact pose returns a pose 1.73 m away with no valid pixel, unflagged"))
 @pytest.mark.parametrize("lr", [1.0, 100.0])
 def test_a_pose_that_loses_all_overlap_is_not_returned_unflagged(lr: float) -> None:
-    """If the start sees the scene, the returned pose sees it too, or the result says it fell back."""
+    """If the start sees the scene, the returned pose sees it too, or the result says it fell back
+    (the energy is a mean over valid pixels, so a step out of view scores 0: docvo.correction refuses
+    a best iterate that keeps under MIN_OVERLAP_RATIO of the starting overlap)."""
     config = DOCConfig(iterations=5, lr=lr)
     assert _visible_fraction(T) > 0.5
     r = refine_pair(I0, I1, D0, D1, K, T, config)
