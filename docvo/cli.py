@@ -99,7 +99,7 @@ def _add_correction_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("correction (DOCConfig)")
     g.add_argument("--lr", type=float, default=None, help="Adam learning rate of the pose (None: DOCConfig's, 5e-3, from the lr study)")
     g.add_argument("--lr-translation", type=float, default=None, help="separate rate for the translation (None = --lr)")
-    g.add_argument("--iterations", type=int, default=20, help="Adam iterations per frame (paper: 20)")
+    g.add_argument("--iterations", type=int, default=20, help="optimiser iterations per frame (paper: 20 Adam steps)")
     g.add_argument("--loss", choices=("l1_truncated", "l1", "ssim"), default="l1_truncated",
                    help="photometric loss: the paper's truncated L1, plain L1, or SSIM + L1")
     g.add_argument("--no-occlusion-mask", action="store_true", help="do not use the occlusion mask M_o")
@@ -108,6 +108,9 @@ def _add_correction_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--no-explainability-mask", action="store_true", help="do not use the explainability mask M_e")
     g.add_argument("--prev-lr-scale", type=float, default=0.1, help="DOC+: rate of the previous pose relative to --lr")
     g.add_argument("--alpha", type=float, default=0.8, help="DOC+: weight of the consecutive pair")
+    g.add_argument("--optimizer", choices=("adam", "gauss-newton", "levenberg-marquardt"), default="adam",
+                   help="pose optimiser: the paper's Adam, or second-order steps on the same energy")
+    g.add_argument("--pyramid-levels", type=int, default=1, help="coarse-to-fine levels (1 = full resolution only)")
 
 
 def _add_source_options(p: argparse.ArgumentParser) -> None:
@@ -145,7 +148,8 @@ def _settings(args: argparse.Namespace, methods: Sequence[str]) -> Any:
     config = DOCConfig(
         iterations=args.iterations, lr_translation=args.lr_translation, loss=args.loss,
         occlusion_mask=not args.no_occlusion_mask, occlusion_form=args.occlusion_form,
-        explainability_mask=not args.no_explainability_mask, prev_lr_scale=args.prev_lr_scale, alpha=args.alpha, **extra,
+        explainability_mask=not args.no_explainability_mask, prev_lr_scale=args.prev_lr_scale, alpha=args.alpha,
+        optimizer=args.optimizer, pyramid_levels=args.pyramid_levels, **extra,
     )
     return ExperimentSettings(
         methods=tuple(dict.fromkeys(methods)), depth=args.depth, checkpoint=args.checkpoint, depth_sigma=args.depth_sigma,

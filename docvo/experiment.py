@@ -24,6 +24,7 @@ from docvo.metrics import EvaluationResult, evaluate
 from docvo.pipeline import METHODS, RunResult, run_sequence
 from docvo.plots import plot_error_maps, plot_frame_errors, plot_point_cloud_map, plot_top_view
 from docvo.point_cloud import PointCloud, assemble_map, frame_points, write_ply
+from docvo.pyramid import check_pyramid_size
 from docvo.pose_init import NetworkPoses, PoseNoise, PoseSource, pose_source_from_spec
 from docvo.run_outputs import TrajectoryCheckpoint, method_slug, write_ground_truth, write_metrics
 from docvo.segments import default_segment_lengths
@@ -167,6 +168,9 @@ def run_experiment(
         raise ValueError(f"--frames must be between 2 and {len(seq)} (the sequence length), got {n}")
     gt = np.asarray(seq.poses[:n], dtype=np.float64)
     lengths = settings.segment_lengths or default_segment_lengths(gt)
+    if settings.config.pyramid_levels > 1:  # refused now rather than after the first method's run
+        W, H = settings.working_size or seq.size
+        check_pyramid_size(settings.config.pyramid_levels, H, W)
     depth, init = _sources(seq, n, settings)
     write_ground_truth(out, gt, seq.meta)
     samples = _sample_frames(n, settings.error_map_frames)

@@ -113,3 +113,16 @@ def test_demo_falls_back_to_the_analytic_corridor(capsys, tmp_path, monkeypatch)
     assert "analytic ray-cast corridor" in captured.err
     assert "DOC+" in captured.out
     assert (tmp_path / "out" / "metrics.json").is_file()
+
+
+def test_run_passes_optimizer_and_pyramid_to_the_correction(tmp_path):
+    """--optimizer and --pyramid-levels reach DOCConfig: metrics.json records them."""
+    import json
+
+    from docvo.cli import main
+
+    argv = ["run", "analytic", "--frames", "4", "--working-size", "64x32", "--method", "doc", "--iterations", "2",
+            "--optimizer", "gauss-newton", "--pyramid-levels", "2", "--no-progress", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    config = json.loads((tmp_path / "metrics.json").read_text())["parameters"]["config"]
+    assert config["optimizer"] == "gauss-newton" and config["pyramid_levels"] == 2
