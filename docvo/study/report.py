@@ -79,7 +79,9 @@ def summarise(records: list[TrialRecord], criterion: SuccessCriterion) -> dict[s
             "mean_rot_err_deg_per_iteration": np.concatenate([r.rot_err_deg for r in recs], axis=1).mean(1).tolist(),
             "mean_trans_err_m_per_iteration": np.concatenate([r.trans_err_m for r in recs], axis=1).mean(1).tolist(),
             "seconds": float(sum(r.seconds for r in recs)),
-            "trial_iterations_per_second": float(len(fr) * recs[0].config.iterations / max(sum(r.seconds for r in recs), 1e-9)),
+            # every pyramid level's iterations count (a coarse one is cheaper, but still one step)
+            "trial_iterations_per_second": float(
+                len(fr) * sum(recs[0].config.level_iterations) / max(sum(r.seconds for r in recs), 1e-9)),
         }
     return out
 
