@@ -29,7 +29,7 @@ import torch
 from torch import Tensor
 
 from docvo.energy import LOSSES, EnergyTerms, Frame, LossName, pair_energy, prepare_frame, triplet_energy
-from docvo.fast_energy import FusedProblem, fused_adam, fused_pair_energy_grad, fused_triplet_energy_grad, fused_unsupported_reason
+from docvo.fast_energy import NUMBA_AVAILABLE, FusedProblem, fused_adam, fused_pair_energy_grad, fused_triplet_energy_grad, fused_unsupported_reason, fused_valid_counts
 from docvo.gauss_newton import IRLS_EPS, damped_iterations, normal_equations, pair_poses, triplet_poses
 from docvo.geometry import pose_exp, pose_log
 from docvo.masks import OcclusionForm
@@ -446,6 +446,9 @@ def _overlap(warps: Sequence[tuple[Frame, Frame]], poses: Tensor) -> Tensor:
     of the number of target pixels with depth whose projection lies inside the source image."""
     counts = []
     for (src, tgt), T in zip(warps, poses.unbind(1)):
+        if NUMBA_AVAILABLE and tgt.depth.device.type == "cpu":  # one kernel, no per-pixel tensors
+            counts.append(fused_valid_counts(tgt.depth, tgt.K, T))
+            continue
         _, _, valid = project_to_source(tgt.points, T, tgt.K)
         counts.append(valid.flatten(1).sum(1))
     return torch.stack(counts, dim=1).min(dim=1).values

@@ -254,6 +254,29 @@ if NUMBA_AVAILABLE:
             acc[jr, 5], acc[jr, 6], acc[jr, 7] = s1x, s1d, s1
             acc[jr, 8], acc[jr, 9], acc[jr, 10] = s2x, s2d, s2
 
+    @njit(parallel=True, fastmath=_FASTMATH, error_model="numpy", cache=True)
+    def _count_valid(depth, xs, ys, P, c, out):  # pragma: no cover - compiled
+        """``out[j] =`` number of pixels of ``depth (J, H, W)`` that are valid under ``P[j]`` (as in
+        :func:`_pixel`: depth > 0, z > eps, inside the image up to ``EDGE_TOL``)."""
+        J, H, W = depth.shape
+        for j in prange(J):
+            z_eps, edge_tol, wm1, hm1, zero, one = c[0], c[1], c[6], c[7], c[12], c[13]
+            n = 0
+            for y in range(H):
+                r = _row_pose(P, j, ys[y])
+                m0, r0, a03, m1, r1, a13, m2, r2, a23 = r
+                for x in range(W):
+                    d = depth[j, y, x]
+                    xv = xs[x]
+                    z = d * (m2 * xv + r2) + a23
+                    zpos = z > z_eps
+                    iz = one / (z if zpos else one)
+                    u = (d * (m0 * xv + r0) + a03) * iz
+                    v = (d * (m1 * xv + r1) + a13) * iz
+                    ok = (d > zero) & zpos & (u >= -edge_tol) & (u <= wm1 + edge_tol) & (v >= -edge_tol) & (v <= hm1 + edge_tol)
+                    n += 1 if ok else 0
+            out[j] = n
+
     @njit(parallel=True, cache=True)
     def _pack(image, depth, src, tgt):  # pragma: no cover - compiled
         """Lay out ``n`` frames for the kernels in one pass (see :class:`FusedFrames`).
@@ -445,22 +468,26 @@ class FusedProblem:
     def losses(self, T_src_tgt: Sequence[Tensor], pairs: Sequence[tuple[int, int]]) -> Tensor:
         """Directional errors ``(len(pairs), B)`` of warps ``frames[s] -> frames[t]`` with ``T_s_t (B, 4, 4)``."""
         T = torch.cat(list(T_src_tgt), 0)
-        A = self.K.repeat(len(pairs), 1, 1) @ T[:, :3, :]
+        A = self.K.to(T.dtype).repeat(len(pairs), 1, 1) @ T[:, :3, :]
         return _FusedWarpLoss.apply(A, self.frames, self._jobs(tuple(pairs)), self.terms).reshape(len(pairs), -1)
+
+    # The pose chain runs in float64 whatever the storage dtype (the kernels get ``A`` rounded to it),
+    # exactly as in fused_pair_energy_grad / fused_triplet_energy_grad: the two fused routes then
+    # agree to float64 round-off, and a pixel exactly at the truncation threshold falls the same way.
 
     def pair_energy(self, xi: Tensor) -> Tensor:
         """As :func:`docvo.energy.pair_energy` for frames ``(prev, cur)``: ``xi (B, 6) -> (B,)``."""
-        T = pose_exp(xi)
+        T = pose_exp(xi.to(torch.float64))
         e = self.losses([T, pose_inverse(T)], [(0, 1), (1, 0)])
-        return e[0] + e[1]
+        return (e[0] + e[1]).to(xi.dtype)
 
     def triplet_energy(self, xi_prev: Tensor, xi_cur: Tensor, alpha: float) -> Tensor:
         """As :func:`docvo.energy.triplet_energy` for frames ``(f0, f1, f2)``: ``(B, 6) x2 -> (B,)``."""
-        T_10 = pose_exp(xi_prev)
-        T_21 = pose_exp(xi_cur)
+        T_10 = pose_exp(xi_prev.to(torch.float64))
+        T_21 = pose_exp(xi_cur.to(torch.float64))
         T_20 = T_10 @ T_21
         e = self.losses([T_21, pose_inverse(T_21), T_20, pose_inverse(T_20)], [(1, 2), (2, 1), (0, 2), (2, 0)])
-        return alpha * (e[0] + e[1]) + (1 - alpha) * (e[2] + e[3])
+        return (alpha * (e[0] + e[1]) + (1 - alpha) * (e[2] + e[3])).to(xi_cur.dtype)
 
 
 def fused_pair_energy(xi: Tensor, prev: Frame, cur: Frame, K: Tensor, terms: EnergyTerms) -> Tensor:
@@ -660,3 +687,20 @@ def fused_adam(
             denom = np.sqrt(v) / dt((1 - b2**k) ** 0.5) + dt(eps)
             x = x - step * m / denom
     return torch.from_numpy(losses), torch.from_numpy(history), torch.from_numpy(nonfinite)
+
+
+def fused_valid_counts(depth: Tensor, K: Tensor, T_src_tgt: Tensor) -> Tensor:
+    """Valid-pixel counts of warps, as ``project_to_source(unproject_target(depth, K), T, K)[2]``
+    summed per batch element, by one kernel (no per-pixel tensors): ``depth (B, 1, H, W)``,
+    ``K (B, 3, 3)``, ``T_src_tgt (B, 4, 4)`` -> ``(B,)`` int64.  CPU, float32/float64.  Counts may
+    differ from the tensor path's by pixels within round-off of the image border."""
+    B, _, H, W = depth.shape
+    dt = np.float32 if depth.dtype == torch.float32 else np.float64
+    kinv = np.linalg.inv(K.detach().to(torch.float64).numpy())
+    A = K.detach().to(torch.float64).numpy() @ T_src_tgt.detach().to(torch.float64).numpy()[:, :3, :]
+    P = np.concatenate([A[:, :, :3] @ kinv, A[:, :, 3:]], -1).astype(dt)
+    c = np.array([Z_EPS, EDGE_TOL, 0, 0, 0, 0, W - 1, H - 1, 0, 0, 0, 0, 0.0, 1.0], dtype=dt)
+    d = np.ascontiguousarray(depth.detach()[:, 0].numpy())
+    out = np.zeros(B, dtype=np.int64)
+    _count_valid(d, np.arange(W, dtype=dt), np.arange(H, dtype=dt), P, c, out)
+    return torch.from_numpy(out)

@@ -17,6 +17,7 @@ from docvo.fast_energy import (
     fused_adam,
     fused_pair_energy_grad,
     fused_triplet_energy_grad,
+    fused_valid_counts,
     so3_exp_and_jacobian,
 )
 from docvo.geometry import pose_exp, pose_inverse, pose_log, so3_exp
@@ -286,3 +287,16 @@ def test_numpy_adam_equals_torch_adam_float32_and_divergence():
     assert torch.allclose(loss[:, ok], tr.loss_history[:, ok], rtol=1e-4)
     assert torch.equal(nonfinite, tr.nonfinite) and nonfinite.tolist() == [False, True, False]
     assert torch.isinf(loss[:, 1]).all() and torch.isinf(tr.loss_history[:, 1]).all()
+
+
+@pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
+def test_valid_counts_equal_tensor_path(dtype):
+    """fused_valid_counts (the overlap check's kernel) counts the valid pixels of project_to_source,
+    for poses that keep all, part and almost none of the view."""
+    from docvo.warp import project_to_source
+
+    (_, _, cur), K, _ = _frames(3, 3, False, dtype=dtype)
+    xi = torch.tensor([[0.0, 0.1, 0.0, 0.5, 0.0, 0.3], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.3, -0.2, 0.1, 2.0, 1.0, 0.0]], dtype=dtype)
+    T = pose_exp(xi)
+    ref = project_to_source(cur.points, T, K)[2].flatten(1).sum(1)
+    assert torch.equal(fused_valid_counts(cur.depth, K, T), ref)
