@@ -26,10 +26,11 @@ is measured).  Timings are wall clock; other processes on the machine inflate th
 average is printed before and after every section: compare the ratios, which are measured
 interleaved in the same run.
 
-OpenMP's default wait policy lets idle worker threads spin; torch and numba each have such a pool,
-and on a loaded 2-core machine that made the fused path 3.5x slower.  ``docvo`` (and this script,
-before it imports torch) therefore default ``OMP_WAIT_POLICY`` to ``PASSIVE``; the setting is
-printed with the machine (``OMP_WAIT_POLICY=active`` in the environment measures the other way).
+OpenMP's default wait policy lets idle worker threads spin; torch and numba each have such a pool.
+On an idle machine that is the fastest setting for every method.  On a loaded 2-core machine
+``OMP_WAIT_POLICY=PASSIVE`` (in the environment, before Python starts) made the fused path up to
+3.5x faster, but torch's own operations (the references) about 2x slower at idle; the setting is
+printed with the machine.
 
 Run: ``.venv/bin/python benchmarks/bench_correction.py`` (``--quick`` for a smoke run).
 """
@@ -39,9 +40,6 @@ from __future__ import annotations
 import argparse
 import gc
 import os
-
-# As docvo/__init__.py does, before torch is imported (see there); this script imports torch first.
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 import platform
 import statistics
 import time
