@@ -411,7 +411,11 @@ def fused_warp_losses(
         sums = acc.reshape(J, H, 4).sum(1, dtype=np.float64)
         n_keep = np.maximum(sums[:, 1], 1.0)
         mean = sums[:, 2] / n_keep
-        thr = (mean + np.sqrt(np.maximum(sums[:, 3] / n_keep - mean * mean, 0.0))).astype(dt)
+        # One kept pixel has std 0 by definition (the reference's two-pass sum gives exactly 0); the
+        # one-pass E[e^2] - mean^2 would leave round-off, whose square root (~1e-4 e in float32) would
+        # push the pixel under its own threshold.
+        var = np.where(sums[:, 1] > 1, np.maximum(sums[:, 3] / n_keep - mean * mean, 0.0), 0.0)
+        thr = (mean + np.sqrt(var)).astype(dt)
     acc = np.empty((J * H, 11), dtype=dt)
     _accumulate(frames.src, frames.tgt, frames.explain, frames.xs, frames.ys, src_idx, tgt_idx, expl_idx, P, c, thr, acc)
     rows = acc.reshape(J, H, 11).astype(np.float64)

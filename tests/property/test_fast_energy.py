@@ -300,3 +300,20 @@ def test_valid_counts_equal_tensor_path(dtype):
     T = pose_exp(xi)
     ref = project_to_source(cur.points, T, K)[2].flatten(1).sum(1)
     assert torch.equal(fused_valid_counts(cur.depth, K, T), ref)
+
+
+@pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
+def test_single_kept_pixel_threshold(dtype):
+    """With one kept pixel, std = 0 and the pixel sits exactly at its own threshold mean + std, so
+    M_std drops it: the fused energy is the reference's (0 in that direction), in float32 too."""
+    (_, prev, cur), K, poses = _frames(3, 1, False, dtype=dtype)
+    d = torch.zeros_like(cur.depth)
+    d[..., H // 2, W // 2] = cur.depth[..., H // 2, W // 2]
+    cur1 = prepare_frame(cur.image, d, K)
+    terms = EnergyTerms(occlusion=False)
+    xi = pose_log(pose_inverse(poses[1]) @ poses[2])[None].to(dtype) + 0.001
+    e_ref = pair_energy(xi, prev, cur1, K, terms)
+    e_fused = FusedProblem.build([prev, cur1], K, terms).pair_energy(xi)
+    e_np, _ = fused_pair_energy_grad(FusedProblem.build([prev, cur1], K, terms), xi.double().numpy())
+    assert torch.allclose(e_fused, e_ref, rtol=1e-5, atol=1e-7)
+    assert np.allclose(e_np, e_ref.double().numpy(), rtol=1e-5, atol=1e-7)
