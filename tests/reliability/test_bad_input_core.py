@@ -565,3 +565,22 @@ def test_bad_training_input_raises_a_named_error(case: Bad) -> None:
     """Malformed training input is refused with a ValueError naming it (before any step is taken)."""
     with pytest.raises(case.exc, match=case.match):
         case.call()
+
+
+def test_check_tensor_finite_values_that_overflow_a_sum_pass() -> None:
+    """The fast finiteness test (a sum) falls back to the exact one: finite values whose float32 sum
+    overflows are accepted, and a single NaN or inf is still named."""
+    from docvo.validation import check_tensor
+
+    big = torch.full((1, 1, 4, 4), 3e38, dtype=torch.float32)
+    assert torch.isinf(big.sum())
+    check_tensor("big", big)
+    for bad in (float("nan"), float("inf"), -float("inf")):
+        x = torch.zeros(1, 1, 4, 4)
+        x[0, 0, 1, 2] = bad
+        with pytest.raises(ValueError, match="x: contains 1 non-finite"):
+            check_tensor("x", x)
+    opposite = torch.zeros(1, 1, 4, 4)
+    opposite[0, 0, 0, 0], opposite[0, 0, 0, 1] = float("inf"), -float("inf")
+    with pytest.raises(ValueError, match="contains 2 non-finite"):
+        check_tensor("x", opposite)
