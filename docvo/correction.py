@@ -439,16 +439,26 @@ def _irls_eps(config: DOCConfig) -> float:
 #: of view scores 0 and would otherwise win; a genuine correction changes the overlap by a few
 #: per cent at most.
 MIN_OVERLAP_RATIO = 0.5
+#: Grid step of the overlap count on the CPU (pixels, each direction).
+OVERLAP_STRIDE = 4
 
 
 def _overlap(warps: Sequence[tuple[Frame, Frame]], poses: Tensor) -> Tensor:
     """``(B,)`` smallest, over the warps ``(src, tgt)`` with poses ``(B, P, 4, 4)`` = ``T_src_tgt``,
-    of the number of target pixels with depth whose projection lies inside the source image."""
+    of the number of target pixels with depth whose projection lies inside the source image.
+
+    On the CPU the pixels are counted on a grid of every :data:`OVERLAP_STRIDE`-th pixel, all warps
+    in one parallel kernel: the count only enters a ratio against :data:`MIN_OVERLAP_RATIO`, and
+    the full count cost about 1 ms per warp at 832x256.
+    """
+    B, P = poses.shape[:2]
+    if NUMBA_AVAILABLE and warps[0][1].depth.device.type == "cpu":
+        depth = torch.cat([tgt.depth.expand(B, -1, -1, -1) for _, tgt in warps])
+        K = torch.cat([tgt.K.expand(B, 3, 3) for _, tgt in warps])
+        T = poses.transpose(0, 1).reshape(P * B, 4, 4)
+        return fused_valid_counts(depth, K, T, OVERLAP_STRIDE).reshape(P, B).min(dim=0).values
     counts = []
     for (src, tgt), T in zip(warps, poses.unbind(1)):
-        if NUMBA_AVAILABLE and tgt.depth.device.type == "cpu":  # one kernel, no per-pixel tensors
-            counts.append(fused_valid_counts(tgt.depth, tgt.K, T))
-            continue
         _, _, valid = project_to_source(tgt.points, T, tgt.K)
         counts.append(valid.flatten(1).sum(1))
     return torch.stack(counts, dim=1).min(dim=1).values

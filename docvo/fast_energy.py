@@ -693,18 +693,25 @@ def fused_adam(
     return torch.from_numpy(losses), torch.from_numpy(history), torch.from_numpy(nonfinite)
 
 
-def fused_valid_counts(depth: Tensor, K: Tensor, T_src_tgt: Tensor) -> Tensor:
+def fused_valid_counts(depth: Tensor, K: Tensor, T_src_tgt: Tensor, stride: int = 1) -> Tensor:
     """Valid-pixel counts of warps, as ``project_to_source(unproject_target(depth, K), T, K)[2]``
     summed per batch element, by one kernel (no per-pixel tensors): ``depth (B, 1, H, W)``,
     ``K (B, 3, 3)``, ``T_src_tgt (B, 4, 4)`` -> ``(B,)`` int64.  CPU, float32/float64.  Counts may
-    differ from the tensor path's by pixels within round-off of the image border."""
+    differ from the tensor path's by pixels within round-off of the image border.
+
+    ``stride > 1`` counts only pixels ``(u, v)`` with ``u % stride == v % stride == 0`` (the
+    kernel's cost falls by ``stride^2``; the image bounds stay those of the full image).  The
+    kernel runs the batch elements in parallel: stack several warps into one call.
+    """
+    if stride < 1:
+        raise ValueError(f"stride must be >= 1, got {stride}")
     B, _, H, W = depth.shape
     dt = np.float32 if depth.dtype == torch.float32 else np.float64
     kinv = np.linalg.inv(K.detach().to(torch.float64).numpy())
     A = K.detach().to(torch.float64).numpy() @ T_src_tgt.detach().to(torch.float64).numpy()[:, :3, :]
     P = np.concatenate([A[:, :, :3] @ kinv, A[:, :, 3:]], -1).astype(dt)
     c = np.array([Z_EPS, EDGE_TOL, 0, 0, 0, 0, W - 1, H - 1, 0, 0, 0, 0, 0.0, 1.0], dtype=dt)
-    d = np.ascontiguousarray(depth.detach()[:, 0].numpy())
+    d = np.ascontiguousarray(depth.detach()[:, 0, ::stride, ::stride].numpy())
     out = np.zeros(B, dtype=np.int64)
-    _count_valid(d, np.arange(W, dtype=dt), np.arange(H, dtype=dt), P, c, out)
+    _count_valid(d, np.arange(0, W, stride, dtype=dt), np.arange(0, H, stride, dtype=dt), P, c, out)
     return torch.from_numpy(out)

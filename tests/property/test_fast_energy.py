@@ -298,8 +298,12 @@ def test_valid_counts_equal_tensor_path(dtype):
     (_, _, cur), K, _ = _frames(3, 3, False, dtype=dtype)
     xi = torch.tensor([[0.0, 0.1, 0.0, 0.5, 0.0, 0.3], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.3, -0.2, 0.1, 2.0, 1.0, 0.0]], dtype=dtype)
     T = pose_exp(xi)
-    ref = project_to_source(cur.points, T, K)[2].flatten(1).sum(1)
-    assert torch.equal(fused_valid_counts(cur.depth, K, T), ref)
+    valid = project_to_source(cur.points, T, K)[2]
+    assert torch.equal(fused_valid_counts(cur.depth, K, T), valid.flatten(1).sum(1))
+    for stride in (2, 3):  # every stride-th pixel in each direction, bounds of the full image
+        assert torch.equal(fused_valid_counts(cur.depth, K, T, stride), valid[..., ::stride, ::stride].flatten(1).sum(1))
+    with pytest.raises(ValueError, match="stride"):
+        fused_valid_counts(cur.depth, K, T, 0)
 
 
 @pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
