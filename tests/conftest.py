@@ -34,3 +34,17 @@ def _require_gl(request: pytest.FixtureRequest) -> None:
     """Tests marked ``gl`` skip, with the reason, where no off-screen OpenGL context works."""
     if request.node.get_closest_marker("gl"):
         request.getfixturevalue("gl_context")
+
+
+@pytest.fixture
+def one_torch_thread():
+    """One torch thread for the test (the pipeline and reliability directories use it for every test):
+    the machine is shared, and OpenMP threads competing for its cores make the correction many
+    times slower."""
+    import torch
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+

@@ -171,3 +171,11 @@ def corridor_sequence(
         corridor_planes(seed), poses, size, supersample=supersample,
         meta={"scene": "analytic-corridor", "seed": seed, "frames": n_frames, "speed": speed},
     )
+
+
+def warmed_corridor(n_frames: int, size: tuple[int, int], seed: int = 0) -> AnalyticSequence:
+    """:func:`corridor_sequence` with every image ray-cast once (for fixtures that many tests share)."""
+    seq = corridor_sequence(n_frames, size, seed)
+    for i in range(len(seq)):
+        seq.image(i)
+    return seq

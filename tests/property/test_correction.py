@@ -16,7 +16,8 @@ H, W = 24, 64
 XI_GT = torch.tensor([0.0, 0.02, 0.0, 0.05, 0.0, 0.4], dtype=torch.float64)
 
 
-def _scene(dtype=torch.float32):
+def _scene(dtype=torch.float32, H: int = H, W: int = W):
+    """Two planes seen from the origin and from ``XI_GT``: ``(ip, ic, dp, dc, K, T_gt)`` at ``H x W``."""
     K = default_intrinsics(H, W)
     planes = two_planes(seed=4, near=2.0, far=5.0)
     T_gt = pose_exp(XI_GT)

@@ -10,8 +10,8 @@ from docvo.correction import OPTIMIZERS, DOCConfig, refine_pair, refine_triplet
 from docvo.energy import pair_energy, prepare_frame, triplet_energy
 from docvo.geometry import pose_exp, pose_log
 from docvo.pyramid import DEPTH_RATIO, build_pyramid, downsample_depth, downsample_image
-from docvo.testing.analytic import default_intrinsics, render_planes, textured_plane, two_planes
-from test_correction import SCENE, XI_GT, _perturbed
+from docvo.testing.analytic import default_intrinsics, render_planes, textured_plane
+from test_correction import SCENE, XI_GT, _perturbed, _scene
 
 
 def _same_result(a, b):
@@ -34,14 +34,7 @@ def test_one_level_is_the_single_level_optimisation(seed, rot_deg, B, optimizer,
 
 def _scene32(dtype=torch.float32):
     """Two planes at 32 x 96, so that three levels (coarsest 8 x 24) fit."""
-    H, W = 32, 96
-    K = default_intrinsics(H, W)
-    planes = two_planes(seed=4, near=2.0, far=5.0)
-    T_gt = pose_exp(XI_GT)
-    ip, dp, _ = render_planes(planes, torch.eye(4, dtype=torch.float64), K, H, W)
-    ic, dc, _ = render_planes(planes, T_gt, K, H, W)
-    cast = lambda x: x[None].to(dtype)
-    return cast(ip), cast(ic), cast(dp), cast(dc), K.to(dtype), T_gt.to(dtype)
+    return _scene(dtype, 32, 96)
 
 
 SCENE32 = _scene32()

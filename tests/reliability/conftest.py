@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import pytest
-import torch
 
 from reliability_data import plane_frames
 
-from docvo.testing.analytic_sequence import AnalyticSequence, corridor_sequence
+from docvo.testing.analytic_sequence import AnalyticSequence, warmed_corridor
 
 
 @pytest.fixture(scope="session")
@@ -19,16 +18,9 @@ def plane():
 @pytest.fixture(scope="session")
 def tiny_corridor() -> AnalyticSequence:
     """6 frames at 48x16 of the analytic corridor (no GL), rendered once."""
-    seq = corridor_sequence(6, (48, 16), seed=0)
-    for i in range(len(seq)):
-        seq.image(i)
-    return seq
+    return warmed_corridor(6, (48, 16))
 
 
 @pytest.fixture(autouse=True)
-def one_torch_thread():
-    """One torch thread per test (the machine is shared)."""
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
+def _one_thread(one_torch_thread):
+    """Every test here runs with one torch thread (tests/conftest.py)."""
