@@ -222,6 +222,23 @@ def time_interleaved(calls: dict[str, Callable[[], object]], reps: int) -> dict[
     return {k: statistics.median(v) for k, v in times.items()}
 
 
+def time_alone(calls: dict[str, Callable[[], object]], reps: int, settle_s: float = 1.0) -> dict[str, float]:
+    """Median seconds per call, each method's repetitions back to back after ``settle_s`` of sleep,
+    so that no method runs right after another library's calls (torch's OpenMP workers keep
+    spinning for a while after each call and slow the next method's threads)."""
+    out = {}
+    for k, f in calls.items():
+        f()
+        time.sleep(settle_s)
+        v = []
+        for _ in range(reps):
+            t = time.perf_counter()
+            f()
+            v.append(time.perf_counter() - t)
+        out[k] = statistics.median(v)
+    return out
+
+
 def _rss_bytes() -> int:
     with open("/proc/self/statm") as f:
         return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
@@ -354,6 +371,8 @@ def main() -> None:
     ap.add_argument("--no-pipeline", action="store_true", help="skip the whole-pipeline section")
     ap.add_argument("--sections", default="single,batched,pipeline", help="comma-separated: single, batched, pipeline")
     ap.add_argument("--scenes", default="two-planes,corridor")
+    ap.add_argument("--alone", action="store_true",
+                    help="single section: time each method's repetitions back to back instead of interleaved")
     ap.add_argument("--figure", help="write a bar chart of the first scene's 832x256 times here (e.g. docs/figures/speed.png)")
     ap.add_argument("--memory-child", nargs=2, metavar=("METHOD", "SCENE_FILE"), help=argparse.SUPPRESS)
     args = ap.parse_args()
@@ -375,10 +394,11 @@ def main() -> None:
             for H, W in sizes:
                 sc = scene(scene_name, H, W)
                 calls = methods(sc)
-                t = time_interleaved(calls, reps)
+                t = time_alone(calls, reps) if args.alone else time_interleaved(calls, reps)
                 if not first:
                     first = dict(t, title=f"{scene_name} {W}x{H}, 20 iterations, load {load().split()[0]}")  # type: ignore[arg-type]
-                print(f"\n== {scene_name} {W}x{H}, B = 1 (load before/after: {load()}) ==")
+                how = "each method alone" if args.alone else "interleaved"
+                print(f"\n== {scene_name} {W}x{H}, B = 1, {how} (load before/after: {load()}) ==")
                 print(f"{'method':36s} {'ms/iter':>9s} {'FPS':>7s} {'x fused':>8s} {'peak RSS MiB':>13s} {'numpy MiB':>10s}")
                 for k, v in t.items():
                     base = t["DOC+ docvo fused"] if k.startswith("DOC+") else t["DOC docvo fused"]

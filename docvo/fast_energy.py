@@ -350,8 +350,10 @@ class FusedFrames:
         for f, n in zip(frames, counts):
             self.index.append([k + (0 if n == 1 else b) for b in range(B)])
             self.explain_index.append([0 if f.explain is None else e + (0 if n == 1 else b) for b in range(B)])
-            image = np.ascontiguousarray(f.image[:n].detach().numpy())
-            depth = np.ascontiguousarray(f.depth[:n, 0].detach().numpy())
+            # Any strides: _pack reads each pixel once, so a channels-last image (an HWC array
+            # permuted to CHW) needs no contiguous copy first (about 0.7 ms per 832x256 image).
+            image = f.image[:n].detach().numpy()
+            depth = f.depth[:n, 0].detach().numpy()
             _pack(image, depth, src[k : k + n], tgt[k : k + n])
             if f.explain is not None:
                 explain[e : e + n] = f.explain[:n, 0].detach().numpy()

@@ -15,6 +15,7 @@ from docvo.fast_energy import (
     NUMBA_AVAILABLE,
     FusedProblem,
     fused_adam,
+    fused_pair_energy,
     fused_pair_energy_grad,
     fused_triplet_energy_grad,
     fused_valid_counts,
@@ -321,3 +322,19 @@ def test_single_kept_pixel_threshold(dtype):
     e_np, _ = fused_pair_energy_grad(FusedProblem.build([prev, cur1], K, terms), xi.double().numpy())
     assert torch.allclose(e_fused, e_ref, rtol=1e-5, atol=1e-7)
     assert np.allclose(e_np, e_ref.double().numpy(), rtol=1e-5, atol=1e-7)
+
+
+def test_channels_last_images_give_the_same_energy():
+    """The fused packing reads images of any strides (a permuted HWC array is no longer copied to a
+    contiguous one first): energy and gradient equal those of the contiguous image exactly."""
+    (prev, cur, _), K, _ = _frames(5, 1, True, dtype=torch.float32)
+    hwc = [f.image[0].permute(1, 2, 0).contiguous().permute(2, 0, 1)[None] for f in (prev, cur)]
+    assert not hwc[0].is_contiguous()
+    strided = [prepare_frame(i, f.depth, f.K, f.explain) for i, f in zip(hwc, (prev, cur))]
+    xi = (XI_STEP.float() + 0.003)[None].requires_grad_(True)
+    terms = EnergyTerms()
+    e1 = fused_pair_energy(xi, prev, cur, K.float(), terms)
+    (g1,) = torch.autograd.grad(e1.sum(), xi)
+    e2 = fused_pair_energy(xi, *strided, K.float(), terms)
+    (g2,) = torch.autograd.grad(e2.sum(), xi)
+    assert torch.equal(e1, e2) and torch.equal(g1, g2)
