@@ -44,23 +44,14 @@ N_MOVING_CARS = 2     # street only: cars driving on their own trajectories
 TEXTURE_SIZE = 256    # pixels per texture side (smaller builds the scene faster)
 
 # %%
-import io
 
 import matplotlib.pyplot as plt
 import numpy as np
-from IPython.display import Image, display
 
+from docvo.figures import show_figure as show
 from sim.conventions import GL_FROM_CV, gl_pose_from_cv
 from sim.scenes import build_scene
 from sim.sequence import generate_sequence
-
-
-def show(fig):
-    """Display a figure as a PNG (works with any matplotlib backend, in Jupyter and under test)."""
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    display(Image(buf.getvalue()))
 
 
 # %% [markdown]

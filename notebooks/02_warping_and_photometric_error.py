@@ -44,12 +44,11 @@ ROT_DEG = 0.7             # size of the pose error we start the correction from
 TRANS_M = 0.06
 
 # %%
-import io
 
 import matplotlib.pyplot as plt
 import numpy as np
-from IPython.display import Image, display
 
+from docvo.figures import show_figure as show
 from docvo.correction import DOCConfig, refine_pair
 from docvo.energy import EnergyTerms, prepare_frame, warp_term
 from docvo.geometry import pose_exp, pose_inverse, relative_pose_error
@@ -58,13 +57,6 @@ from docvo.study.problems import pair_from_sequence
 from docvo.warp import inverse_warp
 from sim.sequence import generate_sequence
 
-
-def show(fig):
-    """Display a figure as a PNG (works with any matplotlib backend, in Jupyter and under test)."""
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    display(Image(buf.getvalue()))
 
 
 def rgb(x):

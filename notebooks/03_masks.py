@@ -43,15 +43,14 @@ TEXTURE_SIZE = 256
 TRIALS = 4            # perturbations per magnitude in the small mask study at the end
 
 # %%
-import io
 import warnings
 
 warnings.filterwarnings("ignore", message="IProgress not found")  # tqdm.auto without ipywidgets
 import matplotlib.pyplot as plt
 import numpy as np
 from dataclasses import replace
-from IPython.display import Image, display
 
+from docvo.figures import show_figure as show
 from docvo.correction import DOCConfig
 from docvo.energy import EnergyTerms, prepare_frame, warp_term
 from docvo.geometry import pose_inverse
@@ -64,13 +63,6 @@ from docvo.study.trials import run_trials
 from sim.groundtruth import depth_edges, pair_ground_truth
 from sim.sequence import generate_sequence
 
-
-def show(fig):
-    """Display a figure as a PNG (works with any matplotlib backend, in Jupyter and under test)."""
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    display(Image(buf.getvalue()))
 
 
 def rgb(x):

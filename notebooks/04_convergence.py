@@ -45,15 +45,14 @@ TRANSLATION_M = (0.005, 0.01, 0.02, 0.05, 0.1, 0.2)
 LEARNING_RATES = (1e-3, 2e-3, 5e-3, 1e-2, 2e-2)
 
 # %%
-import io
 import warnings
 
 warnings.filterwarnings("ignore", message="IProgress not found")  # tqdm.auto without ipywidgets
 import matplotlib.pyplot as plt
 import numpy as np
 from dataclasses import replace
-from IPython.display import Image, display
 
+from docvo.figures import show_figure as show
 from docvo.correction import DOCConfig, refine_pair
 from docvo.geometry import pose_exp, relative_pose_error
 from docvo.study.perturbations import make_table
@@ -63,13 +62,6 @@ from docvo.study.report import summarise
 from docvo.study.success import SuccessCriterion
 from docvo.study.trials import energy_minimum, run_trials
 
-
-def show(fig):
-    """Display a figure as a PNG (works with any matplotlib backend, in Jupyter and under test)."""
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    display(Image(buf.getvalue()))
 
 
 # %% [markdown]

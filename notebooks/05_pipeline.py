@@ -42,14 +42,13 @@ ROT_NOISE_DEG = 0.15      # per-axis rotation noise per frame
 TRANS_NOISE_M = 0.02      # per-axis translation noise per frame
 
 # %%
-import io
 import warnings
 
 warnings.filterwarnings("ignore", message="IProgress not found")  # tqdm.auto without ipywidgets
 import matplotlib.pyplot as plt
 import numpy as np
-from IPython.display import Image, display
 
+from docvo.figures import show_figure as show
 from docvo.correction import DOCConfig
 from docvo.depth_source import GroundTruthDepth
 from docvo.experiment import format_table
@@ -59,13 +58,6 @@ from docvo.pose_init import NoisyGroundTruthPoses, PoseNoise
 from docvo.segments import default_segment_lengths
 from sim.sequence import generate_sequence
 
-
-def show(fig):
-    """Display a figure as a PNG (works with any matplotlib backend, in Jupyter and under test)."""
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    display(Image(buf.getvalue()))
 
 
 # %% [markdown]

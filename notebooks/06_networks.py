@@ -43,7 +43,6 @@ TEXTURE_SIZE = 256
 KEEP_OUTPUTS = False  # True keeps the checkpoint directory (printed below) after the last cell
 
 # %%
-import io
 import shutil
 import tempfile
 import time
@@ -54,8 +53,8 @@ from pathlib import Path
 warnings.filterwarnings("ignore", message="IProgress not found")  # tqdm.auto without ipywidgets
 import matplotlib.pyplot as plt
 import numpy as np
-from IPython.display import Image, display
 
+from docvo.figures import show_figure as show
 from docvo.correction import DOCConfig, refine_pair
 from docvo.geometry import relative_pose_error
 from docvo.networks import load_networks
@@ -63,13 +62,6 @@ from docvo.training.config import preset
 from docvo.training.trainer import train
 from sim.sequence import generate_sequence
 
-
-def show(fig):
-    """Display a figure as a PNG (works with any matplotlib backend, in Jupyter and under test)."""
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    display(Image(buf.getvalue()))
 
 
 # %% [markdown]
