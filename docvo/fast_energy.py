@@ -55,6 +55,8 @@ try:  # numba is a runtime dependency; without it the autograd path is used.
     import numba
     from numba import njit, prange
 
+    from docvo.vector_width import wide_vectors
+
     NUMBA_AVAILABLE = True
 except ImportError:  # pragma: no cover - exercised only where numba is missing
     NUMBA_AVAILABLE = False
@@ -180,7 +182,8 @@ if NUMBA_AVAILABLE:
         J = P.shape[0]
         H = tgt.shape[2]
         W = tgt.shape[3]
-        for jr in prange(J * H):
+        for row in prange(J * H):
+            jr = wide_vectors(row)  # 16 float32 lanes (docvo.vector_width)
             j = jr // H
             y = jr - j * H
             r = _row_pose(P, j, ys[y])
@@ -214,7 +217,8 @@ if NUMBA_AVAILABLE:
         J = P.shape[0]
         H = tgt.shape[2]
         W = tgt.shape[3]
-        for jr in prange(J * H):
+        for row in prange(J * H):
+            jr = wide_vectors(row)  # 16 float32 lanes (docvo.vector_width)
             j = jr // H
             y = jr - j * H
             r = _row_pose(P, j, ys[y])
@@ -259,7 +263,8 @@ if NUMBA_AVAILABLE:
         """``out[j] =`` number of pixels of ``depth (J, H, W)`` that are valid under ``P[j]`` (as in
         :func:`_pixel`: depth > 0, z > eps, inside the image up to ``EDGE_TOL``)."""
         J, H, W = depth.shape
-        for j in prange(J):
+        for jj in prange(J):
+            j = wide_vectors(jj)
             z_eps, edge_tol, wm1, hm1, zero, one = c[0], c[1], c[6], c[7], c[12], c[13]
             n = 0
             for y in range(H):
