@@ -422,7 +422,12 @@ def fused_warp_losses(
         # one-pass E[e^2] - mean^2 would leave round-off, whose square root (~1e-4 e in float32) would
         # push the pixel under its own threshold.
         var = np.where(sums[:, 1] > 1, np.maximum(sums[:, 3] / n_keep - mean * mean, 0.0), 0.0)
-        thr = (mean + np.sqrt(var)).astype(dt)
+        thr = mean + np.sqrt(var)
+        # Two kept pixels a < b: mean + std is exactly b, which the reference (float64 statistics,
+        # exact here) always drops; the one-pass formula would leave b to round-off.  The mean, strictly
+        # between a and b, keeps a and drops b (and drops both when a = b, as mean + std = a then).
+        # (A per-row max of the errors would stop the pass from vectorising.)
+        thr = np.where(sums[:, 1] == 2, mean, thr).astype(dt)
     acc = np.empty((J * H, 11), dtype=dt)
     _accumulate(frames.src, frames.tgt, frames.explain, frames.xs, frames.ys, src_idx, tgt_idx, expl_idx, P, c, thr, acc)
     rows = acc.reshape(J, H, 11).astype(np.float64)

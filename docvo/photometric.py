@@ -34,11 +34,17 @@ def truncation_mask(error: Tensor, valid: Tensor) -> Tensor:
 
     ``M_std(E) = E * truncation_mask(E, valid)``.  Statistics are over valid pixels of each image and
     are not differentiated (the threshold is a constant for the gradient).
+
+    They are computed in float64 whatever ``error``'s dtype: with exactly two valid errors
+    ``a < b``, ``mean + std`` is ``b`` itself, and only exact arithmetic (which float64 is on float32
+    errors: the sums, squares and root are exact) excludes ``b`` every time; in float32 round-off
+    decided, so poses a round-off apart could have energies ``b / 2`` apart.
     """
     with torch.no_grad():
-        mean, std = masked_mean_std(error, valid)
+        e64 = error.detach().to(torch.float64)
+        mean, std = masked_mean_std(e64, valid)
         threshold = (mean + std)[:, None, None, None]
-    return valid & (error < threshold)
+        return valid & (e64 < threshold)
 
 
 def truncated_l1(error: Tensor, valid: Tensor) -> Tensor:

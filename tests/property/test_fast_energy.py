@@ -10,7 +10,7 @@ import torch
 from hypothesis import given, strategies as st
 
 from docvo.correction import DOCConfig, _adam_best_iterate, refine_pair, refine_triplet
-from docvo.energy import EnergyTerms, pair_energy, prepare_frame, triplet_energy
+from docvo.energy import EnergyTerms, pair_energy, prepare_frame, triplet_energy, warp_term
 from docvo.fast_energy import (
     NUMBA_AVAILABLE,
     FusedProblem,
@@ -320,6 +320,28 @@ def test_single_kept_pixel_threshold(dtype):
     e_ref = pair_energy(xi, prev, cur1, K, terms)
     e_fused = FusedProblem.build([prev, cur1], K, terms).pair_energy(xi)
     e_np, _ = fused_pair_energy_grad(FusedProblem.build([prev, cur1], K, terms), xi.double().numpy())
+    assert torch.allclose(e_fused, e_ref, rtol=1e-5, atol=1e-7)
+    assert np.allclose(e_np, e_ref.double().numpy(), rtol=1e-5, atol=1e-7)
+
+
+@pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_two_kept_pixels_threshold(dtype, seed):
+    """With two kept pixels, mean + std is exactly the larger error: M_std keeps only the smaller,
+    in the reference and in both fused routes, in float32 too (the one-pass statistics of the
+    kernels would otherwise leave the larger pixel to round-off)."""
+    (_, prev, cur), K, poses = _frames(seed, 1, False, dtype=dtype)
+    d = torch.zeros_like(cur.depth)
+    for y, x in ((H // 2, W // 2), (H // 3, W // 4)):
+        d[..., y, x] = cur.depth[..., y, x]
+    cur2 = prepare_frame(cur.image, d, K)
+    terms = EnergyTerms(occlusion=False)
+    xi = pose_log(pose_inverse(poses[1]) @ poses[2])[None].to(dtype) + 0.002
+    w = warp_term(prev, cur2, pose_exp(xi), K, terms)
+    assert int(w.valid.sum()) == 2 and int((w.weight > 0).sum()) == 1
+    e_ref = pair_energy(xi, prev, cur2, K, terms)
+    e_fused = FusedProblem.build([prev, cur2], K, terms).pair_energy(xi)
+    e_np, _ = fused_pair_energy_grad(FusedProblem.build([prev, cur2], K, terms), xi.double().numpy())
     assert torch.allclose(e_fused, e_ref, rtol=1e-5, atol=1e-7)
     assert np.allclose(e_np, e_ref.double().numpy(), rtol=1e-5, atol=1e-7)
 

@@ -29,6 +29,21 @@ def test_truncation_keeps_exactly_errors_below_mean_plus_std(seed, invalid_fract
     assert torch.equal(truncated_l1(E, valid), E * keep)
 
 
+@given(st.lists(st.floats(0.0, 1.0, width=32, allow_subnormal=False), min_size=2, max_size=2, unique=True), st.sampled_from([torch.float32, torch.float64]))
+def test_of_two_valid_errors_the_larger_is_always_dropped(pair, dtype):
+    """With two valid errors a < b, mean + std = b exactly, so M_std keeps a and drops b, whatever
+    the values and dtype (the statistics are exact in float64; in float32 round-off decided)."""
+    E = torch.zeros(1, 1, 3, 4, dtype=dtype)
+    valid = torch.zeros(1, 1, 3, 4, dtype=torch.bool)
+    E[0, 0, 0, 1], E[0, 0, 2, 3] = pair
+    valid[0, 0, 0, 1] = valid[0, 0, 2, 3] = True
+    keep = truncation_mask(E, valid)
+    small = (0, 1) if pair[0] < pair[1] else (2, 3)
+    expected = torch.zeros_like(valid)
+    expected[0, 0, small[0], small[1]] = True
+    assert torch.equal(keep, expected)
+
+
 def test_masked_statistics_ignore_invalid_pixels():
     """Changing invalid pixels changes neither the mean nor the std."""
     E = torch.rand(1, 1, 5, 5, dtype=torch.float64)
