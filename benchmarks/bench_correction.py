@@ -349,12 +349,21 @@ def machine() -> str:
     except (OSError, StopIteration):
         pass
     try:
+        # The fused kernels' speed hangs on the vector width LLVM targets (512-bit on AVX-512).
+        import llvmlite.binding as llvm
+
+        cpu += f" (LLVM target {llvm.get_host_cpu_name()})"
+    except ImportError:
+        pass
+    try:
         import numba
 
         nb = f"numba {numba.__version__} ({numba.get_num_threads()} threads, {numba.threading_layer() if numba.get_num_threads() else '-'} layer)"
     except (ImportError, ValueError):
         nb = "numba not installed or no parallel layer loaded yet"
-    return (f"{platform.platform()} | {cpu} | {os.cpu_count()} logical CPUs | torch {torch.__version__} "
+    import docvo
+
+    return (f"docvo from {os.path.dirname(docvo.__file__)} | {platform.platform()} | {cpu} | {os.cpu_count()} logical CPUs | torch {torch.__version__} "
             f"({torch.get_num_threads()} threads) | {nb} | Python {platform.python_version()} | "
             f"OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY', '(unset)')}")
 
