@@ -48,6 +48,7 @@ from typing import Callable
 import torch
 import torch.nn.functional as F
 
+import docvo
 from docvo.correction import DOCConfig, refine_pair, refine_triplet
 from docvo.geometry import pose_exp, pose_inverse, pose_log
 from docvo.testing.analytic import default_intrinsics, render_planes, two_planes
@@ -361,8 +362,6 @@ def machine() -> str:
         nb = f"numba {numba.__version__} ({numba.get_num_threads()} threads, {numba.threading_layer() if numba.get_num_threads() else '-'} layer)"
     except (ImportError, ValueError):
         nb = "numba not installed or no parallel layer loaded yet"
-    import docvo
-
     return (f"docvo from {os.path.dirname(docvo.__file__)} | {platform.platform()} | {cpu} | {os.cpu_count()} logical CPUs | torch {torch.__version__} "
             f"({torch.get_num_threads()} threads) | {nb} | Python {platform.python_version()} | "
             f"OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY', '(unset)')}")
