@@ -16,6 +16,8 @@ import time
 from pathlib import Path
 from typing import Any, Sequence
 
+from docvo.association import DEFAULT_MAX_DIFF_S
+
 METHODS = ("none", "doc", "doc+")  # = docvo.pipeline.METHODS, repeated to keep this import light
 DEMO_FRAMES = 150
 DEMO_SIZE = "416x128"
@@ -202,15 +204,24 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 # -- eval --------------------------------------------------------------------------------------
 def cmd_eval(args: argparse.Namespace) -> int:
+    from docvo.association import associate_timestamps
     from docvo.eval_report import format_evaluation
     from docvo.metrics import evaluate
-    from docvo.pose_init import read_trajectory
+    from docvo.pose_init import read_trajectory_stamped
     from docvo.segments import default_segment_lengths
 
     for path in (args.gt, args.est):
         if not Path(path).is_file():
             raise FileNotFoundError(f"{path}: no such trajectory file")
-    gt, est = read_trajectory(args.gt), read_trajectory(args.est)
+    (t_gt, gt), (t_est, est) = read_trajectory_stamped(args.gt), read_trajectory_stamped(args.est)
+    if t_gt is not None and t_est is not None:
+        i_gt, i_est = associate_timestamps(t_gt, t_est, args.t_max_diff, args.t_offset)
+        print(f"associated {i_gt.size} of at most {min(gt.shape[0], est.shape[0])} poses by timestamp "
+              f"(max diff {args.t_max_diff:g} s, estimate offset {args.t_offset:g} s)")
+        gt, est = gt[i_gt], est[i_est]
+    elif gt.shape[0] != est.shape[0]:
+        raise ValueError(f"{args.gt} has {gt.shape[0]} poses but {args.est} has {est.shape[0]}; without timestamps in "
+                         "both (TUM files) poses are paired line by line, so the counts must match")
     lengths = tuple(args.lengths) if args.lengths else default_segment_lengths(gt)
     print(format_evaluation(evaluate(gt, est, lengths, args.align), reference=args.gt, estimate=args.est))
     return 0
@@ -346,10 +357,13 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("eval", formatter_class=_Formatter, help="evaluate a trajectory file against ground truth",
                        description="Print RTE/RRE (KITTI devkit), ATE and RPE of EST against GT, laid out like evo.")
     p.add_argument("gt", metavar="GT", help="ground-truth trajectory (KITTI or TUM format)")
-    p.add_argument("est", metavar="EST", help="estimated trajectory (KITTI or TUM format, same number of poses)")
+    p.add_argument("est", metavar="EST", help="estimated trajectory (KITTI or TUM format); two TUM files are paired by "
+                                              "nearest timestamp as evo does, otherwise line by line")
     p.add_argument("--lengths", type=float, nargs="+", default=None,
                    help="KITTI segment lengths in metres (None = 100..800 m scaled to the path length)")
     p.add_argument("--align", choices=("none", "se3", "sim3"), default="se3", help="alignment for ATE")
+    p.add_argument("--t-max-diff", type=float, default=DEFAULT_MAX_DIFF_S, help="TUM files: largest time difference of a pair (s)")
+    p.add_argument("--t-offset", type=float, default=0.0, help="TUM files: seconds added to EST's timestamps")
     p.set_defaults(func=cmd_eval)
 
     p = sub.add_parser("demo", formatter_class=_Formatter, help="render the street and compare none / DOC / DOC+",

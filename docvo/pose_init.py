@@ -108,15 +108,21 @@ class NoisyGroundTruthPoses:
         return {"source": "gt-noisy", "seed": self.seed, **asdict(self.noise)}
 
 
-def read_trajectory(path: str | Path) -> NDArray[np.float64]:
-    """``T_w_c (N, 4, 4)`` from a KITTI (12 columns) or TUM (8 columns) file, told apart by columns."""
+def read_trajectory_stamped(path: str | Path) -> tuple[NDArray[np.float64] | None, NDArray[np.float64]]:
+    """Timestamps ``(N,)`` (``None`` for KITTI, which has none) and ``T_w_c (N, 4, 4)`` from a KITTI
+    (12 columns) or TUM (8 columns) file, told apart by columns."""
     try:
-        return read_kitti(path)
+        return None, read_kitti(path)
     except TrajectoryFileError as kitti_error:
         try:
-            return read_tum(path)[1]
+            return read_tum(path)
         except TrajectoryFileError:
             raise kitti_error from None
+
+
+def read_trajectory(path: str | Path) -> NDArray[np.float64]:
+    """``T_w_c (N, 4, 4)`` from a KITTI or TUM file (see :func:`read_trajectory_stamped`)."""
+    return read_trajectory_stamped(path)[1]
 
 
 class TrajectoryFilePoses:

@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 
 from docvo.cli import main
-from docvo.trajectory_io import write_kitti
+from docvo.eval_report import format_evaluation
+from docvo.metrics import evaluate
+from docvo.trajectory_io import write_kitti, write_tum
 
 COMMANDS = ["render", "run", "eval", "demo"]
 
@@ -126,3 +128,44 @@ def test_run_passes_optimizer_and_pyramid_to_the_correction(tmp_path):
     assert main(argv) == 0
     config = json.loads((tmp_path / "metrics.json").read_text())["parameters"]["config"]
     assert config["optimizer"] == "gauss-newton" and config["pyramid_levels"] == 2
+
+
+def _walk(n: int) -> np.ndarray:
+    T = np.tile(np.eye(4), (n, 1, 1))
+    T[:, 2, 3] = 0.1 * np.arange(n)
+    T[:, 0, 3] = 0.02 * np.arange(n) ** 1.5
+    return T
+
+
+def test_eval_pairs_tum_files_by_timestamp(capsys, tmp_path):
+    """A half-rate, 3 ms late TUM estimate is evaluated against the ground-truth poses nearest in
+    time, the same report as evaluating those pairs directly."""
+    gt = _walk(100)
+    est = gt[::2].copy()
+    est[:, 2, 3] *= 1.03
+    t = 1305031102.0 + 0.01 * np.arange(100)
+    write_tum(tmp_path / "gt.tum.txt", t, gt)
+    write_tum(tmp_path / "est.tum.txt", t[::2] + 0.003, est)
+    assert main(["eval", str(tmp_path / "gt.tum.txt"), str(tmp_path / "est.tum.txt"), "--lengths", "1", "2"]) == 0
+    out = capsys.readouterr().out
+    assert out.splitlines()[0] == "associated 50 of at most 50 poses by timestamp (max diff 0.01 s, estimate offset 0 s)"
+    want = format_evaluation(evaluate(gt[::2], est, (1.0, 2.0), "se3"), reference=str(tmp_path / "gt.tum.txt"),
+                             estimate=str(tmp_path / "est.tum.txt"))
+    assert out.split("\n", 1)[1].strip() == want.strip()
+
+
+def test_eval_tum_offset_and_no_overlap(capsys, tmp_path):
+    gt = _walk(30)
+    t = 0.1 * np.arange(30)
+    write_tum(tmp_path / "gt.txt", t, gt)
+    write_tum(tmp_path / "est.txt", t + 100.0, gt)
+    assert "no timestamps within 0.01 s" in one_line_error(capsys, ["eval", str(tmp_path / "gt.txt"), str(tmp_path / "est.txt")])
+    assert main(["eval", str(tmp_path / "gt.txt"), str(tmp_path / "est.txt"), "--t-offset", "-100", "--lengths", "1"]) == 0
+    assert capsys.readouterr().out.startswith("associated 30 of at most 30 poses")
+
+
+def test_eval_without_timestamps_needs_equal_counts(capsys, tmp_path):
+    write_kitti(tmp_path / "gt.txt", _walk(30))
+    write_tum(tmp_path / "est.txt", 0.1 * np.arange(20), _walk(20))
+    err = one_line_error(capsys, ["eval", str(tmp_path / "gt.txt"), str(tmp_path / "est.txt")])
+    assert "has 30 poses but" in err and "has 20" in err and "paired line by line" in err

@@ -141,7 +141,7 @@ ROWS: list[tuple[str, list[str], int, str]] = [
     ("eval/missing gt", ["eval", "{tmp}/missing.txt", "{tmp}/gt.txt"], 1, "no such trajectory file"),
     ("eval/missing est", ["eval", "{tmp}/gt.txt", "{tmp}/missing.txt"], 1, "no such trajectory file"),
     ("eval/gt is a directory", ["eval", "{tmp}/empty_dir", "{tmp}/gt.txt"], 1, "no such trajectory file"),
-    ("eval/lengths differ", ["eval", "{tmp}/gt.txt", "{tmp}/short.txt", "--lengths", "1"], 1, "6 poses but the estimate has 4"),
+    ("eval/lengths differ", ["eval", "{tmp}/gt.txt", "{tmp}/short.txt", "--lengths", "1"], 1, "short.txt has 4; without timestamps"),
     ("eval/NaN", ["eval", "{tmp}/gt.txt", "{tmp}/nan.txt", "--lengths", "1"], 1, "nan.txt:1"),
     ("eval/empty", ["eval", "{tmp}/gt.txt", "{tmp}/empty.txt"], 1, "no poses"),
     ("eval/only comments", ["eval", "{tmp}/comments.txt", "{tmp}/gt.txt"], 1, "no poses"),
