@@ -33,7 +33,7 @@ def _check_stamps(stamps: ArrayLike, name: str) -> NDArray[np.float64]:
     return s
 
 
-def _nearest(queries: NDArray[np.float64], stamps: NDArray[np.float64], max_diff: float) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+def nearest_within(queries: NDArray[np.float64], stamps: NDArray[np.float64], max_diff: float) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
     """Indices ``(i, j)``: ``queries[i]`` is matched to ``stamps[j]``, its nearest within ``max_diff``."""
     if np.all(np.diff(stamps) >= 0):
         upper = np.minimum(np.searchsorted(stamps, queries, side="right"), stamps.size - 1)
@@ -78,9 +78,9 @@ def associate_timestamps(
         raise ValueError(f"offset must be finite, got {offset}")
     # The offset moves the longer trajectory's stamps, as in evo, so that both agree to the last bit.
     if est.size <= ref.size:
-        i_est, i_ref = _nearest(est, ref - offset, max_diff)
+        i_est, i_ref = nearest_within(est, ref - offset, max_diff)
     else:
-        i_ref, i_est = _nearest(ref, est + offset, max_diff)
+        i_ref, i_est = nearest_within(ref, est + offset, max_diff)
     if i_ref.size == 0:
         raise AssociationError(
             f"no timestamps within {max_diff:g} s: reference {ref.min():.6f}..{ref.max():.6f} s, "

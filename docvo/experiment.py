@@ -172,14 +172,15 @@ def run_experiment(
         W, H = settings.working_size or seq.size
         check_pyramid_size(settings.config.pyramid_levels, H, W)
     depth, init = _sources(seq, n, settings)
-    write_ground_truth(out, gt, seq.meta)
+    times = getattr(seq, "times", None)  # real stamps for the TUM files, where the sequence has them
+    write_ground_truth(out, gt, seq.meta, times)
     samples = _sample_frames(n, settings.error_map_frames)
     runs: dict[str, RunResult] = {}
     evaluations: dict[str, EvaluationResult] = {}
     for method in settings.methods:
         runs[method] = run_sequence(
             seq, method, depth, init, settings.config, n_frames=n, working_size=settings.working_size,
-            sample_frames=samples, checkpoint=TrajectoryCheckpoint(out, method, seq.meta),
+            sample_frames=samples, checkpoint=TrajectoryCheckpoint(out, method, seq.meta, times),
             checkpoint_every=settings.checkpoint_every, progress=settings.progress,
         )
         evaluations[method] = evaluate(gt, runs[method].poses, lengths, settings.alignment)

@@ -8,7 +8,8 @@
 * ``top_view.png``, ``frame_errors.png``, ``error_maps_<method>_<frame>.png`` (Fig. 3),
   ``map_<method>.ply`` and ``map_<method>.png`` (Fig. 1).
 
-TUM timestamps are ``i / fps`` with ``fps`` from the sequence metadata, else 10 Hz (KITTI).
+TUM timestamps are the sequence's own (``seq.times``: TUM RGB-D stamps, KITTI ``times.txt``) when it
+has them, else ``i / fps`` with ``fps`` from the sequence metadata, else 10 Hz.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from docvo.atomic_write import write_json_atomic
 from docvo.metrics import EvaluationResult
@@ -40,8 +41,13 @@ def trajectory_paths(out_dir: str | Path, name: str) -> tuple[Path, Path]:
     return out / f"{stem}.kitti.txt", out / f"{stem}.tum.txt"
 
 
-def timestamps(n: int, meta: Mapping[str, Any]) -> NDArray[np.float64]:
-    """``i / fps`` for ``i < n`` (``meta["fps"]`` if present, positive and finite, else 10 Hz)."""
+def timestamps(n: int, meta: Mapping[str, Any], times: ArrayLike | None = None) -> NDArray[np.float64]:
+    """The first ``n`` of the sequence's ``times`` when given (and finite), else ``i / fps`` for ``i < n``
+    (``meta["fps"]`` if present, positive and finite, else 10 Hz)."""
+    if times is not None:
+        t = np.asarray(times, dtype=np.float64)
+        if t.ndim == 1 and t.size >= n and np.isfinite(t[:n]).all():
+            return t[:n].copy()
     fps = meta.get("fps")
     # a missing, non-numeric, non-positive or non-finite rate (a hand-edited meta.json) means 10 Hz
     fps = float(fps) if isinstance(fps, (int, float)) and not isinstance(fps, bool) and 0 < fps < float("inf") else DEFAULT_FPS
@@ -51,18 +57,20 @@ def timestamps(n: int, meta: Mapping[str, Any]) -> NDArray[np.float64]:
 class TrajectoryCheckpoint:
     """A pipeline checkpoint: writes the poses done so far as KITTI and TUM (atomic rewrites)."""
 
-    def __init__(self, out_dir: str | Path, name: str, meta: Mapping[str, Any]) -> None:
+    def __init__(self, out_dir: str | Path, name: str, meta: Mapping[str, Any], times: ArrayLike | None = None) -> None:
         self.kitti, self.tum = trajectory_paths(out_dir, name)
         self.meta = meta
+        self.times = times
 
     def __call__(self, poses: NDArray[np.float64]) -> None:
         write_kitti(self.kitti, poses)
-        write_tum(self.tum, timestamps(len(poses), self.meta), poses)
+        write_tum(self.tum, timestamps(len(poses), self.meta, self.times), poses)
 
 
-def write_ground_truth(out_dir: str | Path, gt_w_c: NDArray[np.float64], meta: Mapping[str, Any]) -> None:
+def write_ground_truth(out_dir: str | Path, gt_w_c: NDArray[np.float64], meta: Mapping[str, Any],
+                       times: ArrayLike | None = None) -> None:
     """Ground truth in the first camera's frame (the estimates' world frame; first pose identity)."""
-    TrajectoryCheckpoint(out_dir, "ground_truth", meta)(in_first_frame(gt_w_c))
+    TrajectoryCheckpoint(out_dir, "ground_truth", meta, times)(in_first_frame(gt_w_c))
 
 
 def run_summary(run: RunResult) -> dict[str, Any]:
