@@ -164,7 +164,8 @@ def _settings(args: argparse.Namespace, methods: Sequence[str]) -> Any:
 
 
 def _load(data: str, frames: int | None, size: tuple[int, int] | None, seed: int) -> Any:
-    """A sequence directory (TUM RGB-D with ``rgb.txt``; else sim.io: rendered or KITTI odometry) or
+    """A sequence directory (TUM RGB-D with ``rgb.txt``, EuRoC MAV with ``mav0/``; else sim.io: rendered
+    or KITTI odometry) or
     ``analytic`` (ray-cast corridor, ``frames`` or 100 frames at ``size`` or 416x128)."""
     if data == "analytic":
         from docvo.testing.analytic_sequence import corridor_sequence
@@ -172,10 +173,13 @@ def _load(data: str, frames: int | None, size: tuple[int, int] | None, seed: int
         return corridor_sequence(frames or 100, size or (416, 128), seed)
     if not Path(data).is_dir():
         raise FileNotFoundError(f"{data}: no such sequence directory (render one with `docvo render --out DIR`)")
+    from docvo.euroc import is_euroc, load_euroc
     from docvo.tum_rgbd import is_tum_rgbd, load_tum_rgbd
 
     if is_tum_rgbd(data):
         return load_tum_rgbd(data)
+    if is_euroc(data):
+        return load_euroc(data)
     from sim.io import load_sequence
 
     return load_sequence(data)
@@ -347,7 +351,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("run", formatter_class=_Formatter, help="run none / DOC / DOC+ over a sequence",
                        description="Run the VO pipeline over a sequence and write trajectories, metrics.json, plots and maps.")
-    p.add_argument("data", help="sequence directory (docvo render output, a KITTI odometry sequence or a TUM RGB-D sequence), or 'analytic' "
+    p.add_argument("data", help="sequence directory (docvo render output, or a KITTI odometry, TUM RGB-D or EuRoC MAV sequence), or 'analytic' "
                         "(the ray-cast corridor of docvo.testing, no renderer: --frames or 100 frames at "
                         "--working-size or 416x128)")
     p.add_argument("--method", nargs="+", choices=METHODS, default=list(METHODS), help="methods to run, in order")

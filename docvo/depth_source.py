@@ -19,11 +19,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Callable, Protocol
 
-import cv2
 import numpy as np
 from numpy.typing import NDArray
 from torch import Tensor
 
+from docvo.image_files import ImageFileError, read_depth_png
 from docvo.sequence import Sequence
 
 
@@ -118,12 +118,10 @@ class DirectoryDepth:
             except Exception as e:  # numpy raises OSError, ValueError, EOFError, SyntaxError, TokenError, ... on a bad file
                 raise DepthSourceError(f"{path}: cannot read depth map: {e}") from e
         else:
-            raw = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
-            if raw is None:
-                raise DepthSourceError(f"{path}: cannot read depth map")
-            if raw.dtype != np.uint16 or raw.ndim != 2:
-                raise DepthSourceError(f"{path}: depth PNG must be single-channel 16-bit (millimetres), got {raw.dtype} {raw.shape}")
-            d = raw.astype(np.float32) / 1000.0
+            try:
+                d = read_depth_png(path, units_per_metre=1000.0)
+            except ImageFileError as e:
+                raise DepthSourceError(f"{e} (depth PNGs here are millimetres)") from None
         return _check_depth(d, str(path))
 
     def explainability(self, i: int, image: Tensor | None = None) -> None:

@@ -56,6 +56,13 @@ def parse_size(text: str) -> tuple[int, int]:
     return W, H
 
 
+def check_frame_index(i: object, n: int) -> int:
+    """``i`` as an ``int`` in ``[0, n)``, or ``IndexError`` naming the range."""
+    if not isinstance(i, (int, np.integer)) or isinstance(i, bool) or not 0 <= i < n:
+        raise IndexError(f"frame index {i!r} out of range [0, {n - 1}]")
+    return int(i)
+
+
 def check_frame_image(image: object, size: tuple[int, int], what: str) -> np.ndarray:
     """``image`` as a float ``(H, W, 3)`` array of finite values with ``size = (W, H)``, or ``ValueError``
     naming ``what`` (e.g. ``"image of frame 3"``) and the problem."""

@@ -26,12 +26,14 @@ import re
 from pathlib import Path
 from typing import Any
 
-import cv2
 import numpy as np
 from numpy.typing import NDArray
 
 from docvo.association import nearest_within
+from docvo.image_files import image_size, read_depth_png, read_rgb
+from docvo.sequence import check_frame_index
 from docvo.trajectory_io import TrajectoryFileError, read_tum
+from docvo.undistortion import Undistorter
 
 DEPTH_UNITS_PER_METRE = 5000.0
 MAX_DIFF_S = 0.02  # TUM's associate.py default
@@ -138,61 +140,31 @@ class TumRgbdSequence:
         self.times = t_rgb[keep]
         self._rgb = [rgb_names[i] for i in keep.tolist()]
         self._depth = None if depth_of is None else [depth_of[i] for i in keep.tolist()]
-        self.K, self._dist, calibration = _calibration(self.path)
-        first = self._read(self._rgb[0], cv2.IMREAD_COLOR)
-        self.size = (first.shape[1], first.shape[0])
-        self._maps = None
-        if np.any(self._dist != 0):
-            self._maps = cv2.initUndistortRectifyMap(self.K, self._dist, None, self.K, self.size, cv2.CV_32FC1)
+        self.K, distortion, calibration = _calibration(self.path)
+        self.size = image_size(self.path / self._rgb[0])
+        self._undistort = Undistorter(self.K, distortion, self.size)
         self.meta: dict[str, Any] = {
             "source": "tum-rgbd", "path": str(self.path), "calibration": calibration,
             "frames": len(self._rgb), "colour_images": int(t_rgb.size), "max_diff_s": max_diff,
-            "undistorted": self._maps is not None,
+            "undistorted": self._undistort.active,
         }
 
     def __len__(self) -> int:
         return len(self._rgb)
 
-    def _index(self, i: int) -> int:
-        if not isinstance(i, (int, np.integer)) or not 0 <= i < len(self):
-            raise IndexError(f"frame index {i!r} out of range [0, {len(self) - 1}]")
-        return int(i)
-
-    def _read(self, name: str, flags: int) -> np.ndarray:
-        path = self.path / name
-        if not path.is_file():
-            raise TumFormatError(f"missing image {path}")
-        img = cv2.imread(str(path), flags)
-        if img is None:
-            raise TumFormatError(f"unreadable image {path}")
-        if hasattr(self, "size") and (img.shape[1], img.shape[0]) != self.size:
-            raise TumFormatError(f"{path}: size {img.shape[1]}x{img.shape[0]}, expected {self.size}")
-        return img
-
-    def _undistort(self, img: np.ndarray, interpolation: int) -> np.ndarray:
-        if self._maps is None:
-            return img
-        return cv2.remap(img, *self._maps, interpolation, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
-
     def image(self, i: int) -> np.ndarray:
         """Colour image of frame ``i``: ``(H, W, 3)`` float32 RGB in [0, 1], undistorted."""
-        bgr = self._read(self._rgb[self._index(i)], cv2.IMREAD_COLOR)
-        rgb = np.ascontiguousarray(bgr[..., ::-1]).astype(np.float32) / np.float32(255)
-        return self._undistort(rgb, cv2.INTER_LINEAR)
+        return self._undistort.image(read_rgb(self.path / self._rgb[check_frame_index(i, len(self))], self.size))
 
     def depth(self, i: int) -> np.ndarray | None:
         """Planar depth of frame ``i`` in metres, ``(H, W)`` float32, 0 = no data; None without depth.txt."""
-        i = self._index(i)
+        i = check_frame_index(i, len(self))
         if self._depth is None:
             return None
-        raw = self._read(self._depth[i], cv2.IMREAD_UNCHANGED)
-        if raw.dtype != np.uint16 or raw.ndim != 2:
-            raise TumFormatError(f"{self.path / self._depth[i]}: expected a 16-bit one-channel depth PNG, "
-                                 f"got {raw.dtype} with shape {raw.shape}")
-        return self._undistort(raw.astype(np.float32) / np.float32(DEPTH_UNITS_PER_METRE), cv2.INTER_NEAREST)
+        return self._undistort.depth(read_depth_png(self.path / self._depth[i], DEPTH_UNITS_PER_METRE, self.size))
 
     def explainable_mask(self, i: int) -> np.ndarray | None:
-        self._index(i)
+        check_frame_index(i, len(self))
         return None
 
     @property

@@ -99,7 +99,7 @@ def test_freiburg1_calibration_and_undistortion(tmp_path):
     radial = 1 + k1 * r2 + k2 * r2**2 + k3 * r2**3
     xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x)
     yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y
-    map_u, map_v = tum._maps
+    map_u, map_v = tum._undistort.maps
     np.testing.assert_allclose(map_u, fx * xd + cx, atol=1e-3)
     np.testing.assert_allclose(map_v, fy * yd + cy, atol=1e-3)
     assert set(np.unique(tum.depth(0))) <= set(np.unique(made["depths"][0])) | {0.0}

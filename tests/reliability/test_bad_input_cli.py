@@ -136,7 +136,7 @@ ROWS: list[tuple[str, list[str], int, str]] = [
     ("run/depth file empty", ["run", "{tmp}/bad_depth", "--no-progress", "--method", "doc", "--lengths", "0.5"], 1,
      "000001.npy: not a valid .npy"),
     ("run/depth dir of RGB PNGs", ["run", "{tmp}/seq", "--no-progress", "--depth", "dir:{tmp}/seq/image_3"], 1,
-     "depth PNG must be single-channel 16-bit"),
+     "expected a 16-bit one-channel depth PNG"),
     # --- eval -------------------------------------------------------------------------------
     ("eval/missing gt", ["eval", "{tmp}/missing.txt", "{tmp}/gt.txt"], 1, "no such trajectory file"),
     ("eval/missing est", ["eval", "{tmp}/gt.txt", "{tmp}/missing.txt"], 1, "no such trajectory file"),

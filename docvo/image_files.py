@@ -1,0 +1,44 @@
+"""Reading the image files of real datasets, with errors that name the file."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+
+class ImageFileError(ValueError):
+    """An image file is missing, unreadable, of the wrong size or of the wrong kind."""
+
+
+def _read(path: Path, flags: int, size: tuple[int, int] | None) -> np.ndarray:
+    if not path.is_file():
+        raise ImageFileError(f"missing image {path}")
+    img = cv2.imread(str(path), flags)
+    if img is None:
+        raise ImageFileError(f"unreadable image {path}")
+    if size is not None and (img.shape[1], img.shape[0]) != tuple(size):
+        raise ImageFileError(f"{path}: size {img.shape[1]}x{img.shape[0]}, expected {size[0]}x{size[1]}")
+    return img
+
+
+def image_size(path: Path) -> tuple[int, int]:
+    """``(W, H)`` of an image file."""
+    img = _read(path, cv2.IMREAD_UNCHANGED, None)
+    return img.shape[1], img.shape[0]
+
+
+def read_rgb(path: Path, size: tuple[int, int] | None = None) -> np.ndarray:
+    """``(H, W, 3)`` float32 RGB in [0, 1] of a colour or grey 8-bit image (grey is repeated into
+    three channels), optionally checked to be ``size = (W, H)``."""
+    bgr = _read(path, cv2.IMREAD_COLOR, size)
+    return np.ascontiguousarray(bgr[..., ::-1]).astype(np.float32) / np.float32(255)
+
+
+def read_depth_png(path: Path, units_per_metre: float, size: tuple[int, int] | None = None) -> np.ndarray:
+    """``(H, W)`` float32 metres of a 16-bit one-channel depth PNG (0 = no data)."""
+    raw = _read(path, cv2.IMREAD_UNCHANGED, size)
+    if raw.dtype != np.uint16 or raw.ndim != 2:
+        raise ImageFileError(f"{path}: expected a 16-bit one-channel depth PNG, got {raw.dtype} with shape {raw.shape}")
+    return raw.astype(np.float32) / np.float32(units_per_metre)
