@@ -149,7 +149,7 @@ def _sources(seq: Sequence, n: int, settings: ExperimentSettings) -> tuple[Depth
     if settings.init == "network":
         init: PoseSource = NetworkPoses(nets[1].predict, name=f"Pose-CNN {name}")
     else:
-        init = pose_source_from_spec(settings.init, seq.poses, n, settings.pose_noise, settings.seed)
+        init = pose_source_from_spec(settings.init, seq.poses, n, settings.pose_noise, settings.seed, getattr(seq, "times", None))
     return depth, init
 
 

@@ -23,11 +23,12 @@ from pathlib import Path
 from typing import Any, Callable, Protocol
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 from torch import Tensor
 
 from docvo.alignment import check_poses
+from docvo.association import DEFAULT_MAX_DIFF_S, nearest_within
 from docvo.trajectory_io import TrajectoryFileError, read_kitti, read_tum
 
 
@@ -120,20 +121,31 @@ def read_trajectory_stamped(path: str | Path) -> tuple[NDArray[np.float64] | Non
             raise kitti_error from None
 
 
-def read_trajectory(path: str | Path) -> NDArray[np.float64]:
-    """``T_w_c (N, 4, 4)`` from a KITTI or TUM file (see :func:`read_trajectory_stamped`)."""
-    return read_trajectory_stamped(path)[1]
-
-
 class TrajectoryFilePoses:
-    """Relative poses between consecutive lines of a KITTI or TUM trajectory file."""
+    """Relative poses between the poses of a KITTI or TUM trajectory file that belong to consecutive frames.
 
-    def __init__(self, path: str | Path, n_frames: int | None = None) -> None:
+    A TUM file, given the sequence's frame ``times`` (seconds), is paired with the frames by nearest
+    timestamp within ``max_diff`` (every frame needs one; the file may hold more poses, or other
+    rates); otherwise the file's lines are the frames, in order.
+    """
+
+    def __init__(self, path: str | Path, n_frames: int | None = None, times: ArrayLike | None = None,
+                 max_diff: float = DEFAULT_MAX_DIFF_S) -> None:
         self.path = Path(path)
         if not self.path.is_file():
             raise FileNotFoundError(f"{self.path}: no such trajectory file")
-        poses = read_trajectory(self.path)
-        if n_frames is not None and len(poses) < n_frames:
+        stamps, poses = read_trajectory_stamped(self.path)
+        self.paired_by = "line"
+        if stamps is not None and times is not None:
+            frame_times = np.asarray(times, dtype=np.float64)[:n_frames]
+            i_frame, i_pose = nearest_within(frame_times, stamps, max_diff)
+            if i_frame.size < frame_times.size:
+                first = int(np.setdiff1d(np.arange(frame_times.size), i_frame)[0])
+                raise TrajectoryFileError(
+                    f"{self.path}: no pose within {max_diff:g} s of frame {first} (t = {frame_times[first]:.6f} s); "
+                    f"the file spans {stamps.min():.6f}..{stamps.max():.6f} s")
+            poses, self.paired_by = poses[i_pose], "timestamp"
+        elif n_frames is not None and len(poses) < n_frames:
             raise TrajectoryFileError(f"{self.path}: has {len(poses)} poses, the sequence has {n_frames} frames")
         self.poses = relative_poses(poses)
 
@@ -141,7 +153,7 @@ class TrajectoryFilePoses:
         return self.poses[i - 1].copy()
 
     def describe(self) -> dict[str, Any]:
-        return {"source": "file", "path": str(self.path)}
+        return {"source": "file", "path": str(self.path), "paired_by": self.paired_by}
 
 
 class NetworkPoses:
@@ -169,12 +181,14 @@ class NetworkPoses:
 POSE_SPECS = "gt-noisy | file:PATH"
 
 
-def pose_source_from_spec(spec: str, poses_w_c: NDArray[np.float64] | None, n_frames: int, noise: PoseNoise, seed: int) -> PoseSource:
-    """Build a source from a command-line spec: ``gt-noisy`` or ``file:PATH`` (KITTI or TUM)."""
+def pose_source_from_spec(spec: str, poses_w_c: NDArray[np.float64] | None, n_frames: int, noise: PoseNoise, seed: int,
+                          times: ArrayLike | None = None) -> PoseSource:
+    """Build a source from a command-line spec: ``gt-noisy`` or ``file:PATH`` (KITTI, or TUM paired with
+    the frame ``times`` when given)."""
     if spec == "gt-noisy":
         if poses_w_c is None:
             raise ValueError("--init gt-noisy needs ground-truth poses, and this sequence has none; use --init file:PATH")
         return NoisyGroundTruthPoses(poses_w_c, noise, seed)
     if spec.startswith("file:"):
-        return TrajectoryFilePoses(spec[len("file:"):], n_frames)
+        return TrajectoryFilePoses(spec[len("file:"):], n_frames, times)
     raise ValueError(f"unknown initial pose source {spec!r}; choose {POSE_SPECS}")

@@ -20,7 +20,7 @@ from docvo.pose_init import (
 )
 from docvo.run_outputs import TrajectoryCheckpoint, trajectory_paths
 from docvo.sequence import ResizedSequence
-from docvo.trajectory_io import read_kitti, read_tum, write_kitti
+from docvo.trajectory_io import TrajectoryFileError, read_kitti, read_tum, write_kitti, write_tum
 
 EXACT = PoseNoise(scale_bias=0.0, rotation_deg=0.0, translation_m=0.0)
 
@@ -199,3 +199,28 @@ def test_runs_are_bit_identical(corridor):
         return run_sequence(corridor, "doc+", NoisyGroundTruthDepth(corridor, seed=5), init, n_frames=6, progress=False).poses
 
     np.testing.assert_array_equal(run(), run())
+
+
+def test_trajectory_file_init_pairs_tum_poses_by_timestamp(corridor, tmp_path):
+    """A TUM file at twice the frame rate, 2 ms late, with decoys between the frames: each frame takes
+    the pose nearest in time, not the next line; a frame with no pose near it is named."""
+    times = 0.1 * np.arange(len(corridor))
+    poses = in_first(corridor.poses)
+    decoys = poses.copy()
+    decoys[:, :3, 3] += 1.0
+    stamps = np.concatenate([times + 0.002, times + 0.05])
+    order = np.argsort(stamps)
+    path = tmp_path / "init.tum.txt"
+    write_tum(path, stamps[order], np.concatenate([poses, decoys])[order])
+    src = pose_source_from_spec(f"file:{path}", None, len(corridor), PoseNoise(), 0, times=times)
+    assert src.describe()["paired_by"] == "timestamp"
+    r = run_sequence(corridor, "none", None, src, progress=False)
+    np.testing.assert_allclose(r.poses, poses, atol=1e-9)
+    # Without the frame times the same file is read line by line (and the decoys come in).
+    by_line = pose_source_from_spec(f"file:{path}", None, len(corridor), PoseNoise(), 0)
+    assert by_line.describe()["paired_by"] == "line"
+    assert not np.allclose(run_sequence(corridor, "none", None, by_line, progress=False).poses, poses, atol=1e-3)
+    late = times.copy()
+    late[3] += 0.02
+    with pytest.raises(TrajectoryFileError, match=r"no pose within 0.01 s of frame 3 \(t = 0.320000 s\)"):
+        TrajectoryFilePoses(path, len(corridor), times=late)

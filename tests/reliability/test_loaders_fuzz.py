@@ -23,7 +23,7 @@ from hypothesis import strategies as st
 
 from docvo.alignment import find_invalid_pose
 from docvo.depth_source import DirectoryDepth
-from docvo.pose_init import read_trajectory
+from docvo.pose_init import read_trajectory_stamped
 from docvo.testing.analytic_sequence import corridor_sequence
 from docvo.trajectory_io import read_kitti, read_tum, write_kitti, write_tum
 from sim.io import load_sequence
@@ -77,12 +77,12 @@ FUZZ = settings(max_examples=40 * SCALE, suppress_health_check=[HealthCheck.func
 @FUZZ
 @given(data=st.data())
 def test_trajectory_readers_accept_or_name_the_file(fmt, trajectory_files, data) -> None:
-    """read_kitti / read_tum / read_trajectory on mutated files: valid poses or an error naming the file."""
+    """read_kitti / read_tum / read_trajectory_stamped on mutated files: valid poses or an error naming the file."""
     blob = data.draw(mutations(trajectory_files[fmt]))
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / f"fuzzed.{fmt}.txt"
         path.write_bytes(blob)
-        for reader in (read_kitti, lambda p: read_tum(p)[1], read_trajectory):
+        for reader in (read_kitti, lambda p: read_tum(p)[1], lambda p: read_trajectory_stamped(p)[1]):
             try:
                 P = reader(path)
             except Exception as e:  # noqa: BLE001 - the property is about the exception type
