@@ -1,6 +1,7 @@
 """Atomic file writes: a temporary file in the target's directory, fsync, then ``os.replace``.
 
-A reader never sees half a file and an interrupted write leaves the previous version in place.
+A reader never sees half a file and an interrupted write leaves the previous version in place;
+:func:`prepare_output_dir` sweeps the temporaries a killed writer leaves behind.
 The file gets the permissions a plain ``open`` would give it (``0o666`` less the umask), not
 ``mkstemp``'s ``0o600``.
 """
@@ -10,6 +11,7 @@ from __future__ import annotations
 import json
 import os
 import tempfile
+import time
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Any, Iterator
@@ -38,6 +40,27 @@ def atomic_file(path: str | os.PathLike[str], mode: str = "wb") -> Iterator[IO[A
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+#: A temporary file of ``atomic_file`` lives for the milliseconds of one write; one this old was left
+#: by a process killed mid-write (SIGKILL, power loss), as nothing else makes these names.
+STALE_TEMPORARY_S = 60.0
+
+
+def prepare_output_dir(directory: str | os.PathLike[str], stale_after_s: float = STALE_TEMPORARY_S) -> Path:
+    """Create ``directory`` (and parents) if needed and delete the temporaries of :func:`atomic_file`
+    (``.NAME.XXXXXXXX.tmp``) older than ``stale_after_s`` that a killed writer left in it.  Fresher
+    ones may belong to a writer at work and are kept."""
+    out = Path(directory)
+    out.mkdir(parents=True, exist_ok=True)
+    now = time.time()
+    for tmp in out.glob(".*.tmp"):
+        try:
+            if tmp.is_file() and now - tmp.stat().st_mtime > stale_after_s:
+                tmp.unlink()
+        except FileNotFoundError:  # its writer finished or another cleaner got there first
+            pass
+    return out
 
 
 def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> None:

@@ -18,6 +18,7 @@ import numpy as np
 import torch
 
 from docvo.alignment import AlignMethod
+from docvo.atomic_write import prepare_output_dir
 from docvo.correction import DOCConfig
 from docvo.depth_source import DepthSource, NetworkDepth, depth_source_from_spec
 from docvo.metrics import EvaluationResult, evaluate
@@ -161,8 +162,7 @@ def run_experiment(
         raise ValueError("the sequence has no ground-truth poses: nothing to evaluate against (use docvo eval)")
     if len(seq.poses) != len(seq):
         raise ValueError(f"the sequence has {len(seq.poses)} ground-truth poses for {len(seq)} frames")
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    out = prepare_output_dir(out_dir)
     n = len(seq) if settings.frames is None else settings.frames
     if not 2 <= n <= len(seq):
         raise ValueError(f"--frames must be between 2 and {len(seq)} (the sequence length), got {n}")

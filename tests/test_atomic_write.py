@@ -5,7 +5,7 @@ import stat
 
 import pytest
 
-from docvo.atomic_write import atomic_file, write_bytes_atomic
+from docvo.atomic_write import STALE_TEMPORARY_S, atomic_file, prepare_output_dir, write_bytes_atomic
 from docvo.figures import new_figure, save_figure
 
 
@@ -28,6 +28,21 @@ def test_failed_write_keeps_previous_content_and_leaves_no_temporary(tmp_path):
             f.write("new, half")
             raise RuntimeError("interrupted")
     assert path.read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == ["t.txt"]
+
+
+def test_prepare_output_dir_sweeps_only_stale_temporaries(tmp_path):
+    """A killed writer's old ``.NAME.XXXX.tmp`` goes; a fresh one (a writer at work), other hidden files
+    and the outputs stay; missing parents are made."""
+    out = prepare_output_dir(tmp_path / "a" / "b")
+    stale, fresh = out / ".metrics.json.k2j4d9xq.tmp", out / ".poses.txt.a81kdl2m.tmp"
+    other, kept = out / ".gitignore", out / "metrics.json"
+    for f in (stale, fresh, other, kept):
+        f.write_text("x")
+    old = stale.stat().st_mtime - STALE_TEMPORARY_S - 5
+    os.utime(stale, (old, old))
+    os.utime(other, (old, old))
+    assert prepare_output_dir(out) == out
+    assert sorted(p.name for p in out.iterdir()) == sorted([fresh.name, other.name, kept.name])
 
 
 def test_figure_saved_as_png(tmp_path):

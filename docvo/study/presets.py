@@ -33,7 +33,7 @@ from typing import Any, Callable
 import numpy as np
 from tqdm.auto import tqdm
 
-from docvo.atomic_write import write_json_atomic
+from docvo.atomic_write import prepare_output_dir, write_json_atomic
 from docvo.correction import DOCConfig
 from docvo.energy import EnergyTerms, prepare_frame, warp_term
 from docvo.study.perturbations import PerturbationTable, make_table
@@ -260,7 +260,7 @@ def preset_ablation(out: Path, s: PresetSettings) -> dict[str, Any]:
         run = run_sequence(seq, method, depth, init, replace(DOCConfig(), **fields), progress=False)
         rows[label] = evaluate(gt, run.poses, lengths, "se3").to_dict()
     doc = {"preset": "ablation", "settings": _settings_dict(s), "scene": asdict(scene), "segment_lengths": list(lengths), "rows": rows}
-    out.mkdir(parents=True, exist_ok=True)
+    prepare_output_dir(out)
     write_json_atomic(out / "ablation.json", doc)
     return doc
 
@@ -437,7 +437,7 @@ def preset_optimizers_sequence(out: Path, s: PresetSettings) -> dict[str, Any]:
         w.writerow([r["scene"], r["noise"], r["method"], r["optimizer"] or "", r["levels"] or "", f"{r['rte_percent']:.6g}",
                     f"{r['rre_deg_per_100m']:.6g}", f"{r['ate']['rmse']:.6g}", f"{r['rpe_trans']['rmse']:.6g}",
                     f"{r['rpe_rot']['rmse']:.6g}", r["fell_back"], f"{r['seconds']:.3f}"])
-    out.mkdir(parents=True, exist_ok=True)
+    prepare_output_dir(out)
     write_bytes_atomic(out / "optimizers_sequence.csv", buf.getvalue().encode())
     doc = {
         "preset": "optimizers-sequence", "settings": _settings_dict(s), "scenes": scenes_used, "pose_noise": SEQUENCE_NOISE,

@@ -14,7 +14,7 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from docvo.atomic_write import write_bytes_atomic, write_json_atomic
+from docvo.atomic_write import prepare_output_dir, write_bytes_atomic, write_json_atomic
 from docvo.figures import new_figure, save_figure
 from docvo.study.success import SuccessCriterion
 from docvo.study.trials import TrialRecord
@@ -155,8 +155,7 @@ def plot_final_errors(records: list[TrialRecord], path: Path) -> None:
 
 def write_study(out: Path, records: list[TrialRecord], criterion: SuccessCriterion, extra: dict[str, Any] | None = None) -> dict[str, Any]:
     """Write ``trials.csv``, ``summary.json``, ``perturbations.csv`` and the three plots into ``out``."""
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = prepare_output_dir(out)
     if not records:
         raise ValueError("write_study: no trial records")
     write_bytes_atomic(out / "trials.csv", trials_csv(records, criterion).encode())

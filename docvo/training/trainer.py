@@ -35,7 +35,7 @@ import torch
 from torch.utils.data import default_collate
 from tqdm import tqdm
 
-from docvo.atomic_write import write_json_atomic
+from docvo.atomic_write import prepare_output_dir, write_json_atomic
 from docvo.networks.checkpoint import load_checkpoint, save_checkpoint
 from docvo.networks.depth_net import DepthNet
 from docvo.networks.pose_net import PoseNet
@@ -132,7 +132,7 @@ def _train(
         torch.set_num_threads(config.num_threads)
     ckpt_path = out / CHECKPOINT
     if info.is_main:
-        out.mkdir(parents=True, exist_ok=True)
+        prepare_output_dir(out)
         if ckpt_path.exists() and not resume:
             raise FileExistsError(f"{ckpt_path} exists: pass resume=True (--resume) or choose another output directory")
         if resume and not ckpt_path.exists():

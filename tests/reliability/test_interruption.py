@@ -4,7 +4,8 @@ Properties checked on the output directory a killed process leaves behind:
 
 * every file in it is complete and readable (trajectories parse, JSON loads, PNGs decode,
   checkpoints load): outputs are written to a hidden temporary file and renamed, so at worst a
-  hidden ``.NAME.*.tmp`` file is left over, which nothing reads;
+  hidden ``.NAME.*.tmp`` file is left over, which nothing reads and the next run in that directory
+  deletes once it is a minute old (``docvo.atomic_write.prepare_output_dir``);
 * the same command run again in the same directory completes, and what the killed run had
   written is consistent with the complete run (trajectory prefixes line for line; a resumed
   training reaches the final step).
@@ -99,10 +100,15 @@ def test_killed_run_leaves_readable_outputs_and_reruns_cleanly(tmp_path, capsys)
     assert_all_readable(out)
     partial = {f.name: f.read_text().splitlines() for f in out.glob("trajectory_*.txt")}
     assert partial and not (out / "metrics.json").exists()
+    # Whether the kill hit a write is luck: plant the temporary such a kill leaves, and age it (and any
+    # real one) past the sweep's threshold, as a rerun minutes later would find them.
+    (out / ".trajectory_doc.kitti.txt.x1y2z3w4.tmp").write_text("half a fi")
+    for tmp in out.glob(".*.tmp"):
+        os.utime(tmp, (time.time() - 3600, time.time() - 3600))
 
     assert main([*RUN, "--out", str(out)]) == 0
     capsys.readouterr()
-    assert_all_readable(out)
+    assert assert_all_readable(out) == [], "the rerun sweeps stale temporaries"
     for name, lines in partial.items():
         final = (out / name).read_text().splitlines()
         assert len(final) == 40 and final[: len(lines)] == lines, name
