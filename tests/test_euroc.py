@@ -6,7 +6,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import cv2
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -14,9 +13,10 @@ from scipy.spatial.transform import Rotation
 from docvo.cli import main
 from docvo.euroc import EurocFormatError, load_euroc
 from docvo.testing.analytic_sequence import corridor_sequence
+from docvo.testing.dataset_layouts import euroc_groundtruth_line, euroc_sensor_yaml, write_euroc as write_layout
 from docvo.trajectory_io import read_tum
 
-N, SIZE, T0_NS, DT_NS = 6, (64, 48), 1403636579763555584, 50_000_000  # 20 Hz
+N, SIZE, DT_NS = 6, (64, 48), 50_000_000  # 20 Hz
 
 
 def _T_b_c() -> np.ndarray:
@@ -26,48 +26,14 @@ def _T_b_c() -> np.ndarray:
     return T
 
 
-def _sensor_yaml(K: np.ndarray, dist=(0.0, 0.0, 0.0, 0.0), model: str = "pinhole") -> str:
-    T = _T_b_c()
-    return (
-        "sensor_type: camera\ncomment: VI-Sensor cam0 (MT9M034)\n"
-        f"T_BS:\n  cols: 4\n  rows: 4\n  data: [{', '.join(repr(float(v)) for v in T.ravel())}]\n"
-        f"rate_hz: 20\nresolution: [{SIZE[0]}, {SIZE[1]}]\ncamera_model: {model}\n"
-        f"intrinsics: [{K[0, 0]}, {K[1, 1]}, {K[0, 2]}, {K[1, 2]}]\n"
-        f"distortion_model: radial-tangential\ndistortion_coefficients: [{', '.join(str(d) for d in dist)}]\n"
-    )
-
-
-def _gt_line(t_ns: int, T_w_b: np.ndarray) -> str:
-    qx, qy, qz, qw = Rotation.from_matrix(T_w_b[:3, :3]).as_quat()
-    values = [*T_w_b[:3, 3], qw, qx, qy, qz] + [0.0] * 9
-    return f"{t_ns}," + ",".join(f"{float(v):.17g}" for v in values)
-
-
 def write_euroc(root: Path, dist=(0.0, 0.0, 0.0, 0.0)) -> dict:
-    """The analytic corridor as a EuRoC sequence: grey cam0 at 20 Hz; ground truth (body poses, a
-    rotated and shifted body-to-camera T_BS) from the second frame's time to the last's, with a
-    sample at every frame time and decoy-free interpolated samples between."""
+    """The analytic corridor as a EuRoC sequence: grey cam0 at 20 Hz, a rotated and shifted T_BS, body
+    ground truth at the frame times from frame 1 on (frame 0 precedes it) in a mocap world."""
     seq = corridor_sequence(N, SIZE, seed=0)
-    cam = root / "mav0" / "cam0"
-    (cam / "data").mkdir(parents=True)
-    t = T0_NS + DT_NS * np.arange(N)
-    greys, lines = [], ["#timestamp [ns],filename"]
-    for i in range(N):
-        grey = cv2.cvtColor(np.round(seq.image(i) * 255).astype(np.uint8), cv2.COLOR_RGB2GRAY)
-        cv2.imwrite(str(cam / "data" / f"{t[i]}.png"), grey)
-        lines.append(f"{t[i]},{t[i]}.png")
-        greys.append(np.repeat(grey[..., None], 3, axis=2).astype(np.float32) / 255)
-    (cam / "data.csv").write_text("\n".join(lines) + "\n")
-    (cam / "sensor.yaml").write_text(_sensor_yaml(seq.K, dist))
     world = np.eye(4)
     world[:3, 3] = [4.0, 1.0, -0.5]
-    T_w_b = world @ seq.poses @ np.linalg.inv(_T_b_c())
-    gt = root / "mav0" / "state_groundtruth_estimate0"
-    gt.mkdir(parents=True)
-    rows = ["#timestamp, p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], q_RS_y [], q_RS_z [], ..."]
-    rows += [_gt_line(int(t[i]), T_w_b[i]) for i in range(1, N)]  # frame 0 precedes the ground truth
-    (gt / "data.csv").write_text("\n".join(rows) + "\n")
-    return {"seq": seq, "t": t, "greys": greys}
+    made = write_layout(seq, root, T_b_c=_T_b_c(), distortion=dist, world_from_first=world)
+    return {**made, "seq": seq, "t": made["times_ns"]}
 
 
 def test_frames_poses_images(tmp_path):
@@ -91,7 +57,7 @@ def test_pose_between_samples_is_interpolated(tmp_path):
     T1[:3, :3] = Rotation.from_rotvec([0, 0, np.pi / 2]).as_matrix()
     T1[:3, 3] = [4.0, 0.0, 0.0]
     gt = tmp_path / "s/mav0/state_groundtruth_estimate0/data.csv"
-    gt.write_text(_gt_line(int(t[0]), np.eye(4)) + "\n" + _gt_line(int(t[0] + 4 * DT_NS), T1) + "\n")
+    gt.write_text(euroc_groundtruth_line(int(t[0]), np.eye(4)) + "\n" + euroc_groundtruth_line(int(t[0] + 4 * DT_NS), T1) + "\n")
     eu = load_euroc(tmp_path / "s", max_gap=1.0)
     assert len(eu) == 5
     T_b_c = _T_b_c()
@@ -111,13 +77,13 @@ def test_errors_name_the_file(tmp_path):
     root = tmp_path / "s"
     made = write_euroc(root)
     cam = root / "mav0/cam0"
-    (cam / "sensor.yaml").write_text(_sensor_yaml(made["seq"].K, model="omni"))
+    (cam / "sensor.yaml").write_text(euroc_sensor_yaml(made["seq"].K, _T_b_c(), SIZE, camera_model="omni"))
     with pytest.raises(EurocFormatError, match="only pinhole cameras with radial-tangential"):
         load_euroc(root)
     (cam / "sensor.yaml").write_text("intrinsics: [1, 2]\n")
     with pytest.raises(EurocFormatError, match="sensor.yaml: not a EuRoC camera sensor.yaml"):
         load_euroc(root)
-    (cam / "sensor.yaml").write_text(_sensor_yaml(made["seq"].K))
+    (cam / "sensor.yaml").write_text(euroc_sensor_yaml(made["seq"].K, _T_b_c(), SIZE))
     (cam / "data.csv").write_text("#timestamp [ns],filename\n1.5e18,a.png\n")
     with pytest.raises(EurocFormatError, match=r"data.csv:2: timestamp '1.5e18' is not an integer"):
         load_euroc(root)

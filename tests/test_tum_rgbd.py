@@ -12,48 +12,22 @@ import pytest
 
 from docvo.cli import main
 from docvo.testing.analytic_sequence import corridor_sequence
-from docvo.trajectory_io import read_tum, write_tum
-from docvo.tum_rgbd import DEPTH_UNITS_PER_METRE, FREIBURG_CALIBRATION, TumFormatError, load_tum_rgbd
+from docvo.testing.dataset_layouts import write_tum_rgbd as write_layout
+from docvo.trajectory_io import read_tum
+from docvo.tum_rgbd import FREIBURG_CALIBRATION, TumFormatError, load_tum_rgbd
 
-N, SIZE, T0 = 7, (64, 48), 1305031102.0
+N, SIZE = 7, (64, 48)
 DROPPED = 3  # this colour frame gets no depth image
 
 
 def write_tum_rgbd(root: Path, calibration: bool = True) -> dict:
     """The analytic corridor in the TUM RGB-D layout: colour at 30 Hz, depth 4 ms later (none for
-    frame DROPPED), ground truth 1 ms after each colour frame plus decoy poses 15 ms later."""
+    frame DROPPED), ground truth 1 ms after each colour frame in a mocap world, decoys 15 ms later."""
     seq = corridor_sequence(N, SIZE, seed=0)
-    (root / "rgb").mkdir(parents=True)
-    (root / "depth").mkdir()
-    t = np.round(T0 + np.arange(N) / 30.0, 6)  # as written in rgb.txt
-    rgb_lines, depth_lines, images, depths = ["# color images", "# timestamp filename"], ["# depth maps"], [], []
-    for i in range(N):
-        img8 = np.round(seq.image(i) * 255).astype(np.uint8)
-        cv2.imwrite(str(root / f"rgb/{t[i]:.6f}.png"), img8[..., ::-1])
-        rgb_lines.append(f"{t[i]:.6f} rgb/{t[i]:.6f}.png")
-        d = seq.depth(i)
-        d16 = np.where((d > 0) & (d < 65535 / DEPTH_UNITS_PER_METRE), np.round(d * DEPTH_UNITS_PER_METRE), 0).astype(np.uint16)
-        images.append(img8.astype(np.float32) / 255)
-        depths.append(d16.astype(np.float32) / DEPTH_UNITS_PER_METRE)
-        if i != DROPPED:
-            td = t[i] + 0.004
-            cv2.imwrite(str(root / f"depth/{td:.6f}.png"), d16)
-            depth_lines.append(f"{td:.6f} depth/{td:.6f}.png")
-    (root / "rgb.txt").write_text("\n".join(rgb_lines) + "\n")
-    (root / "depth.txt").write_text("\n".join(depth_lines) + "\n")
     world = np.eye(4)
     world[:3, 3] = [1.0, -2.0, 0.5]  # mocap world: not the first camera
-    gt = world @ seq.poses
-    decoys = gt.copy()
-    decoys[:, :3, 3] += 0.3
-    stamps = np.concatenate([t + 0.001, t + 0.015])
-    order = np.argsort(stamps)
-    write_tum(root / "groundtruth.txt", stamps[order], np.concatenate([gt, decoys])[order])
-    if calibration:
-        K = seq.K
-        (root / "calibration.txt").write_text(f"{K[0, 0]} {K[1, 1]} {K[0, 2]} {K[1, 2]}\n")
-    keep = [i for i in range(N) if i != DROPPED]
-    return {"seq": seq, "t": t, "keep": keep, "images": images, "depths": depths}
+    made = write_layout(seq, root, without_depth=(DROPPED,), world_from_first=world, calibration=calibration)
+    return {**made, "seq": seq, "t": made["times"], "keep": made["kept"]}
 
 
 def test_frames_depth_poses_and_times(tmp_path):
