@@ -206,6 +206,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     _set_threads(args.threads)
     settings = _settings(args, args.method)
     seq = _load(args.data, args.frames, args.working_size, args.seed)
+    if "summary" in seq.meta:  # the real-data loaders say what they kept
+        print(seq.meta["summary"])
     _print_result(run_experiment(seq, settings, args.out), started)
     return 0
 

@@ -168,6 +168,10 @@ class EurocSequence:
         }
         if cam["rate_hz"] > 0:
             self.meta["fps"] = cam["rate_hz"]
+        self.meta["summary"] = (
+            f"EuRoC {self.path.resolve().parent.name if self.path.name == 'mav0' else self.path.name} cam0: "
+            f"{len(self._files)} of {t_cam.size} images inside the ground truth's span; {self.size[0]}x{self.size[1]}"
+            + (", undistorted" if self._undistort.active else "") + "; no depth")
 
     def __len__(self) -> int:
         return len(self._files)

@@ -148,6 +148,10 @@ class TumRgbdSequence:
             "frames": len(self._rgb), "colour_images": int(t_rgb.size), "max_diff_s": max_diff,
             "undistorted": self._undistort.active,
         }
+        self.meta["summary"] = (
+            f"TUM RGB-D {self.path.name}: {len(self._rgb)} of {t_rgb.size} colour images have a depth image and a pose "
+            f"within {max_diff:g} s; {self.size[0]}x{self.size[1]}, calibration {calibration}"
+            + (", undistorted" if self._undistort.active else ""))
 
     def __len__(self) -> int:
         return len(self._rgb)

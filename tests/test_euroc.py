@@ -108,5 +108,6 @@ def test_docvo_run_on_a_euroc_directory(tmp_path, capsys):
     assert len(err) == 1 and "depth" in err[0]
     assert main(["run", str(tmp_path / "s"), "--method", "doc", "--depth", f"dir:{depth_dir}", "--lengths", "0.5",
                  "--error-map-frames", "0", "--no-progress", "--out", str(out)]) == 0
+    assert capsys.readouterr().out.startswith(f"EuRoC s cam0: {N - 1} of {N} images inside the ground truth's span")
     t_est, _ = read_tum(out / "trajectory_doc.tum.txt")
     np.testing.assert_allclose(t_est, made["t"][1:] * 1e-9, rtol=0, atol=1e-9)

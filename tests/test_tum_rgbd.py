@@ -103,6 +103,7 @@ def test_docvo_run_on_a_tum_directory_writes_real_timestamps(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["run", str(tmp_path / "seq"), "--method", "none", "doc", "--depth", "gt", "--init", "gt-noisy",
                  "--lengths", "0.5", "--error-map-frames", "0", "--no-progress", "--out", str(out)]) == 0
+    assert capsys.readouterr().out.startswith(f"TUM RGB-D seq: {N - 1} of {N} colour images have a depth image and a pose within 0.02 s")
     t_est, _ = read_tum(out / "trajectory_doc.tum.txt")
     np.testing.assert_array_equal(t_est, made["t"][made["keep"]])
     metrics = json.loads((out / "metrics.json").read_text())
