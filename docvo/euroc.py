@@ -138,7 +138,8 @@ class EurocSequence:
         t_cam, names = read_camera_list(mav0 / "cam0" / "data.csv")
         gt_path = mav0 / "state_groundtruth_estimate0" / "data.csv"
         t_gt, T_w_b = read_groundtruth(gt_path)
-        # Seconds from the first ground-truth sample: float64 keeps nanoseconds exactly for hours.
+        # Seconds from the first ground-truth sample: small numbers, resolved far below a nanosecond
+        # (absolute 1.4e9 s stamps would resolve only about 0.2 microseconds).
         s_cam, s_gt = (t_cam - t_gt[0]) * 1e-9, (t_gt - t_gt[0]) * 1e-9
         inside = (s_cam >= s_gt[0]) & (s_cam <= s_gt[-1])
         near, _ = nearest_within(s_cam, s_gt, max_gap)
