@@ -3,7 +3,7 @@
 Methods (20 Adam iterations each, float32, truncated L1 with the compensated occlusion mask, the
 project's defaults):
 
-* ``docvo fused``: :func:`docvo.correction.refine_pair` / ``refine_triplet`` with ``backend="fused"``.
+* ``docvo fused``: :func:`docvo.correction.refine.refine_pair` / ``refine_triplet`` with ``backend="fused"``.
 * ``docvo autograd``: the same with ``backend="autograd"`` (the project's reference path).
 * ``reference``: written here the straightforward way, as Monodepth2's layers do it:
   ``BackprojectDepth`` / ``Project3D`` modules, ``grid_sample``, autograd, ``torch.optim.Adam``.
@@ -19,7 +19,7 @@ millisecond, over its size before the call (glibc told to map every allocation o
 so that the resident set follows live memory), and ``tracemalloc``'s peak (numpy and Python allocations only; torch's CPU allocator is
 not traced).  Then batched trials (``B`` hypotheses for one image pair, the studies' workload)
 against one problem at a time, in trial-iterations per second, and the whole pipeline
-(:func:`docvo.pipeline.run_sequence` on an analytic corridor sequence) per frame, with
+(:func:`docvo.vo.pipeline.run_sequence` on an analytic corridor sequence) per frame, with
 ground-truth depth and noisy ground-truth initial poses (correction only) and with Depth-CNN and
 Pose-CNN inference (untrained networks of the default size: the time, not the accuracy, is what
 is measured).  Timings are wall clock; other processes on the machine inflate them, so the load
@@ -49,10 +49,10 @@ import torch
 import torch.nn.functional as F
 
 import docvo
-from docvo.correction import DOCConfig, refine_pair, refine_triplet
-from docvo.geometry import pose_exp, pose_inverse, pose_log
-from docvo.testing.analytic import default_intrinsics, render_planes, two_planes
-from docvo.testing.analytic_sequence import corridor_sequence
+from docvo.correction.refine import DOCConfig, refine_pair, refine_triplet
+from docvo.geometry.se3 import pose_exp, pose_inverse, pose_log
+from docvo.synthetic.planes import default_intrinsics, render_planes, two_planes
+from docvo.synthetic.corridor import corridor_sequence
 
 ITERS = 20
 LR = DOCConfig().lr
@@ -313,15 +313,15 @@ def peak_memory(method: str, sc: dict) -> dict[str, float]:
 
 
 def pipeline_per_frame(H: int, W: int, n_frames: int, reps: int) -> dict[str, float]:
-    """Seconds per frame of :func:`docvo.pipeline.run_sequence` (none / DOC / DOC+) on an analytic
+    """Seconds per frame of :func:`docvo.vo.pipeline.run_sequence` (none / DOC / DOC+) on an analytic
     corridor at ``W x H``, without networks (ground-truth depth and explainability, noisy
     ground-truth initial poses) and with Depth-CNN + Pose-CNN inference (default-size networks,
     random weights, built for ``W x H``); median over ``reps`` runs after a warm-up run."""
-    from docvo.depth_source import GroundTruthDepth, NetworkDepth
+    from docvo.vo.depth_sources import GroundTruthDepth, NetworkDepth
     from docvo.networks.depth_net import DepthNet, DepthNetConfig
     from docvo.networks.pose_net import PoseNet, PoseNetConfig
-    from docvo.pipeline import run_sequence
-    from docvo.pose_init import NetworkPoses, NoisyGroundTruthPoses, PoseNoise
+    from docvo.vo.pipeline import run_sequence
+    from docvo.vo.pose_sources import NetworkPoses, NoisyGroundTruthPoses, PoseNoise
 
     seq = corridor_sequence(n_frames=n_frames, size=(W, H), seed=0)
     torch.manual_seed(0)
@@ -453,7 +453,7 @@ def main() -> None:
 
 def speed_figure(t: dict, path: str) -> None:
     """Horizontal bars: milliseconds per iteration of each method (one ``time_interleaved`` result)."""
-    from docvo.figures import new_figure, save_figure
+    from docvo.viz.figures import new_figure, save_figure
 
     title = t.pop("title")
     names = list(t)[::-1]

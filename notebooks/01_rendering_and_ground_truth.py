@@ -48,7 +48,7 @@ TEXTURE_SIZE = 256    # pixels per texture side (smaller builds the scene faster
 import matplotlib.pyplot as plt
 import numpy as np
 
-from docvo.figures import show_figure as show
+from docvo.viz.figures import show_figure as show
 from sim.conventions import GL_FROM_CV, gl_pose_from_cv
 from sim.scenes import build_scene
 from sim.sequence import generate_sequence
@@ -282,7 +282,7 @@ show(fig)
 # it must reproduce the renderer's flow:
 
 # %%
-from docvo.camera import backproject
+from docvo.geometry.camera import backproject
 
 i = 1
 pts = backproject(torch.from_numpy(seq.depth(i))[None].double(), torch.from_numpy(K)[None]).numpy()[0]  # (H, W, 3)

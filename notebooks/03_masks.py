@@ -50,10 +50,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 from dataclasses import replace
 
-from docvo.figures import show_figure as show
-from docvo.correction import DOCConfig
-from docvo.energy import EnergyTerms, prepare_frame, warp_term
-from docvo.geometry import pose_inverse
+from docvo.viz.figures import show_figure as show
+from docvo.correction.refine import DOCConfig
+from docvo.correction.energy import EnergyTerms, prepare_frame, warp_term
+from docvo.geometry.se3 import pose_inverse
 from docvo.study.perturbations import make_table
 from docvo.study.presets import mask_quality
 from docvo.study.problems import pair_from_sequence

@@ -48,14 +48,14 @@ warnings.filterwarnings("ignore", message="IProgress not found")  # tqdm.auto wi
 import matplotlib.pyplot as plt
 import numpy as np
 
-from docvo.figures import show_figure as show
-from docvo.correction import DOCConfig
-from docvo.depth_source import GroundTruthDepth
-from docvo.experiment import format_table
-from docvo.metrics import evaluate, frame_to_frame_errors
-from docvo.pipeline import run_sequence
-from docvo.pose_init import NoisyGroundTruthPoses, PoseNoise
-from docvo.segments import default_segment_lengths
+from docvo.viz.figures import show_figure as show
+from docvo.correction.refine import DOCConfig
+from docvo.vo.depth_sources import GroundTruthDepth
+from docvo.vo.experiment import format_table
+from docvo.metrics.trajectory import evaluate, frame_to_frame_errors
+from docvo.vo.pipeline import run_sequence
+from docvo.vo.pose_sources import NoisyGroundTruthPoses, PoseNoise
+from docvo.metrics.trajectory import default_segment_lengths
 from sim.sequence import generate_sequence
 
 
@@ -156,5 +156,5 @@ for m, e in evaluations.items():
 #
 # **Summary.** `run_sequence(seq, method, depth_source, pose_source, config)` chains corrected
 # relative poses into a trajectory; `evaluate` computes RTE/RRE on segment lengths it reports, ATE
-# and RPE.  `docvo run` / `docvo.experiment.run_experiment` do the same and also write
+# and RPE.  `docvo run` / `docvo.vo.experiment.run_experiment` do the same and also write
 # trajectories, metrics and figures to a directory.

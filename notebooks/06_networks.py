@@ -54,9 +54,9 @@ warnings.filterwarnings("ignore", message="IProgress not found")  # tqdm.auto wi
 import matplotlib.pyplot as plt
 import numpy as np
 
-from docvo.figures import show_figure as show
-from docvo.correction import DOCConfig, refine_pair
-from docvo.geometry import relative_pose_error
+from docvo.viz.figures import show_figure as show
+from docvo.correction.refine import DOCConfig, refine_pair
+from docvo.geometry.se3 import relative_pose_error
 from docvo.networks import load_networks
 from docvo.training.config import preset
 from docvo.training.trainer import train

@@ -50,19 +50,19 @@ import matplotlib.pyplot as plt
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from docvo.association import associate_timestamps
-from docvo.correction import DOCConfig
-from docvo.depth_source import DirectoryDepth, GroundTruthDepth
-from docvo.euroc import load_euroc
-from docvo.figures import show_figure as show
-from docvo.metrics import evaluate
-from docvo.pipeline import run_sequence
-from docvo.pose_init import NoisyGroundTruthPoses, PoseNoise
-from docvo.segments import default_segment_lengths
-from docvo.testing.analytic_sequence import corridor_sequence
+from docvo.metrics.association import associate_timestamps
+from docvo.correction.refine import DOCConfig
+from docvo.vo.depth_sources import DirectoryDepth, GroundTruthDepth
+from docvo.data.euroc import load_euroc
+from docvo.viz.figures import show_figure as show
+from docvo.metrics.trajectory import evaluate
+from docvo.vo.pipeline import run_sequence
+from docvo.vo.pose_sources import NoisyGroundTruthPoses, PoseNoise
+from docvo.metrics.trajectory import default_segment_lengths
+from docvo.synthetic.corridor import corridor_sequence
 from docvo.testing.dataset_layouts import write_euroc, write_tum_rgbd
-from docvo.trajectory_io import read_tum, write_tum
-from docvo.tum_rgbd import load_tum_rgbd
+from docvo.data.trajectory_files import read_tum, write_tum
+from docvo.data.tum_rgbd import load_tum_rgbd
 
 work = Path(tempfile.mkdtemp(prefix="docvo_lesson7_"))
 corridor = corridor_sequence(FRAMES, SIZE, seed=SEED)
@@ -157,7 +157,7 @@ print(f"camera poses recovered to {np.abs(euroc.poses - cam).max():.1e}; "
 # without distortion above):
 
 # %%
-from docvo.undistortion import Undistorter
+from docvo.data.undistortion import Undistorter
 
 und = Undistorter(corridor.K, (-0.28, 0.07, 2e-4, 2e-5), SIZE)
 v, u = np.mgrid[0:SIZE[1], 0:SIZE[0]]

@@ -23,7 +23,7 @@ from typing import Any
 
 import torch
 
-from docvo.atomic_write import atomic_file
+from docvo.data.atomic import atomic_file
 from docvo.networks.depth_net import DepthNet, DepthNetConfig
 from docvo.networks.pose_net import PoseNet, PoseNetConfig
 

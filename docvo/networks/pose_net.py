@@ -6,7 +6,7 @@ feature with a 1x1 conv to ``256 * width`` channels, applies two 3x3 convs (ReLU
 channels, averages over space and multiplies the rotation by ``rotation_scale`` and the translation by
 ``translation_scale`` (both 0.01 by default: Monodepth2's output scaling, which keeps the initial
 motion small).  The 6-vector is ``xi = (r, t)``: axis-angle and translation in metres,
-and ``T_prev_cur = docvo.geometry.pose_exp(xi)`` maps points of the current frame into the
+and ``T_prev_cur = docvo.geometry.se3.pose_exp(xi)`` maps points of the current frame into the
 previous one (the paper's ``T_i^{i-1}``).
 """
 
@@ -18,7 +18,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
-from docvo.geometry import pose_exp
+from docvo.geometry.se3 import pose_exp
 from docvo.networks.resnet_encoder import ResNetEncoder, check_rgb, normalise_image
 
 #: Monodepth2's scaling of the pose decoder output.

@@ -18,8 +18,8 @@ from typing import Literal, Sequence
 import numpy as np
 import torch
 
-from docvo.atomic_write import write_bytes_atomic
-from docvo.geometry import pose_exp
+from docvo.data.atomic import write_bytes_atomic
+from docvo.geometry.se3 import pose_exp
 
 Kind = Literal["rotation", "translation", "combined"]
 COLUMNS = ("id", "kind", "rot_deg", "trans_m", "r_x", "r_y", "r_z", "t_x", "t_y", "t_z")

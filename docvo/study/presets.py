@@ -33,9 +33,9 @@ from typing import Any, Callable
 import numpy as np
 from tqdm.auto import tqdm
 
-from docvo.atomic_write import prepare_output_dir, write_json_atomic
-from docvo.correction import DOCConfig
-from docvo.energy import EnergyTerms, prepare_frame, warp_term
+from docvo.data.atomic import prepare_output_dir, write_json_atomic
+from docvo.correction.refine import DOCConfig
+from docvo.correction.energy import EnergyTerms, prepare_frame, warp_term
 from docvo.study.perturbations import PerturbationTable, make_table
 from docvo.study.problems import PairProblem, pair_from_sequence, triplet_from_sequence
 from docvo.study.report import plot_error_per_iteration, write_study
@@ -152,7 +152,7 @@ def preset_lr(out: Path, s: PresetSettings) -> dict[str, Any]:
 
 
 def _plot_lr_curve(path: Path, choice: dict[str, Any]) -> None:
-    from docvo.figures import new_figure, save_figure
+    from docvo.viz.figures import new_figure, save_figure
 
     lrs = [float(k) for k in choice["per_rate"]]
     rates = [v["success_rate"] for v in choice["per_rate"].values()]
@@ -241,11 +241,11 @@ ABLATION_ROWS: dict[str, tuple[str, dict[str, Any]]] = {
 def preset_ablation(out: Path, s: PresetSettings) -> dict[str, Any]:
     """Table III on a rendered street with moving cars: each row a whole-sequence run from the same
     noisy initial poses, ground-truth depth and ground-truth explainability."""
-    from docvo.depth_source import GroundTruthDepth
-    from docvo.metrics import evaluate
-    from docvo.pipeline import run_sequence
-    from docvo.pose_init import NoisyGroundTruthPoses
-    from docvo.segments import default_segment_lengths
+    from docvo.vo.depth_sources import GroundTruthDepth
+    from docvo.metrics.trajectory import evaluate
+    from docvo.vo.pipeline import run_sequence
+    from docvo.vo.pose_sources import NoisyGroundTruthPoses
+    from docvo.metrics.trajectory import default_segment_lengths
 
     scene = replace(s.scene, frames=s.sequence_frames, scene_params=s.scene.scene_params or {"n_moving_cars": 4})
     seq = render_study_sequence(scene)
@@ -282,7 +282,7 @@ SWEEP_ROWS: dict[str, tuple[dict[str, Any], tuple[float, float] | None, dict[str
 
 
 def preset_sweeps(out: Path, s: PresetSettings) -> dict[str, Any]:
-    from docvo.depth_source import NoisyGroundTruthDepth
+    from docvo.vo.depth_sources import NoisyGroundTruthDepth
 
     table = make_table((0.5, 1.0, 2.0), (0.02, 0.05, 0.1), COMBINED[:2], trials=s.trials, seed=s.seed)
     sequences: dict[str, Any] = {}
@@ -318,7 +318,7 @@ def preset_optimizers(out: Path, s: PresetSettings) -> dict[str, Any]:
     seq = render_study_sequence(s.scene)
     pairs = [pair_from_sequence(seq, i) for i in s.scene.pair_frames]
     table = make_table(ROTATION_DEG, TRANSLATION_M, COMBINED, trials=s.trials, seed=s.seed)
-    from docvo.pyramid import max_pyramid_levels
+    from docvo.correction.pyramid import max_pyramid_levels
 
     # Pyramid rows keep their label; on images too small for 3 levels they use the most that fit
     # (the summary's config records the levels used).
@@ -357,11 +357,11 @@ _SHORT_STEPS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.25, 0.5)
 
 
 def sequence_segment_lengths(gt_w_c: np.ndarray) -> tuple[float, ...]:
-    """:func:`docvo.segments.default_segment_lengths`, extended to paths under 13 m (a 40-frame room
+    """:func:`docvo.metrics.trajectory.default_segment_lengths`, extended to paths under 13 m (a 40-frame room
     walk is about 1.4 m): ``step * (1..8)`` with ``step`` the largest of 0.01, 0.02, 0.05, 0.1, 0.2,
     0.25, 0.5 m such that ``8 step <= 0.6 * path length`` (0.01 m if none)."""
-    from docvo.metrics import path_distances
-    from docvo.segments import default_segment_lengths
+    from docvo.metrics.trajectory import path_distances
+    from docvo.metrics.trajectory import default_segment_lengths
 
     length = float(path_distances(np.asarray(gt_w_c, dtype=np.float64))[-1])
     if 8 * 1.0 <= 0.6 * length:
@@ -387,12 +387,12 @@ def preset_optimizers_sequence(out: Path, s: PresetSettings) -> dict[str, Any]:
     import io
     import time
 
-    from docvo.atomic_write import write_bytes_atomic
-    from docvo.depth_source import GroundTruthDepth
-    from docvo.metrics import evaluate
-    from docvo.pipeline import run_sequence
-    from docvo.pose_init import NoisyGroundTruthPoses, PoseNoise
-    from docvo.pyramid import max_pyramid_levels
+    from docvo.data.atomic import write_bytes_atomic
+    from docvo.vo.depth_sources import GroundTruthDepth
+    from docvo.metrics.trajectory import evaluate
+    from docvo.vo.pipeline import run_sequence
+    from docvo.vo.pose_sources import NoisyGroundTruthPoses, PoseNoise
+    from docvo.correction.pyramid import max_pyramid_levels
 
     W, H = s.scene.size
     levels = sorted({min(n, max_pyramid_levels(H, W)) for n in SEQUENCE_PYRAMID_LEVELS})
@@ -452,7 +452,7 @@ def preset_optimizers_sequence(out: Path, s: PresetSettings) -> dict[str, Any]:
 def plot_sequence_accuracy(rows: dict[str, dict[str, Any]], path: Path) -> None:
     """RTE (%) and ATE (m) per configuration: one panel per (scene, noise) and metric, one bar group
     per method and optimiser, pyramid depths side by side, the initial poses as a dashed line."""
-    from docvo.figures import new_figure, save_figure
+    from docvo.viz.figures import new_figure, save_figure
 
     groups = list(dict.fromkeys((r["scene"], r["noise"]) for r in rows.values()))
     opts = list(dict.fromkeys(r["optimizer"] for r in rows.values() if r["method"] != "none"))

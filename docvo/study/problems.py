@@ -1,7 +1,7 @@
 """The frames a convergence trial corrects: two (DOC) or three (DOC+) frames with depth and truth.
 
-Problems come from any ``Sequence`` (``docvo.sequence``: rendered, real, or analytic) and a depth
-source (``docvo.depth_source``: exact, noised, a directory or a network); the explainability mask is
+Problems come from any ``Sequence`` (``docvo.data.sequence``: rendered, real, or analytic) and a depth
+source (``docvo.vo.depth_sources``: exact, noised, a directory or a network); the explainability mask is
 ``"none"``, ``"gt"`` (the renderer's static-Lambertian mask) or ``"network"`` (the depth source's).
 """
 
@@ -14,7 +14,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from docvo.depth_source import DepthSource, GroundTruthDepth
+from docvo.vo.depth_sources import DepthSource, GroundTruthDepth
 
 ExplainSource = Literal["none", "gt", "network"]
 

@@ -14,8 +14,8 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from docvo.atomic_write import prepare_output_dir, write_bytes_atomic, write_json_atomic
-from docvo.figures import new_figure, save_figure
+from docvo.data.atomic import prepare_output_dir, write_bytes_atomic, write_json_atomic
+from docvo.viz.figures import new_figure, save_figure
 from docvo.study.success import SuccessCriterion
 from docvo.study.trials import TrialRecord
 

@@ -12,8 +12,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 import torch
 
-from docvo.correction import DOCConfig, refine_pair, refine_triplet
-from docvo.geometry import pose_exp, relative_pose_error
+from docvo.correction.refine import DOCConfig, refine_pair, refine_triplet
+from docvo.geometry.se3 import pose_exp, relative_pose_error
 from docvo.study.perturbations import PerturbationTable
 from docvo.study.problems import PairProblem, TripletProblem
 

@@ -1,6 +1,6 @@
 """Write any sequence (rendered or analytic) in the on-disk layouts of real datasets.
 
-For tests and lessons of the real-data loaders (:mod:`docvo.tum_rgbd`, :mod:`docvo.euroc`) on a
+For tests and lessons of the real-data loaders (:mod:`docvo.data.tum_rgbd`, :mod:`docvo.data.euroc`) on a
 machine without the downloads: the written files follow each dataset's published format, and the
 returned dict says what the loader should find (timestamps, the frames kept, the exact poses).
 Images are quantised to 8 bits and TUM depth to 1/5000 m, as the real files are.
@@ -16,8 +16,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-from docvo.trajectory_io import write_tum
-from docvo.tum_rgbd import DEPTH_UNITS_PER_METRE
+from docvo.data.trajectory_files import write_tum
+from docvo.data.tum_rgbd import DEPTH_UNITS_PER_METRE
 
 TUM_T0_S = 1305031102.0  # a Unix time like freiburg1's
 EUROC_T0_NS = 1403636579763555584  # MH_01_easy's first camera stamp

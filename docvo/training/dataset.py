@@ -7,7 +7,7 @@ sequences, KITTI odometry, or an in-memory fake): ``len``, ``K``, ``baseline``, 
 Sample ``i`` of a sequence is the target frame ``i`` for ``1 <= i <= len - 2`` with sources ``i - 1``
 and ``i + 1``.  Images are resized to the training size with ``cv2.resize`` (area averaging when
 shrinking, bilinear otherwise), whose pixel-centre rule ``u' = (u + 0.5) s - 0.5`` is the one of
-``docvo.camera.scale_intrinsics``, which scales ``K`` to match.  Ground-truth depth is resized with
+``docvo.geometry.camera.scale_intrinsics``, which scales ``K`` to match.  Ground-truth depth is resized with
 ``INTER_NEAREST_EXACT`` (the nearest source pixel centre, never a blend across a depth edge).
 Resized frames are cached in memory (about ``2 * 3 * H * W * 4`` bytes a frame).
 """
@@ -22,8 +22,8 @@ import torch
 from torch import Tensor
 from torch.utils.data import Dataset
 
-from docvo.camera import scale_intrinsics
-from docvo.geometry import pose_inverse
+from docvo.geometry.camera import scale_intrinsics
+from docvo.geometry.se3 import pose_inverse
 
 
 class SequenceLike(Protocol):

@@ -21,7 +21,7 @@ import torch
 from torch import Tensor
 from torch.utils.data import default_collate
 
-from docvo.geometry import relative_pose_error
+from docvo.geometry.se3 import relative_pose_error
 from docvo.networks.checkpoint import load_networks
 from docvo.networks.depth_net import DepthNet
 from docvo.training.dataset import FrameTriplets, SequenceLike

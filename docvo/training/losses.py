@@ -31,10 +31,10 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor
 
-from docvo.geometry import pose_inverse, pose_log
+from docvo.geometry.se3 import pose_inverse, pose_log
 from docvo.networks.depth_net import DepthOutput, disp_to_depth
-from docvo.photometric import masked_mean, ssim_l1_error
-from docvo.warp import inverse_warp
+from docvo.correction.photometric import masked_mean, ssim_l1_error
+from docvo.geometry.warp import inverse_warp
 
 #: Error assigned to invalid source pixels before the minimum (above any real SSIM + L1 error).
 INVALID_ERROR = 10.0

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from torch import Tensor, nn
 
-from docvo.geometry import pose_exp
+from docvo.geometry.se3 import pose_exp
 from docvo.networks.depth_net import DepthNet
 from docvo.networks.pose_net import PoseNet
 from docvo.training.config import TrainConfig

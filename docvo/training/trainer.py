@@ -35,7 +35,7 @@ import torch
 from torch.utils.data import default_collate
 from tqdm import tqdm
 
-from docvo.atomic_write import prepare_output_dir, write_json_atomic
+from docvo.data.atomic import prepare_output_dir, write_json_atomic
 from docvo.networks.checkpoint import load_checkpoint, save_checkpoint
 from docvo.networks.depth_net import DepthNet
 from docvo.networks.pose_net import PoseNet

@@ -1,6 +1,6 @@
 """DOC on analytic textured planes from 1 degree / 5 cm: energy and rotation error go down.
 
-Scenes are ray-cast (docvo.testing.analytic), so depth and brightness constancy are exact; what is
+Scenes are ray-cast (docvo.synthetic.planes), so depth and brightness constancy are exact; what is
 measured is the optimiser and the energy, not the renderer.  Figures are printed (``pytest -s``).
 """
 
@@ -8,9 +8,9 @@ import math
 
 import torch
 
-from docvo.correction import DOCConfig, refine_pair
-from docvo.geometry import pose_exp, relative_pose_error
-from docvo.testing.analytic import default_intrinsics, render_planes, textured_plane, two_planes
+from docvo.correction.refine import DOCConfig, refine_pair
+from docvo.geometry.se3 import pose_exp, relative_pose_error
+from docvo.synthetic.planes import default_intrinsics, render_planes, textured_plane, two_planes
 
 H, W = 64, 208
 TRIALS = 32

@@ -1,6 +1,6 @@
 """A coarse-to-fine pyramid widens the basin on the analytic two-plane scene (3 deg + 5 cm starts).
 
-Ray-cast scene (docvo.testing.analytic): exact depth and brightness constancy, so the comparison
+Ray-cast scene (docvo.synthetic.planes): exact depth and brightness constancy, so the comparison
 measures the optimiser and the pyramid only.  Success = the study criterion (rotation < 0.1 deg and
 translation < 2 cm).  Figures are printed (``pytest -s``).
 
@@ -16,9 +16,9 @@ import math
 import pytest
 import torch
 
-from docvo.correction import DOCConfig, refine_pair
-from docvo.geometry import pose_exp, relative_pose_error
-from docvo.testing.analytic import default_intrinsics, render_planes, two_planes
+from docvo.correction.refine import DOCConfig, refine_pair
+from docvo.geometry.se3 import pose_exp, relative_pose_error
+from docvo.synthetic.planes import default_intrinsics, render_planes, two_planes
 
 H, W = 48, 160
 TRIALS = 16

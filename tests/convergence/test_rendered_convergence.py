@@ -14,8 +14,8 @@ import pytest
 import torch
 from hypothesis import given, settings, strategies as st
 
-from docvo.correction import DOCConfig, refine_pair
-from docvo.geometry import pose_exp, relative_pose_error
+from docvo.correction.refine import DOCConfig, refine_pair
+from docvo.geometry.se3 import pose_exp, relative_pose_error
 from docvo.study.perturbations import make_table
 from docvo.study.presets import StudyScene, render_study_sequence
 from docvo.study.problems import pair_from_sequence
@@ -119,10 +119,10 @@ def test_doc_plus_drifts_less_than_doc_over_short_sequences():
     three seeded 12-frame street sequences with the same noisy initial poses (per seed it wins 2 of 3)."""
     import sim.sequence as ss
 
-    from docvo.depth_source import GroundTruthDepth
-    from docvo.metrics import ate_rmse
-    from docvo.pipeline import run_sequence
-    from docvo.pose_init import NoisyGroundTruthPoses
+    from docvo.vo.depth_sources import GroundTruthDepth
+    from docvo.metrics.trajectory import ate_rmse
+    from docvo.vo.pipeline import run_sequence
+    from docvo.vo.pose_sources import NoisyGroundTruthPoses
 
     ate = {"doc": [], "doc+": []}
     for seed in (0, 1, 2):

@@ -1,4 +1,4 @@
-"""In-memory stereo sequences ray-cast from ``docvo.testing.analytic`` planes (no renderer needed).
+"""In-memory stereo sequences ray-cast from ``docvo.synthetic.planes`` planes (no renderer needed).
 
 A street-like corridor: ground plane 1.5 m below the camera, walls 2.5 m to either side, an end
 wall 25 m ahead, all textured; a stereo rig with the right camera at ``+x`` and a camera moving
@@ -12,8 +12,8 @@ from dataclasses import replace
 import numpy as np
 import torch
 
-from docvo.geometry import pose_exp
-from docvo.testing.analytic import Plane, Texture, default_intrinsics, render_planes
+from docvo.geometry.se3 import pose_exp
+from docvo.synthetic.planes import Plane, Texture, default_intrinsics, render_planes
 from docvo.training.config import TrainConfig, sized, tiny
 
 

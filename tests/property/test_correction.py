@@ -6,11 +6,11 @@ import pytest
 import torch
 from hypothesis import example, given, strategies as st
 
-from docvo.correction import DOCConfig, _adam_best_iterate, refine_pair, refine_triplet
-from docvo.energy import pair_energy, prepare_frame
-from docvo.fast_energy import fused_pair_energy
-from docvo.geometry import pose_exp, pose_inverse, relative_pose_error
-from docvo.testing.analytic import default_intrinsics, render_planes, two_planes
+from docvo.correction.refine import DOCConfig, _adam_best_iterate, refine_pair, refine_triplet
+from docvo.correction.energy import pair_energy, prepare_frame
+from docvo.correction.fused.energy import fused_pair_energy
+from docvo.geometry.se3 import pose_exp, pose_inverse, relative_pose_error
+from docvo.synthetic.planes import default_intrinsics, render_planes, two_planes
 
 H, W = 24, 64
 XI_GT = torch.tensor([0.0, 0.02, 0.0, 0.05, 0.0, 0.4], dtype=torch.float64)

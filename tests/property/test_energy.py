@@ -3,11 +3,11 @@
 import torch
 from hypothesis import assume, given, strategies as st
 
-from docvo.energy import EnergyTerms, pair_energy, prepare_frame, triplet_energy, warp_term
-from docvo.geometry import pose_exp, pose_inverse, pose_log
-from docvo.testing.analytic import Plane, Texture, default_intrinsics, render_planes, two_planes
+from docvo.correction.energy import EnergyTerms, pair_energy, prepare_frame, triplet_energy, warp_term
+from docvo.geometry.se3 import pose_exp, pose_inverse, pose_log
+from docvo.synthetic.planes import Plane, Texture, default_intrinsics, render_planes, two_planes
 from docvo.testing import strategies as sd
-from docvo.warp import project_to_source
+from docvo.geometry.warp import project_to_source
 
 
 def _pair(H, W, xi_gt, planes):

@@ -1,4 +1,4 @@
-"""The fused kernels (docvo.fast_energy) give the autograd reference's energy and gradient, and the
+"""The fused kernels (docvo.correction.fused.energy) give the autograd reference's energy and gradient, and the
 same refined poses; their numpy pose-chain gradient and numpy Adam equal the torch ones; the backend
 switch of DOCConfig picks and refuses them as documented."""
 
@@ -9,9 +9,9 @@ import pytest
 import torch
 from hypothesis import given, strategies as st
 
-from docvo.correction import DOCConfig, _adam_best_iterate, refine_pair, refine_triplet
-from docvo.energy import EnergyTerms, pair_energy, prepare_frame, triplet_energy, warp_term
-from docvo.fast_energy import (
+from docvo.correction.refine import DOCConfig, _adam_best_iterate, refine_pair, refine_triplet
+from docvo.correction.energy import EnergyTerms, pair_energy, prepare_frame, triplet_energy, warp_term
+from docvo.correction.fused.energy import (
     NUMBA_AVAILABLE,
     FusedProblem,
     fused_adam,
@@ -21,8 +21,9 @@ from docvo.fast_energy import (
     fused_valid_counts,
     so3_exp_and_jacobian,
 )
-from docvo.geometry import pose_exp, pose_inverse, pose_log, so3_exp
-from docvo.testing.analytic import default_intrinsics, render_planes, two_planes
+from docvo.geometry.se3 import pose_exp, pose_inverse, pose_log
+from docvo.geometry.so3 import so3_exp
+from docvo.synthetic.planes import default_intrinsics, render_planes, two_planes
 from docvo.testing import strategies as sd
 
 pytestmark = pytest.mark.skipif(not NUMBA_AVAILABLE, reason="numba not installed")
@@ -294,7 +295,7 @@ def test_numpy_adam_equals_torch_adam_float32_and_divergence():
 def test_valid_counts_equal_tensor_path(dtype):
     """fused_valid_counts (the overlap check's kernel) counts the valid pixels of project_to_source,
     for poses that keep all, part and almost none of the view."""
-    from docvo.warp import project_to_source
+    from docvo.geometry.warp import project_to_source
 
     (_, _, cur), K, _ = _frames(3, 3, False, dtype=dtype)
     xi = torch.tensor([[0.0, 0.1, 0.0, 0.5, 0.0, 0.3], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.3, -0.2, 0.1, 2.0, 1.0, 0.0]], dtype=dtype)

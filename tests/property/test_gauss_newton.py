@@ -4,12 +4,12 @@ import pytest
 import torch
 from hypothesis import assume, given, strategies as st
 
-from docvo.correction import DOCConfig, refine_pair, refine_triplet
-from docvo.energy import EnergyTerms, pair_energy, prepare_frame, triplet_energy, warp_term
-from docvo.gauss_newton import IRLS_EPS, _warps_jacobian, linearise_warp, normal_equations, normal_equations_A, pair_poses, triplet_poses
-from docvo.geometry import pose_exp, pose_inverse, relative_pose_error
+from docvo.correction.refine import DOCConfig, refine_pair, refine_triplet
+from docvo.correction.energy import EnergyTerms, pair_energy, prepare_frame, triplet_energy, warp_term
+from docvo.correction.gauss_newton import IRLS_EPS, _warps_jacobian, linearise_warp, normal_equations, normal_equations_A, pair_poses, triplet_poses
+from docvo.geometry.se3 import pose_exp, pose_inverse, relative_pose_error
 from docvo.testing import strategies as sd
-from docvo.testing.analytic import default_intrinsics, render_planes, two_planes
+from docvo.synthetic.planes import default_intrinsics, render_planes, two_planes
 from test_correction import SCENE, XI_GT, _perturbed, _scene
 from test_warp import off_kink_pixels
 
@@ -189,7 +189,7 @@ def test_ssim_is_not_supported_by_second_order():
 
 @given(st.integers(0, 1000), st.sampled_from([IRLS_EPS, 0.02]), st.integers(1, 3), st.sampled_from(["l1_truncated", "l1"]))
 def test_fused_normal_equations_equal_eager_float64(seed, robust_eps, B, loss):
-    """The numba normal equations (docvo.fast_normal_equations: projection, image gradient and
+    """The numba normal equations (docvo.correction.fused.normal_equations: projection, image gradient and
     assembly in one pass) equal the eager PyTorch ones in float64 to 1e-10 (relative to the largest
     entry), for both warp directions, any pose, and frames shared by the batch or distinct per problem."""
     (f1, f2), K, _ = _frames64(2)

@@ -5,7 +5,8 @@ import math
 import torch
 from hypothesis import given, strategies as st
 
-from docvo.geometry import pose_compose, pose_exp, pose_inverse, pose_log, so3_exp, so3_log, transform_points
+from docvo.geometry.se3 import pose_compose, pose_exp, pose_inverse, pose_log, transform_points
+from docvo.geometry.so3 import so3_exp, so3_log
 from docvo.testing import strategies as sd
 
 EYE4 = torch.eye(4, dtype=torch.float64)

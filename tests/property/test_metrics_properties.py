@@ -1,4 +1,4 @@
-"""Properties of docvo.metrics and docvo.alignment on random trajectories, and their degenerate inputs."""
+"""Properties of docvo.metrics.trajectory and docvo.metrics.alignment on random trajectories, and their degenerate inputs."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from docvo.alignment import align_trajectory, umeyama
-from docvo.metrics import ate_rmse, evaluate, frame_to_frame_errors, kitti_segments
+from docvo.metrics.alignment import align_trajectory, umeyama
+from docvo.metrics.trajectory import ate_rmse, evaluate, frame_to_frame_errors, kitti_segments
 
 # A quarter of the active profile's examples (25 under the default profile): the suite has a time
 # budget, and a deeper profile registered in tests/conftest.py still scales these up.

@@ -4,11 +4,11 @@ import numpy as np
 import torch
 from hypothesis import given, strategies as st
 
-from docvo.geometry import pose_exp, pose_inverse
-from docvo.masks import occlusion_mask
-from docvo.photometric import erode_valid, masked_mean_std, truncated_l1, truncation_mask
-from docvo.testing.analytic import default_intrinsics, render_planes, two_planes
-from docvo.warp import clamp_to_image, project_to_source, sample_bilinear, unproject_target
+from docvo.geometry.se3 import pose_exp, pose_inverse
+from docvo.correction.masks import occlusion_mask
+from docvo.correction.photometric import erode_valid, masked_mean_std, truncated_l1, truncation_mask
+from docvo.synthetic.planes import default_intrinsics, render_planes, two_planes
+from docvo.geometry.warp import clamp_to_image, project_to_source, sample_bilinear, unproject_target
 
 
 @given(st.integers(0, 2**31 - 1), st.floats(0.0, 0.9))
@@ -79,7 +79,7 @@ def _two_plane_pair(T_w_cur):
 def _analytic_occlusion(T_w_cur, K, d_cur, hit_cur):
     """Pixels of the current frame on the far plane whose line of sight from the previous camera
     (at the world origin) crosses the near strip: they are hidden in the previous frame."""
-    from docvo.camera import backproject
+    from docvo.geometry.camera import backproject
 
     X_c = backproject(d_cur[:, 0], K[None])[0]  # (H, W, 3) current-frame points
     X_w = X_c @ T_w_cur[:3, :3].T + T_w_cur[:3, 3]

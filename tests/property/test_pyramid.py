@@ -5,12 +5,12 @@ import pytest
 import torch
 from hypothesis import given, strategies as st
 
-from docvo.camera import scale_intrinsics
-from docvo.correction import OPTIMIZERS, DOCConfig, refine_pair, refine_triplet
-from docvo.energy import pair_energy, prepare_frame, triplet_energy
-from docvo.geometry import pose_exp, pose_log
-from docvo.pyramid import DEPTH_RATIO, build_pyramid, downsample_depth, downsample_image
-from docvo.testing.analytic import default_intrinsics, render_planes, textured_plane
+from docvo.geometry.camera import scale_intrinsics
+from docvo.correction.refine import OPTIMIZERS, DOCConfig, refine_pair, refine_triplet
+from docvo.correction.energy import pair_energy, prepare_frame, triplet_energy
+from docvo.geometry.se3 import pose_exp, pose_log
+from docvo.correction.pyramid import DEPTH_RATIO, build_pyramid, downsample_depth, downsample_image
+from docvo.synthetic.planes import default_intrinsics, render_planes, textured_plane
 from test_correction import SCENE, XI_GT, _perturbed, _scene
 
 

@@ -1,4 +1,4 @@
-"""Properties of back-projection, projection and inverse warping (docvo.camera, docvo.warp)."""
+"""Properties of back-projection, projection and inverse warping (docvo.geometry.camera, docvo.geometry.warp)."""
 
 import math
 
@@ -6,9 +6,9 @@ import numpy as np
 import torch
 from hypothesis import assume, given, strategies as st
 
-from docvo.camera import backproject, project, scale_intrinsics
-from docvo.geometry import pose_exp
-from docvo.warp import EDGE_TOL, inverse_warp, project_to_source, unproject_target
+from docvo.geometry.camera import backproject, project, scale_intrinsics
+from docvo.geometry.se3 import pose_exp
+from docvo.geometry.warp import EDGE_TOL, inverse_warp, project_to_source, unproject_target
 from docvo.testing import strategies as sd
 
 H, W = 12, 16

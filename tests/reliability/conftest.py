@@ -6,7 +6,7 @@ import pytest
 
 from reliability_data import plane_frames
 
-from docvo.testing.analytic_sequence import AnalyticSequence, warmed_corridor
+from docvo.synthetic.corridor import AnalyticSequence, warmed_corridor
 
 
 @pytest.fixture(scope="session")

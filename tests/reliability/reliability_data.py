@@ -8,8 +8,8 @@ from types import SimpleNamespace
 import numpy as np
 import torch
 
-from docvo.geometry import pose_exp
-from docvo.testing.analytic import default_intrinsics, render_planes, textured_plane
+from docvo.geometry.se3 import pose_exp
+from docvo.synthetic.planes import default_intrinsics, render_planes, textured_plane
 
 H, W = 16, 24
 FRAMES, SIZE = 3, (24, 16)  # the tiny on-disk sequence
@@ -36,7 +36,7 @@ def plane_frames(H: int = H, W: int = W, dtype: torch.dtype = torch.float32):
 
 def write_tiny_sequence(out: Path) -> Path:
     """A 3-frame 24x16 sequence in the sim.io layout (the analytic corridor, no GL), every file present."""
-    from docvo.testing.analytic_sequence import corridor_sequence
+    from docvo.synthetic.corridor import corridor_sequence
     from sim.io import SequenceWriter
 
     seq = corridor_sequence(FRAMES, SIZE, seed=0)

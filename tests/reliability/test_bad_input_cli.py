@@ -18,8 +18,8 @@ import pytest
 
 from reliability_data import write_tiny_sequence
 
-from docvo.cli import main
-from docvo.trajectory_io import write_kitti
+from docvo.cli.main import main
+from docvo.data.trajectory_files import write_kitti
 
 # A run that gets past its checks costs well under a second: 3 frames of the 32x16 analytic corridor.
 RUN = ["run", "analytic", "--frames", "3", "--working-size", "32x16", "--no-progress", "--method", "none", "--lengths", "1"]
@@ -239,6 +239,6 @@ def test_row_ids_are_unique() -> None:
 def test_a_real_process_prints_one_line_and_exits_non_zero(tmp_path) -> None:
     """Out of process (what a shell sees): a user error exits 1 with one stderr line, no traceback."""
     missing = str(tmp_path / "missing")
-    out = subprocess.run([sys.executable, "-m", "docvo.cli", "eval", missing, missing], capture_output=True, text=True, timeout=60)
+    out = subprocess.run([sys.executable, "-m", "docvo.cli.main", "eval", missing, missing], capture_output=True, text=True, timeout=60)
     assert out.returncode == 1 and out.stderr.count("\n") == 1, out.stderr
     assert out.stderr.startswith("docvo: error:") and "no such trajectory file" in out.stderr and "Traceback" not in out.stderr

@@ -18,20 +18,20 @@ import numpy as np
 import pytest
 import torch
 
-from docvo.alignment import align_trajectory, check_poses, umeyama
-from docvo.camera import backproject, project, scale_intrinsics
-from docvo.correction import DOCConfig, refine_pair, refine_triplet
-from docvo.depth_source import DirectoryDepth, GroundTruthDepth, NetworkDepth, NoisyGroundTruthDepth, depth_source_from_spec
-from docvo.experiment import ExperimentSettings, run_experiment
-from docvo.geometry import pose_exp
-from docvo.metrics import ErrorStatistics, evaluate, kitti_segments
-from docvo.pipeline import run_sequence
-from docvo.pose_init import NetworkPoses, NoisyGroundTruthPoses, PoseNoise, TrajectoryFilePoses, pose_source_from_spec
-from docvo.sequence import ResizedSequence, parse_size
+from docvo.metrics.alignment import align_trajectory, check_poses, umeyama
+from docvo.geometry.camera import backproject, project, scale_intrinsics
+from docvo.correction.refine import DOCConfig, refine_pair, refine_triplet
+from docvo.vo.depth_sources import DirectoryDepth, GroundTruthDepth, NetworkDepth, NoisyGroundTruthDepth, depth_source_from_spec
+from docvo.vo.experiment import ExperimentSettings, run_experiment
+from docvo.geometry.se3 import pose_exp
+from docvo.metrics.trajectory import ErrorStatistics, evaluate, kitti_segments
+from docvo.vo.pipeline import run_sequence
+from docvo.vo.pose_sources import NetworkPoses, NoisyGroundTruthPoses, PoseNoise, TrajectoryFilePoses, pose_source_from_spec
+from docvo.data.sequence import ResizedSequence, parse_size
 from docvo.study.presets import run_preset
-from docvo.testing.analytic_sequence import corridor_sequence
-from docvo.trajectory_io import write_kitti, write_tum
-from docvo.warp import inverse_warp
+from docvo.synthetic.corridor import corridor_sequence
+from docvo.data.trajectory_files import write_kitti, write_tum
+from docvo.geometry.warp import inverse_warp
 
 from reliability_data import H, W, plane_frames
 
@@ -434,7 +434,7 @@ def test_case_ids_are_unique() -> None:
 
 # ---------------------------------------------------------------------------------------------
 # Graceful results: inputs that are legal but give the correction nothing to work with.  The
-# documented result (docvo.correction): the initial pose itself, exactly, flagged ``fell_back``,
+# documented result (docvo.correction.refine): the initial pose itself, exactly, flagged ``fell_back``,
 # with a finite energy; for every optimiser and backend.
 # ---------------------------------------------------------------------------------------------
 OPTIMIZERS = [(o, b) for o in ("adam", "gauss-newton", "levenberg-marquardt") for b in ("fused", "autograd")]
@@ -501,7 +501,7 @@ def test_pipeline_with_all_invalid_depth_keeps_the_initial_poses(method: str) ->
 @pytest.mark.parametrize("fps", [None, 0, -5, math.nan, math.inf, "fast", True])
 def test_timestamps_with_a_bad_frame_rate_use_10_hz(fps) -> None:
     """Documented: a missing or invalid meta["fps"] (absent, <= 0, NaN, inf, not a number) gives 10 Hz TUM stamps."""
-    from docvo.run_outputs import timestamps
+    from docvo.vo.outputs import timestamps
 
     np.testing.assert_array_equal(timestamps(3, {} if fps is None else {"fps": fps}), [0.0, 0.1, 0.2])
 
@@ -570,7 +570,7 @@ def test_bad_training_input_raises_a_named_error(case: Bad) -> None:
 def test_check_tensor_finite_values_that_overflow_a_sum_pass() -> None:
     """The fast finiteness test (a sum) falls back to the exact one: finite values whose float32 sum
     overflows are accepted, and a single NaN or inf is still named."""
-    from docvo.validation import check_tensor
+    from docvo.geometry.validation import check_tensor
 
     big = torch.full((1, 1, 4, 4), 3e38, dtype=torch.float32)
     assert torch.isinf(big.sum())

@@ -25,14 +25,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from reliability_data import plane_frames
 
-from docvo.correction import DOCConfig, refine_pair, refine_triplet
-from docvo.geometry import pose_exp
-from docvo.pipeline import run_sequence
-from docvo.depth_source import GroundTruthDepth
-from docvo.pose_init import NoisyGroundTruthPoses, PoseNoise
-from docvo.trajectory_io import read_kitti
-from docvo.run_outputs import TrajectoryCheckpoint
-from docvo.warp import inverse_warp
+from docvo.correction.refine import DOCConfig, refine_pair, refine_triplet
+from docvo.geometry.se3 import pose_exp
+from docvo.vo.pipeline import run_sequence
+from docvo.vo.depth_sources import GroundTruthDepth
+from docvo.vo.pose_sources import NoisyGroundTruthPoses, PoseNoise
+from docvo.data.trajectory_files import read_kitti
+from docvo.vo.outputs import TrajectoryCheckpoint
+from docvo.geometry.warp import inverse_warp
 
 (I0, I1, I2), (D0, D1, D2), K, T = plane_frames()
 #: examples per property; DOCVO_FUZZ_SCALE=10 for a deeper run (as the loader fuzzing)
@@ -110,7 +110,7 @@ def _visible_fraction(Tq: torch.Tensor) -> float:
 @pytest.mark.parametrize("lr", [1.0, 100.0])
 def test_a_pose_that_loses_all_overlap_is_not_returned_unflagged(lr: float) -> None:
     """If the start sees the scene, the returned pose sees it too, or the result says it fell back
-    (the energy is a mean over valid pixels, so a step out of view scores 0: docvo.correction refuses
+    (the energy is a mean over valid pixels, so a step out of view scores 0: docvo.correction.refine refuses
     a best iterate that keeps under MIN_OVERLAP_RATIO of the starting overlap)."""
     config = DOCConfig(iterations=5, lr=lr)
     assert _visible_fraction(T) > 0.5
@@ -133,7 +133,7 @@ def test_pipeline_never_writes_a_nan_pose_with_absurd_rates(method, tiny_corrido
 def test_pipeline_falls_back_when_the_correction_returns_nan(method, monkeypatch, tiny_corridor) -> None:
     """Guard: if the correction ever returned a non-finite pose vector (unflagged), the pipeline keeps
     the initial pose(s) for that frame and flags it, instead of chaining NaN into the trajectory."""
-    import docvo.pipeline as pipeline
+    import docvo.vo.pipeline as pipeline
 
     def breaking(real, fields):
         def broken(*args, **kwargs):

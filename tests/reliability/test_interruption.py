@@ -5,13 +5,13 @@ Properties checked on the output directory a killed process leaves behind:
 * every file in it is complete and readable (trajectories parse, JSON loads, PNGs decode,
   checkpoints load): outputs are written to a hidden temporary file and renamed, so at worst a
   hidden ``.NAME.*.tmp`` file is left over, which nothing reads and the next run in that directory
-  deletes once it is a minute old (``docvo.atomic_write.prepare_output_dir``);
+  deletes once it is a minute old (``docvo.data.atomic.prepare_output_dir``);
 * the same command run again in the same directory completes, and what the killed run had
   written is consistent with the complete run (trajectory prefixes line for line; a resumed
   training reaches the final step).
 
 SIGKILL is what a crash or an OOM kill does; it gives the process no chance to clean up, unlike
-Ctrl-C (``KeyboardInterrupt``, exit 130, see ``docvo.cli``).
+Ctrl-C (``KeyboardInterrupt``, exit 130, see ``docvo.cli.main``).
 """
 
 from __future__ import annotations
@@ -30,8 +30,8 @@ import cv2
 import numpy as np
 import pytest
 
-from docvo.cli import main
-from docvo.trajectory_io import read_kitti, read_tum
+from docvo.cli.main import main
+from docvo.data.trajectory_files import read_kitti, read_tum
 
 ENV = {**os.environ, "OMP_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1", "PYTHONUNBUFFERED": "1"}
 REPO = Path(__file__).resolve().parents[2]
@@ -93,7 +93,7 @@ def test_killed_run_leaves_readable_outputs_and_reruns_cleanly(tmp_path, capsys)
     """docvo run SIGKILLed after its first DOC checkpoint (frame 10): every file readable; a rerun in
     the same directory completes, and the killed run's trajectory is a prefix of the complete one."""
     out = tmp_path / "run"
-    proc = start(["-m", "docvo.cli", *RUN, "--out", str(out)])
+    proc = start(["-m", "docvo.cli.main", *RUN, "--out", str(out)])
     killed = kill_when(proc, out / "trajectory_doc.kitti.txt")
     assert killed, "the run finished before it could be killed"
     assert proc.returncode == -signal.SIGKILL
@@ -121,7 +121,7 @@ def test_ctrl_c_exits_130_with_one_line_and_keeps_the_trajectory(tmp_path) -> No
     """docvo run sent SIGINT (Ctrl-C) after its first DOC checkpoint: exit 130, one stderr line, no
     traceback, and the trajectory written so far (at least the 10 checkpointed frames) is readable."""
     out = tmp_path / "run"
-    proc = start(["-m", "docvo.cli", *RUN, "--out", str(out)])
+    proc = start(["-m", "docvo.cli.main", *RUN, "--out", str(out)])
     deadline = time.monotonic() + 120
     while not (out / "trajectory_doc.kitti.txt").exists():
         assert proc.poll() is None and time.monotonic() < deadline, "the run ended before it could be interrupted"
@@ -176,7 +176,7 @@ def test_killed_study_leaves_readable_outputs_and_reruns_cleanly(tmp_path) -> No
     out = tmp_path / "study"
     argv = ["study", "--preset", "basin", "--scene", "plane", "--size", "32x16", "--frames", "4", "--pairs", "2", "--trials", "1",
             "--no-progress", "--out", str(out)]
-    proc = start(["-m", "docvo.cli", *argv])
+    proc = start(["-m", "docvo.cli.main", *argv])
     if kill_when(proc, out / "trials.csv", timeout=300):
         assert_all_readable(out)
     first = (out / "trials.csv").read_bytes()

@@ -21,11 +21,11 @@ import torch
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from docvo.alignment import find_invalid_pose
-from docvo.depth_source import DirectoryDepth
-from docvo.pose_init import read_trajectory_stamped
-from docvo.testing.analytic_sequence import corridor_sequence
-from docvo.trajectory_io import read_kitti, read_tum, write_kitti, write_tum
+from docvo.metrics.alignment import find_invalid_pose
+from docvo.vo.depth_sources import DirectoryDepth
+from docvo.vo.pose_sources import read_trajectory_stamped
+from docvo.synthetic.corridor import corridor_sequence
+from docvo.data.trajectory_files import read_kitti, read_tum, write_kitti, write_tum
 from sim.io import load_sequence
 from reliability_data import FRAMES, SIZE, write_tiny_sequence
 

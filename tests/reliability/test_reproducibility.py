@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 import torch
 
-from docvo.cli import main
+from docvo.cli.main import main
 
 TIMING_KEYS = ("seconds", "fps", "images_per_s", "trial_iterations_per_second")
 

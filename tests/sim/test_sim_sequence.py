@@ -185,10 +185,10 @@ def test_street_moving_cars_and_glossy_masks():
 
 
 def test_docvo_inverse_warp_agrees_on_rendered_data():
-    """Cross-package conventions: docvo.warp.inverse_warp on a rendered street pair matches the
+    """Cross-package conventions: docvo.geometry.warp.inverse_warp on a rendered street pair matches the
     reference warp and reproduces the current image (median < 0.02 on clean pixels)."""
     torch = pytest.importorskip("torch")
-    warp = pytest.importorskip("docvo.warp")
+    warp = pytest.importorskip("docvo.geometry.warp")
     seq = generate_sequence("street", 2, SIZE, seed=0, baseline=None, progress=False,
                             scene_params={"texture_size": 128})
     e = photometric_errors(seq, 1)

@@ -1,5 +1,5 @@
 """A small, independent numpy/OpenCV inverse warp used as the reference in the sim tests
-(deliberately not ``sim.groundtruth`` nor ``docvo.warp``)."""
+(deliberately not ``sim.groundtruth`` nor ``docvo.geometry.warp``)."""
 
 from __future__ import annotations
 

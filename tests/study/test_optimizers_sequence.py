@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from docvo.cli import main
+from docvo.cli.main import main
 from docvo.study.presets import SEQUENCE_NOISE, SEQUENCE_OPTIMIZERS, SEQUENCE_SCENES
 
 TOY = ["--size", "64x24", "--frames", "4", "--pairs", "2", "3", "--trials", "1", "--no-progress"]
@@ -37,7 +37,7 @@ def test_sequence_segment_lengths_fit_short_paths():
     the path; longer paths get the default lengths."""
     import numpy as np
 
-    from docvo.segments import default_segment_lengths
+    from docvo.metrics.trajectory import default_segment_lengths
     from docvo.study.presets import sequence_segment_lengths
 
     def straight(length, n=41):

@@ -7,14 +7,14 @@ import numpy as np
 import pytest
 import torch
 
-from docvo.correction import DOCConfig
-from docvo.geometry import relative_pose_error
+from docvo.correction.refine import DOCConfig
+from docvo.geometry.se3 import relative_pose_error
 from docvo.study.perturbations import PerturbationTable, make_table
 from docvo.study.problems import pair_from_sequence, triplet_from_sequence
 from docvo.study.report import write_study
 from docvo.study.success import SuccessCriterion
 from docvo.study.trials import run_trials
-from docvo.testing.analytic_sequence import corridor_sequence
+from docvo.synthetic.corridor import corridor_sequence
 
 
 @pytest.fixture(scope="module")

@@ -1,0 +1,200 @@
+"""Real EuRoC MAV sequences (Burri et al., IJRR 2016; ASL layout) as a pipeline ``Sequence``.
+
+Layout, as unpacked (``MH_01_easy/``; the directory given may be the sequence or its ``mav0/``)::
+
+    mav0/cam0/data.csv        "#timestamp [ns],filename" lines; images in mav0/cam0/data/ (8-bit grey)
+    mav0/cam0/sensor.yaml     T_BS (camera to body, 4x4 row-major), intrinsics [fu, fv, cu, cv],
+                              distortion_model radial-tangential, distortion_coefficients [k1, k2, p1, p2]
+    mav0/state_groundtruth_estimate0/data.csv
+                              timestamp [ns], p_RS_R (3), q_RS (w, x, y, z), ...: body (IMU) pose in
+                              the world, 200 Hz
+
+Frames are the left camera's (cam0) images inside the ground truth's time span; each frame's pose is
+the ground truth interpolated at its timestamp (positions linearly, rotations by slerp), moved from
+the body to the camera with ``T_w_c = T_w_b T_BS``, then re-based so that the first is the identity.
+A frame farther than ``max_gap`` seconds from the nearest ground-truth sample (a gap in the motion
+capture) is dropped.  Images are grey, repeated into three channels, and undistorted to the same
+``K``.  EuRoC has no depth: ``depth(i)`` is None, so use network depth or a depth directory.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation, Slerp
+
+from docvo.metrics.association import nearest_within
+from docvo.data.images import image_size, read_rgb
+from docvo.data.sequence import check_frame_index
+from docvo.data.undistortion import Undistorter
+
+MAX_GAP_S = 0.02  # ground truth runs at 200 Hz: 4 samples missing
+
+
+class EurocFormatError(ValueError):
+    """A EuRoC file is missing or malformed; the message names the file (and line)."""
+
+
+def _mav0(path: Path) -> Path:
+    return path if path.name == "mav0" else path / "mav0"
+
+
+def is_euroc(path: str | Path) -> bool:
+    """Whether ``path`` (a sequence or its ``mav0/``) looks like a EuRoC MAV sequence."""
+    return (_mav0(Path(path)) / "cam0" / "data.csv").is_file()
+
+
+def _csv_rows(path: Path, min_columns: int) -> list[tuple[int, list[str]]]:
+    if not path.is_file():
+        raise EurocFormatError(f"missing {path}")
+    try:
+        lines = path.read_text(encoding="utf-8-sig").splitlines()
+    except (OSError, UnicodeDecodeError) as e:
+        raise EurocFormatError(f"{path}: cannot read ({e})") from None
+    rows = []
+    for number, line in enumerate(lines, start=1):
+        if line.startswith("#") or not line.strip():
+            continue
+        fields = [f.strip() for f in line.split(",")]
+        if len(fields) < min_columns:
+            raise EurocFormatError(f"{path}:{number}: expected at least {min_columns} comma-separated fields, got {len(fields)}")
+        rows.append((number, fields))
+    if not rows:
+        raise EurocFormatError(f"{path}: has no data lines")
+    return rows
+
+
+def _nanoseconds(path: Path, number: int, text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise EurocFormatError(f"{path}:{number}: timestamp {text!r} is not an integer number of nanoseconds") from None
+
+
+def read_camera_list(path: Path) -> tuple[NDArray[np.int64], list[str]]:
+    """Timestamps (ns) and file names of ``cam0/data.csv``."""
+    rows = _csv_rows(path, 2)
+    return np.array([_nanoseconds(path, n, f[0]) for n, f in rows], dtype=np.int64), [f[1] for _, f in rows]
+
+
+def read_groundtruth(path: Path) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+    """Timestamps (ns) and body poses ``T_w_b (N, 4, 4)`` of ``state_groundtruth_estimate0/data.csv``."""
+    rows = _csv_rows(path, 8)
+    stamps = np.array([_nanoseconds(path, n, f[0]) for n, f in rows], dtype=np.int64)
+    try:
+        values = np.array([[float(v) for v in f[1:8]] for _, f in rows])
+    except ValueError as e:
+        raise EurocFormatError(f"{path}: not a number in a position or quaternion column ({e})") from None
+    if not np.isfinite(values).all():
+        raise EurocFormatError(f"{path}: non-finite position or quaternion")
+    norms = np.linalg.norm(values[:, 3:7], axis=1)
+    if np.any(norms < 1e-9):
+        raise EurocFormatError(f"{path}:{rows[int(np.argmin(norms))][0]}: zero quaternion")
+    if np.any(np.diff(stamps) <= 0):
+        raise EurocFormatError(f"{path}: timestamps must increase")
+    T = np.tile(np.eye(4), (len(rows), 1, 1))
+    T[:, :3, :3] = Rotation.from_quat(values[:, [4, 5, 6, 3]]).as_matrix()  # file order w, x, y, z
+    T[:, :3, 3] = values[:, :3]
+    return stamps, T
+
+
+def read_camera_yaml(path: Path) -> dict[str, Any]:
+    """``K``, ``distortion`` (4,), ``T_b_c`` (4, 4), ``size`` and ``rate_hz`` of a ``sensor.yaml``."""
+    if not path.is_file():
+        raise EurocFormatError(f"missing {path}")
+    try:
+        doc = yaml.safe_load(path.read_text())
+        model = doc.get("camera_model", "pinhole")
+        fu, fv, cu, cv = (float(v) for v in doc["intrinsics"])
+        dist_model = doc.get("distortion_model", "radial-tangential")
+        dist = [float(v) for v in doc.get("distortion_coefficients", [0, 0, 0, 0])]
+        T = np.array([float(v) for v in doc["T_BS"]["data"]]).reshape(4, 4)
+        size = tuple(int(v) for v in doc["resolution"])
+        rate = float(doc.get("rate_hz", 0.0))
+    except (OSError, yaml.YAMLError, KeyError, TypeError, ValueError, AttributeError) as e:
+        raise EurocFormatError(f"{path}: not a EuRoC camera sensor.yaml ({type(e).__name__}: {e})") from None
+    if model != "pinhole" or dist_model not in ("radial-tangential", "radtan"):
+        raise EurocFormatError(f"{path}: only pinhole cameras with radial-tangential distortion are supported, "
+                               f"got {model!r} / {dist_model!r}")
+    if len(dist) != 4 or len(size) != 2 or not np.isfinite(T).all() or not np.allclose(T[3], [0, 0, 0, 1]):
+        raise EurocFormatError(f"{path}: expected 4 distortion coefficients, a 2-value resolution and a rigid T_BS")
+    K = np.array([[fu, 0.0, cu], [0.0, fv, cv], [0.0, 0.0, 1.0]])
+    return {"K": K, "distortion": np.array(dist), "T_b_c": T, "size": size, "rate_hz": rate}
+
+
+class EurocSequence:
+    """The left camera of a EuRoC MAV sequence, read lazily (see the module docstring)."""
+
+    def __init__(self, path: str | Path, max_gap: float = MAX_GAP_S) -> None:
+        self.path = Path(path)
+        mav0 = _mav0(self.path)
+        if not is_euroc(self.path):
+            raise EurocFormatError(f"{self.path}: not a EuRoC MAV sequence (no mav0/cam0/data.csv)")
+        cam = read_camera_yaml(mav0 / "cam0" / "sensor.yaml")
+        t_cam, names = read_camera_list(mav0 / "cam0" / "data.csv")
+        gt_path = mav0 / "state_groundtruth_estimate0" / "data.csv"
+        t_gt, T_w_b = read_groundtruth(gt_path)
+        # Seconds from the first ground-truth sample: small numbers, resolved far below a nanosecond
+        # (absolute 1.4e9 s stamps would resolve only about 0.2 microseconds).
+        s_cam, s_gt = (t_cam - t_gt[0]) * 1e-9, (t_gt - t_gt[0]) * 1e-9
+        inside = (s_cam >= s_gt[0]) & (s_cam <= s_gt[-1])
+        near, _ = nearest_within(s_cam, s_gt, max_gap)
+        keep = np.intersect1d(np.flatnonzero(inside), near)
+        if keep.size < 2:
+            raise EurocFormatError(
+                f"{gt_path}: {keep.size} camera frame(s) lie within the ground truth's time span with a sample "
+                f"within {max_gap:g} s; need at least 2")
+        slerp = Slerp(s_gt, Rotation.from_matrix(T_w_b[:, :3, :3]))
+        T = np.tile(np.eye(4), (keep.size, 1, 1))
+        T[:, :3, :3] = slerp(s_cam[keep]).as_matrix()
+        T[:, :3, 3] = np.stack([np.interp(s_cam[keep], s_gt, T_w_b[:, k, 3]) for k in range(3)], axis=1)
+        T_w_c = T @ cam["T_b_c"]
+        self._poses = np.linalg.inv(T_w_c[0]) @ T_w_c
+        self._poses[0] = np.eye(4)
+        self.times = t_cam[keep] * 1e-9
+        self._files = [mav0 / "cam0" / "data" / names[i] for i in keep.tolist()]
+        self.K = cam["K"]
+        self.size = image_size(self._files[0])
+        if self.size != cam["size"]:
+            raise EurocFormatError(f"{self._files[0]}: size {self.size[0]}x{self.size[1]}, sensor.yaml says "
+                                   f"{cam['size'][0]}x{cam['size'][1]}")
+        self._undistort = Undistorter(self.K, cam["distortion"], self.size)
+        self.meta: dict[str, Any] = {
+            "source": "euroc", "path": str(self.path), "camera": "cam0", "frames": len(self._files),
+            "camera_images": int(t_cam.size), "undistorted": self._undistort.active,
+        }
+        if cam["rate_hz"] > 0:
+            self.meta["fps"] = cam["rate_hz"]
+        self.meta["summary"] = (
+            f"EuRoC {self.path.resolve().parent.name if self.path.name == 'mav0' else self.path.name} cam0: "
+            f"{len(self._files)} of {t_cam.size} images inside the ground truth's span; {self.size[0]}x{self.size[1]}"
+            + (", undistorted" if self._undistort.active else "") + "; no depth")
+
+    def __len__(self) -> int:
+        return len(self._files)
+
+    def image(self, i: int) -> np.ndarray:
+        """Frame ``i``: ``(H, W, 3)`` float32 in [0, 1], the grey image in every channel, undistorted."""
+        return self._undistort.image(read_rgb(self._files[check_frame_index(i, len(self))], self.size))
+
+    def depth(self, i: int) -> None:
+        check_frame_index(i, len(self))
+        return None
+
+    def explainable_mask(self, i: int) -> None:
+        check_frame_index(i, len(self))
+        return None
+
+    @property
+    def poses(self) -> np.ndarray:
+        """``(N, 4, 4)`` float64 ``T_w_c`` of cam0 at the frames' timestamps, first = identity."""
+        return self._poses
+
+
+def load_euroc(path: str | Path, max_gap: float = MAX_GAP_S) -> EurocSequence:
+    """Open a EuRoC MAV sequence directory (lazily)."""
+    return EurocSequence(path, max_gap)

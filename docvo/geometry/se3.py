@@ -1,0 +1,73 @@
+"""Rigid-body transforms on the paper's pose vector ``xi = (r, t)``.
+
+Conventions (``docs/CONVENTIONS.md``):
+
+* ``T_a_b`` is a ``...x4x4`` homogeneous transform mapping points of frame ``b`` into frame ``a``:
+  ``p_a = T_a_b @ p_b``.
+* The pose vector is the paper's 6-vector ``xi = (r, t)``: axis-angle ``r`` (Rodrigues) and the
+  translation ``t`` itself, ``T = [R(r) t; 0 1]``.  This is *not* the SE(3) exponential (no ``V(r)``
+  coupling of ``t``): the paper optimises ``r`` and ``t`` directly.
+
+Every function is batched over any leading dimensions and works in float32 and float64.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import Tensor
+
+from docvo.geometry.so3 import so3_exp, so3_log, vee
+
+
+def pose_exp(xi: Tensor) -> Tensor:
+    """The paper's pose vector to a transform: ``xi (..., 6) = (r, t) -> T (..., 4, 4)``."""
+    if xi.shape[-1] != 6:
+        raise ValueError(f"pose_exp: xi must have shape (..., 6), got {tuple(xi.shape)}")
+    R = so3_exp(xi[..., :3])
+    t = xi[..., 3:, None]
+    top = torch.cat([R, t], dim=-1)
+    bottom = torch.zeros(*xi.shape[:-1], 1, 4, dtype=xi.dtype, device=xi.device)
+    bottom[..., 0, 3] = 1
+    return torch.cat([top, bottom], dim=-2)
+
+
+def pose_log(T: Tensor) -> Tensor:
+    """Inverse of :func:`pose_exp`: ``T (..., 4, 4) -> xi (..., 6)``, rotation part with ``|r| <= pi``."""
+    return torch.cat([so3_log(T[..., :3, :3]), T[..., :3, 3]], dim=-1)
+
+
+def pose_inverse(T: Tensor) -> Tensor:
+    """``T_b_a`` from ``T_a_b`` using ``R^T`` (exact for rigid transforms, no general matrix inverse)."""
+    R_inv = T[..., :3, :3].transpose(-1, -2)
+    t_inv = -R_inv @ T[..., :3, 3:]
+    out = torch.zeros_like(T)
+    out[..., :3, :3] = R_inv
+    out[..., :3, 3:] = t_inv
+    out[..., 3, 3] = 1
+    return out
+
+
+def pose_compose(T_a_b: Tensor, T_b_c: Tensor) -> Tensor:
+    """``T_a_c = T_a_b @ T_b_c`` (broadcast over leading dimensions)."""
+    return T_a_b @ T_b_c
+
+
+def transform_points(T_a_b: Tensor, p_b: Tensor) -> Tensor:
+    """Apply ``T_a_b (..., 4, 4)`` to points ``p_b (..., N, 3)`` giving ``p_a (..., N, 3)``."""
+    R = T_a_b[..., :3, :3]
+    t = T_a_b[..., :3, 3]
+    return p_b @ R.transpose(-1, -2) + t[..., None, :]
+
+
+def rotation_angle(T_or_R: Tensor) -> Tensor:
+    """Rotation angle in radians of ``(..., 4, 4)`` transforms or ``(..., 3, 3)`` rotations."""
+    R = T_or_R[..., :3, :3]
+    sin_t = vee(R).norm(dim=-1)
+    cos_t = ((R[..., 0, 0] + R[..., 1, 1] + R[..., 2, 2]) - 1) * 0.5
+    return torch.atan2(sin_t, cos_t)
+
+
+def relative_pose_error(T_est: Tensor, T_ref: Tensor) -> tuple[Tensor, Tensor]:
+    """Rotation error (rad) and translation error (m) of ``E = inv(T_ref) @ T_est``."""
+    E = pose_inverse(T_ref) @ T_est
+    return rotation_angle(E), E[..., :3, 3].norm(dim=-1)

@@ -1,0 +1,139 @@
+"""Figures of a run (matplotlib figures written to files, :mod:`docvo.viz.figures`): trajectories, per-frame errors, the paper's
+Fig. 3 error maps and Fig. 1 point-cloud map.
+
+Trajectories are drawn in the first camera's frame (the estimate's world frame, OpenCV: x right,
+y down, z forward); ground truth is brought there with ``inv(T_w_c0) @ T_w_c``, unaligned, so the
+drift is what the chained estimate really does.  "Top view" is the x-z plane seen from above.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Mapping
+
+import numpy as np
+from numpy.typing import NDArray
+
+from docvo.metrics.alignment import AlignMethod
+from docvo.vo.error_maps import ErrorMaps
+from docvo.viz.figures import new_figure, save_figure
+from docvo.metrics.trajectory import frame_to_frame_errors, position_errors
+from docvo.vo.point_cloud import PointCloud
+
+Poses = NDArray[np.float64]
+
+
+def in_first_frame(poses_w_c: Poses) -> Poses:
+    """``inv(T_w_c0) @ T_w_c``: poses expressed in the first camera's frame."""
+    return np.linalg.inv(poses_w_c[0]) @ poses_w_c
+
+
+def plot_top_view(path: str | os.PathLike[str], gt_w_c: Poses, estimates: Mapping[str, Poses]) -> None:
+    """Ground truth against each estimate, x-z plane of the first camera."""
+    fig = new_figure(figsize=(6, 6))
+    ax = fig.subplots()
+    gt = in_first_frame(gt_w_c)
+    ax.plot(gt[:, 0, 3], gt[:, 2, 3], "k-", lw=2, label="ground truth")
+    for name, est in estimates.items():
+        ax.plot(est[:, 0, 3], est[:, 2, 3], lw=1.2, label=name)
+    ax.plot(0, 0, "ko", ms=4)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("z (m)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_title("Top view (first camera frame, unaligned)")
+    ax.legend()
+    ax.grid(alpha=0.3)
+    save_figure(fig, path)
+
+
+def plot_frame_errors(
+    path: str | os.PathLike[str], gt_w_c: Poses, estimates: Mapping[str, Poses], alignment: AlignMethod = "se3"
+) -> None:
+    """Per frame: position error after ``alignment`` (ATE's terms) and frame-to-frame RPE."""
+    fig = new_figure(figsize=(8, 8))
+    axes = fig.subplots(3, 1, sharex=True)
+    for name, est in estimates.items():
+        ate, _ = position_errors(gt_w_c, est, alignment)
+        rpe_t, rpe_r = frame_to_frame_errors(gt_w_c, est)
+        frames = np.arange(len(est))
+        axes[0].plot(frames, ate, label=name)
+        axes[1].plot(frames[1:], rpe_t, label=name)
+        axes[2].plot(frames[1:], rpe_r, label=name)
+    axes[0].set_ylabel(f"position error (m)\n{alignment} aligned")
+    axes[1].set_ylabel("RPE translation (m)")
+    axes[2].set_ylabel("RPE rotation (deg)")
+    axes[2].set_xlabel("frame")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    save_figure(fig, path)
+
+
+def plot_error_maps(path: str | os.PathLike[str], maps: ErrorMaps, method: str) -> None:
+    """Fig. 3: current image, reconstructions and photometric errors before and after correction."""
+    vmax = float(np.percentile(np.concatenate([maps.error_before.ravel(), maps.error_after.ravel()]), 99)) or 1.0
+    panels = [
+        (maps.image_cur, f"frame {maps.frame}: current image"),
+        (maps.warped_before, "reconstructed, initial pose"),
+        (maps.warped_after, f"reconstructed, after {method}"),
+        (maps.error_before, f"photometric error, initial pose (term {maps.loss_before:.4f})"),
+        (maps.error_after, f"photometric error, after {method} (term {maps.loss_after:.4f})"),
+    ]
+    H, W = maps.error_before.shape
+    fig = new_figure(figsize=(7, len(panels) * (6 * H / W + 0.35)), layout="constrained")
+    axes = fig.subplots(len(panels), 1)
+    for ax, (img, title) in zip(axes, panels):
+        if img.ndim == 3:
+            ax.imshow(np.clip(img, 0, 1))
+        else:
+            im = ax.imshow(img, cmap="inferno", vmin=0, vmax=vmax)
+        ax.set_title(title, fontsize=9)
+        ax.axis("off")
+    fig.colorbar(im, ax=list(axes[3:]), shrink=0.9, label="photometric error")
+    save_figure(fig, path)
+
+
+def plot_point_cloud_map(
+    path: str | os.PathLike[str],
+    cloud: PointCloud,
+    gt_w_c: Poses,
+    est_e_c: Poses,
+    method: str,
+    max_points: int = 40000,
+    seed: int = 0,
+) -> None:
+    """Fig. 1: the map in a top view and a perspective view, with both trajectories.
+
+    At most ``max_points`` points (a seeded random subset) are drawn; the PLY file has all of them.
+    """
+    idx = np.arange(len(cloud))
+    if len(idx) > max_points:
+        idx = np.sort(np.random.default_rng(seed).choice(len(idx), max_points, replace=False))
+    p, c = cloud.points[idx], cloud.colors[idx] / 255.0
+    gt = in_first_frame(gt_w_c)
+    fig = new_figure(figsize=(13, 6))
+    ax = fig.add_subplot(1, 2, 1)
+    ax.scatter(p[:, 0], p[:, 2], c=c, s=0.5, linewidths=0)
+    ax.plot(gt[:, 0, 3], gt[:, 2, 3], "k-", lw=1.5, label="ground truth")
+    ax.plot(est_e_c[:, 0, 3], est_e_c[:, 2, 3], "r-", lw=1.5, label=method)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("z (m)")
+    ax.set_title(f"Map from {method} poses: top view")
+    ax.legend()
+    ax3 = fig.add_subplot(1, 2, 2, projection="3d")
+    ax3.set_proj_type("persp")
+    # Axes (x, z, -y): forward into the picture, up = -y (OpenCV y points down).
+    ax3.scatter(p[:, 0], p[:, 2], -p[:, 1], c=c, s=0.5, linewidths=0, depthshade=False)
+    ax3.plot(gt[:, 0, 3], gt[:, 2, 3], -gt[:, 1, 3], "k-", lw=1.5)
+    ax3.plot(est_e_c[:, 0, 3], est_e_c[:, 2, 3], -est_e_c[:, 1, 3], "r-", lw=1.5)
+    ax3.view_init(elev=25, azim=-120)
+    xyz = np.column_stack([p[:, 0], p[:, 2], -p[:, 1]]) if len(p) else gt[:, :3, 3][:, [0, 2, 1]]
+    ax3.set_box_aspect(np.maximum(np.ptp(xyz, axis=0), 1.0))
+    ax3.set_xlabel("x (m)")
+    ax3.set_ylabel("z (m)")
+    ax3.set_zlabel("up (m)")
+    ax3.set_title("perspective view")
+    fig.tight_layout()
+    save_figure(fig, path)

@@ -1,0 +1,217 @@
+"""One experiment: several methods over one sequence, evaluated, with every output written.
+
+This is what ``docvo run`` and ``docvo demo`` do (the CLI only parses arguments and loads data):
+build the depth and initial-pose sources from their specs, run each method
+(:func:`docvo.vo.pipeline.run_sequence`) with its trajectory checkpointed into the output directory,
+evaluate it against ground truth (:func:`docvo.metrics.trajectory.evaluate`), write ``metrics.json`` and the
+figures (:mod:`docvo.vo.outputs`, :mod:`docvo.viz.run_plots`) and format a table shaped like the paper's
+Table II.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Callable, Mapping
+
+import numpy as np
+import torch
+
+from docvo.metrics.alignment import AlignMethod
+from docvo.data.atomic import prepare_output_dir
+from docvo.correction.refine import DOCConfig
+from docvo.vo.depth_sources import DepthSource, NetworkDepth, depth_source_from_spec
+from docvo.metrics.trajectory import EvaluationResult, evaluate
+from docvo.vo.pipeline import METHODS, RunResult, run_sequence
+from docvo.viz.run_plots import plot_error_maps, plot_frame_errors, plot_point_cloud_map, plot_top_view
+from docvo.vo.point_cloud import PointCloud, assemble_map, frame_points, write_ply
+from docvo.correction.pyramid import check_pyramid_size
+from docvo.vo.pose_sources import NetworkPoses, PoseNoise, PoseSource, pose_source_from_spec
+from docvo.vo.outputs import TrajectoryCheckpoint, method_slug, write_ground_truth, write_metrics
+from docvo.metrics.trajectory import default_segment_lengths
+from docvo.data.sequence import Sequence, at_resolution, resize_nearest
+
+METHOD_LABELS = {"none": "initial poses (none)", "doc": "DOC", "doc+": "DOC+"}
+
+
+@dataclass(frozen=True)
+class ExperimentSettings:
+    """Everything a run depends on (written to ``metrics.json``).
+
+    Attributes:
+        methods: any of ``none``, ``doc``, ``doc+``, in order.
+        depth: ``gt``, ``noisy``, ``dir:PATH`` (:mod:`docvo.vo.depth_sources`) or ``network``.
+        checkpoint: networks checkpoint (``docvo train`` output) for ``network`` depth or poses.
+        depth_sigma, depth_scale_bias: the ``noisy`` depth model.
+        init: ``gt-noisy``, ``file:PATH`` (:mod:`docvo.vo.pose_sources`) or ``network``.
+        pose_noise: the ``gt-noisy`` model.
+        config: correction settings.
+        seed: seed of every noise model.
+        frames: use the first ``frames`` frames (None = all).
+        working_size: ``(W, H)`` to resize to (None = stored size).
+        segment_lengths: KITTI segment lengths (m); None = :func:`docvo.metrics.trajectory.default_segment_lengths`.
+        alignment: ATE alignment.
+        error_map_frames: how many evenly spaced frames get Fig. 3 error maps.
+        map_stride, map_max_depth: point-cloud subsampling (pixels) and depth cut-off (m).
+        checkpoint_every: trajectory rewrite period (frames).
+        progress: progress bars.
+    """
+
+    methods: tuple[str, ...] = METHODS
+    depth: str = "gt"
+    checkpoint: str | None = None
+    depth_sigma: float = 0.05
+    depth_scale_bias: float = 0.0
+    init: str = "gt-noisy"
+    pose_noise: PoseNoise = field(default_factory=PoseNoise)
+    config: DOCConfig = field(default_factory=DOCConfig)
+    seed: int = 0
+    frames: int | None = None
+    working_size: tuple[int, int] | None = None
+    segment_lengths: tuple[float, ...] | None = None
+    alignment: AlignMethod = "se3"
+    error_map_frames: int = 3
+    map_stride: int = 8
+    map_max_depth: float = 30.0
+    checkpoint_every: int = 10
+    progress: bool = True
+
+    def __post_init__(self) -> None:
+        unknown = [m for m in self.methods if m not in METHODS]
+        if unknown or not self.methods:
+            raise ValueError(f"unknown method(s) {unknown}; choose from {', '.join(METHODS)}")
+        # Checked here, before any frame is processed (they used to fail only after the whole run).
+        if self.error_map_frames < 0:
+            raise ValueError(f"error_map_frames (--error-map-frames) must be >= 0, got {self.error_map_frames}")
+        if self.map_stride < 1:
+            raise ValueError(f"map_stride (--map-stride) must be >= 1, got {self.map_stride}")
+        if self.checkpoint_every < 1:
+            raise ValueError(f"checkpoint_every must be >= 1, got {self.checkpoint_every}")
+        if self.segment_lengths is not None:
+            lengths = [float(x) for x in self.segment_lengths]
+            if not lengths or not all(0 < x < float("inf") for x in lengths) or len(set(lengths)) != len(lengths):
+                raise ValueError(f"segment lengths (--lengths) must be distinct positive finite numbers, got {lengths}")
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass
+class ExperimentResult:
+    """Runs and evaluations per method, the segment lengths used and where outputs went."""
+
+    runs: dict[str, RunResult]
+    evaluations: dict[str, EvaluationResult]
+    segment_lengths: tuple[float, ...]
+    out_dir: Path
+    init: str
+
+    def table(self) -> str:
+        return format_table(self.evaluations, self.runs, self.segment_lengths, self.init)
+
+
+def format_table(
+    evaluations: Mapping[str, EvaluationResult], runs: Mapping[str, RunResult], segment_lengths: tuple[float, ...], init: str
+) -> str:
+    """Rows per method, columns RTE (%), RRE (deg/100m), ATE (m) as the paper's Table II, plus speed."""
+    any_eval = next(iter(evaluations.values()))
+    lengths = ", ".join(f"{x:g}" for x in segment_lengths)
+    head = (
+        f"{any_eval.num_poses} frames, initial poses: {init}; RTE/RRE over segment lengths {lengths} m "
+        f"({any_eval.num_segments} segments); ATE after {any_eval.alignment} alignment\n"
+    )
+    rows = [f"{'Method':<22}{'RTE (%)':>9}{'RRE (deg/100m)':>16}{'ATE (m)':>9}{'FPS':>8}"]
+    for m, e in evaluations.items():
+        rows.append(f"{METHOD_LABELS[m]:<22}{e.rte_percent:>9.2f}{e.rre_deg_per_100m:>16.2f}{e.ate.rmse:>9.2f}{runs[m].fps:>8.1f}")
+    return head + "\n".join(rows)
+
+
+def _sample_frames(n: int, count: int) -> list[int]:
+    """``count`` evenly spaced frames in ``1 .. n-1``."""
+    if count <= 0:
+        return []
+    return sorted({int(round(x)) for x in np.linspace(1, n - 1, count + 2)[1:-1]})
+
+
+def _sources(seq: Sequence, n: int, settings: ExperimentSettings) -> tuple[DepthSource, PoseSource]:
+    """Depth and initial-pose sources from their specs; ``network`` loads ``settings.checkpoint``."""
+    nets = None
+    if "network" in (settings.depth, settings.init):
+        if settings.checkpoint is None:
+            raise ValueError("--depth network / --init network need --checkpoint PATH (a docvo train output)")
+        from docvo.networks import load_networks
+
+        nets = load_networks(settings.checkpoint)
+        name = Path(settings.checkpoint).name
+    if settings.depth == "network":
+        depth: DepthSource = NetworkDepth(nets[0].predict, name=f"Depth-CNN {name}")
+    else:
+        depth = depth_source_from_spec(settings.depth, seq, settings.depth_sigma, settings.depth_scale_bias, settings.seed)
+    if settings.init == "network":
+        init: PoseSource = NetworkPoses(nets[1].predict, name=f"Pose-CNN {name}")
+    else:
+        init = pose_source_from_spec(settings.init, seq.poses, n, settings.pose_noise, settings.seed, getattr(seq, "times", None))
+    return depth, init
+
+
+def run_experiment(
+    seq: Sequence, settings: ExperimentSettings, out_dir: str | Path, log: Callable[[str], None] = print
+) -> ExperimentResult:
+    """Run every method of ``settings`` on ``seq`` and write all outputs into ``out_dir``."""
+    if seq.poses is None:
+        raise ValueError("the sequence has no ground-truth poses: nothing to evaluate against (use docvo eval)")
+    if len(seq.poses) != len(seq):
+        raise ValueError(f"the sequence has {len(seq.poses)} ground-truth poses for {len(seq)} frames")
+    out = prepare_output_dir(out_dir)
+    n = len(seq) if settings.frames is None else settings.frames
+    if not 2 <= n <= len(seq):
+        raise ValueError(f"--frames must be between 2 and {len(seq)} (the sequence length), got {n}")
+    gt = np.asarray(seq.poses[:n], dtype=np.float64)
+    lengths = settings.segment_lengths or default_segment_lengths(gt)
+    if settings.config.pyramid_levels > 1:  # refused now rather than after the first method's run
+        W, H = settings.working_size or seq.size
+        check_pyramid_size(settings.config.pyramid_levels, H, W)
+    depth, init = _sources(seq, n, settings)
+    times = getattr(seq, "times", None)  # real stamps for the TUM files, where the sequence has them
+    write_ground_truth(out, gt, seq.meta, times)
+    samples = _sample_frames(n, settings.error_map_frames)
+    runs: dict[str, RunResult] = {}
+    evaluations: dict[str, EvaluationResult] = {}
+    for method in settings.methods:
+        runs[method] = run_sequence(
+            seq, method, depth, init, settings.config, n_frames=n, working_size=settings.working_size,
+            sample_frames=samples, checkpoint=TrajectoryCheckpoint(out, method, seq.meta, times),
+            checkpoint_every=settings.checkpoint_every, progress=settings.progress,
+        )
+        evaluations[method] = evaluate(gt, runs[method].poses, lengths, settings.alignment)
+        log(f"{METHOD_LABELS[method]}: {evaluations[method]}  [{runs[method].fps:.1f} frames/s]")
+    parameters = {
+        **settings.to_dict(), "segment_lengths": list(lengths), "depth_source": depth.describe(),
+        "init_source": init.describe(), "frames": n,
+    }
+    write_metrics(out / "metrics.json", evaluations, runs, lengths, parameters, seq.meta)
+    estimates = {METHOD_LABELS[m]: r.poses for m, r in runs.items()}
+    plot_top_view(out / "top_view.png", gt, estimates)
+    plot_frame_errors(out / "frame_errors.png", gt, estimates, settings.alignment)
+    for m, r in runs.items():
+        for maps in r.samples:
+            plot_error_maps(out / f"error_maps_{method_slug(m)}_{maps.frame:04d}.png", maps, METHOD_LABELS[m])
+    per_frame = _camera_points(seq, depth, n, settings)
+    for m, r in runs.items():
+        cloud = assemble_map(per_frame, r.poses)
+        write_ply(out / f"map_{method_slug(m)}.ply", cloud)
+        plot_point_cloud_map(out / f"map_{method_slug(m)}.png", cloud, gt, r.poses, METHOD_LABELS[m], seed=settings.seed)
+    return ExperimentResult(runs, evaluations, tuple(lengths), out, settings.init)
+
+
+def _camera_points(seq: Sequence, depth: DepthSource, n: int, settings: ExperimentSettings) -> list[PointCloud]:
+    """Each frame's subsampled points in its own camera frame, from the run's depth source."""
+    work = at_resolution(seq, settings.working_size)
+    points = []
+    for i in range(n):
+        image = work.image(i)
+        image_t = torch.from_numpy(np.ascontiguousarray(image, dtype=np.float32)).permute(2, 0, 1)[None]
+        d = resize_nearest(depth.depth(i, image_t), tuple(work.size))
+        points.append(frame_points(image, d, work.K, settings.map_stride, settings.map_max_depth))
+    return points
+

@@ -1,0 +1,105 @@
+"""What a run leaves in its output directory (file names are fixed so scripts can find them):
+
+* ``trajectory_<method>.kitti.txt`` and ``trajectory_<method>.tum.txt`` (``<method>`` = ``none``,
+  ``doc``, ``doc_plus``): the estimate ``T_e_c``, rewritten atomically during the run (checkpoints)
+  and once at the end; ``ground_truth.kitti.txt`` / ``.tum.txt`` in the same first-camera frame.
+* ``metrics.json``: per method RTE, RRE, ATE, RPE (:meth:`EvaluationResult.to_dict`) with speed and
+  fallback counts, the segment lengths, every parameter and the seed (atomic).
+* ``top_view.png``, ``frame_errors.png``, ``error_maps_<method>_<frame>.png`` (Fig. 3),
+  ``map_<method>.ply`` and ``map_<method>.png`` (Fig. 1).
+
+TUM timestamps are the sequence's own (``seq.times``: TUM RGB-D stamps, KITTI ``times.txt``) when it
+has them, else ``i / fps`` with ``fps`` from the sequence metadata, else 10 Hz.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from docvo.data.atomic import write_json_atomic
+from docvo.metrics.trajectory import EvaluationResult
+from docvo.vo.pipeline import RunResult
+from docvo.viz.run_plots import in_first_frame
+from docvo.data.trajectory_files import write_kitti, write_tum
+
+DEFAULT_FPS = 10.0
+
+
+def method_slug(method: str) -> str:
+    """File-name form of a method: ``doc+`` -> ``doc_plus``."""
+    return method.replace("+", "_plus")
+
+
+def trajectory_paths(out_dir: str | Path, name: str) -> tuple[Path, Path]:
+    """``(kitti, tum)`` paths of trajectory ``name`` (a method or ``ground_truth``)."""
+    out = Path(out_dir)
+    stem = name if name == "ground_truth" else f"trajectory_{method_slug(name)}"
+    return out / f"{stem}.kitti.txt", out / f"{stem}.tum.txt"
+
+
+def timestamps(n: int, meta: Mapping[str, Any], times: ArrayLike | None = None) -> NDArray[np.float64]:
+    """The first ``n`` of the sequence's ``times`` when given (and finite), else ``i / fps`` for ``i < n``
+    (``meta["fps"]`` if present, positive and finite, else 10 Hz)."""
+    if times is not None:
+        t = np.asarray(times, dtype=np.float64)
+        if t.ndim == 1 and t.size >= n and np.isfinite(t[:n]).all():
+            return t[:n].copy()
+    fps = meta.get("fps")
+    # a missing, non-numeric, non-positive or non-finite rate (a hand-edited meta.json) means 10 Hz
+    fps = float(fps) if isinstance(fps, (int, float)) and not isinstance(fps, bool) and 0 < fps < float("inf") else DEFAULT_FPS
+    return np.arange(n, dtype=np.float64) / fps
+
+
+class TrajectoryCheckpoint:
+    """A pipeline checkpoint: writes the poses done so far as KITTI and TUM (atomic rewrites)."""
+
+    def __init__(self, out_dir: str | Path, name: str, meta: Mapping[str, Any], times: ArrayLike | None = None) -> None:
+        self.kitti, self.tum = trajectory_paths(out_dir, name)
+        self.meta = meta
+        self.times = times
+
+    def __call__(self, poses: NDArray[np.float64]) -> None:
+        write_kitti(self.kitti, poses)
+        write_tum(self.tum, timestamps(len(poses), self.meta, self.times), poses)
+
+
+def write_ground_truth(out_dir: str | Path, gt_w_c: NDArray[np.float64], meta: Mapping[str, Any],
+                       times: ArrayLike | None = None) -> None:
+    """Ground truth in the first camera's frame (the estimates' world frame; first pose identity)."""
+    TrajectoryCheckpoint(out_dir, "ground_truth", meta, times)(in_first_frame(gt_w_c))
+
+
+def run_summary(run: RunResult) -> dict[str, Any]:
+    """Speed and correction statistics of one run, for ``metrics.json``."""
+    corrected = run.method != "none"
+    return {
+        "frames": len(run.poses),
+        "seconds": run.seconds,
+        "fps": run.fps,
+        "working_size": list(run.size),
+        "fell_back_frames": int(run.fell_back.sum()) if corrected else None,
+        "mean_loss_initial": float(np.mean(run.loss_initial)) if corrected else None,
+        "mean_loss_final": float(np.mean(run.loss_final)) if corrected else None,
+    }
+
+
+def write_metrics(
+    path: str | Path,
+    evaluations: Mapping[str, EvaluationResult],
+    runs: Mapping[str, RunResult],
+    segment_lengths: tuple[float, ...],
+    parameters: Mapping[str, Any],
+    sequence_meta: Mapping[str, Any],
+) -> None:
+    """``metrics.json``: results per method, segment lengths, parameters (with the seed), sequence metadata."""
+    write_json_atomic(path, {
+        "segment_lengths_m": list(segment_lengths),
+        "parameters": dict(parameters),
+        "seed": parameters.get("seed"),
+        "sequence": dict(sequence_meta),
+        "results": {m: {**evaluations[m].to_dict(), **run_summary(runs[m])} for m in evaluations},
+    })

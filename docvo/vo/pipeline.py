@@ -1,0 +1,249 @@
+"""Visual odometry over a sequence: initial relative poses, optionally refined by DOC or DOC+, chained.
+
+Methods (``METHODS``):
+
+* ``none``: the initial relative poses as they come (the noisy-initialisation / Pose-CNN baseline).
+* ``doc``: every pair ``(i-1, i)`` refined by :func:`docvo.correction.refine.refine_pair`.
+* ``doc+``: the first pair by DOC (there is no ``i-2``), then for every ``i >= 2`` the triplet
+  ``(i-2, i-1, i)`` by :func:`docvo.correction.refine.refine_triplet`, whose previous pose is the one already
+  refined at ``i-1``; its re-refined value replaces it in the trajectory (DESIGN.md).
+
+Poses chain as ``T_w_cur = T_w_prev @ T_prev_cur`` from ``T_w_0 = I`` (the estimate's world frame is
+the first camera frame).  Every pose is finite: the correction returns its initial pose where it
+cannot improve on it (``fell_back``).  The correction runs in float32 on the working-resolution
+images; relative poses are turned back into float64 matrices (``pose_exp`` of the refined pose
+vector) before chaining, so every written pose is rigid to float64 precision.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Iterable
+
+import numpy as np
+import torch
+from numpy.typing import NDArray
+from torch import Tensor
+from tqdm import tqdm
+
+from docvo.correction.refine import DOCConfig, refine_pair, refine_triplet
+from docvo.vo.depth_sources import DepthSource
+from docvo.vo.error_maps import ErrorMaps, error_maps
+from docvo.geometry.se3 import pose_exp
+from docvo.vo.pose_sources import PoseSource
+from docvo.metrics.alignment import check_poses
+from docvo.data.sequence import Sequence, at_resolution, check_frame_image, resize_nearest
+
+METHODS: tuple[str, ...] = ("none", "doc", "doc+")
+
+#: Called with the poses ``T_e_c (k, 4, 4)`` of the frames done so far (see :func:`run_sequence`).
+Checkpoint = Callable[[NDArray[np.float64]], None]
+
+
+@dataclass
+class RunResult:
+    """One method's run over ``N`` frames.
+
+    Attributes:
+        method: one of ``METHODS``.
+        poses: ``(N, 4, 4)`` estimated ``T_e_c``, ``T_e_c0 = I``.
+        relative_initial: ``(N-1, 4, 4)`` initial ``T_{i-1<-i}`` from the pose source.
+        relative: ``(N-1, 4, 4)`` final ``T_{i-1<-i}`` (DOC+: after its re-refinement).
+        loss_initial, loss_final: ``(N-1,)`` energy the method minimised at frame ``i`` (pair energy
+            for DOC, triplet energy for DOC+ from ``i = 2``), at the start and at the result; NaN
+            for ``none``.
+        fell_back: ``(N-1,)`` the correction kept the initial pose at frame ``i``.
+        seconds: wall time of the frame loop.
+        K, size: working intrinsics and ``(W, H)``.
+        samples: error maps of the sample frames (DOC and DOC+ only).
+    """
+
+    method: str
+    poses: NDArray[np.float64]
+    relative_initial: NDArray[np.float64]
+    relative: NDArray[np.float64]
+    loss_initial: NDArray[np.float64]
+    loss_final: NDArray[np.float64]
+    fell_back: NDArray[np.bool_]
+    seconds: float
+    K: NDArray[np.float64]
+    size: tuple[int, int]
+    samples: list[ErrorMaps] = field(default_factory=list)
+
+    @property
+    def fps(self) -> float:
+        """Frames (pairs) processed per second."""
+        return len(self.relative) / self.seconds if self.seconds > 0 else float("inf")
+
+
+@dataclass(frozen=True)
+class _Frame:
+    image: Tensor  # (1, 3, H, W) float32
+    depth: Tensor | None  # (1, 1, H, W)
+    explain: Tensor | None  # (1, 1, H, W)
+
+
+class _FrameCache:
+    """Loads frames at the working resolution, keeping the last three (DOC+ needs ``i-2 .. i``)."""
+
+    def __init__(self, seq: Sequence, depth_source: DepthSource | None, explainability: bool) -> None:
+        self.seq, self.depth_source, self.explainability = seq, depth_source, explainability
+        self._frames: dict[int, _Frame] = {}
+
+    def __getitem__(self, i: int) -> _Frame:
+        if i not in self._frames:
+            # Every frame is checked here, with its index in the message, so a bad frame is named as
+            # such instead of surfacing as "image_cur" / "depth_prev" from the correction.
+            size = tuple(self.seq.size)
+            img = check_frame_image(self.seq.image(i), size, f"image of frame {i}")
+            image = torch.from_numpy(np.ascontiguousarray(img, dtype=np.float32)).permute(2, 0, 1)[None]
+            depth = explain = None
+            if self.depth_source is not None:
+                d = np.asarray(self.depth_source.depth(i, image), dtype=np.float32)
+                if d.ndim != 2 or not np.isfinite(d).all() or (d < 0).any():
+                    raise ValueError(f"depth of frame {i}: expected a finite (H, W) map >= 0 (0 = invalid), got shape {d.shape}")
+                d = resize_nearest(d, size)
+                depth = torch.from_numpy(np.ascontiguousarray(d, dtype=np.float32))[None, None]
+                m = self.depth_source.explainability(i, image) if self.explainability else None
+                if m is not None:
+                    m = np.asarray(m, dtype=np.float32)
+                    if m.ndim != 2 or not np.isfinite(m).all() or m.min() < 0 or m.max() > 1:
+                        raise ValueError(f"explainability of frame {i}: expected a finite (H, W) map in [0, 1], got shape {m.shape}")
+                    m = resize_nearest(m, size)
+                    explain = torch.from_numpy(np.ascontiguousarray(m, dtype=np.float32))[None, None]
+            self._frames = {k: v for k, v in self._frames.items() if k >= i - 2}
+            self._frames[i] = _Frame(image, depth, explain)
+        return self._frames[i]
+
+
+def _as_matrix(xi: Tensor, kept: bool, initial: NDArray[np.float64]) -> tuple[NDArray[np.float64], bool]:
+    """The refined ``T`` in float64 and whether ``initial`` is kept instead: where the correction kept
+    it, and (a guard: the correction promises finite poses) where the refined pose is not finite."""
+    if kept:
+        return initial.copy(), True
+    T = pose_exp(xi.detach().to(torch.float64))[0].numpy()
+    if not np.isfinite(T).all():
+        return initial.copy(), True
+    return T, False
+
+
+def _initial_pose(pose_source: PoseSource, i: int, prev: _Frame, cur: _Frame) -> NDArray[np.float64]:
+    """``T_{i-1<-i}`` from the pose source, checked: a finite rigid ``(4, 4)`` transform."""
+    T = np.asarray(pose_source.relative_pose(i, prev.image, cur.image), dtype=np.float64)
+    if T.shape != (4, 4):
+        raise ValueError(f"initial pose of frame {i}: expected a (4, 4) transform, got shape {T.shape}")
+    return check_poses(T[None], f"initial pose of frame {i}")[0]
+
+
+def run_sequence(
+    seq: Sequence,
+    method: str,
+    depth_source: DepthSource | None,
+    pose_source: PoseSource,
+    config: DOCConfig = DOCConfig(),
+    *,
+    n_frames: int | None = None,
+    working_size: tuple[int, int] | None = None,
+    sample_frames: Iterable[int] = (),
+    checkpoint: Checkpoint | None = None,
+    checkpoint_every: int = 10,
+    progress: bool = True,
+) -> RunResult:
+    """Run ``method`` over the first ``n_frames`` frames of ``seq`` (all by default).
+
+    Args:
+        seq: the sequence (only images are needed for ``none``; depth comes from ``depth_source``).
+        method: ``"none"``, ``"doc"`` or ``"doc+"``.
+        depth_source: depth and explainability; may be None for ``none``.
+        pose_source: initial relative poses.
+        config: correction settings (``config.explainability_mask`` decides whether the depth
+            source's explainability is used).
+        working_size: ``(W, H)`` to resize images (and depth, masks, ``K``) to, or None.
+        sample_frames: frames ``i >= 1`` whose forward error maps are recorded before and after
+            correction (:mod:`docvo.vo.error_maps`).
+        checkpoint: called with the poses done so far every ``checkpoint_every`` frames, at the end,
+            and, when the run raises (or is interrupted), with what was done before re-raising.
+        progress: show a tqdm bar (frames/s).
+    """
+    if method not in METHODS:
+        raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+    if method != "none" and depth_source is None:
+        raise ValueError(f"method {method!r} needs a depth source")
+    if checkpoint_every < 1:
+        raise ValueError(f"checkpoint_every must be >= 1, got {checkpoint_every}")
+    seq = at_resolution(seq, working_size)
+    N = len(seq) if n_frames is None else int(n_frames)
+    if not 2 <= N <= len(seq):
+        raise ValueError(f"need 2 <= frames <= {len(seq)} (the sequence length), got {N}")
+    frames = _FrameCache(seq, depth_source if method != "none" else None, config.explainability_mask)
+    K = torch.as_tensor(np.asarray(seq.K), dtype=torch.float32)
+    samples_wanted = set(sample_frames) if method != "none" else set()
+
+    poses = np.tile(np.eye(4), (N, 1, 1))
+    rel_init = np.tile(np.eye(4), (N - 1, 1, 1))
+    rel = rel_init.copy()
+    loss0 = np.full(N - 1, np.nan)
+    loss1 = np.full(N - 1, np.nan)
+    fell_back = np.zeros(N - 1, dtype=bool)
+    samples: list[ErrorMaps] = []
+    done = 1  # frames whose pose is final in ``poses[:done]`` (frame 0 = identity)
+    written = 0
+    start = time.perf_counter()
+    bar = tqdm(range(1, N), desc=method, unit="frame", disable=not progress, leave=False, dynamic_ncols=True)
+    try:
+        for i in bar:
+            prev, cur = frames[i - 1], frames[i]
+            rel_init[i - 1] = _initial_pose(pose_source, i, prev, cur)
+            T0 = torch.from_numpy(rel_init[i - 1]).to(torch.float32)[None]
+            if method == "none":
+                rel[i - 1] = rel_init[i - 1]
+            elif method == "doc" or i == 1:
+                r = refine_pair(prev.image, cur.image, prev.depth, cur.depth, K, T0, config, prev.explain, cur.explain)
+                rel[i - 1], kept = _as_matrix(r.xi, bool(r.fell_back[0]), rel_init[i - 1])
+                loss0[i - 1], fell_back[i - 1] = float(r.loss_initial[0]), kept
+                loss1[i - 1] = loss0[i - 1] if kept else float(r.loss[0])
+            else:
+                pp = frames[i - 2]
+                T_pp_prev = torch.from_numpy(rel[i - 2]).to(torch.float32)[None]
+                r = refine_triplet(pp.image, prev.image, cur.image, pp.depth, prev.depth, cur.depth, K, T_pp_prev, T0, config,
+                                   pp.explain, prev.explain, cur.explain)
+                kept = bool(r.fell_back[0])
+                T_prev, kept_prev = _as_matrix(r.xi_prev, kept, rel[i - 2])
+                T_cur, kept_cur = _as_matrix(r.xi_cur, kept, rel_init[i - 1])
+                if kept_prev or kept_cur:  # both or neither: the pair was refined jointly
+                    T_prev, T_cur, kept = rel[i - 2].copy(), rel_init[i - 1].copy(), True
+                rel[i - 2], rel[i - 1] = T_prev, T_cur
+                poses[i - 1] = poses[i - 2] @ rel[i - 2]
+                loss0[i - 1], fell_back[i - 1] = float(r.loss_initial[0]), kept
+                loss1[i - 1] = loss0[i - 1] if kept else float(r.loss[0])
+            poses[i] = poses[i - 1] @ rel[i - 1]
+            done = i + 1
+            if i in samples_wanted:
+                samples.append(error_maps(i, prev.image, cur.image, prev.depth, cur.depth, K[None], T0,
+                                          torch.from_numpy(rel[i - 1]).to(torch.float32)[None], config, cur.explain))
+            if checkpoint is not None and i % checkpoint_every == 0:
+                checkpoint(poses[:done])
+                written = done
+    except BaseException:
+        if checkpoint is not None and done > written:
+            checkpoint(poses[:done])
+        raise
+    finally:
+        bar.close()
+    seconds = time.perf_counter() - start
+    if checkpoint is not None and done > written:
+        checkpoint(poses[:done])
+    return RunResult(
+        method=method,
+        poses=poses,
+        relative_initial=rel_init,
+        relative=rel,
+        loss_initial=loss0,
+        loss_final=loss1,
+        fell_back=fell_back,
+        seconds=seconds,
+        K=np.asarray(seq.K, dtype=np.float64),
+        size=tuple(seq.size),
+        samples=samples,
+    )

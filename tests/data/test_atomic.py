@@ -1,0 +1,73 @@
+"""Atomic writes: never a half-written file, and the permissions a plain open() would give."""
+
+import os
+import stat
+
+import pytest
+
+from docvo.data.atomic import STALE_TEMPORARY_S, atomic_file, prepare_output_dir, write_bytes_atomic
+from docvo.viz.figures import new_figure, save_figure
+
+
+def test_permissions_follow_the_umask(tmp_path):
+    """Files get 0o666 less the umask (mkstemp alone would leave 0o600)."""
+    mask = os.umask(0o022)
+    try:
+        write_bytes_atomic(tmp_path / "a.bin", b"x")
+    finally:
+        os.umask(mask)
+    assert stat.S_IMODE((tmp_path / "a.bin").stat().st_mode) == 0o644
+
+
+def test_failed_write_keeps_previous_content_and_leaves_no_temporary(tmp_path):
+    """An exception inside the write leaves the old file untouched and no temporary file behind."""
+    path = tmp_path / "t.txt"
+    path.write_text("old")
+    with pytest.raises(RuntimeError):
+        with atomic_file(path, "w") as f:
+            f.write("new, half")
+            raise RuntimeError("interrupted")
+    assert path.read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == ["t.txt"]
+
+
+def test_prepare_output_dir_sweeps_only_stale_temporaries(tmp_path):
+    """A killed writer's old ``.NAME.XXXX.tmp`` goes; a fresh one (a writer at work), other hidden files
+    and the outputs stay; missing parents are made."""
+    out = prepare_output_dir(tmp_path / "a" / "b")
+    stale, fresh = out / ".metrics.json.k2j4d9xq.tmp", out / ".poses.txt.a81kdl2m.tmp"
+    other, kept = out / ".gitignore", out / "metrics.json"
+    for f in (stale, fresh, other, kept):
+        f.write_text("x")
+    old = stale.stat().st_mtime - STALE_TEMPORARY_S - 5
+    os.utime(stale, (old, old))
+    os.utime(other, (old, old))
+    assert prepare_output_dir(out) == out
+    assert sorted(p.name for p in out.iterdir()) == sorted([fresh.name, other.name, kept.name])
+
+
+def test_figure_saved_as_png(tmp_path):
+    """save_figure writes a PNG without pyplot."""
+    fig = new_figure(figsize=(2, 2))
+    fig.subplots().plot([0, 1], [1, 0])
+    save_figure(fig, tmp_path / "f.png")
+    assert (tmp_path / "f.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_show_figure_displays_one_png_and_closes_the_pyplot_figure(monkeypatch):
+    """show_figure (the notebooks' display helper) hands IPython one PNG and closes the figure in
+    pyplot, so a notebook does not show it a second time."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import IPython.display
+    import matplotlib.pyplot as plt
+
+    from docvo.viz.figures import show_figure
+
+    shown = []
+    monkeypatch.setattr(IPython.display, "display", lambda obj: shown.append(obj))
+    fig = plt.figure()
+    fig.subplots().plot([0, 1], [1, 0])
+    show_figure(fig)
+    assert len(shown) == 1 and shown[0].data[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not plt.fignum_exists(fig.number)

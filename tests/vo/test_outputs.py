@@ -1,0 +1,85 @@
+"""Outputs of an experiment: trajectories, metrics.json, figures, PLY maps."""
+
+import json
+
+import numpy as np
+import pytest
+
+from docvo.vo.experiment import ExperimentSettings, format_table, run_experiment
+from docvo.vo.point_cloud import PointCloud, assemble_map, frame_points
+from docvo.metrics.trajectory import default_segment_lengths
+from docvo.data.trajectory_files import read_kitti, read_tum
+
+
+@pytest.fixture(scope="module")
+def experiment(corridor, tmp_path_factory):
+    out = tmp_path_factory.mktemp("run")
+    settings = ExperimentSettings(frames=8, error_map_frames=1, map_stride=4, progress=False, segment_lengths=(2.0, 4.0))
+    return run_experiment(corridor, settings, out, log=lambda s: None)
+
+
+def test_files_written(experiment):
+    out = experiment.out_dir
+    for name in ["top_view.png", "frame_errors.png", "metrics.json", "ground_truth.kitti.txt"]:
+        assert (out / name).stat().st_size > 0, name
+    for slug in ["none", "doc", "doc_plus"]:
+        assert len(read_kitti(out / f"trajectory_{slug}.kitti.txt")) == 8
+        stamps, poses = read_tum(out / f"trajectory_{slug}.tum.txt")
+        assert len(poses) == 8 and np.isfinite(poses).all()
+        assert (out / f"map_{slug}.png").stat().st_size > 0
+    assert sorted(p.name for p in out.glob("error_maps_*.png")) == ["error_maps_doc_0004.png", "error_maps_doc_plus_0004.png"]
+    np.testing.assert_allclose(read_kitti(out / "ground_truth.kitti.txt")[0], np.eye(4), atol=1e-12)
+
+
+def test_metrics_json(experiment):
+    m = json.loads((experiment.out_dir / "metrics.json").read_text())
+    assert m["segment_lengths_m"] == [2.0, 4.0]
+    assert m["seed"] == 0
+    assert m["parameters"]["config"]["lr"] == pytest.approx(5e-3)
+    assert m["parameters"]["init_source"]["source"] == "gt-noisy"
+    for method in ["none", "doc", "doc+"]:
+        r = m["results"][method]
+        for key in ["rte_percent", "rre_deg_per_100m", "fps", "segment_lengths"]:
+            assert key in r
+        assert r["ate"]["rmse"] >= 0
+    assert m["results"]["doc"]["ate"]["rmse"] < m["results"]["none"]["ate"]["rmse"]
+
+
+def test_ply_file(experiment):
+    data = (experiment.out_dir / "map_doc.ply").read_bytes()
+    header, _, body = data.partition(b"end_header\n")
+    n = int(header.split(b"element vertex ")[1].split(b"\n")[0])
+    assert n > 0 and len(body) == n * 15
+    assert header.startswith(b"ply\nformat binary_little_endian 1.0\n")
+
+
+def test_table_shape(experiment):
+    table = experiment.table()
+    assert "RTE (%)" in table and "RRE (deg/100m)" in table and "ATE (m)" in table
+    assert "segment lengths 2, 4 m" in table
+    assert [line.split()[0] for line in table.splitlines()[2:]] == ["initial", "DOC", "DOC+"]
+    assert table == format_table(experiment.evaluations, experiment.runs, experiment.segment_lengths, "gt-noisy")
+
+
+def test_point_cloud_geometry(corridor):
+    K = corridor.K
+    f = frame_points(corridor.image(0), corridor.depth(0), K, stride=1, max_depth=1e9)
+    assert len(f) == int((corridor.depth(0) > 0).sum())
+    T = np.eye(4)
+    T[:3, 3] = (1.0, 2.0, 3.0)
+    moved = assemble_map([f], T[None])
+    np.testing.assert_allclose(moved.points, f.points + np.array([1, 2, 3], np.float32), atol=1e-5)
+    # Projecting the camera-frame points gives back their depth (planar z).
+    assert np.allclose(f.points[:, 2], corridor.depth(0)[corridor.depth(0) > 0], rtol=1e-6)
+    with pytest.raises(ValueError):
+        assemble_map([f], np.tile(np.eye(4), (2, 1, 1)))
+    assert len(assemble_map([], np.zeros((0, 4, 4)))) == 0
+    assert isinstance(moved, PointCloud)
+
+
+def test_default_segment_lengths():
+    poses = np.tile(np.eye(4), (151, 1, 1))
+    poses[:, 2, 3] = np.arange(151.0)
+    assert default_segment_lengths(poses) == tuple(10.0 * k for k in range(1, 9))
+    poses[:, 2, 3] = np.arange(151.0) * 10
+    assert default_segment_lengths(poses)[-1] == 800.0

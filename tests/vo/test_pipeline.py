@@ -1,0 +1,226 @@
+"""Pipeline: chaining, DOC/DOC+ against the noisy initialisation, fallbacks, checkpoints, sources."""
+
+
+import cv2
+import numpy as np
+import pytest
+
+from docvo.correction.refine import DOCConfig
+from docvo.vo.depth_sources import DepthSourceError, DirectoryDepth, GroundTruthDepth, NoisyGroundTruthDepth, depth_source_from_spec
+from docvo.metrics.trajectory import ate_rmse, frame_to_frame_errors
+from docvo.vo.pipeline import run_sequence
+from docvo.vo.pose_sources import (
+    NetworkPoses,
+    NoisyGroundTruthPoses,
+    PoseNoise,
+    TrajectoryFilePoses,
+    chain_poses,
+    pose_source_from_spec,
+    relative_poses,
+)
+from docvo.vo.outputs import TrajectoryCheckpoint, trajectory_paths
+from docvo.data.sequence import ResizedSequence
+from docvo.data.trajectory_files import TrajectoryFileError, read_kitti, read_tum, write_kitti, write_tum
+
+EXACT = PoseNoise(scale_bias=0.0, rotation_deg=0.0, translation_m=0.0)
+
+
+def in_first(poses):
+    return np.linalg.inv(poses[0]) @ poses
+
+
+def test_chain_inverts_relative(corridor):
+    np.testing.assert_allclose(chain_poses(relative_poses(corridor.poses)), in_first(corridor.poses), atol=1e-12)
+
+
+def test_none_with_exact_init_reproduces_ground_truth(corridor):
+    r = run_sequence(corridor, "none", None, NoisyGroundTruthPoses(corridor.poses, EXACT), progress=False)
+    np.testing.assert_allclose(r.poses, in_first(corridor.poses), atol=1e-12)
+    np.testing.assert_array_equal(r.poses[0], np.eye(4))
+
+
+def test_noise_model_is_seeded_and_biased(corridor):
+    a = NoisyGroundTruthPoses(corridor.poses, PoseNoise(), seed=3)
+    b = NoisyGroundTruthPoses(corridor.poses, PoseNoise(), seed=3)
+    np.testing.assert_array_equal(a.poses, b.poses)
+    biased = NoisyGroundTruthPoses(corridor.poses, PoseNoise(0.1, 0.0, 0.0))
+    np.testing.assert_allclose(biased.poses[:, :3, 3], 1.1 * biased.ground_truth[:, :3, 3])
+
+
+@pytest.mark.parametrize("method", ["doc", "doc+"])
+def test_correction_reduces_error_of_noisy_init(corridor, method):
+    init = NoisyGroundTruthPoses(corridor.poses, PoseNoise(), seed=0)
+    depth = GroundTruthDepth(corridor)
+    base = run_sequence(corridor, "none", depth, init, progress=False)
+    r = run_sequence(corridor, method, depth, init, DOCConfig(), progress=False)
+    gt = corridor.poses
+    assert ate_rmse(gt, r.poses) < 0.6 * ate_rmse(gt, base.poses)
+    assert frame_to_frame_errors(gt, r.poses)[0].mean() < 0.8 * frame_to_frame_errors(gt, base.poses)[0].mean()
+    assert np.all(r.loss_final <= r.loss_initial)
+    # The trajectory is the chain of the kept relative poses (DOC+ re-refined ones included).
+    np.testing.assert_allclose(r.poses, chain_poses(r.relative), atol=1e-9)
+
+
+def test_doc_plus_rerefines_previous_pose(corridor):
+    init = NoisyGroundTruthPoses(corridor.poses, PoseNoise(), seed=0)
+    depth = GroundTruthDepth(corridor)
+    doc = run_sequence(corridor, "doc", depth, init, progress=False, n_frames=3)
+    plus = run_sequence(corridor, "doc+", depth, init, progress=False, n_frames=3)
+    np.testing.assert_allclose(plus.relative_initial, doc.relative_initial)
+    # Frame 1 is refined by DOC in both, then DOC+ moves it again with the triplet at frame 2.
+    assert not np.allclose(plus.relative[0], doc.relative[0], atol=1e-7)
+
+
+class ZeroDepth(GroundTruthDepth):
+    def depth(self, i, image=None):
+        return np.zeros_like(super().depth(i))
+
+
+@pytest.mark.parametrize("method", ["doc", "doc+"])
+def test_no_nan_poses_without_valid_pixels(corridor, method):
+    init = NoisyGroundTruthPoses(corridor.poses, PoseNoise(), seed=0)
+    r = run_sequence(corridor, method, ZeroDepth(corridor), init, n_frames=5, progress=False)
+    assert np.isfinite(r.poses).all()
+    assert r.fell_back.all()
+    np.testing.assert_allclose(r.relative, r.relative_initial)
+
+
+class FailingDepth(GroundTruthDepth):
+    def depth(self, i, image=None):
+        if i == 6:
+            raise RuntimeError("simulated crash")
+        return super().depth(i)
+
+
+@pytest.mark.parametrize("method", ["none", "doc", "doc+"])
+def test_interrupted_run_keeps_its_trajectory(corridor, tmp_path, method):
+    init = NoisyGroundTruthPoses(corridor.poses, PoseNoise(), seed=0)
+    seen = []
+    ckpt = TrajectoryCheckpoint(tmp_path, method, {"fps": 10.0})
+
+    def checkpoint(poses):
+        seen.append(len(poses))
+        ckpt(poses)
+
+    depth, source = FailingDepth(corridor), init
+    if method == "none":  # no depth is read: a pose network dies at frame 6 instead
+        calls = []
+
+        def network(image_prev, image_cur):
+            calls.append(1)
+            if len(calls) == 6:
+                raise RuntimeError("simulated crash")
+            return init.relative_pose(len(calls))
+
+        source = NetworkPoses(network)
+    with pytest.raises(RuntimeError, match="simulated crash"):
+        run_sequence(corridor, method, depth, source, checkpoint=checkpoint, checkpoint_every=2, progress=False)
+    kitti, tum = trajectory_paths(tmp_path, method)
+    poses = read_kitti(kitti)
+    assert len(poses) == 6 == seen[-1]  # frames 0..5 done before frame 6 failed
+    assert np.isfinite(poses).all()
+    stamps, _ = read_tum(tum)
+    np.testing.assert_allclose(stamps, np.arange(6) / 10.0)
+    assert seen[:2] == [3, 5]  # rewrites every 2 frames while running
+
+
+def test_working_resolution(corridor):
+    init = NoisyGroundTruthPoses(corridor.poses, PoseNoise(), seed=0)
+    r = run_sequence(corridor, "doc", GroundTruthDepth(corridor), init, working_size=(48, 16), n_frames=4,
+                     sample_frames=[2], progress=False)
+    assert r.size == (48, 16)
+    np.testing.assert_allclose(r.K, ResizedSequence(corridor, (48, 16)).K)
+    assert r.K[0, 0] == pytest.approx(corridor.K[0, 0] / 2)
+    assert r.samples[0].error_before.shape == (16, 48)
+
+
+def test_error_maps_improve(corridor):
+    init = NoisyGroundTruthPoses(corridor.poses, PoseNoise(rotation_deg=0.5), seed=1)
+    r = run_sequence(corridor, "doc", GroundTruthDepth(corridor), init, sample_frames=[3, 7], progress=False)
+    assert [m.frame for m in r.samples] == [3, 7]
+    for m in r.samples:
+        assert m.loss_after <= m.loss_before
+        assert m.warped_before.shape == (32, 96, 3)
+
+
+def test_bad_arguments(corridor):
+    init = NoisyGroundTruthPoses(corridor.poses)
+    with pytest.raises(ValueError, match="unknown method"):
+        run_sequence(corridor, "dso", None, init)
+    with pytest.raises(ValueError, match="needs a depth source"):
+        run_sequence(corridor, "doc", None, init)
+    with pytest.raises(ValueError, match="frames"):
+        run_sequence(corridor, "none", None, init, n_frames=100)
+
+
+def test_noisy_depth_is_seeded_and_keeps_invalid(corridor):
+    a = NoisyGroundTruthDepth(corridor, sigma=0.1, seed=2)
+    d, d2, gt = a.depth(3), NoisyGroundTruthDepth(corridor, sigma=0.1, seed=2).depth(3), corridor.depth(3)
+    np.testing.assert_array_equal(d, d2)
+    assert np.all((d == 0) == (gt == 0))
+    ratio = d[gt > 0] / gt[gt > 0]
+    assert 0.05 < np.log(ratio).std() < 0.15
+    biased = NoisyGroundTruthDepth(corridor, sigma=0.0, scale_bias=0.2).depth(3)
+    np.testing.assert_allclose(biased, 1.2 * gt, rtol=1e-6)
+
+
+def test_directory_depth(corridor, tmp_path):
+    d0, d1 = corridor.depth(0), corridor.depth(1)
+    np.save(tmp_path / "000000.npy", d0)
+    cv2.imwrite(str(tmp_path / "000001.png"), np.round(d1 * 1000).astype(np.uint16))
+    src = DirectoryDepth(tmp_path)
+    np.testing.assert_array_equal(src.depth(0), d0)
+    np.testing.assert_allclose(src.depth(1), d1, atol=6e-4)
+    with pytest.raises(DepthSourceError, match="2 depth maps for 12 frames"):
+        depth_source_from_spec(f"dir:{tmp_path}", corridor)
+    cv2.imwrite(str(tmp_path / "000002.png"), np.zeros((4, 4, 3), np.uint8))
+    with pytest.raises(DepthSourceError, match="16-bit"):
+        DirectoryDepth(tmp_path).depth(2)
+    with pytest.raises(FileNotFoundError):
+        DirectoryDepth(tmp_path / "missing")
+
+
+def test_trajectory_file_init(corridor, tmp_path):
+    path = tmp_path / "init.txt"
+    write_kitti(path, in_first(corridor.poses))
+    src = pose_source_from_spec(f"file:{path}", None, len(corridor), PoseNoise(), 0)
+    assert isinstance(src, TrajectoryFilePoses)
+    r = run_sequence(corridor, "none", None, src, progress=False)
+    np.testing.assert_allclose(r.poses, in_first(corridor.poses), atol=1e-9)
+    with pytest.raises(ValueError, match="unknown initial pose source"):
+        pose_source_from_spec("posenet", corridor.poses, len(corridor), PoseNoise(), 0)
+    with pytest.raises(ValueError, match="has 12 poses, the sequence has 20"):
+        TrajectoryFilePoses(path, 20)
+
+
+def test_runs_are_bit_identical(corridor):
+    def run():
+        init = NoisyGroundTruthPoses(corridor.poses, PoseNoise(), seed=5)
+        return run_sequence(corridor, "doc+", NoisyGroundTruthDepth(corridor, seed=5), init, n_frames=6, progress=False).poses
+
+    np.testing.assert_array_equal(run(), run())
+
+
+def test_trajectory_file_init_pairs_tum_poses_by_timestamp(corridor, tmp_path):
+    """A TUM file at twice the frame rate, 2 ms late, with decoys between the frames: each frame takes
+    the pose nearest in time, not the next line; a frame with no pose near it is named."""
+    times = 0.1 * np.arange(len(corridor))
+    poses = in_first(corridor.poses)
+    decoys = poses.copy()
+    decoys[:, :3, 3] += 1.0
+    stamps = np.concatenate([times + 0.002, times + 0.05])
+    order = np.argsort(stamps)
+    path = tmp_path / "init.tum.txt"
+    write_tum(path, stamps[order], np.concatenate([poses, decoys])[order])
+    src = pose_source_from_spec(f"file:{path}", None, len(corridor), PoseNoise(), 0, times=times)
+    assert src.describe()["paired_by"] == "timestamp"
+    r = run_sequence(corridor, "none", None, src, progress=False)
+    np.testing.assert_allclose(r.poses, poses, atol=1e-9)
+    # Without the frame times the same file is read line by line (and the decoys come in).
+    by_line = pose_source_from_spec(f"file:{path}", None, len(corridor), PoseNoise(), 0)
+    assert by_line.describe()["paired_by"] == "line"
+    assert not np.allclose(run_sequence(corridor, "none", None, by_line, progress=False).poses, poses, atol=1e-3)
+    late = times.copy()
+    late[3] += 0.02
+    with pytest.raises(TrajectoryFileError, match=r"no pose within 0.01 s of frame 3 \(t = 0.320000 s\)"):
+        TrajectoryFilePoses(path, len(corridor), times=late)
