@@ -49,7 +49,8 @@ import torch
 import torch.nn.functional as F
 
 import docvo
-from docvo.correction.refine import DOCConfig, refine_pair, refine_triplet
+from docvo.correction.config import DOCConfig
+from docvo.correction.refine import refine_pair, refine_triplet
 from docvo.geometry.se3 import pose_exp, pose_inverse, pose_log
 from docvo.synthetic.planes import default_intrinsics, render_planes, two_planes
 from docvo.synthetic.corridor import corridor_sequence

@@ -40,7 +40,8 @@ def main() -> None:
 
     import docvo
     from bench_correction import ITERS, scene
-    from docvo.correction.refine import DOCConfig, refine_pair, refine_triplet
+    from docvo.correction.config import DOCConfig
+    from docvo.correction.refine import refine_pair, refine_triplet
 
     torch.set_num_threads(args.threads)
     sc = scene("two-planes", H, W)

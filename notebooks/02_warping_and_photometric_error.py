@@ -48,13 +48,14 @@ TRANS_M = 0.06
 import matplotlib.pyplot as plt
 import numpy as np
 
-from docvo.viz.figures import show_figure as show
-from docvo.correction.refine import DOCConfig, refine_pair
-from docvo.correction.energy import EnergyTerms, prepare_frame, warp_term
-from docvo.geometry.se3 import pose_exp, pose_inverse, relative_pose_error
+from docvo.correction.config import DOCConfig, EnergyTerms
+from docvo.correction.energy import prepare_frame, warp_term
 from docvo.correction.photometric import l1_error, masked_mean_std
-from docvo.study.problems import pair_from_sequence
+from docvo.correction.refine import refine_pair
+from docvo.geometry.se3 import pose_exp, pose_inverse, relative_pose_error
 from docvo.geometry.warp import inverse_warp
+from docvo.study.problems import pair_from_sequence
+from docvo.viz.figures import show_figure as show
 from sim.sequence import generate_sequence
 
 

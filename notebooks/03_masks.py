@@ -50,16 +50,16 @@ import matplotlib.pyplot as plt
 import numpy as np
 from dataclasses import replace
 
-from docvo.viz.figures import show_figure as show
-from docvo.correction.refine import DOCConfig
-from docvo.correction.energy import EnergyTerms, prepare_frame, warp_term
+from docvo.correction.config import DOCConfig, EnergyTerms
+from docvo.correction.energy import prepare_frame, warp_term
 from docvo.geometry.se3 import pose_inverse
 from docvo.study.perturbations import make_table
-from docvo.study.presets import mask_quality
+from docvo.study.presets.masks import mask_quality
 from docvo.study.problems import pair_from_sequence
 from docvo.study.report import summarise
 from docvo.study.success import SuccessCriterion
 from docvo.study.trials import run_trials
+from docvo.viz.figures import show_figure as show
 from sim.groundtruth import depth_edges, pair_ground_truth
 from sim.sequence import generate_sequence
 

@@ -52,15 +52,16 @@ import matplotlib.pyplot as plt
 import numpy as np
 from dataclasses import replace
 
-from docvo.viz.figures import show_figure as show
-from docvo.correction.refine import DOCConfig, refine_pair
+from docvo.correction.config import DOCConfig
+from docvo.correction.refine import refine_pair
 from docvo.geometry.se3 import pose_exp, relative_pose_error
 from docvo.study.perturbations import make_table
-from docvo.study.presets import StudyScene, render_study_sequence
+from docvo.study.presets.settings import StudyScene, render_study_sequence
 from docvo.study.problems import pair_from_sequence
 from docvo.study.report import summarise
 from docvo.study.success import SuccessCriterion
 from docvo.study.trials import energy_minimum, run_trials
+from docvo.viz.figures import show_figure as show
 
 
 
@@ -189,7 +190,7 @@ _ = rate_table(lr_summary, "translation")
 # but overshoot and end with a larger final error, because Adam's step only shrinks as fast as its
 # momentum decays.  With this small table the rates 1e-3 to 5e-3 are within noise of each other
 # overall; 5e-3 reaches farthest in rotation, which is why the project's larger `lr` study chose it
-# (the comment on `docvo.correction.refine.DEFAULT_LR` gives its numbers).
+# (the comment on `docvo.correction.config.DEFAULT_LR` gives its numbers).
 #
 # ## Per-iteration curves
 #

@@ -48,14 +48,14 @@ warnings.filterwarnings("ignore", message="IProgress not found")  # tqdm.auto wi
 import matplotlib.pyplot as plt
 import numpy as np
 
+from docvo.correction.config import DOCConfig
+from docvo.metrics.trajectory import default_segment_lengths, evaluate, frame_to_frame_errors
 from docvo.viz.figures import show_figure as show
-from docvo.correction.refine import DOCConfig
 from docvo.vo.depth_sources import GroundTruthDepth
 from docvo.vo.experiment import format_table
-from docvo.metrics.trajectory import evaluate, frame_to_frame_errors
 from docvo.vo.pipeline import run_sequence
-from docvo.vo.pose_sources import NoisyGroundTruthPoses, PoseNoise
-from docvo.metrics.trajectory import default_segment_lengths
+from docvo.vo.pose_sources import NoisyGroundTruthPoses
+from docvo.vo.settings import PoseNoise
 from sim.sequence import generate_sequence
 
 

@@ -54,12 +54,13 @@ warnings.filterwarnings("ignore", message="IProgress not found")  # tqdm.auto wi
 import matplotlib.pyplot as plt
 import numpy as np
 
-from docvo.viz.figures import show_figure as show
-from docvo.correction.refine import DOCConfig, refine_pair
+from docvo.correction.config import DOCConfig
+from docvo.correction.refine import refine_pair
 from docvo.geometry.se3 import relative_pose_error
-from docvo.networks import load_networks
+from docvo.networks.checkpoint import load_networks
 from docvo.training.config import preset
 from docvo.training.trainer import train
+from docvo.viz.figures import show_figure as show
 from sim.sequence import generate_sequence
 
 

@@ -50,19 +50,19 @@ import matplotlib.pyplot as plt
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from docvo.metrics.association import associate_timestamps
-from docvo.correction.refine import DOCConfig
-from docvo.vo.depth_sources import DirectoryDepth, GroundTruthDepth
+from docvo.correction.config import DOCConfig
 from docvo.data.euroc import load_euroc
-from docvo.viz.figures import show_figure as show
-from docvo.metrics.trajectory import evaluate
-from docvo.vo.pipeline import run_sequence
-from docvo.vo.pose_sources import NoisyGroundTruthPoses, PoseNoise
-from docvo.metrics.trajectory import default_segment_lengths
-from docvo.synthetic.corridor import corridor_sequence
-from docvo.testing.dataset_layouts import write_euroc, write_tum_rgbd
 from docvo.data.trajectory_files import read_tum, write_tum
 from docvo.data.tum_rgbd import load_tum_rgbd
+from docvo.metrics.association import associate_timestamps
+from docvo.metrics.trajectory import default_segment_lengths, evaluate
+from docvo.synthetic.corridor import corridor_sequence
+from docvo.testing.dataset_layouts import write_euroc, write_tum_rgbd
+from docvo.viz.figures import show_figure as show
+from docvo.vo.depth_sources import DirectoryDepth, GroundTruthDepth
+from docvo.vo.pipeline import run_sequence
+from docvo.vo.pose_sources import NoisyGroundTruthPoses
+from docvo.vo.settings import PoseNoise
 
 work = Path(tempfile.mkdtemp(prefix="docvo_lesson7_"))
 corridor = corridor_sequence(FRAMES, SIZE, seed=SEED)

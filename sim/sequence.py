@@ -164,7 +164,7 @@ def iter_frames(scene: Scene, camera: PinholeCamera, poses: np.ndarray, seed: in
 
 def _meta(scene: Scene, camera: PinholeCamera, poses: np.ndarray, seed: int,
           options: SequenceOptions, fps: float, gl_info: dict[str, Any]) -> dict[str, Any]:
-    from sim.io import library_versions
+    from sim.writer import library_versions
 
     params = dataclasses.asdict(scene.params) if dataclasses.is_dataclass(scene.params) else None
     opts = dataclasses.asdict(options)
@@ -178,7 +178,9 @@ def _meta(scene: Scene, camera: PinholeCamera, poses: np.ndarray, seed: int,
 
 
 def rebase(poses: np.ndarray) -> np.ndarray:
-    """(N, 4, 4) poses -> the same trajectory with the first pose exactly the identity."""
+    """(N, 4, 4) poses -> the same trajectory with the first pose exactly the identity.
+
+    The twin of ``docvo.data.sequence.rebase_to_first`` (``sim`` cannot import ``docvo``): same formula."""
     out = np.linalg.inv(poses[0]) @ poses
     out[0] = np.eye(4)
     return out
@@ -211,13 +213,13 @@ def generate_sequence(scene: str | Scene, frames: int, size: str | tuple[int, in
 def render_to_directory(scene: str | Scene, frames: int, size: str | tuple[int, int], seed: int,
                         out: str | Path, scene_params: dict[str, Any] | None = None,
                         trajectory: np.ndarray | None = None, **options: Any) -> Path:
-    """Render a sequence straight to ``out`` in the KITTI odometry layout (``sim.io``), one frame
+    """Render a sequence straight to ``out`` in the KITTI odometry layout (``sim.writer``), one frame
     at a time. Arguments as for ``generate_sequence``. Returns the directory.
 
     This is what ``docvo render --scene street --frames 200 --size 416x128 --seed 0 --out DIR``
     calls.
     """
-    from sim.io import SequenceWriter
+    from sim.writer import SequenceWriter
 
     opts = make_options(**options)
     scene_obj, camera, poses, fps = _prepare(scene, frames, size, seed, scene_params, trajectory, opts)

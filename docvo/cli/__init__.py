@@ -1,1 +1,52 @@
-"""cli"""
+"""The ``docvo`` command line: ``render``, ``run``, ``eval``, ``demo``, ``study``, ``train`` and ``eval-depth``.
+
+Thin by design (one module per command, as evo's ``main_*.py``): each command parses its options,
+loads data and calls the library.  Shared options live in :mod:`docvo.cli.options`, the rules for
+reporting errors in :mod:`docvo.cli.errors`.  torch, sim and matplotlib are imported inside the
+commands, so ``docvo --help`` and ``docvo eval`` start fast.
+
+Exit status: 0 done; 1 a user error (one line on stderr, ``docvo COMMAND: error: ...``, see
+:mod:`docvo.cli.errors`); 2 an argument the parser refuses; 130 interrupted (Ctrl-C), keeping the
+trajectory written so far.  A bug is not a user error: it ends with its traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Sequence
+
+from docvo.cli import demo, eval as evaluate, eval_depth, render, run, study, train
+from docvo.cli.errors import error_line, is_user_error, option_names
+from docvo.cli.options import Formatter, Parser
+
+#: Command name -> its module (``HELP``, ``DESCRIPTION``, ``configure(parser)``, ``run(args) -> int``).
+COMMANDS = {"render": render, "run": run, "eval": evaluate, "demo": demo, "study": study, "train": train,
+            "eval-depth": eval_depth}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``docvo`` parser; each command's parser sets ``args.command`` and ``args.run``."""
+    parser = Parser(prog="docvo", formatter_class=Formatter,
+                    description="Deep Online Correction (DOC/DOC+) of monocular visual odometry on rendered sequences.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name, module in COMMANDS.items():
+        p = sub.add_parser(name, formatter_class=Formatter, help=module.HELP, description=module.DESCRIPTION)
+        module.configure(p)
+        p.set_defaults(run=module.run, options=option_names(p))
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; returns the exit status (0 ok, 1 user error, 130 interrupted; the parser exits with 2)."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.run(args)
+    except KeyboardInterrupt:
+        print("docvo: interrupted (trajectories written so far are kept)", file=sys.stderr)
+        return 130
+    except Exception as e:
+        if not is_user_error(e):
+            raise
+        print(error_line(args.command, e, args.options), file=sys.stderr)
+        return 1

@@ -4,39 +4,25 @@ Pure tensor functions over a *prepared* frame (:class:`Frame`: image, depth, exp
 pose-free back-projection), so that the optimisation loop only recomputes what the pose changes.
 
 For a warp of source frame ``s`` into target frame ``t`` with ``T_s_t``:
-``E_s^t = mean_valid( M_o * M_e * E_pho(Pi(D_t, T_s_t, I_s, K), I_t) )`` (paper, eq. 2-6).
-DOC:  ``E = E_prev^cur(T) + E_cur^prev(inv(T))`` with ``T = T_prev_cur``.
-DOC+: ``E = a (E_{i-1}^i + E_i^{i-1}) + (1 - a)(E_{i-2}^i + E_i^{i-2})`` with
-``T_{i-2<-i} = T_{i-2<-i-1} @ T_{i-1<-i}``.
+``E_s^t = mean_valid( M_o * M_e * E_pho(Pi(D_t, T_s_t, I_s, K), I_t) )`` (paper, eq. 2-6), the
+:func:`warp_term`.  Which warps DOC and DOC+ add, with which poses and weights, is
+:mod:`docvo.correction.problem`'s; :func:`doc_energy` evaluates it.  Frames and poses follow
+``docs/CONVENTIONS.md``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Sequence
 
 import torch
 from torch import Tensor
 
-from docvo.geometry.se3 import pose_exp, pose_inverse
-from docvo.correction.masks import OcclusionForm, occlusion_mask
+from docvo.correction.config import EnergyTerms
+from docvo.correction.masks import occlusion_mask
+from docvo.correction.problem import Problem
 from docvo.correction.photometric import erode_valid, l1_error, masked_mean, ssim_l1_error, truncation_mask
 from docvo.geometry.warp import TargetPoints, clamp_to_image, project_to_source, sample_bilinear, unproject_target
-
-LossName = Literal["l1_truncated", "l1", "ssim"]
-LOSSES: tuple[str, ...] = ("l1_truncated", "l1", "ssim")
-
-
-@dataclass(frozen=True)
-class EnergyTerms:
-    """Which terms and masks the energy uses (a subset of :class:`docvo.correction.refine.DOCConfig`)."""
-
-    loss: LossName = "l1_truncated"
-    occlusion: bool = True
-    occlusion_form: OcclusionForm = "compensated"
-    explainability: bool = True
-    d_max: float = 5.0
-    occlusion_tol: float = 0.02
 
 
 class Frame:
@@ -121,22 +107,10 @@ def warp_term(src: Frame, tgt: Frame, T_src_tgt: Tensor, K: Tensor, terms: Energ
     return WarpTerm(warped=warped, error=error, valid=valid, occlusion=occ, weight=weight, loss=masked_mean(error, weight, valid))
 
 
-def pair_energy(xi: Tensor, prev: Frame, cur: Frame, K: Tensor, terms: EnergyTerms) -> Tensor:
-    """DOC energy ``(B,)`` at ``xi (B, 6)``, the pose vector of ``T_prev_cur``."""
-    T = pose_exp(xi)
-    return warp_term(prev, cur, T, K, terms).loss + warp_term(cur, prev, pose_inverse(T), K, terms).loss
-
-
-def triplet_energy(
-    xi_prev: Tensor, xi_cur: Tensor, f0: Frame, f1: Frame, f2: Frame, K: Tensor, terms: EnergyTerms, alpha: float
-) -> Tensor:
-    """DOC+ energy ``(B,)`` for frames ``f0 = i-2, f1 = i-1, f2 = i``.
-
-    ``xi_prev`` parametrises ``T_{i-2<-i-1}`` and ``xi_cur`` parametrises ``T_{i-1<-i}``.
-    """
-    T_10 = pose_exp(xi_prev)
-    T_21 = pose_exp(xi_cur)  # T_{i-1 <- i}
-    T_20 = T_10 @ T_21  # T_{i-2 <- i}
-    near = warp_term(f1, f2, T_21, K, terms).loss + warp_term(f2, f1, pose_inverse(T_21), K, terms).loss
-    far = warp_term(f0, f2, T_20, K, terms).loss + warp_term(f2, f0, pose_inverse(T_20), K, terms).loss
-    return alpha * near + (1 - alpha) * far
+def doc_energy(problem: Problem, x: Tensor, frames: Sequence[Frame], K: Tensor, terms: EnergyTerms) -> Tensor:
+    """The energy ``(B,)`` of ``problem`` (DOC or DOC+, :mod:`docvo.correction.problem`) at the pose
+    vectors ``x (B, 6 P)``, over prepared ``frames`` (in the problem's frame order) and ``K (B, 3, 3)``,
+    differentiable by autograd."""
+    T = problem.warp_transforms(x)  # J x (B, 4, 4)
+    losses = [warp_term(frames[w.src], frames[w.tgt], T_w, K, terms).loss for w, T_w in zip(problem.warps, T)]
+    return problem.combine(losses)

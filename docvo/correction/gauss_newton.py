@@ -15,8 +15,9 @@ derivative of the four-neighbour interpolation that ``grid_sample(align_corners=
 zero across the clamp of :func:`docvo.geometry.warp.clamp_to_image`) -> projection ``d(u, v)/dq`` for
 ``q = A [X; 1]`` in the source frame -> ``dq/dA = [X; 1]^T`` per row of ``A``.  The 12 entries of
 each warp's ``A`` are then mapped to the paper's pose vector ``(r, t)`` by a small autograd Jacobian
-of :func:`docvo.geometry.se3.pose_exp`, :func:`docvo.geometry.se3.pose_inverse` and the DOC+ composition
-(exact, one ``(B, 12, P)`` matrix per warp, no manifold re-parametrisation).
+of the problem's pose chain (:meth:`docvo.correction.problem.Problem.warp_transforms`: pose_exp,
+inverse and the DOC+ composition; exact, one ``(B, 12, P)`` matrix per warp, no manifold
+re-parametrisation).
 
 Everything is batched over ``B`` independent problems: ``H (B, P, P)``, ``g (B, P)`` with ``P = 6``
 (DOC) or ``12`` (DOC+, previous pose first).
@@ -31,10 +32,11 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor
 
-from docvo.correction.energy import EnergyTerms, Frame, warp_term
-from docvo.correction.fused.normal_equations import fused_normal_equations_A
-from docvo.correction.fused.normal_equations import fused_unsupported_reason as fused_ne_unsupported_reason
-from docvo.geometry.se3 import pose_exp, pose_inverse
+from docvo.correction.config import DOCConfig, EnergyTerms
+from docvo.correction.energy import Frame, warp_term
+from docvo.correction.fused.normal_equations import fused_normal_equations_A, fused_normal_equations_unsupported_reason
+from docvo.correction.problem import Problem
+from docvo.geometry.camera import project
 from docvo.geometry.warp import Z_EPS, sample_bilinear
 
 #: IRLS floor on ``|e|`` (image units) for the L1 weights ``1 / max(|e|, IRLS_EPS)``.
@@ -112,7 +114,7 @@ def linearise_warp(src: Frame, tgt: Frame, T_src_tgt: Tensor, K: Tensor, terms: 
     Xh = torch.cat([X, torch.ones_like(X[:, :1])], dim=1)  # (B, 4, N)
     p = K @ (T_src_tgt[:, :3, :] @ Xh)  # (B, 3, N) homogeneous source pixels
     z = p[:, 2].clamp_min(Z_EPS)
-    uv = p[:, :2] / z[:, None]  # (B, 2, N)
+    uv = project(p, Z_EPS)  # (B, 2, N)
     # d(u, v)/dp = [[1/z, 0, -u/z], [0, 1/z, -v/z]], then d/dq = d/dp @ K: row k is (K_k - uv_k K_2) / z.
     inv_z = (1 / z)[..., None]  # (B, N, 1)
     duv_dq = torch.stack([(K[:, None, k] - uv[:, k, :, None] * K[:, None, 2]) * inv_z for k in (0, 1)], dim=-2)
@@ -140,7 +142,7 @@ def normal_equations_A(
     PyTorch product (the reference).
     """
     if fused is None:
-        fused = fused_ne_unsupported_reason(src.image) is None and min(src.image.shape[-2:]) >= 2
+        fused = fused_normal_equations_unsupported_reason(src.image) is None and min(src.image.shape[-2:]) >= 2
     if fused:
         return fused_normal_equations_A(src, tgt, T_src_tgt, K, terms, eps)
     lin = linearise_warp(src, tgt, T_src_tgt, K, terms)
@@ -159,61 +161,61 @@ def normal_equations_A(
     return H, g
 
 
-def _warps_jacobian(poses: Callable[[Tensor], Tensor], x: Tensor) -> Tensor:
-    """``d poses(x) / d x`` per problem: ``poses`` maps ``x (B, P)`` to ``(B, k, 4, 4)`` transforms;
-    returns ``(B, k, 12, P)`` for their top ``3 x 4`` rows (problems are independent, so the
+def warps_jacobian(problem: Problem, x: Tensor) -> Tensor:
+    """``d A_j / d x`` per problem for the warps ``j`` of ``problem`` (``A_j`` = top ``3 x 4`` rows of
+    ``T_src_tgt``, row-major) at ``x (B, P)``: ``(B, J, 12, P)``, by autograd through
+    :meth:`~docvo.correction.problem.Problem.warp_transforms` (problems are independent, so the
     Jacobian of the batch sum is the per-problem Jacobian)."""
     x = x.detach()
 
     def top(y: Tensor) -> Tensor:
-        return poses(y)[..., :3, :].reshape(y.shape[0], -1).sum(0)
+        return torch.stack(problem.warp_transforms(y), dim=1)[..., :3, :].reshape(y.shape[0], -1).sum(0)
 
-    jac = torch.autograd.functional.jacobian(top, x, vectorize=True)  # (k * 12, B, P)
+    jac = torch.autograd.functional.jacobian(top, x, vectorize=True)  # (J * 12, B, P)
     return jac.permute(1, 0, 2).reshape(x.shape[0], -1, 12, x.shape[1])
-
-
-def pair_poses(xi: Tensor) -> Tensor:
-    """DOC warps of ``xi (B, 6)`` (``T_prev_cur``): ``(B, 2, 4, 4)`` = (``T_prev_cur``, ``T_cur_prev``)."""
-    T = pose_exp(xi)
-    return torch.stack([T, pose_inverse(T)], dim=1)
-
-
-def triplet_poses(x: Tensor) -> Tensor:
-    """DOC+ warps of ``x (B, 12)`` = (``xi_prev`` of ``T_{i-2<-i-1}``, ``xi_cur`` of ``T_{i-1<-i}``):
-    ``(B, 4, 4, 4)`` = (``T_21``, ``T_12``, ``T_20``, ``T_02``) with ``2 = i``, ``1 = i-1``, ``0 = i-2``."""
-    T_10, T_21 = pose_exp(x[:, :6]), pose_exp(x[:, 6:])
-    T_20 = T_10 @ T_21
-    return torch.stack([T_21, pose_inverse(T_21), T_20, pose_inverse(T_20)], dim=1)
 
 
 def normal_equations(
     x: Tensor,
-    poses: Callable[[Tensor], Tensor],
-    warps: Sequence[tuple[Frame, Frame, float]],
+    problem: Problem,
+    frames: Sequence[Frame],
     K: Tensor,
     terms: EnergyTerms,
     eps: float,
     fused: bool | None = None,
 ) -> tuple[Tensor, Tensor]:
-    """Normal equations of a weighted sum of directional errors in the pose vector(s) ``x (B, P)``.
-
-    ``poses(x)`` gives the ``(B, k, 4, 4)`` transforms ``T_src_tgt`` of the ``k`` warps, listed in
-    ``warps`` as ``(src, tgt, weight)``.  Returns ``H (B, P, P)`` and ``g (B, P)``.  ``fused`` as in
+    """Normal equations of ``problem``'s energy in the pose vectors ``x (B, P)``: ``H (B, P, P)``,
+    ``g (B, P)``, the weighted sum over its warps of ``D^T H_A D`` and ``D^T g_A`` with ``D`` =
+    :func:`warps_jacobian`.  ``frames`` in the problem's order; ``fused`` as in
     :func:`normal_equations_A`.
     """
     with torch.no_grad():
-        T = poses(x)
-    D = _warps_jacobian(poses, x)  # (B, k, 12, P)
+        T = torch.stack(problem.warp_transforms(x), dim=1)  # (B, J, 4, 4)
+    D = warps_jacobian(problem, x)  # (B, J, 12, P)
     P = x.shape[1]
     H = x.new_zeros(x.shape[0], P, P)
     g = x.new_zeros(x.shape[0], P)
     with torch.no_grad():
-        for k, (src, tgt, weight) in enumerate(warps):
-            H_A, g_A = normal_equations_A(src, tgt, T[:, k], K, terms, eps, fused)
+        for k, w in enumerate(problem.warps):
+            H_A, g_A = normal_equations_A(frames[w.src], frames[w.tgt], T[:, k], K, terms, eps, fused)
             Dk = D[:, k]
-            H = H + weight * Dk.transpose(1, 2) @ H_A @ Dk
-            g = g + weight * (Dk.transpose(1, 2) @ g_A[..., None])[..., 0]
+            H = H + w.weight * Dk.transpose(1, 2) @ H_A @ Dk
+            g = g + w.weight * (Dk.transpose(1, 2) @ g_A[..., None])[..., 0]
     return H, g
+
+
+def linearisation(problem: Problem, frames: Sequence[Frame], K: Tensor, config: DOCConfig) -> Callable[[Tensor], tuple[Tensor, Tensor]]:
+    """``x (B, P) -> (H, g)``, the :func:`normal_equations` that ``config`` asks for: IRLS floor
+    ``huber_delta`` (``robust="huber"``) or :data:`IRLS_EPS`, assembled eagerly with
+    ``backend="autograd"`` (the reference) and by the numba kernel where it can run otherwise."""
+    eps = config.huber_delta if config.robust == "huber" else IRLS_EPS
+    fused = False if config.backend == "autograd" else None
+    terms = config.terms
+
+    def linearise(x: Tensor) -> tuple[Tensor, Tensor]:
+        return normal_equations(x, problem, frames, K, terms, eps, fused)
+
+    return linearise
 
 
 def damped_iterations(

@@ -16,11 +16,9 @@ everywhere, and bilinear depth samples blend.  The testbed measures both against
 
 from __future__ import annotations
 
-from typing import Literal
-
 from torch import Tensor
 
-OcclusionForm = Literal["printed", "compensated"]
+from docvo.correction.config import OcclusionForm
 
 
 def occlusion_mask(

@@ -3,7 +3,8 @@
 A reader never sees half a file and an interrupted write leaves the previous version in place;
 :func:`prepare_output_dir` sweeps the temporaries a killed writer leaves behind.
 The file gets the permissions a plain ``open`` would give it (``0o666`` less the umask), not
-``mkstemp``'s ``0o600``.
+``mkstemp``'s ``0o600``.  ``sim.writer.atomic_write_bytes`` is the renderer's twin (``sim`` cannot
+import ``docvo``): same mode, same fsync, pinned by ``tests/sim/test_sim_writer.py``.
 """
 
 from __future__ import annotations

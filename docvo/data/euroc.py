@@ -27,16 +27,13 @@ import yaml
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation, Slerp
 
-from docvo.metrics.association import nearest_within
 from docvo.data.images import image_size, read_rgb
-from docvo.data.sequence import check_frame_index
+from docvo.data.sequence import check_frame_index, rebase_to_first
 from docvo.data.undistortion import Undistorter
+from docvo.errors import DataFormatError
+from docvo.metrics.association import nearest_within
 
 MAX_GAP_S = 0.02  # ground truth runs at 200 Hz: 4 samples missing
-
-
-class EurocFormatError(ValueError):
-    """A EuRoC file is missing or malformed; the message names the file (and line)."""
 
 
 def _mav0(path: Path) -> Path:
@@ -50,21 +47,21 @@ def is_euroc(path: str | Path) -> bool:
 
 def _csv_rows(path: Path, min_columns: int) -> list[tuple[int, list[str]]]:
     if not path.is_file():
-        raise EurocFormatError(f"missing {path}")
+        raise DataFormatError(f"missing {path}")
     try:
         lines = path.read_text(encoding="utf-8-sig").splitlines()
     except (OSError, UnicodeDecodeError) as e:
-        raise EurocFormatError(f"{path}: cannot read ({e})") from None
+        raise DataFormatError(f"{path}: cannot read ({e})") from None
     rows = []
     for number, line in enumerate(lines, start=1):
         if line.startswith("#") or not line.strip():
             continue
         fields = [f.strip() for f in line.split(",")]
         if len(fields) < min_columns:
-            raise EurocFormatError(f"{path}:{number}: expected at least {min_columns} comma-separated fields, got {len(fields)}")
+            raise DataFormatError(f"{path}:{number}: expected at least {min_columns} comma-separated fields, got {len(fields)}")
         rows.append((number, fields))
     if not rows:
-        raise EurocFormatError(f"{path}: has no data lines")
+        raise DataFormatError(f"{path}: has no data lines")
     return rows
 
 
@@ -72,7 +69,7 @@ def _nanoseconds(path: Path, number: int, text: str) -> int:
     try:
         return int(text)
     except ValueError:
-        raise EurocFormatError(f"{path}:{number}: timestamp {text!r} is not an integer number of nanoseconds") from None
+        raise DataFormatError(f"{path}:{number}: timestamp {text!r} is not an integer number of nanoseconds") from None
 
 
 def read_camera_list(path: Path) -> tuple[NDArray[np.int64], list[str]]:
@@ -88,14 +85,14 @@ def read_groundtruth(path: Path) -> tuple[NDArray[np.int64], NDArray[np.float64]
     try:
         values = np.array([[float(v) for v in f[1:8]] for _, f in rows])
     except ValueError as e:
-        raise EurocFormatError(f"{path}: not a number in a position or quaternion column ({e})") from None
+        raise DataFormatError(f"{path}: not a number in a position or quaternion column ({e})") from None
     if not np.isfinite(values).all():
-        raise EurocFormatError(f"{path}: non-finite position or quaternion")
+        raise DataFormatError(f"{path}: non-finite position or quaternion")
     norms = np.linalg.norm(values[:, 3:7], axis=1)
     if np.any(norms < 1e-9):
-        raise EurocFormatError(f"{path}:{rows[int(np.argmin(norms))][0]}: zero quaternion")
+        raise DataFormatError(f"{path}:{rows[int(np.argmin(norms))][0]}: zero quaternion")
     if np.any(np.diff(stamps) <= 0):
-        raise EurocFormatError(f"{path}: timestamps must increase")
+        raise DataFormatError(f"{path}: timestamps must increase")
     T = np.tile(np.eye(4), (len(rows), 1, 1))
     T[:, :3, :3] = Rotation.from_quat(values[:, [4, 5, 6, 3]]).as_matrix()  # file order w, x, y, z
     T[:, :3, 3] = values[:, :3]
@@ -105,7 +102,7 @@ def read_groundtruth(path: Path) -> tuple[NDArray[np.int64], NDArray[np.float64]
 def read_camera_yaml(path: Path) -> dict[str, Any]:
     """``K``, ``distortion`` (4,), ``T_b_c`` (4, 4), ``size`` and ``rate_hz`` of a ``sensor.yaml``."""
     if not path.is_file():
-        raise EurocFormatError(f"missing {path}")
+        raise DataFormatError(f"missing {path}")
     try:
         doc = yaml.safe_load(path.read_text())
         model = doc.get("camera_model", "pinhole")
@@ -116,12 +113,12 @@ def read_camera_yaml(path: Path) -> dict[str, Any]:
         size = tuple(int(v) for v in doc["resolution"])
         rate = float(doc.get("rate_hz", 0.0))
     except (OSError, yaml.YAMLError, KeyError, TypeError, ValueError, AttributeError) as e:
-        raise EurocFormatError(f"{path}: not a EuRoC camera sensor.yaml ({type(e).__name__}: {e})") from None
+        raise DataFormatError(f"{path}: not a EuRoC camera sensor.yaml ({type(e).__name__}: {e})") from None
     if model != "pinhole" or dist_model not in ("radial-tangential", "radtan"):
-        raise EurocFormatError(f"{path}: only pinhole cameras with radial-tangential distortion are supported, "
-                               f"got {model!r} / {dist_model!r}")
+        raise DataFormatError(f"{path}: only pinhole cameras with radial-tangential distortion are supported, "
+                              f"got {model!r} / {dist_model!r}")
     if len(dist) != 4 or len(size) != 2 or not np.isfinite(T).all() or not np.allclose(T[3], [0, 0, 0, 1]):
-        raise EurocFormatError(f"{path}: expected 4 distortion coefficients, a 2-value resolution and a rigid T_BS")
+        raise DataFormatError(f"{path}: expected 4 distortion coefficients, a 2-value resolution and a rigid T_BS")
     K = np.array([[fu, 0.0, cu], [0.0, fv, cv], [0.0, 0.0, 1.0]])
     return {"K": K, "distortion": np.array(dist), "T_b_c": T, "size": size, "rate_hz": rate}
 
@@ -133,7 +130,7 @@ class EurocSequence:
         self.path = Path(path)
         mav0 = _mav0(self.path)
         if not is_euroc(self.path):
-            raise EurocFormatError(f"{self.path}: not a EuRoC MAV sequence (no mav0/cam0/data.csv)")
+            raise DataFormatError(f"{self.path}: not a EuRoC MAV sequence (no mav0/cam0/data.csv)")
         cam = read_camera_yaml(mav0 / "cam0" / "sensor.yaml")
         t_cam, names = read_camera_list(mav0 / "cam0" / "data.csv")
         gt_path = mav0 / "state_groundtruth_estimate0" / "data.csv"
@@ -145,23 +142,21 @@ class EurocSequence:
         near, _ = nearest_within(s_cam, s_gt, max_gap)
         keep = np.intersect1d(np.flatnonzero(inside), near)
         if keep.size < 2:
-            raise EurocFormatError(
+            raise DataFormatError(
                 f"{gt_path}: {keep.size} camera frame(s) lie within the ground truth's time span with a sample "
                 f"within {max_gap:g} s; need at least 2")
         slerp = Slerp(s_gt, Rotation.from_matrix(T_w_b[:, :3, :3]))
         T = np.tile(np.eye(4), (keep.size, 1, 1))
         T[:, :3, :3] = slerp(s_cam[keep]).as_matrix()
         T[:, :3, 3] = np.stack([np.interp(s_cam[keep], s_gt, T_w_b[:, k, 3]) for k in range(3)], axis=1)
-        T_w_c = T @ cam["T_b_c"]
-        self._poses = np.linalg.inv(T_w_c[0]) @ T_w_c
-        self._poses[0] = np.eye(4)
+        self._poses = rebase_to_first(T @ cam["T_b_c"])
         self.times = t_cam[keep] * 1e-9
         self._files = [mav0 / "cam0" / "data" / names[i] for i in keep.tolist()]
         self.K = cam["K"]
         self.size = image_size(self._files[0])
         if self.size != cam["size"]:
-            raise EurocFormatError(f"{self._files[0]}: size {self.size[0]}x{self.size[1]}, sensor.yaml says "
-                                   f"{cam['size'][0]}x{cam['size'][1]}")
+            raise DataFormatError(f"{self._files[0]}: size {self.size[0]}x{self.size[1]}, sensor.yaml says "
+                                  f"{cam['size'][0]}x{cam['size'][1]}")
         self._undistort = Undistorter(self.K, cam["distortion"], self.size)
         self.meta: dict[str, Any] = {
             "source": "euroc", "path": str(self.path), "camera": "cam0", "frames": len(self._files),

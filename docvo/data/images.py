@@ -7,8 +7,10 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from docvo.errors import DataFormatError
 
-class ImageFileError(ValueError):
+
+class ImageFileError(DataFormatError):
     """An image file is missing, unreadable, of the wrong size or of the wrong kind."""
 
 
@@ -34,6 +36,11 @@ def read_rgb(path: Path, size: tuple[int, int] | None = None) -> np.ndarray:
     three channels), optionally checked to be ``size = (W, H)``."""
     bgr = _read(path, cv2.IMREAD_COLOR, size)
     return np.ascontiguousarray(bgr[..., ::-1]).astype(np.float32) / np.float32(255)
+
+
+def read_mask(path: Path, size: tuple[int, int] | None = None) -> np.ndarray:
+    """``(H, W)`` bool of an 8-bit 0/255 mask image (``> 127``), optionally checked to be ``size = (W, H)``."""
+    return _read(path, cv2.IMREAD_GRAYSCALE, size) > 127
 
 
 def read_depth_png(path: Path, units_per_metre: float, size: tuple[int, int] | None = None) -> np.ndarray:

@@ -1,33 +1,33 @@
-"""The ``Sequence`` interface the pipeline reads (``docs/INTERFACES.md``) and a resizing view of it.
+"""The one ``Sequence`` interface (``docs/INTERFACES.md``), the checks every sequence shares, and
+re-basing a trajectory on its first pose.
 
-``docvo`` never imports ``sim``: anything with these members is a sequence, whether it comes from
-``sim.io.load_sequence`` (rendered or real KITTI data) or from
-:class:`docvo.synthetic.corridor.AnalyticSequence`.
-
-Resizing (:class:`ResizedSequence`) follows the project's half-pixel rule, ``u' = (u + 0.5) s - 0.5``
-(:func:`docvo.geometry.camera.scale_intrinsics`): images with ``cv2.INTER_AREA`` (``INTER_LINEAR`` when
-enlarging), depth and masks with ``cv2.INTER_NEAREST_EXACT``, which picks the source pixel whose
-centre is nearest under that same rule and never blends depths across an edge or with 0 (invalid).
+Anything with these members is a sequence: :class:`docvo.data.kitti.KittiSequence` (rendered or real
+KITTI odometry), :class:`docvo.data.tum_rgbd.TumRgbdSequence`, :class:`docvo.data.euroc.EurocSequence`,
+:class:`docvo.data.resize.ResizedSequence`, :class:`docvo.synthetic.corridor.AnalyticSequence`, and
+``sim.dataset.InMemorySequence`` (``docvo`` never imports ``sim``; the match is structural).
 """
 
 from __future__ import annotations
 
 from typing import Any, Protocol
 
-import cv2
 import numpy as np
-import torch
-
-from docvo.geometry.camera import scale_intrinsics
+from numpy.typing import NDArray
 
 
 class Sequence(Protocol):
-    """What the pipeline needs from a sequence (a subset of INTERFACES.md's ``Sequence``).
+    """What the pipeline reads from a sequence of ``N`` frames.
 
-    ``K`` is the ``(3, 3)`` left-camera intrinsics at the stored resolution ``size = (W, H)``;
-    ``poses`` are camera-to-world ``T_w_c (N, 4, 4)`` float64 or None; ``image(i)`` is float32
-    ``(H, W, 3)`` in [0, 1]; ``depth(i)`` planar z in metres (0 = invalid) or None;
-    ``explainable_mask(i)`` bool ``(H, W)`` or None.
+    ``K`` is the ``(3, 3)`` float64 left-camera intrinsics at the stored resolution ``size = (W, H)``;
+    ``poses`` are camera-to-world ``T_w_c (N, 4, 4)`` float64 of the camera ``image`` shows, re-based
+    so that the first is the identity (:func:`rebase_to_first`), or None; ``image(i)`` is float32
+    ``(H, W, 3)`` RGB in [0, 1]; ``depth(i)`` float32 ``(H, W)`` planar z in metres (0 = invalid) or
+    None; ``explainable_mask(i)`` bool ``(H, W)`` (static Lambertian pixels with geometry) or None;
+    ``meta`` says where the data came from (seed and parameters of a render, paths of real data, and
+    for the real-data loaders a one-line ``"summary"``).
+
+    Optional, where the data has it: ``times`` ``(N,)`` seconds (KITTI, TUM RGB-D, EuRoC; the TUM
+    output's timestamps), and the rendered ground truth of :class:`GroundTruthSequence`.
     """
 
     K: np.ndarray
@@ -44,22 +44,35 @@ class Sequence(Protocol):
     def explainable_mask(self, i: int) -> np.ndarray | None: ...
 
 
-def parse_size(text: str) -> tuple[int, int]:
-    """``"416x128"`` -> ``(416, 128)`` (width x height, both positive)."""
-    parts = text.lower().split("x")
-    try:
-        W, H = (int(p) for p in parts)
-    except ValueError:
-        raise ValueError(f"size must look like WIDTHxHEIGHT (e.g. 416x128), got {text!r}") from None
-    if W < 1 or H < 1:
-        raise ValueError(f"size must be positive, got {text!r}")
-    return W, H
+class GroundTruthSequence(Sequence, Protocol):
+    """A :class:`Sequence` in the rendered layout, with the stereo image and the per-frame and per-pair
+    ground truth (each None where the data has none, e.g. for real KITTI):
+
+    ``baseline`` metres (right camera at +x of the left: ``T_left_right`` translation ``(b, 0, 0)``) or
+    None; ``image_right(i)`` as ``image``; ``dynamic_mask(i)`` bool ``(H, W)``, pixels on moving
+    objects; for pairs ``i >= 1`` (frame ``i`` against frame ``i - 1``): ``occlusion(i)`` bool
+    ``(H, W)``, pixels of frame ``i`` whose surface is hidden in frame ``i - 1``, and ``flow(i)``
+    float32 ``(H, W, 2)``, ``(u', v') - (u, v)`` where pixel ``(u, v)`` of frame ``i`` lands in frame
+    ``i - 1`` (NaN where it has no geometry).
+    """
+
+    baseline: float | None
+
+    def image_right(self, i: int) -> np.ndarray | None: ...
+
+    def dynamic_mask(self, i: int) -> np.ndarray | None: ...
+
+    def occlusion(self, i: int) -> np.ndarray | None: ...
+
+    def flow(self, i: int) -> np.ndarray | None: ...
 
 
-def check_frame_index(i: object, n: int) -> int:
-    """``i`` as an ``int`` in ``[0, n)``, or ``IndexError`` naming the range."""
-    if not isinstance(i, (int, np.integer)) or isinstance(i, bool) or not 0 <= i < n:
-        raise IndexError(f"frame index {i!r} out of range [0, {n - 1}]")
+def check_frame_index(i: object, n: int, first: int = 0) -> int:
+    """``i`` as an ``int`` in ``[first, n)``, or ``IndexError`` naming the range; ``first = 1`` for the
+    per-pair queries (frame ``i`` against frame ``i - 1``)."""
+    if not isinstance(i, (int, np.integer)) or isinstance(i, bool) or not first <= i < n:
+        what = "pair index (i >= 1: frame i against frame i-1)" if first else "frame index"
+        raise IndexError(f"{what} {i!r} out of range [{first}, {n - 1}]")
     return int(i)
 
 
@@ -77,60 +90,12 @@ def check_frame_image(image: object, size: tuple[int, int], what: str) -> np.nda
     return arr
 
 
-def resize_image(image: np.ndarray, size: tuple[int, int]) -> np.ndarray:
-    """``(H, W, C)`` float image to ``size = (W', H')`` (area average when shrinking)."""
-    if (image.shape[1], image.shape[0]) == tuple(size):
-        return image
-    shrink = size[0] < image.shape[1] or size[1] < image.shape[0]
-    return cv2.resize(image, tuple(size), interpolation=cv2.INTER_AREA if shrink else cv2.INTER_LINEAR)
+def rebase_to_first(poses: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``T_w_c (N, 4, 4)`` -> ``inv(T_w_c0) @ T_w_c``: the same trajectory in the first camera's frame,
+    whose first pose is set to exactly the identity (the product leaves rounding noise there).
 
-
-def resize_nearest(array: np.ndarray, size: tuple[int, int]) -> np.ndarray:
-    """Depth or mask ``(H, W)`` to ``size = (W', H')`` by nearest pixel centre (no blending)."""
-    if (array.shape[1], array.shape[0]) == tuple(size):
-        return array
-    dtype = array.dtype
-    src = array.astype(np.uint8) if dtype == bool else array
-    out = cv2.resize(src, tuple(size), interpolation=cv2.INTER_NEAREST_EXACT)
-    return out.astype(dtype)
-
-
-def scaled_intrinsics(K: np.ndarray, from_size: tuple[int, int], to_size: tuple[int, int]) -> np.ndarray:
-    """``K`` of an image resized from ``from_size`` to ``to_size`` (both ``(W, H)``), float64."""
-    sx, sy = to_size[0] / from_size[0], to_size[1] / from_size[1]
-    return scale_intrinsics(torch.as_tensor(np.asarray(K, dtype=np.float64)), sx, sy).numpy()
-
-
-class ResizedSequence:
-    """A view of ``seq`` at the working resolution ``size = (W, H)``; poses and metadata unchanged."""
-
-    def __init__(self, seq: Sequence, size: tuple[int, int]) -> None:
-        if len(size) != 2 or min(int(size[0]), int(size[1])) < 1:
-            raise ValueError(f"working size must be (W, H) with W, H >= 1, got {tuple(size)}")
-        self.base = seq
-        self.size = (int(size[0]), int(size[1]))
-        self.K = scaled_intrinsics(seq.K, tuple(seq.size), self.size)
-        self.poses = seq.poses
-        self.meta = seq.meta
-
-    def __len__(self) -> int:
-        return len(self.base)
-
-    def image(self, i: int) -> np.ndarray:
-        # Checked at the stored size: resizing would hide a wrong-size frame and smear a NaN.
-        return resize_image(check_frame_image(self.base.image(i), tuple(self.base.size), f"image of frame {i}"), self.size)
-
-    def depth(self, i: int) -> np.ndarray | None:
-        d = self.base.depth(i)
-        return None if d is None else resize_nearest(d, self.size)
-
-    def explainable_mask(self, i: int) -> np.ndarray | None:
-        m = self.base.explainable_mask(i)
-        return None if m is None else resize_nearest(m, self.size)
-
-
-def at_resolution(seq: Sequence, size: tuple[int, int] | None) -> Sequence:
-    """``seq`` itself when ``size`` is None or its own size, else a :class:`ResizedSequence`."""
-    if size is None or tuple(size) == tuple(seq.size):
-        return seq
-    return ResizedSequence(seq, size)
+    ``sim.sequence.rebase`` is the renderer's twin (``sim`` cannot import ``docvo``): same formula.
+    """
+    out = np.linalg.inv(poses[0]) @ poses
+    out[0] = np.eye(4)
+    return out

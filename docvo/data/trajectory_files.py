@@ -7,14 +7,17 @@
 
 Writing matches ``evo.tools.file_interface.write_kitti_poses_file`` / ``write_tum_trajectory_file``
 (``numpy.savetxt`` style: single spaces, ``%.18e``, so float64 survives a round trip exactly; the
-quaternion is written with ``qw >= 0``). Every write goes to a temporary file in the target's
-directory and is moved into place with ``os.replace``, so a reader never sees half a file.
+quaternion is written with ``qw >= 0``). ``sim.writer.format_kitti_poses`` writes a rendered
+sequence's ``poses.txt`` with the same ``%.18e``. Every write goes through
+:func:`docvo.data.atomic.atomic_file` (temporary file, fsync, ``os.replace``), so a reader never sees
+half a file.
 
 Reading accepts everything evo's readers accept (lines starting with ``#`` are comments, a UTF-8
 BOM is skipped, TUM quaternions are normalised) and, more leniently, any run of whitespace between
 numbers and blank lines. Malformed input raises :class:`TrajectoryFileError` naming the file and
 the 1-based line: a wrong number of columns, a non-number, a non-finite value, a non-rigid KITTI
-rotation block or a zero TUM quaternion.
+rotation block or a zero TUM quaternion. :func:`read_kitti` is the one KITTI pose parser: the KITTI
+sequence reader (:mod:`docvo.data.kitti`) reads ``poses.txt`` with it.
 """
 
 from __future__ import annotations
@@ -26,8 +29,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
-from docvo.metrics.alignment import check_poses, find_invalid_pose
 from docvo.data.atomic import atomic_file
+from docvo.errors import DataFormatError
+from docvo.metrics.alignment import check_poses, find_invalid_pose
 
 PathLike = Union[str, "os.PathLike[str]"]
 
@@ -35,7 +39,7 @@ KITTI_COLUMNS = 12
 TUM_COLUMNS = 8
 
 
-class TrajectoryFileError(ValueError):
+class TrajectoryFileError(DataFormatError):
     """A trajectory file that cannot be read or written; the message starts with ``path[:line]: ``."""
 
 
@@ -98,6 +102,19 @@ def read_tum(path: PathLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     return np.array(stamps), np.stack(poses)
 
 
+def read_trajectory_stamped(path: PathLike) -> tuple[NDArray[np.float64] | None, NDArray[np.float64]]:
+    """Timestamps ``(N,)`` (``None`` for KITTI, which has none) and ``T_w_c (N, 4, 4)`` from a KITTI
+    (12 columns) or TUM (8 columns) file, told apart by columns; a file that is neither raises the
+    KITTI reader's :class:`TrajectoryFileError`."""
+    try:
+        return None, read_kitti(path)
+    except TrajectoryFileError as kitti_error:
+        try:
+            return read_tum(path)
+        except TrajectoryFileError:
+            raise kitti_error from None
+
+
 def _write_atomic(path: PathLike, text: str) -> None:
     """Write ``text`` to ``path`` atomically (:func:`docvo.data.atomic.atomic_file`)."""
     try:
@@ -109,6 +126,8 @@ def _write_atomic(path: PathLike, text: str) -> None:
 
 def _format_rows(mat: NDArray[np.float64]) -> str:
     """``numpy.savetxt(..., delimiter=" ")`` text: ``%.18e`` per value, one row a line."""
+    # %.18e (19 significant digits) rather than the minimal exact %.16e (17): both round-trip float64
+    # exactly, and this one is numpy.savetxt's default, so our files are byte-identical to evo's.
     return "".join(" ".join(f"{v:.18e}" for v in row) + "\n" for row in mat)
 
 

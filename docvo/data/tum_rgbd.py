@@ -29,11 +29,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from docvo.metrics.association import nearest_within
 from docvo.data.images import image_size, read_depth_png, read_rgb
-from docvo.data.sequence import check_frame_index
-from docvo.data.trajectory_files import TrajectoryFileError, read_tum
+from docvo.data.sequence import check_frame_index, rebase_to_first
+from docvo.data.trajectory_files import read_tum
 from docvo.data.undistortion import Undistorter
+from docvo.errors import DataFormatError
+from docvo.metrics.association import nearest_within
 
 DEPTH_UNITS_PER_METRE = 5000.0
 MAX_DIFF_S = 0.02  # TUM's associate.py default
@@ -43,10 +44,6 @@ FREIBURG_CALIBRATION: dict[str, tuple[tuple[float, float, float, float], tuple[f
     "freiburg2": ((520.9, 521.0, 325.1, 249.7), (0.2312, -0.7849, -0.0033, -0.0001, 0.9172)),
     "freiburg3": ((535.4, 539.2, 320.1, 247.6), (0.0, 0.0, 0.0, 0.0, 0.0)),
 }
-
-
-class TumFormatError(ValueError):
-    """A TUM RGB-D file is missing or malformed; the message names the file (and line)."""
 
 
 def is_tum_rgbd(path: str | Path) -> bool:
@@ -59,24 +56,24 @@ def read_file_list(path: Path) -> tuple[NDArray[np.float64], list[str]]:
     try:
         lines = path.read_text(encoding="utf-8-sig").splitlines()
     except (OSError, UnicodeDecodeError) as e:
-        raise TumFormatError(f"{path}: cannot read ({e})") from None
+        raise DataFormatError(f"{path}: cannot read ({e})") from None
     stamps, names = [], []
     for number, line in enumerate(lines, start=1):
         if line.startswith("#") or not line.strip():
             continue
         fields = line.split()
         if len(fields) != 2:
-            raise TumFormatError(f"{path}:{number}: expected 'timestamp filename', got {len(fields)} fields")
+            raise DataFormatError(f"{path}:{number}: expected 'timestamp filename', got {len(fields)} fields")
         try:
             t = float(fields[0])
         except ValueError:
-            raise TumFormatError(f"{path}:{number}: timestamp {fields[0]!r} is not a number") from None
+            raise DataFormatError(f"{path}:{number}: timestamp {fields[0]!r} is not a number") from None
         if not np.isfinite(t):
-            raise TumFormatError(f"{path}:{number}: non-finite timestamp")
+            raise DataFormatError(f"{path}:{number}: non-finite timestamp")
         stamps.append(t)
         names.append(fields[1])
     if not stamps:
-        raise TumFormatError(f"{path}: lists no files")
+        raise DataFormatError(f"{path}: lists no files")
     return np.asarray(stamps), names
 
 
@@ -87,14 +84,14 @@ def _calibration(path: Path) -> tuple[NDArray[np.float64], NDArray[np.float64], 
         try:
             values = [float(v) for v in own.read_text().split()]
         except (OSError, ValueError) as e:
-            raise TumFormatError(f"{own}: expected 'fx fy cx cy [k1 k2 p1 p2 k3]' ({e})") from None
+            raise DataFormatError(f"{own}: expected 'fx fy cx cy [k1 k2 p1 p2 k3]' ({e})") from None
         if len(values) not in (4, 9) or not np.isfinite(values).all() or values[0] <= 0 or values[1] <= 0:
-            raise TumFormatError(f"{own}: expected 'fx fy cx cy [k1 k2 p1 p2 k3]' with fx, fy > 0, got {values}")
+            raise DataFormatError(f"{own}: expected 'fx fy cx cy [k1 k2 p1 p2 k3]' with fx, fy > 0, got {values}")
         (fx, fy, cx, cy), dist, source = values[:4], values[4:] or [0.0] * 5, str(own)
     else:
         match = re.search(r"freiburg[123]", path.resolve().name)
         if match is None:
-            raise TumFormatError(
+            raise DataFormatError(
                 f"{path}: cannot tell the camera: the directory name names no Freiburg camera "
                 "(freiburg1/2/3) and there is no calibration.txt ('fx fy cx cy [k1 k2 p1 p2 k3]')")
         (fx, fy, cx, cy), dist = FREIBURG_CALIBRATION[match.group(0)]
@@ -109,7 +106,7 @@ class TumRgbdSequence:
     def __init__(self, path: str | Path, max_diff: float = MAX_DIFF_S) -> None:
         self.path = Path(path)
         if not is_tum_rgbd(self.path):
-            raise TumFormatError(f"{self.path}: not a TUM RGB-D sequence (no rgb.txt)")
+            raise DataFormatError(f"{self.path}: not a TUM RGB-D sequence (no rgb.txt)")
         t_rgb, rgb_names = read_file_list(self.path / "rgb.txt")
         keep = np.arange(t_rgb.size)
         depth_of = None
@@ -121,21 +118,16 @@ class TumRgbdSequence:
         poses = None
         gt_path = self.path / "groundtruth.txt"
         if gt_path.is_file():
-            try:
-                t_gt, T_gt = read_tum(gt_path)
-            except TrajectoryFileError as e:
-                raise TumFormatError(str(e)) from None
+            t_gt, T_gt = read_tum(gt_path)
             i_rgb, i_gt = nearest_within(t_rgb, t_gt, max_diff)
             gt_of = dict(zip(i_rgb.tolist(), i_gt.tolist()))
             keep = np.intersect1d(keep, i_rgb)
         if keep.size < 2:
-            raise TumFormatError(
+            raise DataFormatError(
                 f"{self.path}: {keep.size} colour image(s) have a depth image and a ground-truth pose within "
                 f"{max_diff:g} s; need at least 2")
         if gt_path.is_file():
-            P = T_gt[[gt_of[i] for i in keep.tolist()]]
-            poses = np.linalg.inv(P[0]) @ P
-            poses[0] = np.eye(4)
+            poses = rebase_to_first(T_gt[[gt_of[i] for i in keep.tolist()]])
         self._poses = poses
         self.times = t_rgb[keep]
         self._rgb = [rgb_names[i] for i in keep.tolist()]

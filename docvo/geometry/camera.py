@@ -36,18 +36,15 @@ def backproject(depth: Tensor, K: Tensor) -> Tensor:
     return pixel_rays(K, H, W) * depth[..., None]
 
 
-def project(points: Tensor, K: Tensor, eps: float = 1e-6) -> tuple[Tensor, Tensor]:
-    """Project camera-frame points: ``points (B, ..., 3), K (B, 3, 3) -> uv (B, ..., 2), z (B, ...)``.
+def project(p: Tensor, eps: float) -> Tensor:
+    """Pixel coordinates of homogeneous image points: ``p (B, 3, N) = K X`` for camera-frame points
+    ``X`` -> ``uv (B, 2, N) = p_{:2} / max(p_2, eps)``.
 
-    ``z`` is returned unclamped so callers can reject points behind the camera; the division uses
-    ``max(z, eps)`` so that those points stay finite.
+    The division uses ``max(z, eps)`` so that points on or behind the camera plane stay finite;
+    callers reject them by their ``z = p_2``.  The one projection of the correction's tensor paths
+    (:func:`docvo.geometry.warp.project_to_source`, the Gauss-Newton linearisation).
     """
-    B = points.shape[0]
-    flat = points.reshape(B, -1, 3)
-    p = flat @ K.transpose(-1, -2)
-    z = flat[..., 2]
-    uv = p[..., :2] / z.clamp_min(eps)[..., None]
-    return uv.reshape(*points.shape[:-1], 2), z.reshape(points.shape[:-1])
+    return p[:, :2] / p[:, 2:3].clamp_min(eps)
 
 
 def scale_intrinsics(K: Tensor, sx: float, sy: float) -> Tensor:

@@ -8,11 +8,16 @@ Conventions (``docs/CONVENTIONS.md``):
   translation ``t`` itself, ``T = [R(r) t; 0 1]``.  This is *not* the SE(3) exponential (no ``V(r)``
   coupling of ``t``): the paper optimises ``r`` and ``t`` directly.
 
-Every function is batched over any leading dimensions and works in float32 and float64.
+Every torch function is batched over any leading dimensions and works in float32 and float64.
+The numpy twins (suffix ``_np``) act on the blocks ``(R (B, 3, 3), t (B, 3))`` of ``[R | t]`` and come
+with their vector-Jacobian products (``_vjp``: the gradient with respect to the inputs of a function
+whose gradient with respect to the output is given), for code that differentiates the pose chain by
+hand (the fused correction path).
 """
 
 from __future__ import annotations
 
+import numpy as np
 import torch
 from torch import Tensor
 
@@ -50,6 +55,36 @@ def pose_inverse(T: Tensor) -> Tensor:
 def pose_compose(T_a_b: Tensor, T_b_c: Tensor) -> Tensor:
     """``T_a_c = T_a_b @ T_b_c`` (broadcast over leading dimensions)."""
     return T_a_b @ T_b_c
+
+
+def pose_inverse_np(R: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Numpy twin of :func:`pose_inverse` on blocks: ``[R | t] -> [R^T | -R^T t]``, ``(B, 3, 3), (B, 3)``."""
+    Ri = R.transpose(0, 2, 1)
+    return Ri, -(Ri @ t[..., None])[..., 0]
+
+
+def pose_inverse_np_vjp(R: np.ndarray, t: np.ndarray, G_Ri: np.ndarray, G_ti: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Gradient w.r.t. ``(R, t)`` of a function of :func:`pose_inverse_np` ``(R, t)`` whose gradient
+    w.r.t. the inverse is ``(G_Ri (B, 3, 3), G_ti (B, 3))``."""
+    G_R = G_Ri.transpose(0, 2, 1) - t[:, :, None] * G_ti[:, None, :]
+    G_t = -(R @ G_ti[..., None])[..., 0]
+    return G_R, G_t
+
+
+def pose_compose_np(R_ab: np.ndarray, t_ab: np.ndarray, R_bc: np.ndarray, t_bc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Numpy twin of :func:`pose_compose` on blocks: ``T_a_c = T_a_b T_b_c``, i.e.
+    ``R_ac = R_ab R_bc``, ``t_ac = R_ab t_bc + t_ab``."""
+    return R_ab @ R_bc, (R_ab @ t_bc[..., None])[..., 0] + t_ab
+
+
+def pose_compose_np_vjp(
+    R_ab: np.ndarray, t_ab: np.ndarray, R_bc: np.ndarray, t_bc: np.ndarray, G_R: np.ndarray, G_t: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Gradients w.r.t. ``(R_ab, t_ab, R_bc, t_bc)`` of a function of :func:`pose_compose_np` whose
+    gradient w.r.t. ``(R_ac, t_ac)`` is ``(G_R (B, 3, 3), G_t (B, 3))``."""
+    R_ab_T = R_ab.transpose(0, 2, 1)
+    G_R_ab = G_R @ R_bc.transpose(0, 2, 1) + G_t[:, :, None] * t_bc[:, None, :]
+    return G_R_ab, G_t, R_ab_T @ G_R, (R_ab_T @ G_t[..., None])[..., 0]
 
 
 def transform_points(T_a_b: Tensor, p_b: Tensor) -> Tensor:

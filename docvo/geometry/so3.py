@@ -1,13 +1,21 @@
 """Rotations: ``[v]_x``, its inverse, and the SO(3) exponential and logarithm (axis-angle ``r``).
 
-Every function is batched over any leading dimensions and works in float32 and float64.  The
+Every torch function is batched over any leading dimensions and works in float32 and float64.  The
 exponential uses Taylor expansions near ``|r| = 0`` so that its derivative there is exact (the
 skew-symmetric generator), and the logarithm switches to an eigenvector formula near ``|r| = pi``,
 where the usual ``theta / (2 sin theta)`` formula loses all precision.
+
+Numpy twins (suffix ``_np``, ``(B, ...)`` float64 arrays) serve code that differentiates by hand
+without a torch graph (the fused correction path): :func:`skew_np` and
+:func:`so3_exp_and_jacobian_np`.  Both exponentials take their Rodrigues coefficients, Taylor branch
+included, from one function, :func:`_rodrigues_coefficients`.  Conventions: ``docs/CONVENTIONS.md``.
 """
 
 from __future__ import annotations
 
+from typing import Any, NamedTuple
+
+import numpy as np
 import torch
 from torch import Tensor
 
@@ -31,6 +39,32 @@ def vee(M: Tensor) -> Tensor:
     ) * 0.5
 
 
+class _Rodrigues(NamedTuple):
+    """Rodrigues coefficients at ``s = theta^2`` (arrays or tensors of one shape)."""
+
+    small: Any  # s below the Taylor threshold
+    s_safe: Any  # s, or 1 on the Taylor branch (keeps the unused branch, and its gradient, finite)
+    theta: Any  # sqrt(s_safe)
+    sin: Any  # sin(theta)
+    cos: Any  # cos(theta)
+    A: Any  # sin(theta) / theta
+    B: Any  # (1 - cos theta) / theta^2
+
+
+def _rodrigues_coefficients(s: Any, xp: Any) -> _Rodrigues:
+    """``A(s) = sin(theta)/theta`` and ``B(s) = (1 - cos theta)/theta^2`` at ``s = theta^2`` for
+    ``xp = torch`` (tensors) or ``xp = numpy`` (arrays), with their Taylor series (to ``s^2``) below
+    ``_SMALL_ANGLE``: the one definition behind :func:`so3_exp` and :func:`so3_exp_and_jacobian_np`."""
+    small = s < _SMALL_ANGLE**2
+    # The unused branch must stay finite, or its NaN gradient leaks through torch.where.
+    s_safe = xp.where(small, 1.0, s)
+    theta = xp.sqrt(s_safe)
+    sin, cos = xp.sin(theta), xp.cos(theta)
+    A = xp.where(small, 1 - s / 6 + s**2 / 120, sin / theta)
+    B = xp.where(small, 0.5 - s / 24 + s**2 / 720, (1 - cos) / s_safe)
+    return _Rodrigues(small, s_safe, theta, sin, cos, A, B)
+
+
 def so3_exp(r: Tensor) -> Tensor:
     """Rodrigues' formula, ``r (..., 3) -> R (..., 3, 3)``.
 
@@ -39,15 +73,48 @@ def so3_exp(r: Tensor) -> Tensor:
     (Monodepth2's ``rot_from_axisangle`` normalises ``r`` and gets a zero gradient there).
     """
     theta2 = (r * r).sum(-1, keepdim=True)[..., None]  # (..., 1, 1)
-    small = theta2 < _SMALL_ANGLE**2
-    # The unused branch must stay finite, or its NaN gradient leaks through torch.where.
-    theta2_safe = torch.where(small, torch.ones_like(theta2), theta2)
-    theta_safe = theta2_safe.sqrt()
-    A = torch.where(small, 1 - theta2 / 6 + theta2**2 / 120, torch.sin(theta_safe) / theta_safe)
-    B = torch.where(small, 0.5 - theta2 / 24 + theta2**2 / 720, (1 - torch.cos(theta_safe)) / theta2_safe)
+    c = _rodrigues_coefficients(theta2, torch)
     K = skew(r)
     eye = torch.eye(3, dtype=r.dtype, device=r.device).expand_as(K)
-    return eye + A * K + B * (K @ K)
+    return eye + c.A * K + c.B * (K @ K)
+
+
+#: ``E_k = [e_k]_x`` for the unit vectors ``e_k``: ``(3, 3, 3)``, ``[r]_x = sum_k r_k E_k``.
+_SKEW_BASIS = np.zeros((3, 3, 3))
+_SKEW_BASIS[0, 2, 1], _SKEW_BASIS[0, 1, 2] = 1.0, -1.0
+_SKEW_BASIS[1, 0, 2], _SKEW_BASIS[1, 2, 0] = 1.0, -1.0
+_SKEW_BASIS[2, 1, 0], _SKEW_BASIS[2, 0, 1] = 1.0, -1.0
+
+
+def skew_np(r: np.ndarray) -> np.ndarray:
+    """Numpy twin of :func:`skew`: ``r (B, 3) -> [r]_x (B, 3, 3)``."""
+    return np.einsum("kij,bk->bij", _SKEW_BASIS, r)
+
+
+def so3_exp_and_jacobian_np(r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Numpy twin of :func:`so3_exp` with its derivative: ``r (B, 3) float64 -> R (B, 3, 3),
+    dR (B, 3, 3, 3)`` with ``dR[b, k] = dR / dr_k`` (same coefficients and Taylor branch).
+
+    ``R = I + A [r]_x + B [r]_x^2`` with ``A(s), B(s)`` of ``s = theta^2``, so
+    ``dR/dr_k = 2 r_k (A'(s) [r]_x + B'(s) [r]_x^2) + A E_k + B (E_k [r]_x + [r]_x E_k)``,
+    ``E_k = [e_k]_x``.
+    """
+    s = (r * r).sum(-1)
+    c = _rodrigues_coefficients(s, np)
+    th, sn, cs, s_safe = c.theta, c.sin, c.cos, c.s_safe
+    dA = np.where(c.small, -1 / 6 + s / 60, (th * cs - sn) / (2 * th * s_safe))
+    dB = np.where(c.small, -1 / 24 + s / 360, sn / (2 * th * s_safe) - (1 - cs) / s_safe**2)
+    Kr = skew_np(r)
+    Kr2 = Kr @ Kr
+    R = np.eye(3) + c.A[:, None, None] * Kr + c.B[:, None, None] * Kr2
+    EK = np.einsum("kij,bjl->bkil", _SKEW_BASIS, Kr)  # E_k [r]_x
+    KE = np.einsum("bij,kjl->bkil", Kr, _SKEW_BASIS)  # [r]_x E_k
+    dR = (
+        (2 * r)[:, :, None, None] * (dA[:, None, None, None] * Kr[:, None] + dB[:, None, None, None] * Kr2[:, None])
+        + c.A[:, None, None, None] * _SKEW_BASIS[None]
+        + c.B[:, None, None, None] * (EK + KE)
+    )
+    return R, dR
 
 
 def so3_log(R: Tensor) -> Tensor:

@@ -20,7 +20,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor
 
-from docvo.geometry.camera import pixel_rays
+from docvo.geometry.camera import pixel_rays, project
 from docvo.geometry.validation import broadcast_batch, check_depth, check_image, check_intrinsics, check_pose
 
 #: Points closer than this to the source camera plane (metres) are invalid.
@@ -69,7 +69,7 @@ def project_to_source(target: TargetPoints, T_src_tgt: Tensor, K: Tensor, eps: f
     # K (R X + t) in one pass; K R and K t are 3x3 / 3x1 per batch element.
     p = (K @ R) @ target.points + K @ t  # (B, 3, N)
     z = p[:, 2:3]
-    uv = p[:, :2] / z.clamp_min(eps)
+    uv = project(p, eps)  # (B, 2, N)
     u, v = uv[:, 0:1], uv[:, 1:2]
     inside = (u >= -EDGE_TOL) & (u <= W - 1 + EDGE_TOL) & (v >= -EDGE_TOL) & (v <= H - 1 + EDGE_TOL)
     valid = target.valid & (z > eps) & inside

@@ -17,11 +17,13 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from docvo.errors import DataFormatError
+
 DEFAULT_MAX_DIFF_S = 0.01  # evo's default: TUM RGB-D ground truth runs at 100 Hz
 
 
-class AssociationError(ValueError):
-    """No pair of stamps lies within the allowed difference."""
+class AssociationError(DataFormatError):
+    """No pair of stamps of two trajectory files lies within the allowed difference."""
 
 
 def _check_stamps(stamps: ArrayLike, name: str) -> NDArray[np.float64]:

@@ -24,8 +24,9 @@ from typing import Any
 import torch
 
 from docvo.data.atomic import atomic_file
-from docvo.networks.depth_net import DepthNet, DepthNetConfig
-from docvo.networks.pose_net import PoseNet, PoseNetConfig
+from docvo.networks.config import DepthNetConfig, PoseNetConfig
+from docvo.networks.depth_net import DepthNet
+from docvo.networks.pose_net import PoseNet
 
 FORMAT = "docvo-networks/1"
 

@@ -24,42 +24,11 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
+from docvo.networks.config import DepthNetConfig
 from docvo.networks.resnet_encoder import ResNetEncoder, check_rgb, normalise_image
 
 #: Monodepth2 decoder widths at strides 1, 2, 4, 8, 16 (width = 1).
 DECODER_CHANNELS = (16, 32, 64, 128, 256)
-
-
-@dataclass(frozen=True)
-class DepthNetConfig:
-    """Depth-CNN hyper-parameters (stored in every checkpoint).
-
-    Attributes:
-        width: channel multiplier of encoder and decoder.
-        num_stages: encoder stages (1-4); the total stride is ``2^(num_stages + 1)``.
-        blocks_per_stage: basic blocks per encoder stage.
-        num_scales: output scales (finest first), at most ``num_stages + 1``.
-        min_depth, max_depth: depth range in metres of the sigmoid disparity.
-        height, width_px: input size the network was trained at; :meth:`DepthNet.predict` resizes to it.
-    """
-
-    width: float = 1.0
-    num_stages: int = 4
-    blocks_per_stage: int = 2
-    num_scales: int = 4
-    min_depth: float = 0.5
-    max_depth: float = 80.0
-    height: int = 192
-    width_px: int = 640
-
-    def __post_init__(self) -> None:
-        if not 1 <= self.num_scales <= self.num_stages + 1:
-            raise ValueError(f"num_scales must be in 1..num_stages + 1 = {self.num_stages + 1}, got {self.num_scales}")
-        if not 0 < self.min_depth < self.max_depth:
-            raise ValueError(f"need 0 < min_depth < max_depth, got {self.min_depth}, {self.max_depth}")
-        stride = 2 ** (self.num_stages + 1)
-        if self.height % stride or self.width_px % stride:
-            raise ValueError(f"input size {self.height}x{self.width_px} must be a multiple of the stride {stride}")
 
 
 @dataclass

@@ -12,48 +12,13 @@ previous one (the paper's ``T_i^{i-1}``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
 from docvo.geometry.se3 import pose_exp
+from docvo.networks.config import PoseNetConfig
 from docvo.networks.resnet_encoder import ResNetEncoder, check_rgb, normalise_image
-
-#: Monodepth2's scaling of the pose decoder output.
-POSE_SCALE = 0.01
-
-
-@dataclass(frozen=True)
-class PoseNetConfig:
-    """Pose-CNN hyper-parameters (stored in every checkpoint).
-
-    Attributes:
-        width: channel multiplier of encoder and decoder.
-        num_stages: encoder stages (1-4).
-        blocks_per_stage: basic blocks per encoder stage.
-        height, width_px: input size the network was trained at; :meth:`PoseNet.predict` resizes to it.
-        rotation_scale, translation_scale: factors on the decoder's axis-angle (rad) and translation (m)
-            outputs. Monodepth2 uses 0.01 for both; a larger translation factor lets a short training
-            run reach metric speeds (a 1 m step needs a raw output of 100 at 0.01, which Adam at a
-            small rate takes thousands of steps to grow).
-    """
-
-    width: float = 1.0
-    num_stages: int = 4
-    blocks_per_stage: int = 2
-    height: int = 192
-    width_px: int = 640
-    rotation_scale: float = POSE_SCALE
-    translation_scale: float = POSE_SCALE
-
-    def __post_init__(self) -> None:
-        if not (self.rotation_scale > 0 and self.translation_scale > 0):
-            raise ValueError(f"rotation_scale and translation_scale must be > 0, got {self.rotation_scale}, {self.translation_scale}")
-        stride = 2 ** (self.num_stages + 1)
-        if self.height % stride or self.width_px % stride:
-            raise ValueError(f"input size {self.height}x{self.width_px} must be a multiple of the stride {stride}")
 
 
 class PoseNet(nn.Module):

@@ -1,7 +1,8 @@
 """Convergence studies of the online correction (Baker-Matthews protocol).
 
-``perturbations`` builds the seeded table of pose perturbations shared by every method compared;
-``problems`` holds the frames a trial corrects; ``trials`` runs a table batched through
-``refine_pair`` / ``refine_triplet``; ``success`` states when a trial converged; ``report`` writes
-CSV, JSON and plots; ``presets`` names the standard studies (``docvo study --preset``).
+``perturbations``: the seeded table of pose perturbations shared by every method compared;
+``problems``: the frames a trial corrects; ``trials``: a table run batched through ``refine_pair`` /
+``refine_triplet``; ``success``: when a trial converged; ``report``: CSV and JSON outputs (plots
+by :mod:`docvo.viz.study_plots`); ``registry``: the named studies (``docvo study --preset``) and
+their dispatcher; ``presets``: one module per named study.
 """

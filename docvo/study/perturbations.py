@@ -22,6 +22,7 @@ from docvo.data.atomic import write_bytes_atomic
 from docvo.geometry.se3 import pose_exp
 
 Kind = Literal["rotation", "translation", "combined"]
+KINDS: tuple[Kind, ...] = ("rotation", "translation", "combined")
 COLUMNS = ("id", "kind", "rot_deg", "trans_m", "r_x", "r_y", "r_z", "t_x", "t_y", "t_z")
 
 
@@ -80,7 +81,7 @@ class PerturbationTable:
             raise ValueError(f"{path}: malformed CSV ({e})") from None
         if not rows or tuple(rows[0].keys()) != COLUMNS:
             raise ValueError(f"{path}: expected columns {COLUMNS}")
-        bad = [i for i, r in enumerate(rows) if None in r or None in r.values() or r["kind"] not in ("rotation", "translation", "combined")]
+        bad = [i for i, r in enumerate(rows) if None in r or None in r.values() or r["kind"] not in KINDS]
         if bad:
             raise ValueError(f"{path}: malformed row {bad[0]} (wrong number of fields or unknown kind)")
         try:

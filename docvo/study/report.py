@@ -1,7 +1,7 @@
-"""Study outputs: one CSV row per trial, a summary JSON and PNG plots, all written atomically.
+"""Study outputs: one CSV row per trial, a summary JSON and the study's PNG plots, all written atomically.
 
-Plots: frequency of convergence against perturbation magnitude (one panel per perturbation kind,
-one line per configuration), mean error against iteration, and final-error distributions.
+The plots (frequency of convergence against perturbation magnitude, mean error against iteration,
+final-error distributions) are drawn by :mod:`docvo.viz.study_plots` from the summary.
 """
 
 from __future__ import annotations
@@ -15,15 +15,15 @@ from typing import Any, Iterable
 import numpy as np
 
 from docvo.data.atomic import prepare_output_dir, write_bytes_atomic, write_json_atomic
-from docvo.viz.figures import new_figure, save_figure
+from docvo.study.perturbations import KINDS
 from docvo.study.success import SuccessCriterion
 from docvo.study.trials import TrialRecord
+from docvo.viz.study_plots import plot_convergence_frequency, plot_error_per_iteration, plot_final_errors
 
 CSV_COLUMNS = (
     "label", "method", "problem", "row", "kind", "rot_deg", "trans_m", "init_rot_deg", "init_trans_m",
     "final_rot_deg", "final_trans_m", "success", "best_iteration", "fell_back", "nonfinite",
 )
-KINDS = ("rotation", "translation", "combined")
 
 
 def trials_csv(records: Iterable[TrialRecord], criterion: SuccessCriterion) -> str:
@@ -86,71 +86,24 @@ def summarise(records: list[TrialRecord], criterion: SuccessCriterion) -> dict[s
     return out
 
 
-def plot_convergence_frequency(summary: dict[str, Any], path: Path, criterion: SuccessCriterion) -> None:
-    kinds = [k for k in KINDS if any(r["kind"] == k for s in summary.values() for r in s["by_magnitude"])]
-    fig = new_figure(figsize=(4.2 * len(kinds), 3.4))
-    axes = fig.subplots(1, len(kinds), squeeze=False)
-    for ax, k in zip(axes[0], kinds):
-        for label, s in summary.items():
-            rows = [r for r in s["by_magnitude"] if r["kind"] == k]
-            ax.plot([r["magnitude"] for r in rows], [r["success_rate"] for r in rows], marker="o", label=label)
-        rows = [r for r in next(iter(summary.values()))["by_magnitude"] if r["kind"] == k]
-        ax.set_xscale("log")
-        ax.minorticks_off()
-        if k == "combined":
-            ticks = [f"{r['rot_deg']:g} deg\n{r['trans_m']:g} m" for r in rows]
-            xlabel = "perturbation (rotation and translation)"
-        else:
-            ticks = [f"{r['magnitude']:g}" for r in rows]
-            xlabel = f"perturbation ({'deg' if k == 'rotation' else 'm'})"
-        ax.set_xticks([r["magnitude"] for r in rows], ticks, fontsize=7)
-        ax.set(xlabel=xlabel, ylabel="frequency of convergence", title=k, ylim=(-0.03, 1.03))
-        ax.grid(alpha=0.3)
-    axes[0][-1].legend(fontsize=7)
-    fig.suptitle(f"success: rotation < {criterion.rot_deg} deg and translation < {criterion.trans_m} m", fontsize=9)
-    fig.tight_layout()
-    save_figure(fig, path, dpi=110)
+#: Columns of ``optimizers_sequence.csv``, one line per whole-sequence run.
+SEQUENCE_CSV_COLUMNS = (
+    "scene", "noise", "method", "optimizer", "levels", "rte_percent", "rre_deg_per_100m", "ate_rmse_m",
+    "rpe_trans_rmse_m", "rpe_rot_rmse_deg", "fell_back", "seconds",
+)
 
 
-def plot_error_per_iteration(summary: dict[str, Any], path: Path, against: str = "iteration") -> None:
-    """Mean rotation and translation error of the table per iterate, against the iteration or
-    (``against="time"``) the wall time, the iterations spread evenly over each configuration's
-    measured ``seconds``."""
-    if against not in ("iteration", "time"):
-        raise ValueError(f"against must be 'iteration' or 'time', got {against!r}")
-    fig = new_figure(figsize=(9, 3.4))
-    a, b = fig.subplots(1, 2)
-    for label, s in summary.items():
-        rot = s["mean_rot_err_deg_per_iteration"]
-        x = np.arange(len(rot)) if against == "iteration" else np.linspace(0, s["seconds"], len(rot))
-        a.plot(x, rot, label=label)
-        b.plot(x, s["mean_trans_err_m_per_iteration"], label=label)
-    xlabel = "iteration" if against == "iteration" else "wall time for the table (s)"
-    a.set(xlabel=xlabel, ylabel="mean rotation error (deg)", yscale="log")
-    b.set(xlabel=xlabel, ylabel="mean translation error (m)", yscale="log")
-    for ax in (a, b):
-        ax.grid(alpha=0.3)
-    b.legend(fontsize=7)
-    fig.tight_layout()
-    save_figure(fig, path, dpi=110)
-
-
-def plot_final_errors(records: list[TrialRecord], path: Path) -> None:
-    labels = list(dict.fromkeys(r.label for r in records))
-    rot = [np.concatenate([r.final_rot_deg for r in records if r.label == l]) for l in labels]
-    trans = [np.concatenate([r.final_trans_m for r in records if r.label == l]) for l in labels]
-    fig = new_figure(figsize=(max(6, 1.2 * len(labels) + 4), 3.6))
-    a, b = fig.subplots(1, 2)
-    a.boxplot([np.maximum(x, 1e-6) for x in rot])
-    b.boxplot([np.maximum(x, 1e-7) for x in trans])
-    a.set(ylabel="final rotation error (deg)", yscale="log")
-    b.set(ylabel="final translation error (m)", yscale="log")
-    for ax in (a, b):
-        ax.set_xticks(range(1, len(labels) + 1), labels)
-        ax.tick_params(axis="x", rotation=30, labelsize=7)
-        ax.grid(alpha=0.3)
-    fig.tight_layout()
-    save_figure(fig, path, dpi=110)
+def write_sequence_rows_csv(path: Path, rows: dict[str, dict[str, Any]]) -> None:
+    """``SEQUENCE_CSV_COLUMNS`` of each whole-sequence row (an evaluation's ``to_dict()`` plus
+    ``scene``, ``noise``, ``method``, ``optimizer``, ``levels``, ``fell_back``, ``seconds``)."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(SEQUENCE_CSV_COLUMNS)
+    for r in rows.values():
+        w.writerow([r["scene"], r["noise"], r["method"], r["optimizer"] or "", r["levels"] or "", f"{r['rte_percent']:.6g}",
+                    f"{r['rre_deg_per_100m']:.6g}", f"{r['ate']['rmse']:.6g}", f"{r['rpe_trans']['rmse']:.6g}",
+                    f"{r['rpe_rot']['rmse']:.6g}", r["fell_back"], f"{r['seconds']:.3f}"])
+    write_bytes_atomic(path, buf.getvalue().encode())
 
 
 def write_study(out: Path, records: list[TrialRecord], criterion: SuccessCriterion, extra: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -163,7 +116,12 @@ def write_study(out: Path, records: list[TrialRecord], criterion: SuccessCriteri
     summary = summarise(records, criterion)
     doc = {"criterion": criterion.to_dict(), "perturbation_seed": records[0].table.seed, "configurations": summary, **(extra or {})}
     write_json_atomic(out / "summary.json", doc)
-    plot_convergence_frequency(summary, out / "convergence_frequency.png", criterion)
+    plot_convergence_frequency(summary, out / "convergence_frequency.png", criterion.rot_deg, criterion.trans_m)
     plot_error_per_iteration(summary, out / "error_per_iteration.png")
-    plot_final_errors(records, out / "final_errors.png")
+    labels = dict.fromkeys(r.label for r in records)
+    final_errors = {
+        l: (np.concatenate([r.final_rot_deg for r in records if r.label == l]), np.concatenate([r.final_trans_m for r in records if r.label == l]))
+        for l in labels
+    }
+    plot_final_errors(final_errors, out / "final_errors.png")
     return doc

@@ -11,8 +11,10 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 import torch
+from tqdm.auto import tqdm
 
-from docvo.correction.refine import DOCConfig, refine_pair, refine_triplet
+from docvo.correction.config import DOCConfig
+from docvo.correction.refine import refine_pair, refine_triplet
 from docvo.geometry.se3 import pose_exp, relative_pose_error
 from docvo.study.perturbations import PerturbationTable
 from docvo.study.problems import PairProblem, TripletProblem
@@ -107,6 +109,23 @@ def run_trials(
         nonfinite=cat[7],
         seconds=seconds,
     )
+
+
+def run_configurations(
+    pairs: list[PairProblem],
+    table: PerturbationTable,
+    configs: dict[str, tuple[str, DOCConfig]],
+    progress: bool = True,
+    triplets: list[TripletProblem] | None = None,
+) -> list[TrialRecord]:
+    """``table`` under every labelled configuration ``label -> (method, config)`` on every problem:
+    the pair ``pairs[i]`` for ``doc``, the triplet ``triplets[i]`` for ``doc+``; configuration-major order."""
+    records = []
+    jobs = [(label, method, cfg, i) for label, (method, cfg) in configs.items() for i in range(len(pairs))]
+    for label, method, cfg, i in tqdm(jobs, desc="trials", unit="config", disable=not progress):
+        problem = triplets[i] if method == "doc+" else pairs[i]
+        records.append(run_trials(problem, table, cfg, label=label))
+    return records
 
 
 def energy_minimum(problem: PairProblem | TripletProblem, config: DOCConfig = DOCConfig(), iterations: int = 300) -> tuple[float, float]:

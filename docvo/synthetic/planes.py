@@ -2,7 +2,8 @@
 
 Textured planes whose colour is a smooth function of position on the plane (a sum of seeded
 sinusoids), so any camera pose gives an exact image and depth without a rasteriser.  Used by the
-property tests, the convergence tests and the placeholder demo.
+property tests, the convergence tests, the reliability tests (:func:`sliding_plane_frames`) and the
+placeholder demo.
 
 World frame = OpenCV camera frame of a camera at the identity; cameras are given by ``T_w_c``.
 """
@@ -15,6 +16,7 @@ import torch
 from torch import Tensor
 
 from docvo.geometry.camera import pixel_rays
+from docvo.geometry.se3 import pose_exp
 
 
 @dataclass(frozen=True)
@@ -114,3 +116,25 @@ def default_intrinsics(H: int, W: int, dtype: torch.dtype = torch.float64) -> Te
     """KITTI-like intrinsics for a ``W x H`` image (horizontal field of view about 80 degrees)."""
     f = 0.58 * W
     return torch.tensor([[f, 0.0, (W - 1) / 2], [0.0, f, (H - 1) / 2], [0.0, 0.0, 1.0]], dtype=dtype)
+
+
+def sliding_plane_frames(
+    H: int = 16, W: int = 24, dtype: torch.dtype = torch.float32
+) -> tuple[list[Tensor], list[Tensor], Tensor, Tensor]:
+    """Three frames of :func:`textured_plane` seen by a camera moving 5 cm along +x a frame.
+
+    Returns ``images`` (three ``(1, 3, H, W)``), ``depths`` (three ``(1, 1, H, W)``), ``K (3, 3)``
+    and the ground-truth ``T_prev_cur (1, 4, 4)`` of consecutive frames, all in ``dtype``: a tiny
+    exact pair / triplet problem for the correction.
+    """
+    K = default_intrinsics(H, W)
+    planes = textured_plane(0)
+    images, depths = [], []
+    for k in range(3):
+        T_w_c = torch.eye(4, dtype=torch.float64)
+        T_w_c[0, 3] = 0.05 * k
+        img, d, _ = render_planes(planes, T_w_c, K, H, W)
+        images.append(img[None].to(dtype))
+        depths.append(d[None].to(dtype))
+    T = pose_exp(torch.tensor([[0.0, 0.0, 0.0, 0.05, 0.0, 0.0]], dtype=torch.float64)).to(dtype)
+    return images, depths, K.to(dtype), T

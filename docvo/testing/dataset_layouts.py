@@ -1,7 +1,7 @@
 """Write any sequence (rendered or analytic) in the on-disk layouts of real datasets.
 
-For tests and lessons of the real-data loaders (:mod:`docvo.data.tum_rgbd`, :mod:`docvo.data.euroc`) on a
-machine without the downloads: the written files follow each dataset's published format, and the
+For tests and lessons of the loaders (the KITTI-odometry layout ``docvo render`` writes,
+:mod:`docvo.data.tum_rgbd`, :mod:`docvo.data.euroc`) on a machine without the downloads or a GPU: the written files follow each dataset's published format, and the
 returned dict says what the loader should find (timestamps, the frames kept, the exact poses).
 Images are quantised to 8 bits and TUM depth to 1/5000 m, as the real files are.
 """
@@ -9,6 +9,7 @@ Images are quantised to 8 bits and TUM depth to 1/5000 m, as the real files are.
 from __future__ import annotations
 
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any, Sequence
 
 import cv2
@@ -25,6 +26,29 @@ EUROC_T0_NS = 1403636579763555584  # MH_01_easy's first camera stamp
 
 def _image8(seq: Any, i: int) -> NDArray[np.uint8]:
     return np.round(np.clip(seq.image(i), 0.0, 1.0) * 255).astype(np.uint8)
+
+
+def write_kitti_odometry(seq: Any, root: str | Path, baseline: float = 0.5, fps: float = 10.0, meta: dict[str, Any] | None = None) -> Path:
+    """``seq`` in the KITTI-odometry layout of ``docvo render`` (:class:`sim.writer.SequenceWriter`),
+    every file present: left and right images (the same 8-bit image), depth, an all-static dynamic
+    mask, explainable where depth > 0, zero occlusion and flow from frame 1, ``calib.txt`` with
+    ``baseline`` (m), ``poses.txt``, ``times.txt`` at ``fps`` from 0 and ``meta.json`` (``meta``, by
+    default the frame count and size).  Returns ``root``."""
+    from sim.writer import SequenceWriter
+
+    root = Path(root)
+    n = len(seq)
+    writer = SequenceWriter(root)
+    for i in range(n):
+        img = _image8(seq, i)
+        d = seq.depth(i)
+        writer.write_frame(SimpleNamespace(
+            index=i, image=img, image_right=img, depth=d, dynamic=np.zeros(d.shape, bool), explainable=d > 0,
+            occlusion=None if i == 0 else np.zeros(d.shape, bool),
+            flow=None if i == 0 else np.zeros((*d.shape, 2), np.float32)))
+    meta = {"frames": n, "size": list(seq.size)} if meta is None else meta
+    writer.finish(seq.K, baseline, seq.poses, np.arange(n) / fps, meta)
+    return root
 
 
 def write_tum_rgbd(

@@ -1,5 +1,6 @@
 """Self-supervised (Monodepth2-style, stereo + temporal) training of the Depth-CNN and Pose-CNN.
 
-Entry points: :func:`docvo.training.trainer.train` (Python), :func:`docvo.training.trainer.main`
-and :func:`docvo.training.trainer.train_from_args` (``docvo train``).
+config (TrainConfig and its presets, torch-free) · dataset (FrameTriplets samples) · losses · model
+(both networks with the loss as forward) · trainer (:func:`~docvo.training.trainer.train`, what
+``docvo train`` calls) · evaluation (validation metrics) · distributed (DDP under ``torchrun``).
 """

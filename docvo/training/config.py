@@ -1,7 +1,7 @@
 """Training configurations: one dataclass, two presets (``tiny`` for CPU tests, ``default``).
 
 Everything that changes a training run is a field here, is written into every checkpoint and
-``config.json`` beside the outputs, and is restored by ``--resume``.
+``config.json`` beside the outputs, and must be the same when a run is resumed.
 """
 
 from __future__ import annotations
@@ -9,10 +9,13 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field, fields, replace
 from typing import Any, Literal
 
-from docvo.networks.depth_net import DepthNetConfig
-from docvo.networks.pose_net import PoseNetConfig
+from docvo.networks.config import DepthNetConfig, PoseNetConfig
 
 Supervision = Literal["self", "supervised"]
+SUPERVISIONS: tuple[str, ...] = ("self", "supervised")
+
+#: Where :func:`docvo.training.trainer.train` runs (``device=``): ``"auto"`` is CUDA where available.
+DEVICES: tuple[str, ...] = ("cpu", "cuda", "auto")
 
 
 @dataclass(frozen=True)
@@ -62,12 +65,12 @@ class TrainConfig:
                 raise ValueError(
                     f"{name} network input {net.height}x{net.width_px} differs from the training size {self.height}x{self.width}"
                 )
-        if self.supervision not in ("self", "supervised"):
-            raise ValueError(f"supervision must be 'self' or 'supervised', got {self.supervision!r}")
+        if self.supervision not in SUPERVISIONS:
+            raise ValueError(f"supervision must be one of {SUPERVISIONS}, got {self.supervision!r}")
         if self.steps < 1 or self.batch_size < 1:
             raise ValueError(f"steps and batch_size must be >= 1, got {self.steps}, {self.batch_size}")
         if self.num_threads < 0:
-            raise ValueError(f"num_threads (--threads) must be >= 0 (0 = torch's default), got {self.num_threads}")
+            raise ValueError(f"num_threads must be >= 0 (0 = torch's default), got {self.num_threads}")
 
     @property
     def lr_drop_step(self) -> int:

@@ -1,8 +1,9 @@
 """Training samples over one or more sequences: target frame, temporal neighbours, stereo partner.
 
-A sequence is anything with the ``sim.io.Sequence`` interface of ``docs/INTERFACES.md`` (rendered
-sequences, KITTI odometry, or an in-memory fake): ``len``, ``K``, ``baseline``, ``image(i)``,
-``image_right(i)``, ``depth(i)``, ``poses``.  This module imports no renderer.
+A sequence is anything with the :class:`SequenceLike` interface: ``len``, ``K``, ``baseline``,
+``image(i)``, ``image_right(i)``, ``depth(i)``, ``poses`` (what :func:`docvo.data.layouts.open_sequence`
+returns for a rendered, KITTI, TUM RGB-D or EuRoC directory, or an in-memory scene such as
+:class:`docvo.synthetic.stereo_corridor.StereoCorridor`).  This module imports no renderer.
 
 Sample ``i`` of a sequence is the target frame ``i`` for ``1 <= i <= len - 2`` with sources ``i - 1``
 and ``i + 1``.  Images are resized to the training size with ``cv2.resize`` (area averaging when
@@ -27,7 +28,7 @@ from docvo.geometry.se3 import pose_inverse
 
 
 class SequenceLike(Protocol):
-    """The part of ``sim.io.Sequence`` that training reads."""
+    """The part of a sequence (:class:`docvo.data.sequence.Sequence`) that training reads."""
 
     K: np.ndarray
     baseline: float | None
@@ -77,7 +78,7 @@ class FrameTriplets(Dataset):
     def __init__(self, sequences: SequenceType[SequenceLike], height: int, width: int) -> None:
         self.sequences = list(sequences)
         if not self.sequences:
-            raise ValueError("no training sequences (pass at least one --data directory)")
+            raise ValueError("no training sequences (an empty list was given)")
         self.height, self.width = height, width
         self.index: list[tuple[int, int]] = []
         for s, seq in enumerate(self.sequences):

@@ -1,6 +1,6 @@
 """Data-parallel training with PyTorch's ``DistributedDataParallel`` under ``torchrun``.
 
-``torchrun --nproc_per_node=N -m docvo.training.trainer --data ...`` sets ``RANK``, ``WORLD_SIZE``,
+``torchrun --nproc_per_node=N -m docvo.cli train --data ...`` sets ``RANK``, ``WORLD_SIZE``,
 ``LOCAL_RANK``, ``MASTER_ADDR`` and ``MASTER_PORT``; :func:`init_distributed` reads them and joins
 the process group (``gloo`` on CPU, ``nccl`` on CUDA).  Without them training runs as one process
 and nothing here touches ``torch.distributed``.  Every process builds the same model from the same
@@ -17,6 +17,8 @@ import torch
 import torch.distributed as dist
 from torch import Tensor, nn
 from torch.nn.parallel import DistributedDataParallel
+
+from docvo.training.config import DEVICES
 
 
 @dataclass(frozen=True)
@@ -44,6 +46,8 @@ def init_distributed(device: str = "cpu") -> DistInfo:
 
     ``device`` is ``"cpu"``, ``"cuda"`` (one GPU per process, ``cuda:LOCAL_RANK``) or ``"auto"``.
     """
+    if device not in DEVICES:
+        raise ValueError(f"device must be one of {DEVICES}, got {device!r}")
     if device == "auto":
         device = "cuda" if torch.cuda.is_available() else "cpu"
     world = int(os.environ.get("WORLD_SIZE", "1"))

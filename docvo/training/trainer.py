@@ -1,7 +1,6 @@
-"""Training loop and the ``docvo train`` entry point.
+"""Training loop of the Depth-CNN and Pose-CNN: :func:`train` (what ``docvo train`` calls).
 
-``docvo train --data DIR [DIR ...] --config tiny|default --out DIR [--resume] [--val DIR ...]``
-(also ``python -m docvo.training.trainer ...``, and under ``torchrun`` for data parallelism).
+Run under ``torchrun`` for data parallelism (:mod:`docvo.training.distributed`).
 
 * **Seeded**: the seed fixes the initial weights and the data order.  The order is a function of
   the step alone (sample ``k = step * batch + j`` is element ``k mod n`` of the permutation of
@@ -9,12 +8,12 @@
   uninterrupted one.  There is no data augmentation (left/right flips would swap the stereo rig).
 * **Schedule**: Adam at ``lr``, dropped 10x for the last quarter of the steps (the paper's 15 + 5
   epochs at 1e-4 / 1e-5).
-* **Outputs** in ``--out``: ``config.json`` (configuration, seed, data paths), ``checkpoint.pt``
+* **Outputs** in ``out_dir``: ``config.json`` (configuration, seed, data paths), ``checkpoint.pt``
   (latest, with optimiser, scheduler and RNG state; written atomically every ``checkpoint_every``
   steps and at the end), ``networks.pt`` (final weights and configs only, for ``docvo run``) and
   ``history.json`` (training losses every ``log_every`` steps, validation results every
   ``val_every`` steps).
-* **Resume**: ``--resume`` restores everything from ``checkpoint.pt`` and continues from its step;
+* **Resume**: ``resume=True`` restores everything from ``checkpoint.pt`` and continues from its step;
   the configuration must be the one the checkpoint was trained with.
 * **Distributed**: each of the ``WORLD_SIZE`` processes takes samples ``j`` with
   ``j % WORLD_SIZE == RANK`` of every global batch (``batch_size`` must be divisible by it); only
@@ -23,11 +22,9 @@
 
 from __future__ import annotations
 
-import argparse
-import json
 import os
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Sequence as SequenceType
 
@@ -39,8 +36,7 @@ from docvo.data.atomic import prepare_output_dir, write_json_atomic
 from docvo.networks.checkpoint import load_checkpoint, save_checkpoint
 from docvo.networks.depth_net import DepthNet
 from docvo.networks.pose_net import PoseNet
-from docvo.training.arguments import build_parser
-from docvo.training.config import TrainConfig, preset
+from docvo.training.config import TrainConfig
 from docvo.training.dataset import FrameTriplets, SequenceLike
 from docvo.training.distributed import DistInfo, barrier, init_distributed, mean_over_ranks, shutdown_distributed, wrap_model
 from docvo.training.evaluation import evaluate
@@ -99,7 +95,7 @@ def train(
 
     Args:
         config: the run's configuration (``steps``, ``seed``, loss weights, network sizes).
-        train_sequences: sequences with the ``sim.io.Sequence`` interface (at least 3 frames each).
+        train_sequences: sequences with the :class:`~docvo.training.dataset.SequenceLike` interface (at least 3 frames each).
         out_dir: output directory; without ``resume`` it must not hold a checkpoint yet.
         val_sequences: held-out sequences for validation (none: no validation).
         resume: continue from ``out_dir/checkpoint.pt``.
@@ -134,7 +130,7 @@ def _train(
     if info.is_main:
         prepare_output_dir(out)
         if ckpt_path.exists() and not resume:
-            raise FileExistsError(f"{ckpt_path} exists: pass resume=True (--resume) or choose another output directory")
+            raise FileExistsError(f"{ckpt_path} exists: pass resume=True or choose another output directory")
         if resume and not ckpt_path.exists():
             raise FileNotFoundError(f"nothing to resume: {ckpt_path} does not exist")
     barrier(info)
@@ -150,7 +146,7 @@ def _train(
         ckpt = load_checkpoint(ckpt_path, map_location=info.device)
         diff = config_differences(ckpt["train_config"], config.to_dict())
         if diff:
-            raise ValueError(f"--resume with a different configuration than {ckpt_path} (fields {diff})")
+            raise ValueError(f"resume=True with a different configuration than {ckpt_path} (fields {diff})")
         model.depth_net.load_state_dict(ckpt["depth_state"])
         model.pose_net.load_state_dict(ckpt["pose_state"])
         state = ckpt["training_state"]
@@ -220,55 +216,3 @@ def _train(
     barrier(info)
     return TrainResult(step=step, history=history, val_history=val_history, depth_net=model.depth_net,
                        pose_net=model.pose_net, out_dir=out, metadata=run_meta)
-
-
-def load_sequences(paths: SequenceType[str | os.PathLike]) -> list[SequenceLike]:
-    """Load sequence directories with ``sim.io.load_sequence`` (imported here only: the CLI layer joins
-    ``docvo`` and ``sim``)."""
-    from sim.io import load_sequence
-
-    return [load_sequence(p) for p in paths]
-
-
-def train_from_args(
-    data: SequenceType[str | os.PathLike],
-    config: str,
-    out: str | os.PathLike,
-    *,
-    resume: bool = False,
-    val: SequenceType[str | os.PathLike] | None = None,
-    steps: int | None = None,
-    seed: int | None = None,
-    supervision: str | None = None,
-    batch_size: int | None = None,
-    threads: int | None = None,
-    device: str = "cpu",
-    progress: bool = True,
-) -> TrainResult:
-    """``docvo train``: preset ``config`` (``"tiny"`` or ``"default"``) with optional overrides, trained on
-    the sequence directories ``data`` and validated on ``val``."""
-    cfg = preset(config)
-    overrides = {"steps": steps, "seed": seed, "supervision": supervision, "batch_size": batch_size, "num_threads": threads}
-    cfg = replace(cfg, **{k: v for k, v in overrides.items() if v is not None})
-    meta = {"preset": config, "data": [str(p) for p in data], "val": [str(p) for p in (val or [])]}
-    return train(cfg, load_sequences(data), out, val_sequences=load_sequences(val) if val else None,
-                 resume=resume, progress=progress, device=device, metadata=meta)
-
-
-def run_args(args: argparse.Namespace) -> TrainResult:
-    """Run ``docvo train`` from parsed arguments (see :func:`docvo.training.arguments.build_parser`)."""
-    return train_from_args(args.data, args.config, args.out, resume=args.resume, val=args.val, steps=args.steps,
-                           seed=args.seed, supervision=args.supervision, batch_size=args.batch_size,
-                           threads=args.threads, device=args.device, progress=not args.no_progress)
-
-
-def main(argv: list[str] | None = None) -> int:
-    """``docvo train`` / ``python -m docvo.training.trainer``: returns the exit status."""
-    result = run_args(build_parser().parse_args(argv))
-    last = result.val_history[-1] if result.val_history else {}
-    print(json.dumps({"step": result.step, "out": str(result.out_dir), **last}))
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

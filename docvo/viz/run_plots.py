@@ -2,37 +2,36 @@
 Fig. 3 error maps and Fig. 1 point-cloud map.
 
 Trajectories are drawn in the first camera's frame (the estimate's world frame, OpenCV: x right,
-y down, z forward); ground truth is brought there with ``inv(T_w_c0) @ T_w_c``, unaligned, so the
+y down, z forward); ground truth is brought there with ``inv(T_w_c0) @ T_w_c``
+(:func:`docvo.data.sequence.rebase_to_first`), unaligned, so the
 drift is what the chained estimate really does.  "Top view" is the x-z plane seen from above.
 """
 
 from __future__ import annotations
 
 import os
-from typing import Mapping
+from typing import TYPE_CHECKING, Mapping
 
 import numpy as np
 from numpy.typing import NDArray
 
+from docvo.data.sequence import rebase_to_first
 from docvo.metrics.alignment import AlignMethod
-from docvo.vo.error_maps import ErrorMaps
-from docvo.viz.figures import new_figure, save_figure
 from docvo.metrics.trajectory import frame_to_frame_errors, position_errors
-from docvo.vo.point_cloud import PointCloud
+from docvo.viz.figures import new_figure, save_figure
+
+if TYPE_CHECKING:  # annotations only: viz draws what vo computes, it does not import vo
+    from docvo.vo.error_maps import ErrorMaps
+    from docvo.vo.point_cloud import PointCloud
 
 Poses = NDArray[np.float64]
-
-
-def in_first_frame(poses_w_c: Poses) -> Poses:
-    """``inv(T_w_c0) @ T_w_c``: poses expressed in the first camera's frame."""
-    return np.linalg.inv(poses_w_c[0]) @ poses_w_c
 
 
 def plot_top_view(path: str | os.PathLike[str], gt_w_c: Poses, estimates: Mapping[str, Poses]) -> None:
     """Ground truth against each estimate, x-z plane of the first camera."""
     fig = new_figure(figsize=(6, 6))
     ax = fig.subplots()
-    gt = in_first_frame(gt_w_c)
+    gt = rebase_to_first(gt_w_c)
     ax.plot(gt[:, 0, 3], gt[:, 2, 3], "k-", lw=2, label="ground truth")
     for name, est in estimates.items():
         ax.plot(est[:, 0, 3], est[:, 2, 3], lw=1.2, label=name)
@@ -111,7 +110,7 @@ def plot_point_cloud_map(
     if len(idx) > max_points:
         idx = np.sort(np.random.default_rng(seed).choice(len(idx), max_points, replace=False))
     p, c = cloud.points[idx], cloud.colors[idx] / 255.0
-    gt = in_first_frame(gt_w_c)
+    gt = rebase_to_first(gt_w_c)
     fig = new_figure(figsize=(13, 6))
     ax = fig.add_subplot(1, 2, 1)
     ax.scatter(p[:, 0], p[:, 2], c=c, s=0.5, linewidths=0)

@@ -3,7 +3,7 @@
 A source gives, for frame ``i`` and its working-resolution image ``(1, 3, H, W)``, a float32 planar
 depth map in metres (0 = invalid) and optionally an explainability mask in [0, 1].  The pipeline
 resizes a map of another resolution to the image's by nearest pixel centre
-(:func:`docvo.data.sequence.resize_nearest`).  Sources:
+(:func:`docvo.data.resize.resize_nearest`).  Sources:
 
 * :class:`GroundTruthDepth`: the sequence's exact depth and ground-truth explainable mask.
 * :class:`NoisyGroundTruthDepth`: ground truth times ``(1 + scale_bias) * exp(sigma * n)`` with
@@ -25,10 +25,12 @@ from torch import Tensor
 
 from docvo.data.images import ImageFileError, read_depth_png
 from docvo.data.sequence import Sequence
+from docvo.errors import DataFormatError
 
 
-class DepthSourceError(ValueError):
-    """A depth map that is missing, unreadable or malformed; the message names the file."""
+class DepthSourceError(DataFormatError):
+    """A depth map that is missing, unreadable or malformed (a depth directory's file, the sequence's
+    ground truth, a network's output); the message names the file or the frame."""
 
 
 class DepthSource(Protocol):
@@ -59,7 +61,7 @@ class GroundTruthDepth:
     def depth(self, i: int, image: Tensor | None = None) -> NDArray[np.float32]:
         d = self.seq.depth(i)
         if d is None:
-            raise DepthSourceError(f"frame {i} has no ground-truth depth; use --depth dir:PATH")
+            raise DepthSourceError(f"depth='gt' needs ground-truth depth, and frame {i} has none; use depth='dir:PATH'")
         return _check_depth(d, f"ground-truth depth of frame {i}")
 
     def explainability(self, i: int, image: Tensor | None = None) -> NDArray[np.float32] | None:

@@ -13,7 +13,7 @@ import torch
 from numpy.typing import NDArray
 from torch import Tensor
 
-from docvo.correction.refine import DOCConfig
+from docvo.correction.config import DOCConfig
 from docvo.correction.energy import WarpTerm, prepare_frame, warp_term
 
 

@@ -10,90 +10,27 @@ Table II.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Mapping
 
 import numpy as np
 import torch
 
-from docvo.metrics.alignment import AlignMethod
-from docvo.data.atomic import prepare_output_dir
-from docvo.correction.refine import DOCConfig
-from docvo.vo.depth_sources import DepthSource, NetworkDepth, depth_source_from_spec
-from docvo.metrics.trajectory import EvaluationResult, evaluate
-from docvo.vo.pipeline import METHODS, RunResult, run_sequence
-from docvo.viz.run_plots import plot_error_maps, plot_frame_errors, plot_point_cloud_map, plot_top_view
-from docvo.vo.point_cloud import PointCloud, assemble_map, frame_points, write_ply
 from docvo.correction.pyramid import check_pyramid_size
-from docvo.vo.pose_sources import NetworkPoses, PoseNoise, PoseSource, pose_source_from_spec
+from docvo.data.atomic import prepare_output_dir
+from docvo.data.ply import write_ply
+from docvo.data.resize import at_resolution, resize_nearest
+from docvo.data.sequence import Sequence
+from docvo.metrics.trajectory import EvaluationResult, default_segment_lengths, evaluate
+from docvo.viz.run_plots import plot_error_maps, plot_frame_errors, plot_point_cloud_map, plot_top_view
+from docvo.vo.depth_sources import DepthSource, NetworkDepth, depth_source_from_spec
+from docvo.vo.methods import METHOD_LABELS
 from docvo.vo.outputs import TrajectoryCheckpoint, method_slug, write_ground_truth, write_metrics
-from docvo.metrics.trajectory import default_segment_lengths
-from docvo.data.sequence import Sequence, at_resolution, resize_nearest
-
-METHOD_LABELS = {"none": "initial poses (none)", "doc": "DOC", "doc+": "DOC+"}
-
-
-@dataclass(frozen=True)
-class ExperimentSettings:
-    """Everything a run depends on (written to ``metrics.json``).
-
-    Attributes:
-        methods: any of ``none``, ``doc``, ``doc+``, in order.
-        depth: ``gt``, ``noisy``, ``dir:PATH`` (:mod:`docvo.vo.depth_sources`) or ``network``.
-        checkpoint: networks checkpoint (``docvo train`` output) for ``network`` depth or poses.
-        depth_sigma, depth_scale_bias: the ``noisy`` depth model.
-        init: ``gt-noisy``, ``file:PATH`` (:mod:`docvo.vo.pose_sources`) or ``network``.
-        pose_noise: the ``gt-noisy`` model.
-        config: correction settings.
-        seed: seed of every noise model.
-        frames: use the first ``frames`` frames (None = all).
-        working_size: ``(W, H)`` to resize to (None = stored size).
-        segment_lengths: KITTI segment lengths (m); None = :func:`docvo.metrics.trajectory.default_segment_lengths`.
-        alignment: ATE alignment.
-        error_map_frames: how many evenly spaced frames get Fig. 3 error maps.
-        map_stride, map_max_depth: point-cloud subsampling (pixels) and depth cut-off (m).
-        checkpoint_every: trajectory rewrite period (frames).
-        progress: progress bars.
-    """
-
-    methods: tuple[str, ...] = METHODS
-    depth: str = "gt"
-    checkpoint: str | None = None
-    depth_sigma: float = 0.05
-    depth_scale_bias: float = 0.0
-    init: str = "gt-noisy"
-    pose_noise: PoseNoise = field(default_factory=PoseNoise)
-    config: DOCConfig = field(default_factory=DOCConfig)
-    seed: int = 0
-    frames: int | None = None
-    working_size: tuple[int, int] | None = None
-    segment_lengths: tuple[float, ...] | None = None
-    alignment: AlignMethod = "se3"
-    error_map_frames: int = 3
-    map_stride: int = 8
-    map_max_depth: float = 30.0
-    checkpoint_every: int = 10
-    progress: bool = True
-
-    def __post_init__(self) -> None:
-        unknown = [m for m in self.methods if m not in METHODS]
-        if unknown or not self.methods:
-            raise ValueError(f"unknown method(s) {unknown}; choose from {', '.join(METHODS)}")
-        # Checked here, before any frame is processed (they used to fail only after the whole run).
-        if self.error_map_frames < 0:
-            raise ValueError(f"error_map_frames (--error-map-frames) must be >= 0, got {self.error_map_frames}")
-        if self.map_stride < 1:
-            raise ValueError(f"map_stride (--map-stride) must be >= 1, got {self.map_stride}")
-        if self.checkpoint_every < 1:
-            raise ValueError(f"checkpoint_every must be >= 1, got {self.checkpoint_every}")
-        if self.segment_lengths is not None:
-            lengths = [float(x) for x in self.segment_lengths]
-            if not lengths or not all(0 < x < float("inf") for x in lengths) or len(set(lengths)) != len(lengths):
-                raise ValueError(f"segment lengths (--lengths) must be distinct positive finite numbers, got {lengths}")
-
-    def to_dict(self) -> dict:
-        return asdict(self)
+from docvo.vo.pipeline import RunResult, run_sequence
+from docvo.vo.point_cloud import PointCloud, assemble_map, frame_points
+from docvo.vo.pose_sources import NetworkPoses, PoseSource, pose_source_from_spec
+from docvo.vo.settings import ExperimentSettings
 
 
 @dataclass
@@ -138,8 +75,8 @@ def _sources(seq: Sequence, n: int, settings: ExperimentSettings) -> tuple[Depth
     nets = None
     if "network" in (settings.depth, settings.init):
         if settings.checkpoint is None:
-            raise ValueError("--depth network / --init network need --checkpoint PATH (a docvo train output)")
-        from docvo.networks import load_networks
+            raise ValueError("checkpoint is required for depth='network' or init='network' (a networks.pt written by docvo train)")
+        from docvo.networks.checkpoint import load_networks
 
         nets = load_networks(settings.checkpoint)
         name = Path(settings.checkpoint).name
@@ -165,7 +102,7 @@ def run_experiment(
     out = prepare_output_dir(out_dir)
     n = len(seq) if settings.frames is None else settings.frames
     if not 2 <= n <= len(seq):
-        raise ValueError(f"--frames must be between 2 and {len(seq)} (the sequence length), got {n}")
+        raise ValueError(f"frames must be between 2 and {len(seq)} (the sequence length), got {n}")
     gt = np.asarray(seq.poses[:n], dtype=np.float64)
     lengths = settings.segment_lengths or default_segment_lengths(gt)
     if settings.config.pyramid_levels > 1:  # refused now rather than after the first method's run
@@ -199,7 +136,7 @@ def run_experiment(
     per_frame = _camera_points(seq, depth, n, settings)
     for m, r in runs.items():
         cloud = assemble_map(per_frame, r.poses)
-        write_ply(out / f"map_{method_slug(m)}.ply", cloud)
+        write_ply(out / f"map_{method_slug(m)}.ply", cloud.points, cloud.colors, "docvo point-cloud map (estimate's world frame)")
         plot_point_cloud_map(out / f"map_{method_slug(m)}.png", cloud, gt, r.poses, METHOD_LABELS[m], seed=settings.seed)
     return ExperimentResult(runs, evaluations, tuple(lengths), out, settings.init)
 

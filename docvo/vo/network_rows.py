@@ -19,9 +19,11 @@ from pathlib import Path
 from typing import Callable
 
 from docvo.data.atomic import write_json_atomic
-from docvo.vo.experiment import ExperimentResult, ExperimentSettings, run_experiment
-from docvo.metrics.trajectory import EvaluationResult
 from docvo.data.sequence import Sequence
+from docvo.metrics.trajectory import EvaluationResult
+from docvo.networks.checkpoint import load_networks
+from docvo.vo.depth_accuracy import sequence_depth_metrics
+from docvo.vo.experiment import ExperimentResult, ExperimentSettings, run_experiment
 
 #: (row label, experiment sub-directory, method), in table order.
 ROWS = (
@@ -75,9 +77,6 @@ def run_network_rows(
     ``settings`` supplies everything else (correction config, frames, working size, segment
     lengths, alignment, seed); its ``methods``, ``depth``, ``init`` and ``checkpoint`` are replaced.
     """
-    from docvo.networks import load_networks
-    from docvo.training.evaluation import sequence_depth_metrics
-
     checkpoint = str(checkpoint)
     if not Path(checkpoint).is_file():
         raise FileNotFoundError(f"{checkpoint}: no such networks checkpoint (docvo train writes networks.pt)")

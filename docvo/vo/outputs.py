@@ -21,10 +21,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from docvo.data.atomic import write_json_atomic
+from docvo.data.sequence import rebase_to_first
+from docvo.data.trajectory_files import write_kitti, write_tum
 from docvo.metrics.trajectory import EvaluationResult
 from docvo.vo.pipeline import RunResult
-from docvo.viz.run_plots import in_first_frame
-from docvo.data.trajectory_files import write_kitti, write_tum
 
 DEFAULT_FPS = 10.0
 
@@ -70,7 +70,7 @@ class TrajectoryCheckpoint:
 def write_ground_truth(out_dir: str | Path, gt_w_c: NDArray[np.float64], meta: Mapping[str, Any],
                        times: ArrayLike | None = None) -> None:
     """Ground truth in the first camera's frame (the estimates' world frame; first pose identity)."""
-    TrajectoryCheckpoint(out_dir, "ground_truth", meta, times)(in_first_frame(gt_w_c))
+    TrajectoryCheckpoint(out_dir, "ground_truth", meta, times)(rebase_to_first(gt_w_c))
 
 
 def run_summary(run: RunResult) -> dict[str, Any]:

@@ -1,12 +1,12 @@
 """Visual odometry over a sequence: initial relative poses, optionally refined by DOC or DOC+, chained.
 
-Methods (``METHODS``):
+Methods (:data:`docvo.vo.methods.METHODS`):
 
 * ``none``: the initial relative poses as they come (the noisy-initialisation / Pose-CNN baseline).
 * ``doc``: every pair ``(i-1, i)`` refined by :func:`docvo.correction.refine.refine_pair`.
 * ``doc+``: the first pair by DOC (there is no ``i-2``), then for every ``i >= 2`` the triplet
   ``(i-2, i-1, i)`` by :func:`docvo.correction.refine.refine_triplet`, whose previous pose is the one already
-  refined at ``i-1``; its re-refined value replaces it in the trajectory (DESIGN.md).
+  refined at ``i-1``; its re-refined value replaces it in the trajectory (docs/CONVENTIONS.md).
 
 Poses chain as ``T_w_cur = T_w_prev @ T_prev_cur`` from ``T_w_0 = I`` (the estimate's world frame is
 the first camera frame).  Every pose is finite: the correction returns its initial pose where it
@@ -27,15 +27,16 @@ from numpy.typing import NDArray
 from torch import Tensor
 from tqdm import tqdm
 
-from docvo.correction.refine import DOCConfig, refine_pair, refine_triplet
+from docvo.correction.config import DOCConfig
+from docvo.correction.refine import refine_pair, refine_triplet
+from docvo.data.resize import at_resolution, resize_nearest
+from docvo.data.sequence import Sequence, check_frame_image
+from docvo.geometry.se3 import pose_exp
+from docvo.metrics.alignment import check_poses
 from docvo.vo.depth_sources import DepthSource
 from docvo.vo.error_maps import ErrorMaps, error_maps
-from docvo.geometry.se3 import pose_exp
+from docvo.vo.methods import METHODS
 from docvo.vo.pose_sources import PoseSource
-from docvo.metrics.alignment import check_poses
-from docvo.data.sequence import Sequence, at_resolution, check_frame_image, resize_nearest
-
-METHODS: tuple[str, ...] = ("none", "doc", "doc+")
 
 #: Called with the poses ``T_e_c (k, 4, 4)`` of the frames done so far (see :func:`run_sequence`).
 Checkpoint = Callable[[NDArray[np.float64]], None]

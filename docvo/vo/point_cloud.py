@@ -1,4 +1,4 @@
-"""A point-cloud map from per-frame depth and estimated poses (paper, Fig. 1), and PLY files.
+"""A point-cloud map from per-frame depth and estimated poses (paper, Fig. 1); :func:`docvo.data.ply.write_ply` writes it.
 
 Every ``stride``-th pixel (in both directions) of each frame with ``0 < depth <= max_depth`` is
 back-projected (:func:`docvo.geometry.camera.backproject`, planar depth) and moved into the estimate's world
@@ -7,7 +7,6 @@ frame with its ``T_e_c``: ``p_e = T_e_c @ p_c``.  Colours are the pixels' RGB.
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -15,7 +14,6 @@ import numpy as np
 import torch
 from numpy.typing import NDArray
 
-from docvo.data.atomic import write_bytes_atomic
 from docvo.geometry.camera import backproject
 
 
@@ -56,15 +54,3 @@ def assemble_map(per_frame: Sequence[PointCloud], poses_e_c: NDArray[np.float64]
     pts = [(f.points @ T[i, :3, :3].T + T[i, :3, 3]).astype(np.float32) for i, f in enumerate(per_frame)]
     return PointCloud(np.concatenate(pts), np.concatenate([f.colors for f in per_frame]))
 
-
-def write_ply(path: str | os.PathLike[str], cloud: PointCloud) -> None:
-    """Binary little-endian PLY with ``float x, y, z`` and ``uchar red, green, blue`` (atomic)."""
-    header = (
-        "ply\nformat binary_little_endian 1.0\ncomment docvo point-cloud map (estimate's world frame)\n"
-        f"element vertex {len(cloud)}\nproperty float x\nproperty float y\nproperty float z\n"
-        "property uchar red\nproperty uchar green\nproperty uchar blue\nend_header\n"
-    )
-    rec = np.zeros(len(cloud), dtype=[("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("r", "u1"), ("g", "u1"), ("b", "u1")])
-    rec["x"], rec["y"], rec["z"] = cloud.points.T
-    rec["r"], rec["g"], rec["b"] = cloud.colors.T
-    write_bytes_atomic(path, header.encode("ascii") + rec.tobytes())

@@ -1,10 +1,10 @@
 """Sources of the initial relative pose ``T_prev_cur`` (the Pose-CNN's role in the paper).
 
 A source gives, for frame ``i >= 1``, the 4x4 float64 transform ``T_{i-1<-i}`` mapping points of
-frame ``i`` into frame ``i-1`` (DESIGN.md: ``T_w_cur = T_w_prev @ T_prev_cur``).  Sources:
+frame ``i`` into frame ``i-1`` (docs/CONVENTIONS.md: ``T_w_cur = T_w_prev @ T_prev_cur``).  Sources:
 
 * :class:`NoisyGroundTruthPoses`: ground truth corrupted by a seeded model of a drifting pose
-  network (:class:`PoseNoise`): the translation is scaled by ``1 + scale_bias`` (a network's scale
+  network (:class:`docvo.vo.settings.PoseNoise`): the translation is scaled by ``1 + scale_bias`` (a network's scale
   bias, the main cause of drift), then every frame gets independent Gaussian rotation noise
   (``rotation_deg`` per axis, applied in the current frame: ``R' = R exp(w)``) and translation noise
   (``translation_m`` per axis).  The defaults (5 % scale bias, 0.15 deg, 2 cm) give a KITTI-like
@@ -18,7 +18,7 @@ frame ``i`` into frame ``i-1`` (DESIGN.md: ``T_w_cur = T_w_prev @ T_prev_cur``).
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any, Callable, Protocol
 
@@ -27,9 +27,10 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 from torch import Tensor
 
+from docvo.data.trajectory_files import TrajectoryFileError, read_trajectory_stamped
 from docvo.metrics.alignment import check_poses
 from docvo.metrics.association import DEFAULT_MAX_DIFF_S, nearest_within
-from docvo.data.trajectory_files import TrajectoryFileError, read_kitti, read_tum
+from docvo.vo.settings import PoseNoise
 
 
 class PoseSource(Protocol):
@@ -58,35 +59,12 @@ def chain_poses(relative: NDArray[np.float64]) -> NDArray[np.float64]:
     return poses
 
 
-@dataclass(frozen=True)
-class PoseNoise:
-    """Noise model of :class:`NoisyGroundTruthPoses` (see the module docstring).
-
-    Attributes:
-        scale_bias: relative translation scale error (0.05: every translation 5 % too long).
-        rotation_deg: standard deviation of the rotation noise per axis, degrees per frame.
-        translation_m: standard deviation of the translation noise per axis, metres per frame.
-    """
-
-    scale_bias: float = 0.05
-    rotation_deg: float = 0.15
-    translation_m: float = 0.02
-
-    def __post_init__(self) -> None:
-        if not np.isfinite(self.scale_bias) or self.scale_bias <= -1:
-            raise ValueError(f"scale_bias must be finite and > -1, got {self.scale_bias}")
-        for name in ("rotation_deg", "translation_m"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v >= 0):
-                raise ValueError(f"{name} must be a finite number >= 0, got {v}")
-
-
 class NoisyGroundTruthPoses:
     """Ground-truth relative poses with a seeded drifting-network noise model.
 
     Args:
         poses_w_c: ground-truth ``T_w_c (N, 4, 4)``.
-        noise: :class:`PoseNoise` (documented defaults).
+        noise: :class:`docvo.vo.settings.PoseNoise` (documented defaults).
         seed: seed of the noise (``numpy.random.default_rng``).
     """
 
@@ -107,18 +85,6 @@ class NoisyGroundTruthPoses:
 
     def describe(self) -> dict[str, Any]:
         return {"source": "gt-noisy", "seed": self.seed, **asdict(self.noise)}
-
-
-def read_trajectory_stamped(path: str | Path) -> tuple[NDArray[np.float64] | None, NDArray[np.float64]]:
-    """Timestamps ``(N,)`` (``None`` for KITTI, which has none) and ``T_w_c (N, 4, 4)`` from a KITTI
-    (12 columns) or TUM (8 columns) file, told apart by columns."""
-    try:
-        return None, read_kitti(path)
-    except TrajectoryFileError as kitti_error:
-        try:
-            return read_tum(path)
-        except TrajectoryFileError:
-            raise kitti_error from None
 
 
 class TrajectoryFilePoses:
@@ -187,7 +153,7 @@ def pose_source_from_spec(spec: str, poses_w_c: NDArray[np.float64] | None, n_fr
     the frame ``times`` when given)."""
     if spec == "gt-noisy":
         if poses_w_c is None:
-            raise ValueError("--init gt-noisy needs ground-truth poses, and this sequence has none; use --init file:PATH")
+            raise ValueError("init='gt-noisy' needs ground-truth poses, and this sequence has none; use init='file:PATH'")
         return NoisyGroundTruthPoses(poses_w_c, noise, seed)
     if spec.startswith("file:"):
         return TrajectoryFilePoses(spec[len("file:"):], n_frames, times)

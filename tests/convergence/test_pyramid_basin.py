@@ -16,7 +16,8 @@ import math
 import pytest
 import torch
 
-from docvo.correction.refine import DOCConfig, refine_pair
+from docvo.correction.config import DOCConfig
+from docvo.correction.refine import refine_pair
 from docvo.geometry.se3 import pose_exp, relative_pose_error
 from docvo.synthetic.planes import default_intrinsics, render_planes, two_planes
 

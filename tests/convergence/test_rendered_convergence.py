@@ -14,7 +14,8 @@ import pytest
 import torch
 from hypothesis import given, settings, strategies as st
 
-from docvo.correction.refine import DOCConfig, refine_pair
+from docvo.correction.config import DOCConfig
+from docvo.correction.refine import refine_pair
 from docvo.geometry.se3 import pose_exp, relative_pose_error
 from docvo.study.perturbations import make_table
 from docvo.study.presets import StudyScene, render_study_sequence

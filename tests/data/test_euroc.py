@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from docvo.cli.main import main
-from docvo.data.euroc import EurocFormatError, load_euroc
+from docvo.cli import main
+from docvo.data.euroc import load_euroc
+from docvo.errors import DataFormatError
 from docvo.synthetic.corridor import corridor_sequence
 from docvo.testing.dataset_layouts import euroc_groundtruth_line, euroc_sensor_yaml, write_euroc as write_layout
 from docvo.data.trajectory_files import read_tum
@@ -78,19 +79,19 @@ def test_errors_name_the_file(tmp_path):
     made = write_euroc(root)
     cam = root / "mav0/cam0"
     (cam / "sensor.yaml").write_text(euroc_sensor_yaml(made["seq"].K, _T_b_c(), SIZE, camera_model="omni"))
-    with pytest.raises(EurocFormatError, match="only pinhole cameras with radial-tangential"):
+    with pytest.raises(DataFormatError, match="only pinhole cameras with radial-tangential"):
         load_euroc(root)
     (cam / "sensor.yaml").write_text("intrinsics: [1, 2]\n")
-    with pytest.raises(EurocFormatError, match="sensor.yaml: not a EuRoC camera sensor.yaml"):
+    with pytest.raises(DataFormatError, match="sensor.yaml: not a EuRoC camera sensor.yaml"):
         load_euroc(root)
     (cam / "sensor.yaml").write_text(euroc_sensor_yaml(made["seq"].K, _T_b_c(), SIZE))
     (cam / "data.csv").write_text("#timestamp [ns],filename\n1.5e18,a.png\n")
-    with pytest.raises(EurocFormatError, match=r"data.csv:2: timestamp '1.5e18' is not an integer"):
+    with pytest.raises(DataFormatError, match=r"data.csv:2: timestamp '1.5e18' is not an integer"):
         load_euroc(root)
     (cam / "data.csv").write_text("#timestamp [ns],filename\n1,a.png\n2,b.png\n")
-    with pytest.raises(EurocFormatError, match="0 camera frame.* within the ground truth's time span"):
+    with pytest.raises(DataFormatError, match="0 camera frame.* within the ground truth's time span"):
         load_euroc(root)
-    with pytest.raises(EurocFormatError, match="no mav0/cam0/data.csv"):
+    with pytest.raises(DataFormatError, match="no mav0/cam0/data.csv"):
         load_euroc(tmp_path)
 
 

@@ -11,7 +11,10 @@ from evo.core.trajectory import PosePath3D, PoseTrajectory3D
 from evo.tools import file_interface
 from scipy.spatial.transform import Rotation
 
-from docvo.data.trajectory_files import TrajectoryFileError, read_kitti, read_tum, write_kitti, write_tum
+from docvo.data.trajectory_files import (
+    TrajectoryFileError, read_kitti, read_trajectory_stamped, read_tum, write_kitti, write_tum,
+)
+from docvo.errors import DataFormatError
 
 
 def random_poses(seed: int, n: int = 25) -> np.ndarray:
@@ -148,3 +151,21 @@ def test_malformed_file_error_names_file_and_line(tmp_path: Path, case: str) -> 
 def test_missing_file_is_a_trajectory_file_error(tmp_path: Path) -> None:
     with pytest.raises(TrajectoryFileError, match="missing.txt: cannot read KITTI"):
         read_kitti(tmp_path / "missing.txt")
+
+
+def test_trajectory_file_error_is_a_data_format_error() -> None:
+    assert issubclass(TrajectoryFileError, DataFormatError)
+
+
+def test_stamped_reader_tells_kitti_from_tum_by_columns(tmp_path: Path) -> None:
+    """KITTI: no stamps; TUM: its stamps; neither: the KITTI reader's error naming the file and line."""
+    poses = random_poses(0, 4)
+    write_kitti(tmp_path / "k.txt", poses)
+    write_tum(tmp_path / "t.txt", stamps(4), poses)
+    t_k, P_k = read_trajectory_stamped(tmp_path / "k.txt")
+    t_t, P_t = read_trajectory_stamped(tmp_path / "t.txt")
+    assert t_k is None and np.array_equal(P_k, poses)
+    assert np.array_equal(t_t, stamps(4)) and np.allclose(P_t, poses, atol=1e-12)
+    (tmp_path / "bad.txt").write_text("1 2 3\n")
+    with pytest.raises(TrajectoryFileError, match="bad.txt:1: KITTI trajectory lines have 12"):
+        read_trajectory_stamped(tmp_path / "bad.txt")

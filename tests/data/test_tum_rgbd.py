@@ -10,11 +10,12 @@ import cv2
 import numpy as np
 import pytest
 
-from docvo.cli.main import main
+from docvo.cli import main
 from docvo.synthetic.corridor import corridor_sequence
 from docvo.testing.dataset_layouts import write_tum_rgbd as write_layout
 from docvo.data.trajectory_files import read_tum
-from docvo.data.tum_rgbd import FREIBURG_CALIBRATION, TumFormatError, load_tum_rgbd
+from docvo.data.tum_rgbd import FREIBURG_CALIBRATION, load_tum_rgbd
+from docvo.errors import DataFormatError
 
 N, SIZE = 7, (64, 48)
 DROPPED = 3  # this colour frame gets no depth image
@@ -82,19 +83,19 @@ def test_freiburg1_calibration_and_undistortion(tmp_path):
 def test_errors_name_the_file(tmp_path):
     root = tmp_path / "plain"
     write_tum_rgbd(root, calibration=False)
-    with pytest.raises(TumFormatError, match="names no Freiburg camera"):
+    with pytest.raises(DataFormatError, match="names no Freiburg camera"):
         load_tum_rgbd(root)
     (root / "calibration.txt").write_text("500 500 32\n")
-    with pytest.raises(TumFormatError, match="calibration.txt: expected 'fx fy cx cy"):
+    with pytest.raises(DataFormatError, match="calibration.txt: expected 'fx fy cx cy"):
         load_tum_rgbd(root)
     (root / "calibration.txt").write_text("500 500 32 24\n")
     (root / "rgb.txt").write_text("# ok\n1.0 rgb/a.png extra\n")
-    with pytest.raises(TumFormatError, match=r"rgb.txt:2: expected 'timestamp filename'"):
+    with pytest.raises(DataFormatError, match=r"rgb.txt:2: expected 'timestamp filename'"):
         load_tum_rgbd(root)
     (root / "rgb.txt").write_text("999.0 rgb/a.png\n999.1 rgb/b.png\n")
-    with pytest.raises(TumFormatError, match="0 colour image.* within 0.02 s; need at least 2"):
+    with pytest.raises(DataFormatError, match="0 colour image.* within 0.02 s; need at least 2"):
         load_tum_rgbd(root)
-    with pytest.raises(TumFormatError, match="no rgb.txt"):
+    with pytest.raises(DataFormatError, match="no rgb.txt"):
         load_tum_rgbd(tmp_path)
 
 

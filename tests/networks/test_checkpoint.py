@@ -7,7 +7,10 @@ from pathlib import Path
 import pytest
 import torch
 
-from docvo.networks import DepthNet, DepthNetConfig, PoseNet, PoseNetConfig, load_checkpoint, load_networks, save_checkpoint
+from docvo.networks.checkpoint import load_checkpoint, load_networks, save_checkpoint
+from docvo.networks.config import DepthNetConfig, PoseNetConfig
+from docvo.networks.depth_net import DepthNet
+from docvo.networks.pose_net import PoseNet
 
 
 def make_nets() -> tuple[DepthNet, PoseNet]:

@@ -7,7 +7,10 @@ from dataclasses import replace
 import pytest
 import torch
 
-from docvo.networks import DepthNet, DepthNetConfig, PoseNet, PoseNetConfig, ResNetEncoder, depth_to_disp, disp_to_depth
+from docvo.networks.config import DepthNetConfig, PoseNetConfig
+from docvo.networks.depth_net import DepthNet, depth_to_disp, disp_to_depth
+from docvo.networks.pose_net import PoseNet
+from docvo.networks.resnet_encoder import ResNetEncoder
 from docvo.training.config import default, sized, tiny
 
 

@@ -6,7 +6,8 @@ import pytest
 import torch
 from hypothesis import example, given, strategies as st
 
-from docvo.correction.refine import DOCConfig, _adam_best_iterate, refine_pair, refine_triplet
+from docvo.correction.config import DOCConfig
+from docvo.correction.refine import _adam_best_iterate, refine_pair, refine_triplet
 from docvo.correction.energy import pair_energy, prepare_frame
 from docvo.correction.fused.energy import fused_pair_energy
 from docvo.geometry.se3 import pose_exp, pose_inverse, relative_pose_error

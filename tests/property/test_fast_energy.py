@@ -9,7 +9,8 @@ import pytest
 import torch
 from hypothesis import given, strategies as st
 
-from docvo.correction.refine import DOCConfig, _adam_best_iterate, refine_pair, refine_triplet
+from docvo.correction.config import DOCConfig
+from docvo.correction.refine import _adam_best_iterate, refine_pair, refine_triplet
 from docvo.correction.energy import EnergyTerms, pair_energy, prepare_frame, triplet_energy, warp_term
 from docvo.correction.fused.energy import (
     NUMBA_AVAILABLE,

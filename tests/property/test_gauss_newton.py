@@ -4,7 +4,8 @@ import pytest
 import torch
 from hypothesis import assume, given, strategies as st
 
-from docvo.correction.refine import DOCConfig, refine_pair, refine_triplet
+from docvo.correction.config import DOCConfig
+from docvo.correction.refine import refine_pair, refine_triplet
 from docvo.correction.energy import EnergyTerms, pair_energy, prepare_frame, triplet_energy, warp_term
 from docvo.correction.gauss_newton import IRLS_EPS, _warps_jacobian, linearise_warp, normal_equations, normal_equations_A, pair_poses, triplet_poses
 from docvo.geometry.se3 import pose_exp, pose_inverse, relative_pose_error

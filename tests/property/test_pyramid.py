@@ -6,7 +6,8 @@ import torch
 from hypothesis import given, strategies as st
 
 from docvo.geometry.camera import scale_intrinsics
-from docvo.correction.refine import OPTIMIZERS, DOCConfig, refine_pair, refine_triplet
+from docvo.correction.config import DOCConfig
+from docvo.correction.refine import OPTIMIZERS, refine_pair, refine_triplet
 from docvo.correction.energy import pair_energy, prepare_frame, triplet_energy
 from docvo.geometry.se3 import pose_exp, pose_log
 from docvo.correction.pyramid import DEPTH_RATIO, build_pyramid, downsample_depth, downsample_image

@@ -1,8 +1,9 @@
-"""Bad-input table over the ``docvo`` command line (in-process: ``docvo.cli.main``).
+"""Bad-input table over the ``docvo`` command line (in-process: ``docvo.cli.main``, the function).
 
 The property checked for every row: the command exits with a non-zero status (1 for a user error
 found while running, 2 for an argument the parser refuses), prints exactly one line on stderr that
-starts with ``docvo`` and names the problem (the expected fragment), and prints no traceback.
+starts with ``docvo COMMAND: error:`` and names the problem (the expected fragment), and prints no
+traceback.
 One subprocess test at the end checks the same on a real process (exit code and stderr bytes).
 """
 
@@ -16,9 +17,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from reliability_data import write_tiny_sequence
-
-from docvo.cli.main import main
+from docvo.cli import COMMANDS, main
+from docvo.synthetic.corridor import corridor_sequence
+from docvo.testing.dataset_layouts import write_kitti_odometry
 from docvo.data.trajectory_files import write_kitti
 
 # A run that gets past its checks costs well under a second: 3 frames of the 32x16 analytic corridor.
@@ -47,7 +48,9 @@ def _files(tmp: Path) -> dict[str, str]:
     (tmp / "empty_dir").mkdir()
     (tmp / "not_a_sequence").mkdir()
     (tmp / "not_a_sequence" / "image_2").mkdir()
-    seq = write_tiny_sequence(tmp / "seq")  # a valid 3-frame sequence, and copies with one bad file
+    # A valid 3-frame 24x16 sequence (the analytic corridor, every file present), and copies with one bad file.
+    seq = write_kitti_odometry(corridor_sequence(3, (24, 16), seed=0), tmp / "seq", baseline=0.5, fps=10.0,
+                               meta={"seed": 0, "frames": 3, "size": [24, 16]})
     for name, member, content in (("bad_calib", "calib.txt", b"P2: 1 2 3\n"), ("bad_poses", "poses.txt", b"\x80\x81"),
                                   ("bad_image", "image_2/000001.png", b"not a png"), ("bad_depth", "depth/000001.npy", b""),
                                   ("bad_meta", "meta.json", b"[1, 2]")):
@@ -84,7 +87,7 @@ ROWS: list[tuple[str, list[str], int, str]] = [
     # --- run (exit 1) -----------------------------------------------------------------------
     ("run/missing data dir", ["run", "{tmp}/missing"], 1, "no such sequence directory"),
     ("run/data is a file", ["run", "{tmp}/gt.txt"], 1, "no such sequence directory"),
-    ("run/empty data dir", ["run", "{tmp}/empty_dir"], 1, "missing image directory"),
+    ("run/empty data dir", ["run", "{tmp}/empty_dir"], 1, "not a sequence directory of a supported layout"),
     ("run/no images", ["run", "{tmp}/not_a_sequence"], 1, "no PNG images"),
     ("run/frames 1", [*RUN, "--frames", "1"], 1, "frames"),
     ("run/frames 0", [*RUN, "--frames", "0"], 1, "frames"),
@@ -116,20 +119,20 @@ ROWS: list[tuple[str, list[str], int, str]] = [
     ("run/init file NaN", [*RUN, "--init", "file:{tmp}/nan.txt"], 1, "nan.txt:1"),
     ("run/init file empty", [*RUN, "--init", "file:{tmp}/empty.txt"], 1, "no poses"),
     ("run/init file too short", [*RUN, "--frames", "5", "--init", "file:{tmp}/short.txt"], 1, "has 4 poses, the sequence has 5"),
-    ("run/init network no checkpoint", [*RUN, "--init", "network"], 1, "--checkpoint"),
+    ("run/init network no checkpoint", [*RUN, "--init", "network"], 1, "(--checkpoint)"),
     ("run/checkpoint missing", [*RUN, "--depth", "network", "--checkpoint", "{tmp}/missing.pt"], 1, "missing.pt"),
     ("run/checkpoint not a checkpoint", [*RUN, "--depth", "network", "--checkpoint", "{tmp}/binary.txt"], 1, "binary.txt"),
-    ("run/lengths negative", [*RUN, "--lengths", "-1"], 1, "segment lengths"),
-    ("run/lengths zero", [*RUN, "--lengths", "0"], 1, "segment lengths"),
-    ("run/lengths nan", [*RUN, "--lengths", "nan"], 1, "segment lengths"),
+    ("run/lengths negative", [*RUN, "--lengths", "-1"], 1, "segment_lengths must be distinct positive finite numbers, got [-1.0] (--lengths)"),
+    ("run/lengths zero", [*RUN, "--lengths", "0"], 1, "segment_lengths"),
+    ("run/lengths nan", [*RUN, "--lengths", "nan"], 1, "segment_lengths"),
     ("run/lengths repeated", [*RUN, "--lengths", "1", "1"], 1, "distinct"),
-    ("run/error-map-frames -1", [*RUN, "--error-map-frames", "-1"], 1, "--error-map-frames"),
-    ("run/map-stride 0", [*RUN, "--map-stride", "0"], 1, "--map-stride"),
+    ("run/error-map-frames -1", [*RUN, "--error-map-frames", "-1"], 1, "error_map_frames must be >= 0, got -1 (--error-map-frames)"),
+    ("run/map-stride 0", [*RUN, "--map-stride", "0"], 1, "map_stride must be >= 1, got 0 (--map-stride)"),
     ("run/out under a file", [*RUN, "--out", "{unwritable}"], 1, "a_file"),
     ("run/out in /proc", [*RUN, "--out", "{proc}"], 1, "docvo-cannot-write"),
-    ("run/frames beyond the sequence", ["run", "{tmp}/seq", "--frames", "9", "--no-progress"], 1, "between 2 and 3"),
+    ("run/frames beyond the sequence", ["run", "{tmp}/seq", "--frames", "9", "--no-progress"], 1, "between 2 and 3 (the sequence length), got 9 (--frames)"),
     ("run/bad calib.txt", ["run", "{tmp}/bad_calib", "--no-progress"], 1, "calib.txt:1: P2 needs 12 numbers"),
-    ("run/poses.txt not text", ["run", "{tmp}/bad_poses", "--no-progress"], 1, "poses.txt: cannot read poses"),
+    ("run/poses.txt not text", ["run", "{tmp}/bad_poses", "--no-progress"], 1, "poses.txt: cannot read"),
     ("run/meta.json not an object", ["run", "{tmp}/bad_meta", "--no-progress"], 1, "meta.json: expected a JSON object"),
     ("run/image not a PNG", ["run", "{tmp}/bad_image", "--no-progress", "--method", "none", "--lengths", "0.5"], 1,
      "unreadable image"),
@@ -184,10 +187,10 @@ ROWS: list[tuple[str, list[str], int, str]] = [
      "nothing to resume"),
     ("train/missing data", ["train", "--data", "{tmp}/missing", "--out", "{tmp}/t", "--no-progress"], 1, "missing"),
     ("train/data not a sequence", ["train", "--data", "{tmp}/empty_dir", "--out", "{tmp}/t", "--no-progress"], 1,
-     "missing image directory"),
+     "not a sequence directory of a supported layout"),
     ("train/steps 0", ["train", "--data", "{tmp}/missing", "--out", "{tmp}/t", "--steps", "0"], 1, "steps"),
     ("train/batch-size 0", ["train", "--data", "{tmp}/missing", "--out", "{tmp}/t", "--batch-size", "0"], 1, "batch"),
-    ("train/threads -1", ["train", "--data", "{tmp}/missing", "--out", "{tmp}/t", "--threads", "-1"], 1, "--threads"),
+    ("train/threads -1", ["train", "--data", "{tmp}/missing", "--out", "{tmp}/t", "--threads", "-1"], 1, "num_threads must be >= 0 (0 = torch's default), got -1 (--threads)"),
     ("train/resume without checkpoint", ["train", "--data", "{tmp}/missing", "--out", "{tmp}/t", "--resume"], 1, "missing"),
 ]
 
@@ -199,7 +202,7 @@ def files(tmp_path_factory) -> dict[str, str]:
 
 @pytest.mark.parametrize("case_id,argv,status,fragment", ROWS, ids=[r[0] for r in ROWS])
 def test_cli_bad_input_is_one_line(case_id, argv, status, fragment, files, capsys) -> None:
-    """Non-zero exit (1 user error, 2 parser), one stderr line starting with 'docvo' that names the problem."""
+    """Non-zero exit (1 user error, 2 parser), one stderr line ``docvo COMMAND: error: ...`` that names the problem."""
     argv = [a.format(**files) for a in argv]
     try:
         code = main(argv)
@@ -209,7 +212,8 @@ def test_cli_bad_input_is_one_line(case_id, argv, status, fragment, files, capsy
     lines = [line for line in err.splitlines() if line.strip()]
     assert code == status, err
     assert len(lines) == 1, err
-    assert lines[0].startswith("docvo") and "Traceback" not in err
+    command = argv[0] if argv and argv[0] in COMMANDS else None
+    assert lines[0].startswith(f"docvo {command}: error: " if command else "docvo: error: ") and "Traceback" not in err
     assert fragment in lines[0], lines[0]
 
 
@@ -228,7 +232,7 @@ def test_no_opengl_is_one_line(command, tmp_path, capsys, monkeypatch) -> None:
     monkeypatch.setattr(sim.render.Renderer, "__init__", no_gl)
     assert main([*command, "--out", str(tmp_path / "o")]) == 1
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0] == "docvo: error: no EGL or OSMesa context (set SIM_GL_PLATFORM)"
+    assert len(err) == 1 and err[0] == f"docvo {command[0]}: error: no EGL or OSMesa context (set SIM_GL_PLATFORM)"
 
 
 def test_row_ids_are_unique() -> None:
@@ -239,6 +243,6 @@ def test_row_ids_are_unique() -> None:
 def test_a_real_process_prints_one_line_and_exits_non_zero(tmp_path) -> None:
     """Out of process (what a shell sees): a user error exits 1 with one stderr line, no traceback."""
     missing = str(tmp_path / "missing")
-    out = subprocess.run([sys.executable, "-m", "docvo.cli.main", "eval", missing, missing], capture_output=True, text=True, timeout=60)
+    out = subprocess.run([sys.executable, "-m", "docvo.cli", "eval", missing, missing], capture_output=True, text=True, timeout=60)
     assert out.returncode == 1 and out.stderr.count("\n") == 1, out.stderr
-    assert out.stderr.startswith("docvo: error:") and "no such trajectory file" in out.stderr and "Traceback" not in out.stderr
+    assert out.stderr.startswith("docvo eval: error:") and "no such trajectory file" in out.stderr and "Traceback" not in out.stderr

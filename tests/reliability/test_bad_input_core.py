@@ -19,23 +19,27 @@ import pytest
 import torch
 
 from docvo.metrics.alignment import align_trajectory, check_poses, umeyama
-from docvo.geometry.camera import backproject, project, scale_intrinsics
-from docvo.correction.refine import DOCConfig, refine_pair, refine_triplet
+from docvo.errors import DataFormatError
+from docvo.geometry.camera import scale_intrinsics
+from docvo.correction.config import DOCConfig
+from docvo.correction.refine import refine_pair, refine_triplet
 from docvo.vo.depth_sources import DirectoryDepth, GroundTruthDepth, NetworkDepth, NoisyGroundTruthDepth, depth_source_from_spec
-from docvo.vo.experiment import ExperimentSettings, run_experiment
+from docvo.vo.experiment import run_experiment
 from docvo.geometry.se3 import pose_exp
 from docvo.metrics.trajectory import ErrorStatistics, evaluate, kitti_segments
 from docvo.vo.pipeline import run_sequence
-from docvo.vo.pose_sources import NetworkPoses, NoisyGroundTruthPoses, PoseNoise, TrajectoryFilePoses, pose_source_from_spec
-from docvo.data.sequence import ResizedSequence, parse_size
-from docvo.study.presets import run_preset
-from docvo.synthetic.corridor import corridor_sequence
+from docvo.vo.pose_sources import NetworkPoses, NoisyGroundTruthPoses, TrajectoryFilePoses, pose_source_from_spec
+from docvo.vo.settings import ExperimentSettings, PoseNoise
+from docvo.data.resize import ResizedSequence
+from sim.camera import parse_size
+from docvo.study.registry import run_preset
+from docvo.synthetic.planes import sliding_plane_frames
+from docvo.synthetic.stereo_corridor import StereoCorridor
 from docvo.data.trajectory_files import write_kitti, write_tum
 from docvo.geometry.warp import inverse_warp
 
-from reliability_data import H, W, plane_frames
-
-IMGS, DEPTHS, K, T = plane_frames()
+H, W = 16, 24
+IMGS, DEPTHS, K, T = sliding_plane_frames(H, W)
 I0, I1, I2 = IMGS
 D0, D1, D2 = DEPTHS
 NAN = float("nan")
@@ -354,7 +358,7 @@ CASES: list[Bad] = [
     Bad("GTDepth/NaN", lambda: GroundTruthDepth(FakeSeq(depth=depth_fn(NAN))).depth(1), ValueError, "ground-truth depth of frame 1"),
     Bad("GTDepth/negative", lambda: GroundTruthDepth(FakeSeq(depth=depth_fn(-3.0))).depth(1), ValueError, "ground-truth depth of frame 1"),
     Bad("GTDepth/3-D", lambda: GroundTruthDepth(FakeSeq(depth=depth_fn(shape=(H, W, 1)))).depth(1), ValueError, r"expected an \(H, W\)"),
-    Bad("GTDepth/None", lambda: GroundTruthDepth(FakeSeq(depth=lambda i: None)).depth(1), ValueError, "no ground-truth depth"),
+    Bad("GTDepth/None", lambda: GroundTruthDepth(FakeSeq(depth=lambda i: None)).depth(1), DataFormatError, "needs ground-truth depth, and frame 1 has none"),
     Bad("NoisyDepth/sigma < 0", lambda: NoisyGroundTruthDepth(FakeSeq(), sigma=-1.0), ValueError, "sigma"),
     Bad("NoisyDepth/sigma NaN", lambda: NoisyGroundTruthDepth(FakeSeq(), sigma=NAN), ValueError, "sigma"),
     Bad("NoisyDepth/bias -1", lambda: NoisyGroundTruthDepth(FakeSeq(), scale_bias=-1.0), ValueError, "scale bias"),
@@ -372,7 +376,7 @@ CASES: list[Bad] = [
     Bad("parse_size/one number", lambda: parse_size("416"), ValueError, "WIDTHxHEIGHT"),
     Bad("parse_size/three numbers", lambda: parse_size("1x2x3"), ValueError, "WIDTHxHEIGHT"),
     Bad("parse_size/zero", lambda: parse_size("0x128"), ValueError, "positive"),
-    Bad("parse_size/negative", lambda: parse_size("-4x128"), ValueError, "positive"),
+    Bad("parse_size/negative", lambda: parse_size("-4x128"), ValueError, "WIDTHxHEIGHT"),
     Bad("parse_size/float", lambda: parse_size("41.5x12"), ValueError, "WIDTHxHEIGHT"),
     Bad("ResizedSequence/size 0", lambda: ResizedSequence(FakeSeq(), (0, 8)), ValueError, "size"),
     # --- pipeline ---------------------------------------------------------------------------
@@ -402,11 +406,11 @@ CASES: list[Bad] = [
     Bad("settings/unknown method", lambda: ExperimentSettings(methods=("orb",)), ValueError, "unknown method"),
     Bad("settings/no methods", lambda: ExperimentSettings(methods=()), ValueError, "unknown method"),
     Bad("experiment/no poses", experiment(FakeSeq(poses=None), _tmpdir), ValueError, "no ground-truth poses"),
-    Bad("experiment/frames 1", experiment(FakeSeq(), _tmpdir, frames=1), ValueError, "--frames must be between 2 and 4"),
-    Bad("experiment/frames 9", experiment(FakeSeq(), _tmpdir, frames=9), ValueError, "--frames must be between 2 and 4"),
+    Bad("experiment/frames 1", experiment(FakeSeq(), _tmpdir, frames=1), ValueError, "^frames must be between 2 and 4"),
+    Bad("experiment/frames 9", experiment(FakeSeq(), _tmpdir, frames=9), ValueError, "^frames must be between 2 and 4"),
     Bad("experiment/fewer poses than frames", experiment(FakeSeq(poses=GT[:3]), _tmpdir), ValueError, "3 ground-truth poses for 4 frames"),
     Bad("experiment/NaN ground truth", experiment(FakeSeq(poses=poses_with(2, 0, 3, NAN, 4)), _tmpdir), ValueError, "pose 2 has non-finite"),
-    Bad("experiment/network without checkpoint", experiment(FakeSeq(), _tmpdir, depth="network"), ValueError, "--checkpoint"),
+    Bad("experiment/network without checkpoint", experiment(FakeSeq(), _tmpdir, depth="network"), ValueError, "^checkpoint is required for depth='network'"),
     Bad("experiment/missing checkpoint", experiment(FakeSeq(), _tmpdir, depth="network", checkpoint="/nonexistent/n.pt"),
         FileNotFoundError, "n.pt"),
     Bad("experiment/unwritable out", lambda: run_experiment(FakeSeq(), ExperimentSettings(methods=("none",), progress=False),
@@ -515,30 +519,26 @@ def test_one_pose_ground_truth_gives_no_relative_poses() -> None:
 # Training entry points (docvo train's library side), on the in-memory stereo corridor.
 # ---------------------------------------------------------------------------------------------
 def _train_case(sequences_fn, **overrides):
+    """``train`` for one step of the tiny preset at 32x96 (batch 2, one thread) with ``overrides``."""
+
     def call():
-        import sys
         import tempfile
         from dataclasses import replace
-        from pathlib import Path
 
-        sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "networks"))
-        from analytic_data import make_config
-
+        from docvo.training.config import sized, tiny
         from docvo.training.trainer import train
 
-        return train(replace(make_config(steps=1), **overrides), sequences_fn(), tempfile.mkdtemp(), progress=False)
+        config = replace(sized(tiny(), 32, 96), steps=1, batch_size=2, lr=1e-3, log_every=1, checkpoint_every=0, val_every=0,
+                         num_threads=1)
+        return train(replace(config, **overrides), sequences_fn(), tempfile.mkdtemp(), progress=False)
 
     return call
 
 
-def _analytic(n: int, nan_frame: int | None = None):
-    import sys
-    from pathlib import Path
+def _corridor(n: int, nan_frame: int | None = None):
+    """A factory of one ``n``-frame stereo corridor whose left image of ``nan_frame`` has a NaN."""
 
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "networks"))
-    from analytic_data import AnalyticSequence
-
-    class WithNaN(AnalyticSequence):
+    class WithNaN(StereoCorridor):
         def image(self, i):
             im = super().image(i)
             if i == nan_frame:
@@ -551,10 +551,10 @@ def _analytic(n: int, nan_frame: int | None = None):
 
 TRAIN_CASES = [
     Bad("train/no sequences", _train_case(lambda: []), ValueError, "no training sequences"),
-    Bad("train/2-frame sequence", _train_case(_analytic(2)), ValueError, "has 2 frames; training needs at least 3"),
-    Bad("train/NaN image", _train_case(_analytic(4, nan_frame=1)), ValueError, "frame 1: left image has non-finite"),
-    Bad("train/steps 0", _train_case(_analytic(4), steps=0), ValueError, "steps and batch_size must be >= 1"),
-    Bad("train/unknown supervision", _train_case(_analytic(4), supervision="magic"), ValueError, "supervision must be"),
+    Bad("train/2-frame sequence", _train_case(_corridor(2)), ValueError, "has 2 frames; training needs at least 3"),
+    Bad("train/NaN image", _train_case(_corridor(4, nan_frame=1)), ValueError, "frame 1: left image has non-finite"),
+    Bad("train/steps 0", _train_case(_corridor(4), steps=0), ValueError, "steps and batch_size must be >= 1"),
+    Bad("train/unknown supervision", _train_case(_corridor(4), supervision="magic"), ValueError, "supervision must be"),
     Bad("train/unknown preset", lambda: __import__("docvo.training.config", fromlist=["preset"]).preset("huge"), ValueError,
         "unknown config 'huge'"),
 ]

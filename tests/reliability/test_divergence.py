@@ -23,18 +23,20 @@ import pytest
 import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from reliability_data import plane_frames
 
-from docvo.correction.refine import DOCConfig, refine_pair, refine_triplet
+from docvo.correction.config import DOCConfig
+from docvo.correction.refine import refine_pair, refine_triplet
 from docvo.geometry.se3 import pose_exp
 from docvo.vo.pipeline import run_sequence
 from docvo.vo.depth_sources import GroundTruthDepth
-from docvo.vo.pose_sources import NoisyGroundTruthPoses, PoseNoise
+from docvo.vo.pose_sources import NoisyGroundTruthPoses
+from docvo.vo.settings import PoseNoise
 from docvo.data.trajectory_files import read_kitti
 from docvo.vo.outputs import TrajectoryCheckpoint
 from docvo.geometry.warp import inverse_warp
+from docvo.synthetic.planes import sliding_plane_frames
 
-(I0, I1, I2), (D0, D1, D2), K, T = plane_frames()
+(I0, I1, I2), (D0, D1, D2), K, T = sliding_plane_frames()
 #: examples per property; DOCVO_FUZZ_SCALE=10 for a deeper run (as the loader fuzzing)
 SCALE = int(os.environ.get("DOCVO_FUZZ_SCALE", "1"))
 COMBOS = [(o, b) for o in ("adam", "gauss-newton", "levenberg-marquardt") for b in ("fused", "autograd")]

@@ -11,7 +11,7 @@ Properties checked on the output directory a killed process leaves behind:
   training reaches the final step).
 
 SIGKILL is what a crash or an OOM kill does; it gives the process no chance to clean up, unlike
-Ctrl-C (``KeyboardInterrupt``, exit 130, see ``docvo.cli.main``).
+Ctrl-C (``KeyboardInterrupt``, exit 130, see :mod:`docvo.cli`).
 """
 
 from __future__ import annotations
@@ -30,8 +30,12 @@ import cv2
 import numpy as np
 import pytest
 
-from docvo.cli.main import main
+from docvo.cli import main
 from docvo.data.trajectory_files import read_kitti, read_tum
+from docvo.networks.checkpoint import load_checkpoint
+from docvo.synthetic.stereo_corridor import StereoCorridor
+from docvo.training.config import sized, tiny
+from docvo.training.trainer import train
 
 ENV = {**os.environ, "OMP_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1", "PYTHONUNBUFFERED": "1"}
 REPO = Path(__file__).resolve().parents[2]
@@ -79,8 +83,6 @@ def assert_all_readable(out: Path) -> list[str]:
             n = int(next(line for line in head.split(b"\n") if line.startswith(b"element vertex")).split()[-1])
             assert n >= 0 and b"end_header" in head
         elif f.suffix == ".pt":
-            from docvo.networks.checkpoint import load_checkpoint
-
             load_checkpoint(f)
     return leftovers
 
@@ -93,7 +95,7 @@ def test_killed_run_leaves_readable_outputs_and_reruns_cleanly(tmp_path, capsys)
     """docvo run SIGKILLed after its first DOC checkpoint (frame 10): every file readable; a rerun in
     the same directory completes, and the killed run's trajectory is a prefix of the complete one."""
     out = tmp_path / "run"
-    proc = start(["-m", "docvo.cli.main", *RUN, "--out", str(out)])
+    proc = start(["-m", "docvo.cli", *RUN, "--out", str(out)])
     killed = kill_when(proc, out / "trajectory_doc.kitti.txt")
     assert killed, "the run finished before it could be killed"
     assert proc.returncode == -signal.SIGKILL
@@ -121,7 +123,7 @@ def test_ctrl_c_exits_130_with_one_line_and_keeps_the_trajectory(tmp_path) -> No
     """docvo run sent SIGINT (Ctrl-C) after its first DOC checkpoint: exit 130, one stderr line, no
     traceback, and the trajectory written so far (at least the 10 checkpointed frames) is readable."""
     out = tmp_path / "run"
-    proc = start(["-m", "docvo.cli.main", *RUN, "--out", str(out)])
+    proc = start(["-m", "docvo.cli", *RUN, "--out", str(out)])
     deadline = time.monotonic() + 120
     while not (out / "trajectory_doc.kitti.txt").exists():
         assert proc.poll() is None and time.monotonic() < deadline, "the run ended before it could be interrupted"
@@ -135,37 +137,36 @@ def test_ctrl_c_exits_130_with_one_line_and_keeps_the_trajectory(tmp_path) -> No
     assert 10 <= len(read_kitti(out / "trajectory_doc.kitti.txt")) <= 40
 
 
+#: The tiny preset at 32x96, a checkpoint every 2 steps, far more steps than the test waits for.
+TRAINING = replace(sized(tiny(), 32, 96), steps=400, batch_size=2, lr=1e-3, log_every=1, checkpoint_every=2, val_every=0,
+                   num_threads=1)
+
+
 def test_killed_training_resumes_to_the_end(tmp_path) -> None:
     """Training (docvo train's ``train()``, on the in-memory stereo corridor with a checkpoint every 2
     steps, so no render and no 250-step wait) SIGKILLed after its first checkpoint: checkpoint.pt,
     config.json and history.json are readable, training resumes from the checkpointed step, and a
     restart without resume is refused instead of overwriting the checkpoint."""
-    sys.path.insert(0, str(REPO / "tests" / "networks"))
-    from analytic_data import AnalyticSequence, make_config  # tests/networks helpers (stereo corridor)
-
     out = tmp_path / "train"
     code = (
-        "import sys; sys.path.insert(0, 'tests/networks')\n"
-        "from dataclasses import replace\n"
-        "from analytic_data import AnalyticSequence, make_config\n"
+        "import json\n"
+        "from docvo.synthetic.stereo_corridor import StereoCorridor\n"
+        "from docvo.training.config import TrainConfig\n"
         "from docvo.training.trainer import train\n"
-        f"train(replace(make_config(steps=400), checkpoint_every=2), [AnalyticSequence(6)], {str(out)!r}, progress=False)\n"
+        f"config = TrainConfig.from_dict(json.loads({json.dumps(TRAINING.to_dict())!r}))\n"
+        f"train(config, [StereoCorridor(6)], {str(out)!r}, progress=False)\n"
     )
     proc = start(["-c", code])
     assert kill_when(proc, out / "checkpoint.pt"), proc.stderr.read().decode()[-2000:]
     assert_all_readable(out)
 
-    from docvo.networks.checkpoint import load_checkpoint
-    from docvo.training.trainer import train
-
-    config = replace(make_config(steps=400), checkpoint_every=2)
     step = int(load_checkpoint(out / "checkpoint.pt")["step"])
     assert 2 <= step < 400
-    result = train(config, [AnalyticSequence(6)], out, resume=True, progress=False, stop_at=step + 2)
+    result = train(TRAINING, [StereoCorridor(6)], out, resume=True, progress=False, stop_at=step + 2)
     assert result.step == step + 2 and int(load_checkpoint(out / "checkpoint.pt")["step"]) == step + 2
     assert_all_readable(out)
-    with pytest.raises(FileExistsError, match="checkpoint.pt exists"):  # a rerun without --resume is refused, not clobbered
-        train(config, [AnalyticSequence(6)], out, progress=False)
+    with pytest.raises(FileExistsError, match="checkpoint.pt exists"):  # a rerun without resume is refused, not clobbered
+        train(TRAINING, [StereoCorridor(6)], out, progress=False)
 
 
 @pytest.mark.gl
@@ -176,7 +177,7 @@ def test_killed_study_leaves_readable_outputs_and_reruns_cleanly(tmp_path) -> No
     out = tmp_path / "study"
     argv = ["study", "--preset", "basin", "--scene", "plane", "--size", "32x16", "--frames", "4", "--pairs", "2", "--trials", "1",
             "--no-progress", "--out", str(out)]
-    proc = start(["-m", "docvo.cli.main", *argv])
+    proc = start(["-m", "docvo.cli", *argv])
     if kill_when(proc, out / "trials.csv", timeout=300):
         assert_all_readable(out)
     first = (out / "trials.csv").read_bytes()

@@ -1,11 +1,12 @@
 """Loaders under malformed files: random bytes, truncations and byte flips of real files (hypothesis).
 
-Property, for every loader (trajectory files, sim.io sequence directories and their calib / poses /
-times / meta / image / depth / mask / flow files, depth directories, network checkpoints): reading
-either succeeds and gives valid data (finite rigid poses, finite images and depth of the stored
-size, positive focal lengths), or raises ``ValueError`` (the loaders' own subclasses:
-``TrajectoryFileError``, ``SequenceFormatError``, ``DepthSourceError``) with the offending file's
-name in the message.  No other exception type, and nothing invalid returned silently.
+Property, for every loader (trajectory files, KITTI-layout sequence directories opened with
+``docvo.data.layouts.open_sequence`` and their calib / poses / times / meta / image / depth / mask /
+flow files, depth directories, network checkpoints, perturbation tables): reading either succeeds
+and gives valid data (finite rigid poses, finite images and depth of the stored size, positive focal
+lengths), or raises ``ValueError`` (``docvo.errors.DataFormatError`` and its subclasses for the data
+files, ``DepthSourceError``, ...) with the offending file's name in the message.  No other exception
+type, and nothing invalid returned silently.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import os
 import shutil
 import tempfile
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -21,21 +23,35 @@ import torch
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from docvo.data.layouts import open_sequence
+from docvo.data.trajectory_files import read_kitti, read_trajectory_stamped, read_tum, write_kitti, write_tum
+from docvo.errors import DataFormatError
 from docvo.metrics.alignment import find_invalid_pose
-from docvo.vo.depth_sources import DirectoryDepth
-from docvo.vo.pose_sources import read_trajectory_stamped
 from docvo.synthetic.corridor import corridor_sequence
-from docvo.data.trajectory_files import read_kitti, read_tum, write_kitti, write_tum
-from sim.io import load_sequence
-from reliability_data import FRAMES, SIZE, write_tiny_sequence
+from docvo.vo.depth_sources import DirectoryDepth
+from sim.writer import SequenceWriter
 
 #: examples per fuzzed file; DOCVO_FUZZ_SCALE=10 for a deeper run (the suite's default keeps it fast)
 SCALE = int(os.environ.get("DOCVO_FUZZ_SCALE", "1"))
+FRAMES, SIZE = 3, (24, 16)  # the tiny on-disk sequence
 
 
 @pytest.fixture(scope="module")
 def sequence_dir(tmp_path_factory) -> Path:
-    return write_tiny_sequence(tmp_path_factory.mktemp("fuzz") / "seq")
+    """A 3-frame 24x16 stereo sequence in the rendered KITTI layout (sim.writer; the analytic corridor,
+    no GL), every file present."""
+    out = tmp_path_factory.mktemp("fuzz") / "seq"
+    seq = corridor_sequence(FRAMES, SIZE, seed=0)
+    writer = SequenceWriter(out)
+    for i in range(FRAMES):
+        img = (seq.image(i) * 255).round().astype(np.uint8)
+        d = seq.depth(i)
+        writer.write_frame(SimpleNamespace(
+            index=i, image=img, image_right=img, depth=d, dynamic=np.zeros(d.shape, bool), explainable=d > 0,
+            occlusion=None if i == 0 else np.zeros(d.shape, bool),
+            flow=None if i == 0 else np.zeros((*d.shape, 2), np.float32)))
+    writer.finish(seq.K, 0.5, seq.poses, np.arange(FRAMES) / 10.0, {"seed": 0, "frames": FRAMES, "size": list(SIZE)})
+    return out
 
 
 @pytest.fixture(scope="module")
@@ -60,8 +76,9 @@ def mutations(data: bytes) -> st.SearchStrategy[bytes]:
     return st.one_of(st.binary(max_size=600), truncated, flipped, dropped, doubled, text_noise)
 
 
-def assert_named_error(exc: BaseException, name: str) -> None:
-    assert isinstance(exc, ValueError), f"{type(exc).__name__}: {exc}"
+def assert_named_error(exc: BaseException, name: str, kind: type[Exception] = ValueError) -> None:
+    """``exc`` is a ``kind`` (a ValueError; DataFormatError for docvo.data's readers) naming ``name``."""
+    assert isinstance(exc, kind), f"{type(exc).__name__}: {exc}"
     assert name in str(exc), str(exc)
 
 
@@ -86,7 +103,7 @@ def test_trajectory_readers_accept_or_name_the_file(fmt, trajectory_files, data)
             try:
                 P = reader(path)
             except Exception as e:  # noqa: BLE001 - the property is about the exception type
-                assert_named_error(e, "fuzzed")
+                assert_named_error(e, "fuzzed", DataFormatError)
             else:
                 check_poses_valid(P)
 
@@ -98,7 +115,7 @@ SEQUENCE_FILES = ["calib.txt", "poses.txt", "times.txt", "meta.json", "image_2/0
 
 def read_everything(path: Path) -> None:
     """Open the sequence and read every member of every frame, checking what comes back."""
-    seq = load_sequence(path)
+    seq = open_sequence(path)
     W, H = seq.size
     assert (W, H) == SIZE and len(seq) == FRAMES
     K = seq.K
@@ -124,8 +141,8 @@ def read_everything(path: Path) -> None:
 @settings(max_examples=12 * SCALE, suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 @given(data=st.data())
 def test_sequence_loader_accepts_or_names_the_file(member, sequence_dir, data) -> None:
-    """One file of a real sequence mutated: load_sequence + reading every frame gives valid data or a
-    SequenceFormatError (a ValueError) naming that file."""
+    """One file of a real sequence mutated: open_sequence + reading every frame gives valid data or a
+    DataFormatError (a ValueError) naming that file."""
     original = (sequence_dir / member).read_bytes()
     blob = data.draw(mutations(original))
     with tempfile.TemporaryDirectory() as tmp:
@@ -135,7 +152,7 @@ def test_sequence_loader_accepts_or_names_the_file(member, sequence_dir, data) -
         try:
             read_everything(copy)
         except Exception as e:  # noqa: BLE001
-            assert_named_error(e, Path(member).name)
+            assert_named_error(e, Path(member).name, DataFormatError)
 
 
 @pytest.mark.parametrize("member", ["calib.txt", "poses.txt", "image_2", "depth/000001.npy", "meta.json", "image_2/000002.png"])
@@ -146,14 +163,14 @@ def test_sequence_with_a_missing_file_names_it(member, sequence_dir, tmp_path) -
     target = copy / member
     shutil.rmtree(target) if target.is_dir() else target.unlink()
     if member == "meta.json":  # documented: without meta.json the directory is read as real KITTI data
-        seq = load_sequence(copy)
+        seq = open_sequence(copy)
         assert seq.meta["source"] == "kitti-odometry" and seq.depth(0) is None
         return
     if member == "image_2/000002.png":  # documented: frames are the PNGs present (2 left, poses say 3)
-        with pytest.raises(ValueError, match="poses.txt: 3 poses for 2 images"):
-            load_sequence(copy)
+        with pytest.raises(DataFormatError, match="poses.txt: 3 poses for 2 images"):
+            open_sequence(copy)
         return
-    with pytest.raises(ValueError, match=Path(member).name):
+    with pytest.raises(DataFormatError, match=Path(member).name):
         read_everything(copy)
 
 

@@ -3,8 +3,8 @@
 Byte equality for every file (trajectories, PNG figures, point clouds, rendered images and depth,
 study CSVs), except wall-clock measurements, which are removed before comparing the JSON documents
 that hold them (``seconds``, ``fps``, ``*_per_s*``).  A changed seed must change the results (so the
-comparison is not vacuous).  Same machine, same library versions: that is the promise (DESIGN.md);
-across machines or BLAS/numba builds float round-off may differ.
+comparison is not vacuous).  Same machine, same library versions: that is the promise
+(docs/CONVENTIONS.md, seeds); across machines or BLAS/numba builds float round-off may differ.
 """
 
 from __future__ import annotations
@@ -16,7 +16,11 @@ from pathlib import Path
 import pytest
 import torch
 
-from docvo.cli.main import main
+from docvo.cli import main
+from docvo.networks.checkpoint import load_checkpoint
+from docvo.synthetic.stereo_corridor import StereoCorridor
+from docvo.training.config import sized, tiny
+from docvo.training.trainer import train
 
 TIMING_KEYS = ("seconds", "fps", "images_per_s", "trial_iterations_per_second")
 
@@ -74,16 +78,9 @@ def test_render_twice_gives_identical_sequences(tmp_path, capsys) -> None:
 def test_training_twice_gives_identical_weights(tmp_path) -> None:
     """Three training steps twice with one seed (the analytic stereo corridor): identical weights and
     loss history (less the images/s rate)."""
-    import sys
-
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "networks"))
-    from analytic_data import AnalyticSequence, make_config
-
-    from docvo.networks.checkpoint import load_checkpoint
-    from docvo.training.trainer import train
-
-    config = replace(make_config(steps=3), seed=11)
-    runs = [train(config, [AnalyticSequence(5)], tmp_path / name, progress=False) for name in ("a", "b")]
+    config = replace(sized(tiny(), 32, 96), steps=3, batch_size=2, lr=1e-3, log_every=1, checkpoint_every=0, val_every=0,
+                     num_threads=1, seed=11)
+    runs = [train(config, [StereoCorridor(5)], tmp_path / name, progress=False) for name in ("a", "b")]
     assert without_timing(runs[0].history) == without_timing(runs[1].history)
     ca, cb = (load_checkpoint(tmp_path / name / "networks.pt") for name in ("a", "b"))
     for key in ("depth_state", "pose_state"):

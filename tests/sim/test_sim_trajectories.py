@@ -13,7 +13,7 @@ import pytest
 from sim import trajectories
 from sim.gl import select_platform
 from sim.path import Path2D
-from sim.scenes import build_scene
+from sim.scenes import build_scene, list_scenes
 
 
 def _is_rigid(T: np.ndarray) -> bool:
@@ -89,3 +89,12 @@ def test_broken_gl_platform_error_says_how_to_fix():
     if out.startswith("OK"):
         pytest.skip("OSMesa works on this machine")
     assert "ERR" in out and "libosmesa6" in out and "PYOPENGL_PLATFORM" in out
+
+
+def test_unknown_scene_lists_the_names():
+    with pytest.raises(ValueError) as info:
+        build_scene("castle")
+    for name in list_scenes():
+        assert name in str(info.value)
+    with pytest.raises(ValueError, match="has no parameter"):
+        build_scene("boxes", n_boxs=3)

@@ -5,8 +5,8 @@ import json
 
 import pytest
 
-from docvo.cli.main import main
-from docvo.study.presets import SEQUENCE_NOISE, SEQUENCE_OPTIMIZERS, SEQUENCE_SCENES
+from docvo.cli import main
+from docvo.study.presets.optimizers_sequence import SEQUENCE_NOISE, SEQUENCE_OPTIMIZERS, SEQUENCE_SCENES, sequence_segment_lengths
 
 TOY = ["--size", "64x24", "--frames", "4", "--pairs", "2", "3", "--trials", "1", "--no-progress"]
 
@@ -38,7 +38,6 @@ def test_sequence_segment_lengths_fit_short_paths():
     import numpy as np
 
     from docvo.metrics.trajectory import default_segment_lengths
-    from docvo.study.presets import sequence_segment_lengths
 
     def straight(length, n=41):
         P = np.tile(np.eye(4), (n, 1, 1))

@@ -4,8 +4,9 @@ import json
 
 import pytest
 
-from docvo.cli.main import main
-from docvo.study.presets import choose_learning_rate, run_preset
+from docvo.cli import main
+from docvo.study.presets.learning_rate import choose_learning_rate
+from docvo.study.registry import run_preset
 
 TOY = ["--size", "64x24", "--frames", "4", "--pairs", "2", "3", "--trials", "1", "--no-progress"]
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import torch
 
-from docvo.correction.refine import DOCConfig
+from docvo.correction.config import DOCConfig
 from docvo.geometry.se3 import relative_pose_error
 from docvo.study.perturbations import PerturbationTable, make_table
 from docvo.study.problems import pair_from_sequence, triplet_from_sequence

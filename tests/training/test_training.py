@@ -10,14 +10,13 @@ import pytest
 import torch
 from torch.utils.data import default_collate
 
-from analytic_data import AnalyticSequence, make_config
-from docvo.networks import DepthNet, DepthNetConfig, load_checkpoint, load_networks
 from docvo.correction.photometric import l1_error
-from docvo.training.dataset import FrameTriplets
-from docvo.training.evaluation import sequence_depth_metrics
-from docvo.training.losses import explainability_regulariser, min_reprojection_error, stereo_transform
-from docvo.training.trainer import CHECKPOINT, NETWORKS, batch_indices, main, train
 from docvo.geometry.warp import inverse_warp
+from docvo.networks.checkpoint import load_checkpoint, load_networks
+from docvo.synthetic.stereo_corridor import StereoCorridor
+from docvo.training.dataset import FrameTriplets
+from docvo.training.losses import explainability_regulariser, min_reprojection_error, stereo_transform
+from docvo.training.trainer import CHECKPOINT, NETWORKS, batch_indices, train
 
 
 def mean_l1(warped: torch.Tensor, target: torch.Tensor, valid: torch.Tensor) -> float:
@@ -27,7 +26,7 @@ def mean_l1(warped: torch.Tensor, target: torch.Tensor, valid: torch.Tensor) -> 
 def test_dataset_items_and_ground_truth_conventions() -> None:
     """At 64x192 the exact depth and poses reproduce the target to bilinear-resampling error (~0.016
     mean L1; it halves with each doubling of the resolution), while a wrong-sign baseline gives ~0.08."""
-    sequence = AnalyticSequence(n=4, H=64, W=192)
+    sequence = StereoCorridor(n=4, H=64, W=192)
     ds = FrameTriplets([sequence], 64, 192)
     assert len(ds) == len(sequence) - 2
     b = default_collate([ds[0], ds[1]])
@@ -48,7 +47,7 @@ def test_dataset_items_and_ground_truth_conventions() -> None:
     assert mean_l1(warped, b["cur"], valid) > 0.05
 
 
-def test_dataset_resizes_and_scales_intrinsics(sequence: AnalyticSequence) -> None:
+def test_dataset_resizes_and_scales_intrinsics(sequence: StereoCorridor) -> None:
     ds = FrameTriplets([sequence], 16, 48)
     item = ds[0]
     assert item["cur"].shape == (3, 16, 48) and item["depth"].shape == (1, 16, 48)
@@ -83,7 +82,7 @@ def test_batch_indices_deterministic_epochs() -> None:
     assert batch_indices(0, 4, 4, seed=5) != batch_indices(0, 4, 4, seed=6) or batch_indices(1, 4, 4, 5) != batch_indices(1, 4, 4, 6)
 
 
-def test_tiny_training_loss_falls(sequence: AnalyticSequence, val_sequence: AnalyticSequence, tmp_path: Path) -> None:
+def test_tiny_training_loss_falls(sequence: StereoCorridor, val_sequence: StereoCorridor, make_config, tmp_path: Path) -> None:
     """60 steps, batch 2, on 4 target frames: the mean total loss of the last 10 steps is at least 15%
     below that of the first 10 (measured: 0.290 -> 0.232, falling steadily), and so is the
     photometric term alone (not just the mask regulariser)."""
@@ -104,7 +103,7 @@ def test_tiny_training_loss_falls(sequence: AnalyticSequence, val_sequence: Anal
     assert d.config == result.depth_net.config
 
 
-def test_supervised_option_fits_ground_truth(sequence: AnalyticSequence, tmp_path: Path) -> None:
+def test_supervised_option_fits_ground_truth(sequence: StereoCorridor, make_config, tmp_path: Path) -> None:
     result = train(make_config(steps=25, supervision="supervised"), [sequence], tmp_path, progress=False)
     dsup = [h["depth_sup"] for h in result.history]
     psup = [h["pose_sup"] for h in result.history]
@@ -112,7 +111,7 @@ def test_supervised_option_fits_ground_truth(sequence: AnalyticSequence, tmp_pat
     assert sum(dsup[-5:]) < 0.8 * sum(dsup[:5])
 
 
-def test_resume_matches_uninterrupted_run(sequence: AnalyticSequence, tmp_path: Path) -> None:
+def test_resume_matches_uninterrupted_run(sequence: StereoCorridor, make_config, tmp_path: Path) -> None:
     """Interrupt after 5 of 8 steps (lr drop at step 6), resume: same step count, same per-step losses and
     the same final parameters as one uninterrupted run (to float round-off)."""
     cfg = make_config(steps=8)
@@ -131,27 +130,3 @@ def test_resume_matches_uninterrupted_run(sequence: AnalyticSequence, tmp_path: 
         assert torch.allclose(a.float(), b.float(), atol=1e-6)
     for a, b in zip(full.pose_net.parameters(), resumed.pose_net.parameters()):
         assert torch.allclose(a, b, atol=1e-6)
-
-
-def test_cli_main_rejects_unknown_preset() -> None:
-    with pytest.raises(SystemExit):
-        main(["--data", "x", "--config", "huge", "--out", "y"])
-
-
-def test_sequence_depth_metrics_of_a_perfect_and_a_scaled_network(sequence: AnalyticSequence) -> None:
-    """A stand-in Depth-CNN returning the true depth scores AbsRel 0; twice the depth scores 1 metric
-    and 0 median-scaled."""
-    class Oracle(DepthNet):
-        def __init__(self, factor: float) -> None:
-            super().__init__(DepthNetConfig(width=0.125, num_stages=1, num_scales=1, min_depth=0.5, max_depth=80.0,
-                                            height=32, width_px=96))
-            self.factor, self.i = factor, 0
-
-        def predict(self, image):
-            d = torch.from_numpy(sequence.depth(self.i))[None, None] * self.factor
-            self.i += 1
-            return d, torch.ones_like(d)
-
-    assert sequence_depth_metrics(Oracle(1.0), sequence)["abs_rel"] == pytest.approx(0.0, abs=1e-6)
-    m = sequence_depth_metrics(Oracle(2.0), sequence)
-    assert m["abs_rel"] == pytest.approx(1.0, abs=1e-5) and m["abs_rel_median_scaled"] == pytest.approx(0.0, abs=1e-5)

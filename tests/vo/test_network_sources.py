@@ -4,10 +4,11 @@ import json
 
 import pytest
 
-from docvo.cli.main import main
-from docvo.networks import DepthNet, PoseNet, save_checkpoint
-from docvo.networks.depth_net import DepthNetConfig
-from docvo.networks.pose_net import PoseNetConfig
+from docvo.cli import main
+from docvo.networks.checkpoint import save_checkpoint
+from docvo.networks.config import DepthNetConfig, PoseNetConfig
+from docvo.networks.depth_net import DepthNet
+from docvo.networks.pose_net import PoseNet
 
 
 @pytest.fixture(scope="module")
@@ -42,8 +43,8 @@ def test_network_rows_table_has_every_row(checkpoint, corridor, tmp_path):
     exact depth), the Depth-CNN's AbsRel, and ``network_rows.json`` with the same numbers. The
     Pose-CNN row equals the ``none`` run of the network-depth experiment and the exact-depth rows
     come from runs whose depth source is the ground truth."""
-    from docvo.correction.refine import DOCConfig
-    from docvo.vo.experiment import ExperimentSettings
+    from docvo.correction.config import DOCConfig
+    from docvo.vo.settings import ExperimentSettings
     from docvo.vo.network_rows import ROWS, run_network_rows
 
     settings = ExperimentSettings(config=DOCConfig(iterations=2), frames=6, error_map_frames=0, progress=False)
@@ -62,7 +63,7 @@ def test_network_rows_table_has_every_row(checkpoint, corridor, tmp_path):
 
 def test_network_rows_missing_checkpoint_names_it(corridor, tmp_path):
     """A missing checkpoint is a clear error naming the path, before any run starts."""
-    from docvo.vo.experiment import ExperimentSettings
+    from docvo.vo.settings import ExperimentSettings
     from docvo.vo.network_rows import run_network_rows
 
     with pytest.raises(FileNotFoundError, match="nope.pt"):

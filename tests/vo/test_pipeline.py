@@ -1,50 +1,27 @@
-"""Pipeline: chaining, DOC/DOC+ against the noisy initialisation, fallbacks, checkpoints, sources."""
+"""Pipeline: chaining, DOC/DOC+ against the noisy initialisation, fallbacks, checkpoints, working
+resolution, error maps, bit-identical reruns."""
 
-
-import cv2
 import numpy as np
 import pytest
 
-from docvo.correction.refine import DOCConfig
-from docvo.vo.depth_sources import DepthSourceError, DirectoryDepth, GroundTruthDepth, NoisyGroundTruthDepth, depth_source_from_spec
+from docvo.correction.config import DOCConfig
+from docvo.data.resize import ResizedSequence
+from docvo.data.sequence import rebase_to_first
+from docvo.data.trajectory_files import read_kitti, read_tum
 from docvo.metrics.trajectory import ate_rmse, frame_to_frame_errors
-from docvo.vo.pipeline import run_sequence
-from docvo.vo.pose_sources import (
-    NetworkPoses,
-    NoisyGroundTruthPoses,
-    PoseNoise,
-    TrajectoryFilePoses,
-    chain_poses,
-    pose_source_from_spec,
-    relative_poses,
-)
+from docvo.vo.depth_sources import GroundTruthDepth, NoisyGroundTruthDepth
 from docvo.vo.outputs import TrajectoryCheckpoint, trajectory_paths
-from docvo.data.sequence import ResizedSequence
-from docvo.data.trajectory_files import TrajectoryFileError, read_kitti, read_tum, write_kitti, write_tum
+from docvo.vo.pipeline import run_sequence
+from docvo.vo.pose_sources import NetworkPoses, NoisyGroundTruthPoses
+from docvo.vo.settings import PoseNoise
 
 EXACT = PoseNoise(scale_bias=0.0, rotation_deg=0.0, translation_m=0.0)
 
 
-def in_first(poses):
-    return np.linalg.inv(poses[0]) @ poses
-
-
-def test_chain_inverts_relative(corridor):
-    np.testing.assert_allclose(chain_poses(relative_poses(corridor.poses)), in_first(corridor.poses), atol=1e-12)
-
-
 def test_none_with_exact_init_reproduces_ground_truth(corridor):
     r = run_sequence(corridor, "none", None, NoisyGroundTruthPoses(corridor.poses, EXACT), progress=False)
-    np.testing.assert_allclose(r.poses, in_first(corridor.poses), atol=1e-12)
+    np.testing.assert_allclose(r.poses, rebase_to_first(corridor.poses), atol=1e-12)
     np.testing.assert_array_equal(r.poses[0], np.eye(4))
-
-
-def test_noise_model_is_seeded_and_biased(corridor):
-    a = NoisyGroundTruthPoses(corridor.poses, PoseNoise(), seed=3)
-    b = NoisyGroundTruthPoses(corridor.poses, PoseNoise(), seed=3)
-    np.testing.assert_array_equal(a.poses, b.poses)
-    biased = NoisyGroundTruthPoses(corridor.poses, PoseNoise(0.1, 0.0, 0.0))
-    np.testing.assert_allclose(biased.poses[:, :3, 3], 1.1 * biased.ground_truth[:, :3, 3])
 
 
 @pytest.mark.parametrize("method", ["doc", "doc+"])
@@ -153,46 +130,6 @@ def test_bad_arguments(corridor):
         run_sequence(corridor, "none", None, init, n_frames=100)
 
 
-def test_noisy_depth_is_seeded_and_keeps_invalid(corridor):
-    a = NoisyGroundTruthDepth(corridor, sigma=0.1, seed=2)
-    d, d2, gt = a.depth(3), NoisyGroundTruthDepth(corridor, sigma=0.1, seed=2).depth(3), corridor.depth(3)
-    np.testing.assert_array_equal(d, d2)
-    assert np.all((d == 0) == (gt == 0))
-    ratio = d[gt > 0] / gt[gt > 0]
-    assert 0.05 < np.log(ratio).std() < 0.15
-    biased = NoisyGroundTruthDepth(corridor, sigma=0.0, scale_bias=0.2).depth(3)
-    np.testing.assert_allclose(biased, 1.2 * gt, rtol=1e-6)
-
-
-def test_directory_depth(corridor, tmp_path):
-    d0, d1 = corridor.depth(0), corridor.depth(1)
-    np.save(tmp_path / "000000.npy", d0)
-    cv2.imwrite(str(tmp_path / "000001.png"), np.round(d1 * 1000).astype(np.uint16))
-    src = DirectoryDepth(tmp_path)
-    np.testing.assert_array_equal(src.depth(0), d0)
-    np.testing.assert_allclose(src.depth(1), d1, atol=6e-4)
-    with pytest.raises(DepthSourceError, match="2 depth maps for 12 frames"):
-        depth_source_from_spec(f"dir:{tmp_path}", corridor)
-    cv2.imwrite(str(tmp_path / "000002.png"), np.zeros((4, 4, 3), np.uint8))
-    with pytest.raises(DepthSourceError, match="16-bit"):
-        DirectoryDepth(tmp_path).depth(2)
-    with pytest.raises(FileNotFoundError):
-        DirectoryDepth(tmp_path / "missing")
-
-
-def test_trajectory_file_init(corridor, tmp_path):
-    path = tmp_path / "init.txt"
-    write_kitti(path, in_first(corridor.poses))
-    src = pose_source_from_spec(f"file:{path}", None, len(corridor), PoseNoise(), 0)
-    assert isinstance(src, TrajectoryFilePoses)
-    r = run_sequence(corridor, "none", None, src, progress=False)
-    np.testing.assert_allclose(r.poses, in_first(corridor.poses), atol=1e-9)
-    with pytest.raises(ValueError, match="unknown initial pose source"):
-        pose_source_from_spec("posenet", corridor.poses, len(corridor), PoseNoise(), 0)
-    with pytest.raises(ValueError, match="has 12 poses, the sequence has 20"):
-        TrajectoryFilePoses(path, 20)
-
-
 def test_runs_are_bit_identical(corridor):
     def run():
         init = NoisyGroundTruthPoses(corridor.poses, PoseNoise(), seed=5)
@@ -201,26 +138,3 @@ def test_runs_are_bit_identical(corridor):
     np.testing.assert_array_equal(run(), run())
 
 
-def test_trajectory_file_init_pairs_tum_poses_by_timestamp(corridor, tmp_path):
-    """A TUM file at twice the frame rate, 2 ms late, with decoys between the frames: each frame takes
-    the pose nearest in time, not the next line; a frame with no pose near it is named."""
-    times = 0.1 * np.arange(len(corridor))
-    poses = in_first(corridor.poses)
-    decoys = poses.copy()
-    decoys[:, :3, 3] += 1.0
-    stamps = np.concatenate([times + 0.002, times + 0.05])
-    order = np.argsort(stamps)
-    path = tmp_path / "init.tum.txt"
-    write_tum(path, stamps[order], np.concatenate([poses, decoys])[order])
-    src = pose_source_from_spec(f"file:{path}", None, len(corridor), PoseNoise(), 0, times=times)
-    assert src.describe()["paired_by"] == "timestamp"
-    r = run_sequence(corridor, "none", None, src, progress=False)
-    np.testing.assert_allclose(r.poses, poses, atol=1e-9)
-    # Without the frame times the same file is read line by line (and the decoys come in).
-    by_line = pose_source_from_spec(f"file:{path}", None, len(corridor), PoseNoise(), 0)
-    assert by_line.describe()["paired_by"] == "line"
-    assert not np.allclose(run_sequence(corridor, "none", None, by_line, progress=False).poses, poses, atol=1e-3)
-    late = times.copy()
-    late[3] += 0.02
-    with pytest.raises(TrajectoryFileError, match=r"no pose within 0.01 s of frame 3 \(t = 0.320000 s\)"):
-        TrajectoryFilePoses(path, len(corridor), times=late)

@@ -22,7 +22,8 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from docvo.correction.energy import EnergyTerms, Frame, warp_term
+from docvo.correction.config import EnergyTerms
+from docvo.correction.energy import Frame, warp_term
 from docvo.geometry.warp import Z_EPS
 
 try:  # numba is a runtime dependency; without it the eager assembly is used.
@@ -164,7 +165,7 @@ _H_INDEX = np.array(
 )
 
 
-def fused_unsupported_reason(*tensors: Tensor) -> str | None:
+def fused_normal_equations_unsupported_reason(*tensors: Tensor) -> str | None:
     """Why the fused assembly cannot run on these tensors, or None when it can."""
     if not NUMBA_AVAILABLE:
         return "numba is not installed"

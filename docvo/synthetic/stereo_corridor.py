@@ -1,24 +1,30 @@
-"""In-memory stereo sequences ray-cast from ``docvo.synthetic.planes`` planes (no renderer needed).
+"""An in-memory stereo sequence of ray-cast textured planes (no renderer): a short, walled corridor.
 
-A street-like corridor: ground plane 1.5 m below the camera, walls 2.5 m to either side, an end
-wall 25 m ahead, all textured; a stereo rig with the right camera at ``+x`` and a camera moving
-forward with a slight yaw.  Frames follow the ``sim.io.Sequence`` interface (numpy, ``(H, W, 3)``).
+What the training code needs from a sequence, exact and renderer-free, for tests and examples of
+:mod:`docvo.training`: left and right images, planar depth of the left camera and camera-to-world
+poses ``T_w_c``.  Frames are ray-cast with :func:`docvo.synthetic.planes.render_planes` on first
+access and cached.
+
+World frame: the OpenCV camera frame of the first left camera (x right, y down, z forward).  The
+scene: a ground plane 1.5 m below the camera, walls 2.5 m to either side and an end wall 25 m
+ahead, all textured.  The camera moves ``step`` metres a frame along +z with a slow yaw (0.01 rad a
+frame, as an exponential coordinate) and a sideways sway ``0.1 sin(i)`` m; the first pose is the
+identity.  The stereo partner sits ``baseline`` metres along +x of the left camera
+(``T_left_right`` = translation ``(baseline, 0, 0)``).  Images are ``(H, W, 3)`` float32 in [0, 1],
+depth ``(H, W)`` float32 metres (0 = no geometry).
 """
 
 from __future__ import annotations
-
-from dataclasses import replace
 
 import numpy as np
 import torch
 
 from docvo.geometry.se3 import pose_exp
 from docvo.synthetic.planes import Plane, Texture, default_intrinsics, render_planes
-from docvo.training.config import TrainConfig, sized, tiny
 
 
-def corridor(seed: int = 0) -> list[Plane]:
-    """Ground, two walls and an end wall (OpenCV world frame: y down, z forward)."""
+def stereo_corridor_planes(seed: int = 0) -> list[Plane]:
+    """Ground, two side walls and an end wall, each with a seeded texture (wavelengths 0.3 .. 3 m)."""
     return [
         Plane(normal=(0.0, -1.0, 0.0), offset=-1.5, texture=Texture.random(seed, min_wavelength=0.3, max_wavelength=3.0)),
         Plane(normal=(1.0, 0.0, 0.0), offset=-2.5, texture=Texture.random(seed + 1, min_wavelength=0.3, max_wavelength=3.0)),
@@ -27,11 +33,17 @@ def corridor(seed: int = 0) -> list[Plane]:
     ]
 
 
-class AnalyticSequence:
-    """A rendered-on-demand stereo sequence with exact depth and poses (the ``Sequence`` interface)."""
+class StereoCorridor:
+    """``n`` stereo frames of the corridor at ``W x H`` pixels, with exact depth and poses.
+
+    Attributes:
+        K: ``(3, 3)`` float64 intrinsics (:func:`docvo.synthetic.planes.default_intrinsics`).
+        size: ``(W, H)``.
+        baseline: stereo baseline in metres (right camera at +x).
+    """
 
     def __init__(self, n: int = 6, H: int = 32, W: int = 96, baseline: float = 0.5, step: float = 0.4, seed: int = 0) -> None:
-        self.planes = corridor(seed)
+        self.planes = stereo_corridor_planes(seed)
         self.H, self.W = H, W
         self._K = default_intrinsics(H, W)
         self.K = self._K.numpy()
@@ -41,8 +53,8 @@ class AnalyticSequence:
         xi[:, 1] = 0.01 * torch.arange(n)  # slow yaw
         xi[:, 5] = step * torch.arange(n)  # forward
         xi[:, 3] = 0.1 * torch.sin(torch.arange(n, dtype=torch.float64))
-        self._poses = pose_exp(xi)
-        self._poses = torch.linalg.inv(self._poses[0]) @ self._poses  # first pose identity
+        poses = pose_exp(xi)
+        self._poses = torch.linalg.inv(poses[0]) @ poses  # first pose identity
         self._T_left_right = torch.eye(4, dtype=torch.float64)
         self._T_left_right[0, 3] = baseline
         self._cache: dict[tuple[int, bool], tuple[np.ndarray, np.ndarray]] = {}
@@ -52,6 +64,7 @@ class AnalyticSequence:
 
     @property
     def poses(self) -> np.ndarray:
+        """``T_w_c (n, 4, 4)`` of the left camera."""
         return self._poses.numpy()
 
     def _render(self, i: int, right: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -62,17 +75,13 @@ class AnalyticSequence:
         return self._cache[(i, right)]
 
     def image(self, i: int) -> np.ndarray:
+        """Left image ``(H, W, 3)`` of frame ``i``."""
         return self._render(i, False)[0]
 
     def image_right(self, i: int) -> np.ndarray:
+        """Right image ``(H, W, 3)`` of frame ``i``."""
         return self._render(i, True)[0]
 
     def depth(self, i: int) -> np.ndarray:
+        """Planar depth ``(H, W)`` of the left camera at frame ``i``."""
         return self._render(i, False)[1]
-
-
-def make_config(steps: int = 40, **overrides) -> TrainConfig:
-    """The tiny preset at 32x96 (stride 16), logging every step, for fast CPU tests."""
-    cfg = sized(tiny(), 32, 96)
-    return replace(cfg, steps=steps, batch_size=2, lr=1e-3, log_every=1, checkpoint_every=0, val_every=0, num_threads=1,
-                   **overrides)

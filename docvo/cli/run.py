@@ -1,0 +1,58 @@
+"""``docvo run``: the VO pipeline (none / DOC / DOC+) over one sequence (:mod:`docvo.vo.experiment`)."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+from typing import Any
+
+from docvo.cli.options import add_correction_options, add_output_options, add_source_options, experiment_settings, print_result, set_threads
+from docvo.vo.methods import METHODS
+
+HELP = "run none / DOC / DOC+ over a sequence"
+DESCRIPTION = "Run the VO pipeline over a sequence and write trajectories, metrics.json, plots and maps."
+
+#: The ``data`` argument naming the renderer-free corridor (:func:`docvo.synthetic.corridor.corridor_sequence`).
+ANALYTIC = "analytic"
+ANALYTIC_FRAMES = 100
+ANALYTIC_SIZE = (416, 128)
+
+
+def configure(p: argparse.ArgumentParser) -> None:
+    p.add_argument("data", help="sequence directory (docvo render output, or a KITTI odometry, TUM RGB-D or EuRoC MAV sequence), "
+                                f"or '{ANALYTIC}' (the ray-cast corridor of docvo.synthetic.corridor, no renderer: --frames or "
+                                f"{ANALYTIC_FRAMES} frames at --working-size or {ANALYTIC_SIZE[0]}x{ANALYTIC_SIZE[1]})")
+    p.add_argument("--method", nargs="+", choices=METHODS, default=list(METHODS), help="methods to run, in order")
+    p.add_argument("--frames", type=int, default=None, help="use the first N frames (None = all)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the noise models")
+    add_source_options(p)
+    add_correction_options(p)
+    add_output_options(p, "out/run")
+
+
+def load(data: str, frames: int | None, size: tuple[int, int] | None, seed: int) -> Any:
+    """The sequence directory ``data`` (any layout :func:`docvo.data.layouts.open_sequence` recognises),
+    or the analytic corridor (``frames`` or 100 frames at ``size`` or 416x128)."""
+    if data == ANALYTIC:
+        from docvo.synthetic.corridor import corridor_sequence
+
+        return corridor_sequence(frames or ANALYTIC_FRAMES, size or ANALYTIC_SIZE, seed)
+    if not Path(data).is_dir():
+        raise FileNotFoundError(f"{data}: no such sequence directory (render one with `docvo render --out DIR`)")
+    from docvo.data.layouts import open_sequence
+
+    return open_sequence(data)
+
+
+def run(args: argparse.Namespace) -> int:
+    from docvo.vo.experiment import run_experiment
+
+    started = time.perf_counter()
+    set_threads(args.threads)
+    settings = experiment_settings(args, args.method)
+    seq = load(args.data, args.frames, args.working_size, args.seed)
+    if "summary" in seq.meta:  # the real-data loaders say what they kept
+        print(seq.meta["summary"])
+    print_result(run_experiment(seq, settings, args.out), started)
+    return 0

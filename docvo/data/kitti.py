@@ -1,0 +1,223 @@
+"""Sequences in the KITTI odometry layout: rendered by ``sim`` and real KITTI odometry alike, read lazily.
+
+Rendered sequences (``sim.writer.SequenceWriter``, ``sim.sequence.render_to_directory``)::
+
+    DIR/image_2/000000.png   left RGB        DIR/image_3/000000.png   right RGB (stereo only)
+    DIR/depth/000000.npy     float32 (H, W) planar depth in metres, 0 = no geometry
+    DIR/dynamic/000000.png   0/255 moving-object mask
+    DIR/explainable/000000.png  0/255 static Lambertian pixels with geometry
+    DIR/occlusion/000001.png 0/255, frames i >= 1, relative to frame i-1
+    DIR/flow/000001.npy      float32 (H, W, 2), frames i >= 1, NaN where undefined
+    DIR/calib.txt            P0..P3, 12 floats each (P2/P3 rectified left/right, P3[0,3] = -fx b)
+    DIR/poses.txt            KITTI poses: 12 floats per line, row-major 3x4 T_w_c, first = identity
+    DIR/times.txt            seconds, one per line
+    DIR/meta.json            seed, every parameter, library versions, GL renderer (written last)
+
+A directory with ``meta.json`` is a rendered one; without it, a real KITTI odometry sequence
+(``dataset/sequences/XX`` with image_2, image_3, calib.txt, times.txt; poses from
+``dataset/poses/XX.txt`` or a ``poses.txt`` beside the images). Real KITTI poses are those of
+camera 0; the reader moves them to camera 2 (the one ``image`` shows) using P2. Poses are read with
+the one KITTI pose parser (:func:`docvo.data.trajectory_files.read_kitti`: ``#`` comment lines are
+accepted, as evo accepts them) and re-based so the first pose is the identity. Frames are read on
+demand; every malformed file raises a :class:`~docvo.errors.DataFormatError` naming it.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from docvo.data.images import image_size, read_mask, read_rgb
+from docvo.data.sequence import check_frame_index, rebase_to_first
+from docvo.data.trajectory_files import read_kitti
+from docvo.errors import DataFormatError
+
+
+def is_kitti(path: str | Path) -> bool:
+    """Whether ``path`` looks like a KITTI-layout sequence: has ``image_2/`` (or a rendered ``meta.json``)."""
+    return (Path(path) / "image_2").is_dir() or (Path(path) / "meta.json").is_file()
+
+
+def _read_text(path: Path, what: str) -> str:
+    """The UTF-8 text of ``path``; an unreadable or non-text file is a :class:`DataFormatError` naming it."""
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise DataFormatError(f"{path}: cannot read {what} ({type(exc).__name__}: {exc})") from None
+
+
+def _check_projection(path: Path, key: str, P: NDArray[np.float64]) -> None:
+    """A rectified projection ``P = K [I | t]``: finite, ``K`` upper-triangular with last row
+    ``[0, 0, 1]`` and positive focal lengths (else the camera offset and every warp are undefined)."""
+    K = P[:, :3]
+    if not np.isfinite(P).all():
+        raise DataFormatError(f"{path}: {key} has non-finite values")
+    if not (K[0, 0] > 0 and K[1, 1] > 0) or abs(K[1, 0]) > 1e-9 or np.abs(K[2] - [0.0, 0.0, 1.0]).max() > 1e-9:
+        raise DataFormatError(f"{path}: {key} is not a pinhole projection K [I | t] with fx, fy > 0 and K's last row [0, 0, 1]")
+
+
+def read_calib(path: Path) -> dict[str, NDArray[np.float64]]:
+    """KITTI calib.txt -> {'P0': (3, 4), ...}; every 'KEY: 12 floats' line is kept, P2 and P3 required."""
+    if not path.is_file():
+        raise DataFormatError(f"missing calibration file {path}")
+    out = {}
+    for n, line in enumerate(_read_text(path, "calibration").splitlines(), 1):
+        if not line.strip():
+            continue
+        key, sep, rest = line.partition(":")
+        try:
+            vals = np.array([float(x) for x in rest.split()])
+        except ValueError:
+            raise DataFormatError(f"{path}:{n}: non-numeric values in line {line[:60]!r}") from None
+        if not sep or len(vals) != 12:
+            if key.strip() in ("P0", "P1", "P2", "P3"):
+                raise DataFormatError(f"{path}:{n}: {key.strip()} needs 12 numbers, got {len(vals)}")
+            continue
+        out[key.strip()] = vals.reshape(3, 4)
+    for k in ("P2", "P3"):
+        if k not in out:
+            raise DataFormatError(f"{path}: no {k} line (need 'P2: 12 floats' and 'P3: ...')")
+        _check_projection(path, k, out[k])
+    return out
+
+
+def read_times(path: Path) -> NDArray[np.float64]:
+    """times.txt -> (N,) seconds, finite."""
+    try:
+        times = np.array([float(x) for x in _read_text(path, "times").split()])
+    except ValueError:
+        raise DataFormatError(f"{path}: times must be one number per line") from None
+    if not np.isfinite(times).all():
+        raise DataFormatError(f"{path}: non-finite times")
+    return times
+
+
+def _camera_offset(P: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Translation t of a rectified projection P = K [I | t] (camera frame = cam0 frame + t)."""
+    return np.linalg.solve(P[:, :3], P[:, 3])
+
+
+class KittiSequence:
+    """A rendered or real KITTI-odometry sequence read lazily from a directory: a
+    :class:`docvo.data.sequence.GroundTruthSequence` (the ground truth is None for real data)."""
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        if not self.path.is_dir():
+            raise DataFormatError(f"sequence directory {self.path} does not exist")
+        meta_path = self.path / "meta.json"
+        self.rendered = meta_path.is_file()
+        if self.rendered:
+            try:
+                self.meta: dict[str, Any] = json.loads(_read_text(meta_path, "metadata"))
+            except json.JSONDecodeError as exc:
+                raise DataFormatError(f"{meta_path}: not valid JSON ({exc})") from None
+            if not isinstance(self.meta, dict):
+                raise DataFormatError(f"{meta_path}: expected a JSON object, got {type(self.meta).__name__}")
+        else:
+            self.meta = {"source": "kitti-odometry", "path": str(self.path)}
+        left = self.path / "image_2"
+        if not left.is_dir():
+            raise DataFormatError(f"missing image directory {left}")
+        self._frames = sorted(left.glob("*.png"))
+        if not self._frames:
+            raise DataFormatError(f"no PNG images in {left}")
+        calib = read_calib(self.path / "calib.txt")
+        P2, P3 = calib["P2"], calib["P3"]
+        self.K = P2[:, :3].copy()
+        t2, t3 = _camera_offset(P2), _camera_offset(P3)
+        self.baseline = float(t2[0] - t3[0]) if (self.path / "image_3").is_dir() and t2[0] != t3[0] else None
+        self.size = image_size(self._frames[0])
+        self._poses = self._load_poses(t2)
+        times_path = self.path / "times.txt"
+        self.times = read_times(times_path) if times_path.is_file() else None
+        if self.times is not None and len(self.times) != len(self):
+            raise DataFormatError(f"{times_path}: {len(self.times)} times for {len(self)} images")
+
+    def _load_poses(self, t2: NDArray[np.float64]) -> NDArray[np.float64] | None:
+        beside = self.path / "poses.txt"
+        devkit = self.path.parent.parent / "poses" / f"{self.path.name}.txt"
+        path = beside if beside.is_file() else devkit if devkit.is_file() else None
+        if path is None:
+            if self.rendered:
+                raise DataFormatError(f"missing poses file {beside}")
+            return None
+        P = read_kitti(path)
+        if len(P) != len(self):
+            raise DataFormatError(f"{path}: {len(P)} poses for {len(self)} images")
+        if not self.rendered:            # KITTI ground truth is camera 0: move it to camera 2
+            T_c0_c2 = np.eye(4)
+            T_c0_c2[:3, 3] = -t2
+            P = P @ T_c0_c2
+        return rebase_to_first(P)
+
+    def __len__(self) -> int:
+        return len(self._frames)
+
+    def _file(self, folder: str, i: int, ext: str) -> Path:
+        return self.path / folder / f"{self._frames[i].stem}{ext}"
+
+    def _rgb(self, folder: str, i: int) -> np.ndarray:
+        return read_rgb(self._file(folder, i, ".png"), self.size)
+
+    def _ground_truth_file(self, folder: str, i: int, ext: str) -> Path | None:
+        """The file of a rendered sequence's ground truth for frame ``i``; None for real data."""
+        if not self.rendered:
+            return None
+        path = self._file(folder, i, ext)
+        if not path.is_file():
+            raise DataFormatError(f"missing ground-truth file {path}")
+        return path
+
+    def _npy(self, path: Path, shape: tuple[int, ...]) -> np.ndarray:
+        try:
+            arr = np.load(path, allow_pickle=False)
+        except Exception as exc:  # numpy raises ValueError, OSError, EOFError, SyntaxError, TokenError, ... on a bad file
+            raise DataFormatError(f"{path}: not a valid .npy file ({exc})") from None
+        if arr.shape != shape or arr.dtype != np.float32:
+            raise DataFormatError(f"{path}: expected float32 {shape}, got {arr.dtype} {arr.shape}")
+        return arr
+
+    def _mask(self, path: Path | None) -> np.ndarray | None:
+        return None if path is None else read_mask(path, self.size)
+
+    def image(self, i: int) -> np.ndarray:
+        """Left image (camera 2) of frame ``i``: ``(H, W, 3)`` float32 RGB in [0, 1]."""
+        return self._rgb("image_2", check_frame_index(i, len(self)))
+
+    def image_right(self, i: int) -> np.ndarray | None:
+        """Right image (camera 3) of frame ``i``, as ``image``; None without a stereo baseline."""
+        i = check_frame_index(i, len(self))
+        return self._rgb("image_3", i) if self.baseline is not None else None
+
+    def depth(self, i: int) -> np.ndarray | None:
+        """``(H, W)`` float32 planar depth in metres (0 = no geometry); None for real data."""
+        path = self._ground_truth_file("depth", check_frame_index(i, len(self)), ".npy")
+        if path is None:
+            return None
+        d = self._npy(path, (self.size[1], self.size[0]))
+        if not np.isfinite(d).all() or (d < 0).any():
+            raise DataFormatError(f"{path}: depth must be finite and >= 0 (0 = no geometry)")
+        return d
+
+    @property
+    def poses(self) -> NDArray[np.float64] | None:
+        """``(N, 4, 4)`` float64 ``T_w_c`` of camera 2, first = identity; None without a poses file."""
+        return self._poses
+
+    def dynamic_mask(self, i: int) -> np.ndarray | None:
+        return self._mask(self._ground_truth_file("dynamic", check_frame_index(i, len(self)), ".png"))
+
+    def explainable_mask(self, i: int) -> np.ndarray | None:
+        return self._mask(self._ground_truth_file("explainable", check_frame_index(i, len(self)), ".png"))
+
+    def occlusion(self, i: int) -> np.ndarray | None:
+        return self._mask(self._ground_truth_file("occlusion", check_frame_index(i, len(self), 1), ".png"))
+
+    def flow(self, i: int) -> np.ndarray | None:
+        path = self._ground_truth_file("flow", check_frame_index(i, len(self), 1), ".npy")
+        return None if path is None else self._npy(path, (self.size[1], self.size[0], 2))

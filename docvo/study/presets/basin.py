@@ -1,0 +1,43 @@
+"""``basin``: frequency of convergence against rotation, translation and combined perturbation size
+for DOC (paper's single rate), DOC with a separate translation rate, DOC with more iterations, and
+DOC+; plus where the energy's own minimum lies."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+from docvo.correction.config import DOCConfig
+from docvo.study.perturbations import make_table
+from docvo.study.presets.settings import COMBINED, ROTATION_DEG, TRANSLATION_M, PresetSettings, render_study_sequence, settings_record
+from docvo.study.problems import PairProblem, pair_from_sequence, triplet_from_sequence
+from docvo.study.report import write_study
+from docvo.study.trials import energy_minimum, run_configurations
+
+
+def energy_minima(problems: list[PairProblem], config: DOCConfig) -> list[dict[str, float]]:
+    """:func:`docvo.study.trials.energy_minimum` of each problem, named."""
+    out = []
+    for p in problems:
+        r, t = energy_minimum(p, config)
+        out.append({"problem": p.name, "rot_deg": r, "trans_m": t})
+    return out
+
+
+def run(out: Path, s: PresetSettings) -> dict[str, Any]:
+    """Write the basin study into ``out`` (:func:`docvo.study.report.write_study`) and return its summary."""
+    seq = render_study_sequence(s.scene)
+    pairs = [pair_from_sequence(seq, i) for i in s.scene.pair_frames]
+    triplets = [triplet_from_sequence(seq, i) for i in s.scene.pair_frames]
+    table = make_table(ROTATION_DEG, TRANSLATION_M, COMBINED, trials=s.trials, seed=s.seed)
+    base = DOCConfig()
+    configs = {
+        f"DOC lr={base.lr:g}": ("doc", base),
+        f"DOC lr={base.lr:g}, lr_t={4 * base.lr:g}": ("doc", replace(base, lr_translation=4 * base.lr)),
+        f"DOC lr={base.lr:g}, 60 it": ("doc", replace(base, iterations=60)),
+        f"DOC+ lr={base.lr:g}": ("doc+", base),
+    }
+    records = run_configurations(pairs, table, configs, s.progress, triplets)
+    extra = {"preset": "basin", "settings": settings_record(s), "energy_minimum": energy_minima(pairs, base)}
+    return write_study(out, records, s.criterion, extra)

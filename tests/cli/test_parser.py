@@ -1,0 +1,106 @@
+"""The docvo parser: help for every command, defaults and choices taken from the library, and a
+light start (``docvo --help`` and ``docvo eval`` load neither torch, sim nor matplotlib)."""
+
+import dataclasses
+import subprocess
+import sys
+
+import pytest
+
+from docvo.cli import COMMANDS, build_parser, main
+from docvo.correction.config import LOSSES, OCCLUSION_FORMS, OPTIMIZERS, DOCConfig
+from docvo.study.registry import PRESETS
+from docvo.training.config import PRESETS as TRAIN_PRESETS
+from docvo.vo.methods import METHODS
+from docvo.vo.settings import ExperimentSettings, PoseNoise
+
+
+@pytest.mark.parametrize("command", [[]] + [[c] for c in COMMANDS])
+def test_help_exits_zero(command, capsys):
+    """Every command prints its help (with defaults for run and demo) and exits 0."""
+    with pytest.raises(SystemExit) as e:
+        main(command + ["--help"])
+    assert e.value.code == 0
+    text = capsys.readouterr().out
+    assert "usage: docvo" in text
+    if command in (["run"], ["demo"]):
+        assert "--lr-translation" in text and "(default: " in text
+
+
+def test_start_is_light(tmp_path):
+    """``docvo --help`` and a whole ``docvo eval`` import none of torch, sim or matplotlib."""
+    code = (
+        "import sys\n"
+        "from docvo.cli import main\n"
+        "try:\n"
+        "    main(['--help'])\n"
+        "except SystemExit:\n"
+        "    pass\n"
+        "from docvo.data.trajectory_files import write_kitti\n"
+        "import numpy as np\n"
+        "T = np.tile(np.eye(4), (20, 1, 1)); T[:, 2, 3] = np.arange(20)\n"
+        f"write_kitti({str(tmp_path / 'gt.txt')!r}, T)\n"
+        f"assert main(['eval', {str(tmp_path / 'gt.txt')!r}, {str(tmp_path / 'gt.txt')!r}, '--lengths', '5']) == 0\n"
+        "print('LOADED', [m for m in ('torch', 'sim', 'matplotlib') if m in sys.modules])\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip().splitlines()[-1] == "LOADED []"
+
+
+def subparser(name: str):
+    args = {"run": ["run", "analytic"], "demo": ["demo"], "study": ["study", "--preset", "basin"],
+            "train": ["train", "--data", "d", "--out", "o"]}[name]
+    return build_parser().parse_args(args)
+
+
+def test_run_and_demo_defaults_are_the_librarys():
+    """Options of run and demo default to DOCConfig's, ExperimentSettings' and PoseNoise's fields."""
+    config, settings, noise = DOCConfig(), ExperimentSettings(), PoseNoise()
+    for name in ("run", "demo"):
+        args = subparser(name)
+        for field in ("lr", "lr_translation", "iterations", "loss", "occlusion_form", "prev_lr_scale", "alpha", "optimizer",
+                      "pyramid_levels"):
+            assert getattr(args, field) == getattr(config, field), field
+        assert not args.no_occlusion_mask and config.occlusion_mask
+        assert not args.no_explainability_mask and config.explainability_mask
+        for field in ("init", "depth", "checkpoint", "depth_sigma", "depth_scale_bias", "error_map_frames", "map_stride"):
+            assert getattr(args, field) == getattr(settings, field), field
+        assert args.align == settings.alignment and args.lengths is None and settings.segment_lengths is None
+        assert (args.pose_scale_bias, args.pose_rotation_deg, args.pose_translation_m) == dataclasses.astuple(noise)
+    assert subparser("run").method == list(METHODS)
+
+
+def choices(argv: list[str], capsys) -> tuple[str, ...]:
+    """The choices a parser error on ``argv`` (ending in a bad value) lists."""
+    with pytest.raises(SystemExit):
+        main(argv)
+    listed = capsys.readouterr().err.split("(choose from ", 1)[1].split(")", 1)[0]
+    return tuple(c.strip().strip("'") for c in listed.split(","))
+
+
+def test_choices_are_the_librarys(capsys):
+    """--method, --loss, --occlusion-form, --optimizer, study --preset and train --config offer exactly
+    the library's names (the old help listed 5 of the 7 presets)."""
+    assert choices(["run", "analytic", "--method", "x"], capsys) == METHODS
+    assert choices(["run", "analytic", "--loss", "x"], capsys) == LOSSES
+    assert choices(["demo", "--occlusion-form", "x"], capsys) == OCCLUSION_FORMS
+    assert choices(["demo", "--optimizer", "x"], capsys) == OPTIMIZERS
+    assert choices(["study", "--preset", "x"], capsys) == tuple(PRESETS)
+    assert choices(["train", "--data", "d", "--out", "o", "--config", "x"], capsys) == tuple(TRAIN_PRESETS)
+
+
+def test_study_help_lists_every_preset(capsys):
+    with pytest.raises(SystemExit):
+        main(["study", "--help"])
+    text = capsys.readouterr().out
+    for name, preset in PRESETS.items():
+        assert name in text and preset.description.split()[0] in text
+
+
+def test_unknown_method_is_one_line(capsys):
+    """A parser error: exit 2, one line naming the bad value."""
+    with pytest.raises(SystemExit) as e:
+        main(["run", "analytic", "--method", "dso"])
+    assert e.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "invalid choice: 'dso'" in err[0]

@@ -1,0 +1,41 @@
+"""docvo train and docvo eval-depth on a sequence directory (the stereo corridor in the KITTI layout)."""
+
+import json
+
+import pytest
+
+from docvo.cli import main
+from docvo.networks.checkpoint import load_checkpoint
+from docvo.synthetic.stereo_corridor import StereoCorridor
+from docvo.testing.dataset_layouts import write_kitti_odometry
+
+
+@pytest.fixture(scope="module")
+def directory(tmp_path_factory):
+    return write_kitti_odometry(StereoCorridor(n=4, H=32, W=96), tmp_path_factory.mktemp("train") / "seq")
+
+
+def test_train_then_eval_depth(directory, tmp_path, capsys, one_torch_thread):
+    """Two steps of the tiny preset write networks.pt with the overrides and the data paths; eval-depth
+    reports the Depth-CNN's AbsRel on the directory."""
+    out = tmp_path / "nets"
+    argv = ["train", "--data", str(directory), "--val", str(directory), "--out", str(out), "--steps", "2", "--batch-size", "2",
+            "--seed", "3", "--threads", "1", "--no-progress"]
+    assert main(argv) == 0
+    ckpt = load_checkpoint(out / "networks.pt")
+    assert ckpt["step"] == 2 and ckpt["train_config"]["seed"] == 3 and ckpt["train_config"]["batch_size"] == 2
+    config = json.loads((out / "config.json").read_text())
+    assert config["metadata"]["preset"] == "tiny" and config["metadata"]["data"] == [str(directory)]
+    capsys.readouterr()
+    assert main(["eval-depth", "--checkpoint", str(out / "networks.pt"), "--data", str(directory)]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert set(report[str(directory)]) == {"abs_rel", "abs_rel_median_scaled", "pixels"}
+
+
+def test_a_second_train_without_resume_is_one_line(directory, tmp_path, capsys, one_torch_thread):
+    """The library's "pass resume=True" gets the option that does it."""
+    argv = ["train", "--data", str(directory), "--out", str(tmp_path), "--steps", "1", "--batch-size", "2", "--no-progress"]
+    assert main(argv) == 0
+    assert main(argv) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("docvo train: error: ") and err[0].endswith("(--resume)")
