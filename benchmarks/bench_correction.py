@@ -12,7 +12,8 @@ project's defaults):
 
 Reported: median milliseconds per Adam iteration over repetitions (a call's whole time, set-up
 included, divided by the iterations), frames per second (one frame = one ``refine_*`` call), the
-ratio of each method's time to ``docvo fused``, and peak memory, measured for each method in a fresh
+ratio of each method's time to ``docvo fused``, how far each method of the same energy ends from
+``docvo fused`` (``max |xi - xi_fused|``; the script exits with status 1 above ``--tolerance``), and peak memory, measured for each method in a fresh
 subprocess (one call at full size after a warm-up at a small size, so that kernels are compiled and
 libraries loaded): the peak of the resident set (every allocator: torch, numpy, numba) sampled every
 millisecond, over its size before the call (glibc told to map every allocation of 64 KiB or more on its own and to unmap it when freed,
@@ -42,6 +43,7 @@ import gc
 import os
 import platform
 import statistics
+import sys
 import time
 from typing import Callable
 
@@ -209,6 +211,30 @@ def methods(sc: dict, B: int = 1) -> dict[str, Callable[[], object]]:
         "DOC+ docvo fused": lambda: refine_triplet(i0, i1, i2, d0, d1, d2, K, T10, T21, fused),
         "DOC+ docvo autograd": lambda: refine_triplet(i0, i1, i2, d0, d1, d2, K, T10, T21, autograd),
     }
+
+
+#: Methods that minimise exactly the energy of ``docvo fused`` (the same value and gradient to
+#: round-off), and the fused method each is checked against.  The references are left out: they
+#: differ in details (kornia has no occlusion mask; the Monodepth2-style one has no border
+#: tolerance), so their poses end about 1e-3 away.
+SAME_ENERGY = {
+    "DOC docvo autograd": "DOC docvo fused",
+    "DOC+ docvo autograd": "DOC+ docvo fused",
+}
+
+
+def refined_pose(result: object) -> torch.Tensor:
+    """The refined current pose vector ``(B, 6)`` of any method's result."""
+    if isinstance(result, torch.Tensor):
+        return result
+    return result.xi_cur if hasattr(result, "xi_cur") else result.xi  # type: ignore[attr-defined]
+
+
+def disagreement(calls: dict[str, Callable[[], object]]) -> dict[str, float]:
+    """``max |xi - xi_fused|`` (radians and metres) of each method of :data:`SAME_ENERGY` against its
+    fused counterpart, one call each: the timed methods must solve the same problem."""
+    poses = {k: refined_pose(calls[k]()) for k in {*SAME_ENERGY, *SAME_ENERGY.values()}}
+    return {k: float((poses[k].double() - poses[ref].double()).abs().max()) for k, ref in SAME_ENERGY.items()}
 
 
 def time_interleaved(calls: dict[str, Callable[[], object]], reps: int) -> dict[str, float]:
@@ -383,6 +409,9 @@ def main() -> None:
     ap.add_argument("--alone", action="store_true",
                     help="single section: time each method's repetitions back to back instead of interleaved")
     ap.add_argument("--figure", help="write a bar chart of the first scene's 832x256 times here (e.g. docs/figures/speed.png)")
+    ap.add_argument("--tolerance", type=float, default=1e-4,
+                    help="single section: exit with status 1 when a method of the same energy ends more than this "
+                         "(max |xi| difference, rad and m) from docvo fused")
     ap.add_argument("--memory-child", nargs=2, metavar=("METHOD", "SCENE_FILE"), help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.memory_child:
@@ -398,6 +427,7 @@ def main() -> None:
     print(f"{ITERS} Adam iterations per call, float32, truncated L1 + compensated occlusion; median of {reps}")
 
     first: dict[str, float] = {}
+    worst = 0.0
     if "single" in sections:
         for scene_name in args.scenes.split(","):
             for H, W in sizes:
@@ -416,6 +446,9 @@ def main() -> None:
                         m = peak_memory(k, sc)
                         mem = f"{m['sampled_mib']:13.1f} {m['tracemalloc_mib']:10.1f}"
                     print(f"{k:36s} {v / ITERS * 1e3:9.2f} {1 / v:7.2f} {v / base:8.2f} {mem}")
+                gaps = disagreement(calls)
+                worst = max(worst, *gaps.values())
+                print("max |xi - xi_fused|: " + ", ".join(f"{k} {v:.3e}" for k, v in gaps.items()))
 
     if "batched" in sections:
         # Batched trials: B hypotheses for one image pair (the convergence studies' workload).
@@ -448,6 +481,8 @@ def main() -> None:
         for k, v in t.items():
             print(f"{k:36s} {v * 1e3:9.1f} {1 / v:7.2f}")
     print(f"\nload average at end (1, 5, 15 min): {load()}")
+    if not worst <= args.tolerance:  # NaN fails too
+        sys.exit(f"methods of the same energy disagree: max |xi - xi_fused| = {worst:.3e} > --tolerance {args.tolerance:g}")
     if args.figure and first:
         speed_figure(first, args.figure)
 

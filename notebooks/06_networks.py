@@ -100,7 +100,7 @@ show(fig)
 # dropped 10x for the last quarter of the steps.
 #
 # The run below is the Python form of `docvo train --data DIR --config tiny --steps 40 --out DIR`
-# (`docvo.training.trainer.train_from_args` for sequence directories); here the sequences are in
+# (`docvo.cli.train` opens the sequence directories, then calls `train`); here the sequences are in
 # memory and the outputs go to a temporary directory.
 
 # %%

@@ -9,7 +9,7 @@ inside docvo or sim, ...) is a bug and escapes with its traceback.
 
 Library messages name the library's own arguments (``map_stride must be >= 1``,
 ``init='gt-noisy' needs ...``); :func:`error_line` appends the command's option for that argument
-(``(--map-stride)``), found with :func:`option_names`.
+(``(--map-stride)``), found with :func:`option_names` and :data:`LIBRARY_ARGUMENTS`.
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ import sys
 #: Library argument names that a command's option spells differently (library name -> option dest).
 LIBRARY_ARGUMENTS: dict[str, str] = {
     "segment_lengths": "lengths",
+    "n_frames": "frames",
     "num_threads": "threads",
     "scale_bias": "pose_scale_bias",
     "rotation_deg": "pose_rotation_deg",
@@ -31,9 +32,10 @@ LIBRARY_ARGUMENTS: dict[str, str] = {
     "scene_params": "scene_param",
 }
 
-#: The argument a message names first: a leading ``name`` or ``Class.name`` followed by a space or
-#: ``=``, else the first ``name=`` in it.
-_LEADING = re.compile(r"^(?:[A-Za-z_]\w*\.)?([A-Za-z_]\w*)(?=[ =])")
+#: The argument a message names: a leading ``name`` or ``Class.name`` followed by ``must``, ``is`` or
+#: ``=`` (``map_stride must be >= 1``, ``init='gt-noisy' needs ...``), else the first ``name=`` in it
+#: (``pass resume=True``).  A leading noun ("scene 'moon' ...", "depth noise sigma ...") is not one.
+_LEADING = re.compile(r"^(?:[A-Za-z_]\w*\.)?([A-Za-z_]\w*)(?= must\b| is\b|=)")
 _ASSIGNED = re.compile(r"(?<![\w.-])([A-Za-z_]\w*)=")
 
 #: Packages whose ImportError is a bug of this repository, not a missing optional package.

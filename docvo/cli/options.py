@@ -142,8 +142,9 @@ def add_lengths_and_align(p: argparse.ArgumentParser) -> None:
     p.add_argument("--align", choices=ALIGN_METHODS, default=defaults(ExperimentSettings)["alignment"], help="alignment for ATE")
 
 
-def add_threads(p: argparse.ArgumentParser, help: str = "torch CPU threads") -> None:
-    p.add_argument("--threads", type=int, default=1, help=help)
+def add_threads(p: argparse.ArgumentParser, text: str = "torch CPU threads") -> None:
+    """``--threads`` (default 1: the machines this runs on are shared, see :func:`set_threads`)."""
+    p.add_argument("--threads", type=int, default=1, help=text)
 
 
 def add_output_options(p: argparse.ArgumentParser, out: str) -> None:

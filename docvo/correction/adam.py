@@ -12,7 +12,8 @@ no amsgrad), per coordinate ``k``-th step:
 (equal to PyTorch's to round-off: PyTorch divides ``m`` by the denominator before scaling).  Adam
 acts per coordinate and each problem's energy depends on its own pose only, so a batch is exactly
 ``B`` separate optimisations.  Divergence: a problem whose energy, pose or gradient is not finite
-gets a zero gradient (its pose stays where it is) and is flagged.
+gets a zero gradient (only its momentum moves it on), is flagged, and its non-finite iterates are
+recorded with an infinite energy, so they are never the best.
 """
 
 from __future__ import annotations

@@ -37,7 +37,7 @@ class Frame:
         image_depth: ``(B, C + 1, H, W)`` image and depth stacked, sampled together in one pass
             (computed on first use).
 
-    ``points`` and ``image_depth`` are built lazily: the fused backend (:mod:`docvo.correction.fused.energy`)
+    ``points`` and ``image_depth`` are built lazily: the fused backend (:mod:`docvo.correction.fused.packing`)
     packs its own layout straight from ``image``, ``depth`` and ``K`` and never needs them, which
     saves their full-image tensors on every call.
     """

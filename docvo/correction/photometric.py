@@ -47,11 +47,6 @@ def truncation_mask(error: Tensor, valid: Tensor) -> Tensor:
         return valid & (e64 < threshold)
 
 
-def truncated_l1(error: Tensor, valid: Tensor) -> Tensor:
-    """``M_std(E)``: the error where it is below mean + std of the valid errors, 0 elsewhere."""
-    return error * truncation_mask(error, valid)
-
-
 def ssim_error(a: Tensor, b: Tensor) -> Tensor:
     """Structural dissimilarity ``(1 - SSIM) / 2`` with 3x3 windows, ``(B, C, H, W) x2 -> (B, 1, H, W)``.
 

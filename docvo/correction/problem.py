@@ -28,7 +28,7 @@ from typing import Sequence, TypeVar
 
 from torch import Tensor
 
-from docvo.geometry.se3 import pose_exp, pose_inverse
+from docvo.geometry.se3 import pose_compose, pose_exp, pose_inverse
 
 #: Coordinates of one pose block ``(r, t)``.
 POSE_SIZE = 6
@@ -109,7 +109,7 @@ class Problem:
         for link in self.links:
             T_st = T[link.chain[0]]
             for k in link.chain[1:]:
-                T_st = T_st @ T[k]
+                T_st = pose_compose(T_st, T[k])
             out.append(T_st)
         return out
 

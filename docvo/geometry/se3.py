@@ -87,13 +87,6 @@ def pose_compose_np_vjp(
     return G_R_ab, G_t, R_ab_T @ G_R, (R_ab_T @ G_t[..., None])[..., 0]
 
 
-def transform_points(T_a_b: Tensor, p_b: Tensor) -> Tensor:
-    """Apply ``T_a_b (..., 4, 4)`` to points ``p_b (..., N, 3)`` giving ``p_a (..., N, 3)``."""
-    R = T_a_b[..., :3, :3]
-    t = T_a_b[..., :3, 3]
-    return p_b @ R.transpose(-1, -2) + t[..., None, :]
-
-
 def rotation_angle(T_or_R: Tensor) -> Tensor:
     """Rotation angle in radians of ``(..., 4, 4)`` transforms or ``(..., 3, 3)`` rotations."""
     R = T_or_R[..., :3, :3]

@@ -50,6 +50,8 @@ def init_distributed(device: str = "cpu") -> DistInfo:
         raise ValueError(f"device must be one of {DEVICES}, got {device!r}")
     if device == "auto":
         device = "cuda" if torch.cuda.is_available() else "cpu"
+    elif device == "cuda" and not torch.cuda.is_available():  # the machine's, not a bug: say so in one line
+        raise ValueError("device='cuda' but torch sees no CUDA device here (use 'cpu' or 'auto')")
     world = int(os.environ.get("WORLD_SIZE", "1"))
     rank = int(os.environ.get("RANK", "0"))
     local = int(os.environ.get("LOCAL_RANK", "0"))

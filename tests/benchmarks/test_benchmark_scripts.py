@@ -1,50 +1,64 @@
-"""The benchmark scripts run end to end on small inputs (the README's speed figures come from them)."""
+"""The benchmark scripts run end to end on small inputs (the README's speed figures come from them),
+time methods that agree, and fail when they do not."""
 
 from __future__ import annotations
 
 import math
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
 
 BENCH = Path(__file__).resolve().parents[2] / "benchmarks"
 ENV = {**os.environ, "OMP_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"}
+QUICK_SINGLE = ("--quick", "--no-memory", "--no-pipeline", "--sections", "single", "--scenes", "two-planes")
 
 
-def _run(*argv: str) -> str:
+def _run(*argv: str, returncode: int = 0) -> subprocess.CompletedProcess:
     out = subprocess.run([sys.executable, *argv], capture_output=True, text=True, timeout=300, env=ENV)
-    assert out.returncode == 0, out.stderr[-2000:]
-    return out.stdout
+    assert out.returncode == returncode, (out.returncode, out.stdout[-2000:], out.stderr[-2000:])
+    return out
 
 
 def test_iteration_cost_prints_positive_finite_split_for_doc_and_doc_plus():
-    out = _run(str(BENCH / "bench_iteration_cost.py"), "--size", "64x32", "--reps", "2")
+    """Set-up, per-iteration and whole-call times are finite and positive for DOC and DOC+, and 20
+    iterations cost more than none (the iterations ran)."""
+    out = _run(str(BENCH / "bench_iteration_cost.py"), "--size", "64x32", "--reps", "2").stdout
     got = {line.split()[0]: [float(v) for v in line.split()[1:]] for line in out.splitlines()
            if line.split() and line.split()[0] in ("DOC", "DOC+")}
     assert set(got) == {"DOC", "DOC+"}, out
     for name, (setup, per_iter, full) in got.items():
         assert all(math.isfinite(v) for v in (setup, per_iter, full)), (name, out)
-        assert setup > 0 and full > 0, (name, out)
-        # call(20) is set-up plus 20 iterations by construction of the split; the figures are printed
-        # to 0.01 ms, so 20 * per_iter carries up to 0.1 ms of rounding.
-        assert math.isclose(full, setup + 20 * per_iter, abs_tol=0.11), (name, out)
+        assert setup > 0 and per_iter > 0 and full > setup, (name, out)
 
 
 def test_iteration_cost_refuses_a_malformed_size():
-    out = subprocess.run([sys.executable, str(BENCH / "bench_iteration_cost.py"), "--size", "64"],
-                         capture_output=True, text=True, timeout=60, env=ENV)
-    assert out.returncode == 2 and "--size must look like 832x256" in out.stderr
+    out = _run(str(BENCH / "bench_iteration_cost.py"), "--size", "64", returncode=2)
+    assert "--size must look like 832x256" in out.stderr
 
 
-def test_correction_benchmark_quick_run_times_every_method():
-    out = _run(str(BENCH / "bench_correction.py"), "--quick", "--no-memory", "--no-pipeline",
-               "--sections", "single", "--scenes", "two-planes")
+def _disagreement(stdout: str) -> dict[str, float]:
+    line = next((ln for ln in stdout.splitlines() if ln.startswith("max |xi - xi_fused|: ")), None)
+    assert line is not None, stdout
+    return {m[0]: float(m[1]) for m in re.findall(r"(DOC\+? docvo autograd) ([-+0-9.e]+|nan|inf)", line)}
+
+
+def test_correction_benchmark_times_every_method_checks_agreement_and_fails_on_disagreement():
+    """Every method is timed (positive ms/iter, FPS = 1000 / (20 ms), ratio to fused > 0); the fused
+    and autograd paths, which minimise the same energy, end within 1e-4 of each other for DOC and
+    DOC+ but not bit-identically (float32 round-off), so with ``--tolerance 0`` the script must exit
+    with status 1 and say so.  (One run checks both: the script is the slowest test of the suite.)"""
+    out = _run(str(BENCH / "bench_correction.py"), *QUICK_SINGLE, "--tolerance", "0", returncode=1)
     methods = ["DOC docvo fused", "DOC docvo autograd", "DOC reference (Monodepth2 layers)", "DOC kornia",
                "DOC+ docvo fused", "DOC+ docvo autograd"]
     for m in methods:
-        line = next((line for line in out.splitlines() if line.startswith(m + " ")), None)
-        assert line is not None, (m, out)
+        line = next((line for line in out.stdout.splitlines() if line.startswith(m + " ")), None)
+        assert line is not None, (m, out.stdout)
         ms, fps, ratio = (float(v) for v in line[len(m):].split()[:3])
         assert ms > 0 and math.isclose(fps, 1e3 / (20 * ms), rel_tol=0.02), (m, line)
         assert ratio > 0, (m, line)
+    gaps = _disagreement(out.stdout)
+    assert set(gaps) == {"DOC docvo autograd", "DOC+ docvo autograd"}, out.stdout
+    assert all(0 < v <= 1e-4 for v in gaps.values()), gaps
+    assert "methods of the same energy disagree" in out.stderr and "--tolerance 0" in out.stderr

@@ -51,6 +51,8 @@ OPTIONS = {"map_stride": "--map-stride", "lengths": "--lengths", "resume": "--re
     ("unknown depth source 'lidar'", None),
     ("lr.txt: no such trajectory file", None),
     ("alpha must be in [0, 1]", None),  # not an option of this command
+    ("lr noise is high", None),  # a leading noun, not an argument
+    ("init='gt-noisy' needs ground-truth poses", None),  # init is not an option here
 ])
 def test_named_option(message, option):
     assert named_option(message, OPTIONS) == option

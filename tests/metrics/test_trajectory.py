@@ -13,7 +13,7 @@ from scipy.spatial.transform import Rotation
 
 from docvo.metrics.alignment import align_trajectory
 from docvo.metrics.report import format_evaluation
-from docvo.metrics.trajectory import evaluate, frame_to_frame_errors, kitti_segments, position_errors
+from docvo.metrics.trajectory import default_segment_lengths, evaluate, frame_to_frame_errors, kitti_segments, position_errors
 
 SEEDS = range(8)
 TOL = 1e-6
@@ -204,3 +204,12 @@ def test_report_prints_ape_like_evo_and_the_segment_lengths() -> None:
     assert evo_block in report
     assert "segment lengths 10, 25, 1000 (m)" in report
     assert "no segment for 1000 m" in report
+
+
+def test_default_segment_lengths():
+    """KITTI's 100..800 m scaled to the path: a 150 m path gets 10..80 m, a 1.5 km one the devkit's."""
+    poses = np.tile(np.eye(4), (151, 1, 1))
+    poses[:, 2, 3] = np.arange(151.0)
+    assert default_segment_lengths(poses) == tuple(10.0 * k for k in range(1, 9))
+    poses[:, 2, 3] = np.arange(151.0) * 10
+    assert default_segment_lengths(poses)[-1] == 800.0

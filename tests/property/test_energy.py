@@ -3,7 +3,9 @@
 import torch
 from hypothesis import assume, given, strategies as st
 
-from docvo.correction.energy import EnergyTerms, pair_energy, prepare_frame, triplet_energy, warp_term
+from docvo.correction.config import EnergyTerms
+from docvo.correction.energy import doc_energy, prepare_frame, warp_term
+from docvo.correction.problem import pair_problem, triplet_problem
 from docvo.geometry.se3 import pose_exp, pose_inverse, pose_log
 from docvo.synthetic.planes import Plane, Texture, default_intrinsics, render_planes, two_planes
 from docvo.testing import strategies as sd
@@ -53,7 +55,7 @@ def test_gradcheck_doc_energy(delta, loss, occlusion):
     assume(_masks_constant_near(xi, prev, cur, K, terms, 1e-7))
 
     def f(x):
-        return pair_energy(x[None], prev, cur, K, terms)
+        return doc_energy(pair_problem(), x[None], [prev, cur], K, terms)
 
     assert torch.autograd.gradcheck(f, (xi.clone().requires_grad_(True),), eps=1e-7, atol=1e-6)
 
@@ -73,7 +75,7 @@ def test_gradcheck_doc_plus_energy():
     xc = pose_log(pose_inverse(poses[1]) @ poses[2]) - 0.002
 
     def f(a, b):
-        return triplet_energy(a[None], b[None], *frames, K[None], terms, 0.8)
+        return doc_energy(triplet_problem(0.8, 0.1), torch.cat([a, b])[None], frames, K[None], terms)
 
     assert torch.autograd.gradcheck(f, (xp.clone().requires_grad_(True), xc.clone().requires_grad_(True)), eps=1e-7, atol=1e-6)
 
@@ -95,7 +97,7 @@ def test_energy_is_minimal_at_the_true_pose(h, loss):
     terms = EnergyTerms(loss=loss)
 
     def E(d):
-        return pair_energy(pose_log(T_gt @ pose_exp(d))[None], prev, cur, K, terms).item()
+        return doc_energy(pair_problem(), pose_log(T_gt @ pose_exp(d))[None], [prev, cur], K, terms).item()
 
     e0 = E(torch.zeros(6, dtype=torch.float64))
     for k in range(6):

@@ -5,14 +5,14 @@ import torch
 from hypothesis import assume, given, strategies as st
 
 from docvo.correction.config import DOCConfig
+from docvo.correction.config import EnergyTerms
+from docvo.correction.energy import doc_energy, prepare_frame, warp_term
+from docvo.correction.gauss_newton import IRLS_EPS, linearise_warp, normal_equations, normal_equations_A, warps_jacobian
+from docvo.correction.problem import pair_problem, triplet_problem
 from docvo.correction.refine import refine_pair, refine_triplet
-from docvo.correction.energy import EnergyTerms, pair_energy, prepare_frame, triplet_energy, warp_term
-from docvo.correction.gauss_newton import IRLS_EPS, _warps_jacobian, linearise_warp, normal_equations, normal_equations_A, pair_poses, triplet_poses
 from docvo.geometry.se3 import pose_exp, pose_inverse, relative_pose_error
 from docvo.testing import strategies as sd
 from docvo.synthetic.planes import default_intrinsics, render_planes, two_planes
-from test_correction import SCENE, XI_GT, _perturbed, _scene
-from test_warp import off_kink_pixels
 
 SECOND_ORDER = ["gauss-newton", "levenberg-marquardt"]
 
@@ -26,35 +26,35 @@ SECOND_ORDER = ["gauss-newton", "levenberg-marquardt"]
     sd.small_pose_vectors(0.02, 0.1),
     st.integers(0, 1),
 )
-def test_analytic_jacobian_matches_autograd(K, depth_a, depth_b, image_a, image_b, xi, direction):
+def test_analytic_jacobian_matches_autograd(off_kink_pixels, K, depth_a, depth_b, image_a, image_b, xi, direction):
     """d(residuals)/d(r, t) from the bilinear-patch / projection chain equals autograd (float64), for
     the forward (``T``) and the backward (``inv(T)``) warp of DOC, samples kept off integer kinks."""
     Kb = K[None]
     prev, cur = prepare_frame(image_a[None], depth_a[None], Kb), prepare_frame(image_b[None], depth_b[None], Kb)
     src, tgt = (prev, cur) if direction == 0 else (cur, prev)
     xi = xi[None]
-    T = pair_poses(xi)[:, direction]
+    T = pair_problem().warp_transforms(xi)[direction]
     keep = off_kink_pixels(tgt.depth, K, T)[0].flatten()
     assume(keep.sum() >= 10)
     terms = EnergyTerms(loss="l1")
 
     def residuals(x):
-        w = warp_term(src, tgt, pair_poses(x)[:, direction], Kb, terms).warped - tgt.image
+        w = warp_term(src, tgt, pair_problem().warp_transforms(x)[direction], Kb, terms).warped - tgt.image
         return w.flatten(2)[0][:, keep]  # (C, M)
 
     expected = torch.autograd.functional.jacobian(residuals, xi)[:, :, 0]  # (C, M, 6)
     J_A = linearise_warp(src, tgt, T, Kb, terms).jacobian()
-    D = _warps_jacobian(pair_poses, xi)[:, direction]  # (1, 12, 6)
+    D = warps_jacobian(pair_problem(), xi)[:, direction]  # (1, 12, 6)
     analytic = (J_A @ D[:, None])[0][:, keep]
     assert torch.allclose(analytic, expected, rtol=1e-6, atol=1e-9)
 
 
 @pytest.mark.parametrize("robust_eps", [IRLS_EPS, 0.02])
-def test_factorised_normal_equations_match_residual_jacobian(robust_eps):
+def test_factorised_normal_equations_match_residual_jacobian(scenes, robust_eps):
     """``H, g`` formed from the per-pixel factors equal ``sum omega J J^T`` and ``sum omega e J``."""
-    (f1, f2), K, _ = _frames64(2)
+    (f1, f2), K, _ = _frames64(2, scenes.xi_gt)
     terms = EnergyTerms()
-    T = pose_exp(XI_GT[None] + 0.01)
+    T = pose_exp(scenes.xi_gt[None] + 0.01)
     lin = linearise_warp(f1, f2, T, K, terms)
     J = lin.jacobian()
     C = lin.e.shape[1]
@@ -64,10 +64,10 @@ def test_factorised_normal_equations_match_residual_jacobian(robust_eps):
     assert torch.allclose(g, torch.einsum("bcni,bcn->bi", J, omega * lin.e), rtol=1e-10, atol=1e-14)
 
 
-def _frames64(n):
+def _frames64(n, xi_gt):
     K = default_intrinsics(24, 64)
     planes = two_planes(seed=4, near=2.0, far=5.0)
-    poses = [pose_exp(XI_GT * i) for i in range(n)]
+    poses = [pose_exp(xi_gt * i) for i in range(n)]
     frames = []
     for T in poses:
         img, dep, _ = render_planes(planes, T, K, 24, 64)
@@ -76,23 +76,23 @@ def _frames64(n):
 
 
 @pytest.mark.parametrize("loss", ["l1", "l1_truncated"])
-def test_irls_gradient_is_the_energy_gradient(loss):
+def test_irls_gradient_is_the_energy_gradient(scenes, loss):
     """With a vanishing IRLS floor, ``g`` of the normal equations is autograd's gradient of the DOC
     and DOC+ energies (so the chain through inverse and composition is exact too)."""
-    (f0, f1, f2), K, poses = _frames64(3)
+    (f0, f1, f2), K, poses = _frames64(3, scenes.xi_gt)
     terms = EnergyTerms(loss=loss)
     g0 = torch.Generator().manual_seed(0)
-    xi = XI_GT[None] + 0.01 * torch.randn(1, 6, generator=g0, dtype=torch.float64)
-    _, g = normal_equations(xi, pair_poses, [(f1, f2, 1.0), (f2, f1, 1.0)], K, terms, eps=1e-12)
+    xi = scenes.xi_gt[None] + 0.01 * torch.randn(1, 6, generator=g0, dtype=torch.float64)
+    _, g = normal_equations(xi, pair_problem(), [f1, f2], K, terms, eps=1e-12)
     x = xi.clone().requires_grad_(True)
-    (grad,) = torch.autograd.grad(pair_energy(x, f1, f2, K, terms).sum(), x)
+    (grad,) = torch.autograd.grad(doc_energy(pair_problem(), x, [f1, f2], K, terms).sum(), x)
     assert torch.allclose(g, grad, rtol=1e-6, atol=1e-10)
 
-    x12 = torch.cat([XI_GT[None], xi], -1)
-    warps = [(f1, f2, 0.8), (f2, f1, 0.8), (f0, f2, 0.2), (f2, f0, 0.2)]
-    _, g = normal_equations(x12, triplet_poses, warps, K, terms, eps=1e-12)
+    x12 = torch.cat([scenes.xi_gt[None], xi], -1)
+    triplet = triplet_problem(0.8, 0.1)
+    _, g = normal_equations(x12, triplet, [f0, f1, f2], K, terms, eps=1e-12)
     x = x12.clone().requires_grad_(True)
-    (grad,) = torch.autograd.grad(triplet_energy(x[:, :6], x[:, 6:], f0, f1, f2, K, terms, 0.8).sum(), x)
+    (grad,) = torch.autograd.grad(doc_energy(triplet, x, [f0, f1, f2], K, terms).sum(), x)
     assert torch.allclose(g, grad, rtol=1e-6, atol=1e-10)
 
 
@@ -105,10 +105,10 @@ def test_irls_gradient_is_the_energy_gradient(loss):
     st.sampled_from(["truncation", "huber"]),
     st.sampled_from(["l1_truncated", "l1"]),
 )
-def test_second_order_never_above_initial(rot_deg, trans_m, B, seed, optimizer, robust, loss):
+def test_second_order_never_above_initial(scenes, rot_deg, trans_m, B, seed, optimizer, robust, loss):
     """GN and LM return a finite pose whose DOC energy is <= the start's, for any perturbation."""
-    ip, ic, dp, dc, K, T_gt = SCENE
-    T0 = _perturbed(T_gt, B, rot_deg, trans_m, seed)
+    ip, ic, dp, dc, K, T_gt = scenes.pair()
+    T0 = scenes.perturbed(T_gt, B, rot_deg, trans_m, seed)
     cfg = DOCConfig(optimizer=optimizer, iterations=4, robust=robust, loss=loss)
     res = refine_pair(ip, ic, dp, dc, K, T0, cfg)
     assert torch.isfinite(res.T).all() and torch.isfinite(res.loss).all()
@@ -118,11 +118,11 @@ def test_second_order_never_above_initial(rot_deg, trans_m, B, seed, optimizer, 
 
 
 @pytest.mark.parametrize("optimizer", SECOND_ORDER)
-def test_second_order_halves_rotation_error(optimizer):
+def test_second_order_halves_rotation_error(scenes, optimizer):
     """Two-planes scene, 1 deg + 5 cm, 10 iterations: rotation error more than halved in >= 90% of
     16 trials."""
-    ip, ic, dp, dc, K, T_gt = SCENE
-    T0 = _perturbed(T_gt, 16, 1.0, 0.05, 2)
+    ip, ic, dp, dc, K, T_gt = scenes.pair()
+    T0 = scenes.perturbed(T_gt, 16, 1.0, 0.05, 2)
     res = refine_pair(ip, ic, dp, dc, K, T0, DOCConfig(optimizer=optimizer, iterations=10))
     r0, _ = relative_pose_error(T0, T_gt)
     r1, _ = relative_pose_error(res.T, T_gt)
@@ -130,18 +130,18 @@ def test_second_order_halves_rotation_error(optimizer):
 
 
 @given(st.integers(0, 1000), st.floats(0.5, 4.0), st.sampled_from([1e-6, 1e-3, 1.0, 100.0]))
-def test_lm_energy_is_monotone(seed, rot_deg, lambda0):
+def test_lm_energy_is_monotone(scenes, seed, rot_deg, lambda0):
     """LM's history holds only accepted iterates: its energy never increases."""
-    ip, ic, dp, dc, K, T_gt = SCENE
-    T0 = _perturbed(T_gt, 3, rot_deg, 0.05, seed)
+    ip, ic, dp, dc, K, T_gt = scenes.pair()
+    T0 = scenes.perturbed(T_gt, 3, rot_deg, 0.05, seed)
     res = refine_pair(ip, ic, dp, dc, K, T0, DOCConfig(optimizer="levenberg-marquardt", iterations=6, lm_lambda0=lambda0))
     assert (res.loss_history[1:] <= res.loss_history[:-1]).all()
 
 
-def test_second_order_batch_is_independent_problems():
+def test_second_order_batch_is_independent_problems(scenes):
     """A batch of B problems gives the same poses as B separate calls (float64)."""
-    ip, ic, dp, dc, K, T_gt = _scene(torch.float64)
-    T0 = _perturbed(T_gt, 3, 1.0, 0.05, 0)
+    ip, ic, dp, dc, K, T_gt = scenes.pair(torch.float64)
+    T0 = scenes.perturbed(T_gt, 3, 1.0, 0.05, 0)
     cfg = DOCConfig(optimizer="levenberg-marquardt", iterations=5)
     batched = refine_pair(ip, ic, dp, dc, K, T0, cfg)
     for b in range(3):
@@ -150,14 +150,14 @@ def test_second_order_batch_is_independent_problems():
 
 
 @pytest.mark.parametrize("optimizer", SECOND_ORDER)
-def test_second_order_triplet_moves_previous_less(optimizer):
+def test_second_order_triplet_moves_previous_less(scenes, optimizer):
     """DOC+ with GN/LM corrects the current pose; the more damped previous pose moves much less."""
-    frames, K, poses = _frames64(3)
+    frames, K, poses = _frames64(3, scenes.xi_gt)
     img = [f.image.float() for f in frames]
     dep = [f.depth.float() for f in frames]
     T10 = (pose_inverse(poses[0]) @ poses[1]).float()[None].expand(6, 4, 4)
     T21_gt = (pose_inverse(poses[1]) @ poses[2]).float()
-    T21 = _perturbed(T21_gt, 6, 1.0, 0.05, 3)
+    T21 = scenes.perturbed(T21_gt, 6, 1.0, 0.05, 3)
     res = refine_triplet(*img, *dep, K[0].float(), T10, T21, DOCConfig(optimizer=optimizer, iterations=10))
     r0, _ = relative_pose_error(T21, T21_gt)
     r1, _ = relative_pose_error(res.T_cur, T21_gt)
@@ -165,10 +165,10 @@ def test_second_order_triplet_moves_previous_less(optimizer):
     assert relative_pose_error(res.T_prev, T10)[0].median() < 0.5 * relative_pose_error(res.T_cur, T21)[0].median()
 
 
-def test_all_invalid_pixels_fall_back():
+def test_all_invalid_pixels_fall_back(scenes):
     """No valid pixel: flat energy, zero normal equations, the initial pose is returned as fallback."""
-    ip, ic, dp, dc, K, T_gt = SCENE
-    T0 = _perturbed(T_gt, 2, 1.0, 0.05, 4)
+    ip, ic, dp, dc, K, T_gt = scenes.pair()
+    T0 = scenes.perturbed(T_gt, 2, 1.0, 0.05, 4)
     for optimizer in SECOND_ORDER:
         res = refine_pair(ip, ic, torch.zeros_like(dp), torch.zeros_like(dc), K, T0, DOCConfig(optimizer=optimizer))
         assert res.fell_back.all() and torch.equal(res.T, T0) and not res.nonfinite.any()
@@ -189,14 +189,14 @@ def test_ssim_is_not_supported_by_second_order():
 
 
 @given(st.integers(0, 1000), st.sampled_from([IRLS_EPS, 0.02]), st.integers(1, 3), st.sampled_from(["l1_truncated", "l1"]))
-def test_fused_normal_equations_equal_eager_float64(seed, robust_eps, B, loss):
+def test_fused_normal_equations_equal_eager_float64(scenes, seed, robust_eps, B, loss):
     """The numba normal equations (docvo.correction.fused.normal_equations: projection, image gradient and
     assembly in one pass) equal the eager PyTorch ones in float64 to 1e-10 (relative to the largest
     entry), for both warp directions, any pose, and frames shared by the batch or distinct per problem."""
-    (f1, f2), K, _ = _frames64(2)
+    (f1, f2), K, _ = _frames64(2, scenes.xi_gt)
     g0 = torch.Generator().manual_seed(seed)
-    xi = XI_GT[None] + 0.02 * torch.randn(B, 6, generator=g0, dtype=torch.float64)
-    T = pair_poses(xi)
+    xi = scenes.xi_gt[None] + 0.02 * torch.randn(B, 6, generator=g0, dtype=torch.float64)
+    T = pair_problem().warp_transforms(xi)
     if seed % 2:  # shared (broadcast) frames
         fb = [prepare_frame(f.image.expand(B, -1, -1, -1), f.depth.expand(B, -1, -1, -1), K.expand(B, 3, 3)) for f in (f1, f2)]
     else:  # a different brightness per problem
@@ -204,18 +204,18 @@ def test_fused_normal_equations_equal_eager_float64(seed, robust_eps, B, loss):
         fb = [prepare_frame(f.image * gain, f.depth.expand(B, -1, -1, -1).clone(), K.expand(B, 3, 3)) for f in (f1, f2)]
     terms = EnergyTerms(loss=loss)
     for k, (src, tgt) in enumerate([(fb[0], fb[1]), (fb[1], fb[0])]):
-        H_e, g_e = normal_equations_A(src, tgt, T[:, k], K.expand(B, 3, 3), terms, robust_eps, fused=False)
-        H_f, g_f = normal_equations_A(src, tgt, T[:, k], K.expand(B, 3, 3), terms, robust_eps, fused=True)
+        H_e, g_e = normal_equations_A(src, tgt, T[k], K.expand(B, 3, 3), terms, robust_eps, fused=False)
+        H_f, g_f = normal_equations_A(src, tgt, T[k], K.expand(B, 3, 3), terms, robust_eps, fused=True)
         assert H_f.dtype == torch.float64 and torch.equal(H_f, H_f.transpose(1, 2))
         assert (H_f - H_e).abs().max() <= 1e-10 * H_e.abs().max()
         assert (g_f - g_e).abs().max() <= 1e-10 * g_e.abs().max().clamp_min(1e-300)
 
 
-def test_second_order_fused_and_eager_assembly_agree():
+def test_second_order_fused_and_eager_assembly_agree(scenes):
     """GN with the fused assembly (backend auto) and with the eager one (backend autograd) reach the
     same poses on the float64 scene (the energies differ only by round-off between backends)."""
-    ip, ic, dp, dc, K, T_gt = _scene(torch.float64)
-    T0 = _perturbed(T_gt, 3, 1.0, 0.05, 5)
+    ip, ic, dp, dc, K, T_gt = scenes.pair(torch.float64)
+    T0 = scenes.perturbed(T_gt, 3, 1.0, 0.05, 5)
     a = refine_pair(ip, ic, dp, dc, K, T0, DOCConfig(optimizer="gauss-newton", iterations=5))
     b = refine_pair(ip, ic, dp, dc, K, T0, DOCConfig(optimizer="gauss-newton", iterations=5, backend="autograd"))
     assert torch.allclose(a.T, b.T, atol=1e-8)

@@ -5,7 +5,7 @@ import math
 import torch
 from hypothesis import given, strategies as st
 
-from docvo.geometry.se3 import pose_compose, pose_exp, pose_inverse, pose_log, transform_points
+from docvo.geometry.se3 import pose_compose, pose_exp, pose_inverse, pose_log
 from docvo.geometry.so3 import so3_exp, so3_log
 from docvo.testing import strategies as sd
 
@@ -45,11 +45,9 @@ def test_inverse(xi):
 
 @given(sd.pose_vectors(), sd.pose_vectors(), sd.pose_vectors())
 def test_composition_is_associative(a, b, c):
-    """(A B) C == A (B C), and composing then applying equals applying twice."""
+    """(A B) C == A (B C)."""
     A, B, C = pose_exp(a), pose_exp(b), pose_exp(c)
     assert torch.allclose(pose_compose(pose_compose(A, B), C), pose_compose(A, pose_compose(B, C)), atol=1e-10)
-    p = torch.randn(5, 3, dtype=torch.float64)
-    assert torch.allclose(transform_points(A @ B, p), transform_points(A, transform_points(B, p)), atol=1e-10)
 
 
 def test_batched_over_leading_dimensions_and_float32():

@@ -6,7 +6,7 @@ from hypothesis import given, strategies as st
 
 from docvo.geometry.se3 import pose_exp, pose_inverse
 from docvo.correction.masks import occlusion_mask
-from docvo.correction.photometric import erode_valid, masked_mean_std, truncated_l1, truncation_mask
+from docvo.correction.photometric import erode_valid, masked_mean_std, truncation_mask
 from docvo.synthetic.planes import default_intrinsics, render_planes, two_planes
 from docvo.geometry.warp import clamp_to_image, project_to_source, sample_bilinear, unproject_target
 
@@ -26,7 +26,6 @@ def test_truncation_keeps_exactly_errors_below_mean_plus_std(seed, invalid_fract
         else:
             expected = np.zeros_like(v)
         assert (keep[b].numpy().ravel() == expected).all()
-    assert torch.equal(truncated_l1(E, valid), E * keep)
 
 
 @given(st.lists(st.floats(0.0, 1.0, width=32, allow_subnormal=False), min_size=2, max_size=2, unique=True), st.sampled_from([torch.float32, torch.float64]))

@@ -16,12 +16,13 @@ H, W = 12, 16
 
 @given(sd.intrinsics(H, W), sd.depth_maps(H, W, min_depth=0.1, max_depth=100.0))
 def test_backproject_then_project_is_identity(K, depth):
-    """project(backproject(D, K), K) returns every pixel centre, and z equals the depth."""
-    pts = backproject(depth, K[None])
-    uv, z = project(pts, K[None])
+    """project(K backproject(D, K)) returns every pixel centre, and z = (K X)_2 equals the depth."""
+    pts = backproject(depth, K[None])  # (1, H, W, 3)
+    p = K[None] @ pts.reshape(1, -1, 3).transpose(1, 2)  # (1, 3, H W)
+    uv = project(p, eps=1e-6).reshape(1, 2, H, W)
     v, u = torch.meshgrid(torch.arange(H, dtype=torch.float64), torch.arange(W, dtype=torch.float64), indexing="ij")
-    assert torch.allclose(uv[0, ..., 0], u, atol=1e-9) and torch.allclose(uv[0, ..., 1], v, atol=1e-9)
-    assert torch.allclose(z, depth, rtol=1e-12)
+    assert torch.allclose(uv[0, 0], u, atol=1e-9) and torch.allclose(uv[0, 1], v, atol=1e-9)
+    assert torch.allclose(p[0, 2].reshape(H, W), depth, rtol=1e-12)
 
 
 @given(sd.intrinsics(H, W), sd.depth_maps(H, W), sd.images(H, W), st.sampled_from([torch.float32, torch.float64]))

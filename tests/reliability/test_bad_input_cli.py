@@ -91,7 +91,7 @@ ROWS: list[tuple[str, list[str], int, str]] = [
     ("run/no images", ["run", "{tmp}/not_a_sequence"], 1, "no PNG images"),
     ("run/frames 1", [*RUN, "--frames", "1"], 1, "frames"),
     ("run/frames 0", [*RUN, "--frames", "0"], 1, "frames"),
-    ("run/frames -3", [*RUN, "--frames", "-3"], 1, "frames"),
+    ("run/frames -3", [*RUN, "--frames", "-3"], 1, "n_frames must be >= 1, got -3 (--frames)"),
     ("run/pyramid-levels too many", [*RUN, "--pyramid-levels", "9"], 1, "pyramid_levels=9"),
     ("run/pyramid-levels 0", [*RUN, "--pyramid-levels", "0"], 1, "pyramid_levels must be an integer >= 1"),
     ("run/unknown optimizer", [*RUN, "--optimizer", "sgd"], 2, "invalid choice: 'sgd'"),

@@ -15,7 +15,6 @@ import os
 import shutil
 import tempfile
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -28,8 +27,8 @@ from docvo.data.trajectory_files import read_kitti, read_trajectory_stamped, rea
 from docvo.errors import DataFormatError
 from docvo.metrics.alignment import find_invalid_pose
 from docvo.synthetic.corridor import corridor_sequence
+from docvo.testing.dataset_layouts import write_kitti_odometry
 from docvo.vo.depth_sources import DirectoryDepth
-from sim.writer import SequenceWriter
 
 #: examples per fuzzed file; DOCVO_FUZZ_SCALE=10 for a deeper run (the suite's default keeps it fast)
 SCALE = int(os.environ.get("DOCVO_FUZZ_SCALE", "1"))
@@ -40,18 +39,8 @@ FRAMES, SIZE = 3, (24, 16)  # the tiny on-disk sequence
 def sequence_dir(tmp_path_factory) -> Path:
     """A 3-frame 24x16 stereo sequence in the rendered KITTI layout (sim.writer; the analytic corridor,
     no GL), every file present."""
-    out = tmp_path_factory.mktemp("fuzz") / "seq"
-    seq = corridor_sequence(FRAMES, SIZE, seed=0)
-    writer = SequenceWriter(out)
-    for i in range(FRAMES):
-        img = (seq.image(i) * 255).round().astype(np.uint8)
-        d = seq.depth(i)
-        writer.write_frame(SimpleNamespace(
-            index=i, image=img, image_right=img, depth=d, dynamic=np.zeros(d.shape, bool), explainable=d > 0,
-            occlusion=None if i == 0 else np.zeros(d.shape, bool),
-            flow=None if i == 0 else np.zeros((*d.shape, 2), np.float32)))
-    writer.finish(seq.K, 0.5, seq.poses, np.arange(FRAMES) / 10.0, {"seed": 0, "frames": FRAMES, "size": list(SIZE)})
-    return out
+    return write_kitti_odometry(corridor_sequence(FRAMES, SIZE, seed=0), tmp_path_factory.mktemp("fuzz") / "seq",
+                                meta={"seed": 0, "frames": FRAMES, "size": list(SIZE)})
 
 
 @pytest.fixture(scope="module")

@@ -1,19 +1,13 @@
-"""Motion models: conventions (OpenCV camera, z along the road, y down), speed, smoothness,
-validation of user poses; GL platform selection errors."""
+"""sim.trajectories: conventions (OpenCV camera, z along the road, y down), speed, smoothness,
+validation of user poses."""
 
 from __future__ import annotations
-
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
 from sim import trajectories
-from sim.gl import select_platform
 from sim.path import Path2D
-from sim.scenes import build_scene, list_scenes
 
 
 def _is_rigid(T: np.ndarray) -> bool:
@@ -58,43 +52,3 @@ def test_user_poses_are_validated():
     bad[1, 0, 0] = 2.0
     with pytest.raises(ValueError, match=r"poses \[1\]"):
         trajectories.from_poses(bad)
-
-
-@pytest.mark.parametrize("name", ["plane", "boxes", "street", "room"])
-def test_default_trajectories_are_rigid_and_seeded(name):
-    a = build_scene(name, 7, texture_size=16).default_trajectory(30)
-    b = build_scene(name, 7, texture_size=16).default_trajectory(30)
-    assert a.shape == (30, 4, 4) and _is_rigid(a) and np.array_equal(a, b)
-
-
-def test_street_too_short_says_how_to_fix():
-    with pytest.raises(ValueError, match="length"):
-        build_scene("street", 0, length=50.0, texture_size=16).default_trajectory(100)
-
-
-def test_unknown_gl_platform():
-    with pytest.raises(ValueError, match="egl"):
-        select_platform("wayland")
-
-
-def test_broken_gl_platform_error_says_how_to_fix():
-    """With a platform that cannot start here, the error names the fix (packages, env var)."""
-    code = ("from sim.render import Renderer; from sim.scenes import build_scene; "
-            "from sim.camera import PinholeCamera; from sim.gl import GLUnavailableError\n"
-            "try:\n Renderer(build_scene('plane', 0, texture_size=16), PinholeCamera.default(8, 8))\n"
-            "except GLUnavailableError as e:\n print('ERR', e)\nelse:\n print('OK')")
-    env = dict(os.environ, PYOPENGL_PLATFORM="osmesa")
-    env.pop("SIM_GL_PLATFORM", None)
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=60).stdout
-    if out.startswith("OK"):
-        pytest.skip("OSMesa works on this machine")
-    assert "ERR" in out and "libosmesa6" in out and "PYOPENGL_PLATFORM" in out
-
-
-def test_unknown_scene_lists_the_names():
-    with pytest.raises(ValueError) as info:
-        build_scene("castle")
-    for name in list_scenes():
-        assert name in str(info.value)
-    with pytest.raises(ValueError, match="has no parameter"):
-        build_scene("boxes", n_boxs=3)

@@ -6,11 +6,13 @@ import os
 import socket
 from pathlib import Path
 
+import pytest
 import torch
 import torch.multiprocessing as mp
 
 from docvo.synthetic.stereo_corridor import StereoCorridor
 from docvo.training.config import TrainConfig
+from docvo.training.distributed import init_distributed
 from docvo.training.model import TrainingModel
 from docvo.training.trainer import CHECKPOINT, train
 
@@ -46,3 +48,14 @@ def test_two_gloo_processes_end_with_identical_parameters(make_config, tmp_path:
     assert sum(moved) > len(moved) // 2
     assert (tmp_path / "run" / CHECKPOINT).exists()
     assert not [f for f in (tmp_path / "run").iterdir() if f.name.startswith(".")]  # no stray temporaries
+
+
+def test_unknown_or_missing_device_is_a_value_error() -> None:
+    """An unknown device name, or 'cuda' where torch sees no GPU, is refused with a ValueError naming it
+    (a user error for the command line, not a traceback from deep in torch)."""
+    with pytest.raises(ValueError, match="device must be one of"):
+        init_distributed("tpu")
+    if not torch.cuda.is_available():
+        with pytest.raises(ValueError, match="device='cuda'"):
+            init_distributed("cuda")
+    assert init_distributed("auto").device.type == ("cuda" if torch.cuda.is_available() else "cpu")

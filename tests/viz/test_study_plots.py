@@ -34,7 +34,7 @@ def test_convergence_frequency_has_a_panel_per_kind_and_a_line_per_configuration
     (fig,) = drawn
     assert [ax.get_title() for ax in fig.axes] == list(kinds)
     assert all(len(ax.get_lines()) == 2 for ax in fig.axes)
-    assert "rotation < 0.1 deg and translation < 0.02 m" in fig._suptitle.get_text()
+    assert "rotation < 0.1 deg and translation < 0.02 m" in fig.get_suptitle()
 
 
 def test_error_per_iteration_against_time_spreads_iterations_over_the_seconds(drawn):

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from docvo.data.trajectory_files import read_kitti, read_tum
-from docvo.metrics.trajectory import default_segment_lengths
 from docvo.vo.experiment import format_table, run_experiment
 from docvo.vo.settings import ExperimentSettings
 
@@ -59,11 +58,3 @@ def test_table_shape(experiment):
     assert "segment lengths 2, 4 m" in table
     assert [line.split()[0] for line in table.splitlines()[2:]] == ["initial", "DOC", "DOC+"]
     assert table == format_table(experiment.evaluations, experiment.runs, experiment.segment_lengths, "gt-noisy")
-
-
-def test_default_segment_lengths():
-    poses = np.tile(np.eye(4), (151, 1, 1))
-    poses[:, 2, 3] = np.arange(151.0)
-    assert default_segment_lengths(poses) == tuple(10.0 * k for k in range(1, 9))
-    poses[:, 2, 3] = np.arange(151.0) * 10
-    assert default_segment_lengths(poses)[-1] == 800.0

@@ -12,7 +12,7 @@ from docvo.metrics.trajectory import ate_rmse, frame_to_frame_errors
 from docvo.vo.depth_sources import GroundTruthDepth, NoisyGroundTruthDepth
 from docvo.vo.outputs import TrajectoryCheckpoint, trajectory_paths
 from docvo.vo.pipeline import run_sequence
-from docvo.vo.pose_sources import NetworkPoses, NoisyGroundTruthPoses
+from docvo.vo.pose_sources import NetworkPoses, NoisyGroundTruthPoses, chain_poses
 from docvo.vo.settings import PoseNoise
 
 EXACT = PoseNoise(scale_bias=0.0, rotation_deg=0.0, translation_m=0.0)

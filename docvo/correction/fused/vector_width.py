@@ -2,7 +2,7 @@
 
 LLVM tunes recent Intel cores with AVX-512 (Ice Lake, Rocket Lake, Sapphire Rapids) to prefer
 256-bit vectors, which avoids the clock drop of heavy 512-bit arithmetic in mixed code. The
-energy kernels of :mod:`docvo.correction.fused.energy` do little else than bilinear gathers and the arithmetic
+energy kernels of :mod:`docvo.correction.fused.kernels` do little else than bilinear gathers and the arithmetic
 on them, so they run faster with 16 float32 lanes than with 8. On this project's 2-core machine
 (llvmlite reports ``rocketlake``) 512-bit vectors made the truncation-statistics pass about 20 %
 faster at 832x256 (1.08 against 1.33 ms) and the accumulation pass about 30 % faster.

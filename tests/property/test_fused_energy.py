@@ -1,6 +1,6 @@
-"""The fused kernels (docvo.correction.fused.energy) give the autograd reference's energy and gradient, and the
-same refined poses; their numpy pose-chain gradient and numpy Adam equal the torch ones; the backend
-switch of DOCConfig picks and refuses them as documented."""
+"""The fused kernels (docvo.correction.fused) give the autograd reference's energy and gradient, by
+both of the bridge's routes (torch pose chain: value; numpy pose chain: value_and_grad), and the
+same refined poses; the backend switch of DOCConfig picks and refuses them as documented."""
 
 import math
 
@@ -9,22 +9,16 @@ import pytest
 import torch
 from hypothesis import given, strategies as st
 
-from docvo.correction.config import DOCConfig
-from docvo.correction.refine import _adam_best_iterate, refine_pair, refine_triplet
-from docvo.correction.energy import EnergyTerms, pair_energy, prepare_frame, triplet_energy, warp_term
-from docvo.correction.fused.energy import (
-    NUMBA_AVAILABLE,
-    FusedProblem,
-    fused_adam,
-    fused_pair_energy,
-    fused_pair_energy_grad,
-    fused_triplet_energy_grad,
-    fused_valid_counts,
-    so3_exp_and_jacobian,
-)
+from docvo.correction.config import DOCConfig, EnergyTerms
+from docvo.correction.energy import doc_energy, prepare_frame, warp_term
+from docvo.correction.fused.bridge import FusedObjective
+from docvo.correction.fused.kernels import NUMBA_AVAILABLE
+from docvo.correction.fused.warp_losses import fused_valid_counts
+from docvo.correction.problem import pair_problem, triplet_problem
+from docvo.correction.refine import refine_pair, refine_triplet
 from docvo.geometry.se3 import pose_exp, pose_inverse, pose_log
-from docvo.geometry.so3 import so3_exp
 from docvo.synthetic.planes import default_intrinsics, render_planes, two_planes
+from docvo.geometry.warp import project_to_source
 from docvo.testing import strategies as sd
 
 pytestmark = pytest.mark.skipif(not NUMBA_AVAILABLE, reason="numba not installed")
@@ -60,11 +54,22 @@ terms_strategy = st.builds(
 )
 
 
-def _energy_and_grad(f, *xs):
-    xs = [x.detach().clone().requires_grad_(True) for x in xs]
-    e = f(*xs)
-    grads = torch.autograd.grad(e.sum(), xs)
-    return e.detach(), torch.cat(grads, -1)
+def _energy_and_grad(f, x):
+    """Autograd reference: ``f(x) (B,)`` and its gradient ``(B, P)``."""
+    x = x.detach().clone().requires_grad_(True)
+    e = f(x)
+    (g,) = torch.autograd.grad(e.sum(), x)
+    return e.detach(), g
+
+
+def _assert_fused_equals_reference(problem, frames, K, terms, x, rtol=1e-9):
+    """Both fused routes give the autograd energy at ``x``; the numpy route also its gradient."""
+    e_ref, g_ref = _energy_and_grad(lambda y: doc_energy(problem, y, frames, K, terms), x)
+    objective = FusedObjective(problem, frames, K, terms)
+    _assert_close(objective.value(x), e_ref, rtol)
+    e, g = objective.value_and_grad(x.detach().numpy())
+    _assert_close(torch.from_numpy(e), e_ref, rtol)
+    _assert_close(torch.from_numpy(g), g_ref, rtol)
 
 
 def _assert_close(a, b, rtol=1e-9):
@@ -78,37 +83,25 @@ def test_fused_pair_energy_and_gradient_equal_autograd(delta, terms, explain, se
     (_, prev, cur), K, poses = _frames(seed, B, explain)
     xi = pose_log(pose_inverse(poses[1]) @ poses[2] @ pose_exp(delta)).expand(B, 6).clone()
     xi = xi + 0.002 * torch.arange(B, dtype=xi.dtype)[:, None]
-    problem = FusedProblem.build([prev, cur], K, terms)
-    e_ref, g_ref = _energy_and_grad(lambda x: pair_energy(x, prev, cur, K, terms), xi)
-    e_fused, g_fused = _energy_and_grad(problem.pair_energy, xi)
-    _assert_close(e_fused, e_ref)
-    _assert_close(g_fused, g_ref)
+    _assert_fused_equals_reference(pair_problem(), [prev, cur], K, terms, xi)
 
 
 @given(sd.small_pose_vectors(0.03, 0.1), sd.small_pose_vectors(0.03, 0.1), terms_strategy, st.booleans(), st.integers(0, 50))
 def test_fused_triplet_energy_and_gradient_equal_autograd(d_prev, d_cur, terms, explain, seed):
-    """DOC+ energy and its gradient w.r.t. both pose vectors, float64: fused == autograd."""
+    """DOC+ energy and its gradient w.r.t. both pose vectors (through the inverse and the composition
+    T_20 = T_10 T_21), float64: fused == autograd."""
     (f0, f1, f2), K, poses = _frames(seed, 2, explain)
     xp = pose_log(pose_inverse(poses[0]) @ poses[1] @ pose_exp(d_prev)).expand(2, 6)
     xc = pose_log(pose_inverse(poses[1]) @ poses[2] @ pose_exp(d_cur)).expand(2, 6)
-    problem = FusedProblem.build([f0, f1, f2], K, terms)
-    e_ref, g_ref = _energy_and_grad(lambda a, b: triplet_energy(a, b, f0, f1, f2, K, terms, 0.8), xp, xc)
-    e_fused, g_fused = _energy_and_grad(lambda a, b: problem.triplet_energy(a, b, 0.8), xp, xc)
-    _assert_close(e_fused, e_ref)
-    _assert_close(g_fused, g_ref)
+    _assert_fused_equals_reference(triplet_problem(0.7, 0.1), [f0, f1, f2], K, terms, torch.cat([xp, xc], -1))
 
 
 @pytest.mark.parametrize("channels", [1, 2])
 def test_fewer_channels(channels):
     """Grey and two-channel images (zero-filled channels in the kernels): fused == autograd."""
     (_, prev, cur), K, poses = _frames(3, 1, True, channels)
-    terms = EnergyTerms()
     xi = pose_log(pose_inverse(poses[1]) @ poses[2])[None] + 0.003
-    problem = FusedProblem.build([prev, cur], K, terms)
-    e_ref, g_ref = _energy_and_grad(lambda x: pair_energy(x, prev, cur, K, terms), xi)
-    e_fused, g_fused = _energy_and_grad(problem.pair_energy, xi)
-    _assert_close(e_fused, e_ref)
-    _assert_close(g_fused, g_ref)
+    _assert_fused_equals_reference(pair_problem(), [prev, cur], K, EnergyTerms(), xi)
 
 
 def test_identity_pose_energy():
@@ -118,10 +111,12 @@ def test_identity_pose_energy():
     (_, prev, cur), K, _ = _frames(3, 1, True)
     terms = EnergyTerms()
     xi = torch.zeros(1, 6, dtype=torch.float64)
-    e_ref, _ = _energy_and_grad(lambda x: pair_energy(x, prev, cur, K, terms), xi)
-    e_fused, g_fused = _energy_and_grad(FusedProblem.build([prev, cur], K, terms).pair_energy, xi)
-    _assert_close(e_fused, e_ref)
-    assert torch.isfinite(g_fused).all()
+    e_ref, _ = _energy_and_grad(lambda x: doc_energy(pair_problem(), x, [prev, cur], K, terms), xi)
+    objective = FusedObjective(pair_problem(), [prev, cur], K, terms)
+    e, g = objective.value_and_grad(xi.numpy())
+    _assert_close(objective.value(xi), e_ref)
+    _assert_close(torch.from_numpy(e), e_ref)
+    assert np.isfinite(g).all()
 
 
 def _scene32(Hs=24, Ws=64):
@@ -189,115 +184,10 @@ def test_backend_selection():
         DOCConfig(backend="gpu")
 
 
-# ----------------------------------------------------------------------------- numpy pose chain and Adam
-
-
-@given(st.one_of(sd.small_pose_vectors(1e-4, 0.1), sd.small_pose_vectors(0.5, 0.1), sd.small_pose_vectors(3.0, 0.1)))
-def test_so3_jacobian_equals_autograd(xi):
-    """Rodrigues and its Jacobian in numpy (both branches: |r| < 1e-3 Taylor, generic) equal
-    so3_exp and its autograd Jacobian in float64."""
-    r = xi[:3].to(torch.float64)[None]
-    R, dR = so3_exp_and_jacobian(r.numpy())
-    J = torch.autograd.functional.jacobian(so3_exp, r)[0, :, :, 0, :].permute(2, 0, 1)  # (k, i, j)
-    np.testing.assert_allclose(R, so3_exp(r).numpy(), rtol=0, atol=1e-14)
-    np.testing.assert_allclose(dR[0], J.numpy(), rtol=0, atol=1e-12)
-
-
-def test_so3_jacobian_at_zero():
-    """At r = 0 the Jacobian is the skew generator (the Taylor branch), as autograd gives it."""
-    _, dR = so3_exp_and_jacobian(np.zeros((1, 3)))
-    J = torch.autograd.functional.jacobian(so3_exp, torch.zeros(1, 3, dtype=torch.float64))[0, :, :, 0, :].permute(2, 0, 1)
-    np.testing.assert_array_equal(dR[0], J.numpy())
-
-
-@given(sd.small_pose_vectors(0.05, 0.2), terms_strategy, st.booleans(), st.integers(0, 50), st.sampled_from([1, 3]))
-def test_numpy_pair_gradient_equals_autograd(delta, terms, explain, seed, B):
-    """DOC energy and gradient from the numpy pose chain == the autograd reference (float64, 1e-9)."""
-    (_, prev, cur), K, poses = _frames(seed, B, explain)
-    xi = pose_log(pose_inverse(poses[1]) @ poses[2] @ pose_exp(delta)).expand(B, 6).clone()
-    xi = xi + 0.002 * torch.arange(B, dtype=xi.dtype)[:, None]
-    e_ref, g_ref = _energy_and_grad(lambda x: pair_energy(x, prev, cur, K, terms), xi)
-    e, g = fused_pair_energy_grad(FusedProblem.build([prev, cur], K, terms), xi.numpy())
-    _assert_close(torch.from_numpy(e), e_ref)
-    _assert_close(torch.from_numpy(g), g_ref)
-
-
-@given(sd.small_pose_vectors(0.03, 0.1), sd.small_pose_vectors(0.03, 0.1), terms_strategy, st.booleans(), st.integers(0, 50))
-def test_numpy_triplet_gradient_equals_autograd(d_prev, d_cur, terms, explain, seed):
-    """DOC+ energy and gradient w.r.t. both poses from the numpy chain (inverse, composition)
-    == the autograd reference (float64, 1e-9)."""
-    (f0, f1, f2), K, poses = _frames(seed, 2, explain)
-    xp = pose_log(pose_inverse(poses[0]) @ poses[1] @ pose_exp(d_prev)).expand(2, 6).clone()
-    xc = pose_log(pose_inverse(poses[1]) @ poses[2] @ pose_exp(d_cur)).expand(2, 6).clone()
-    e_ref, g_ref = _energy_and_grad(lambda a, b: triplet_energy(a, b, f0, f1, f2, K, terms, 0.7), xp, xc)
-    e, g = fused_triplet_energy_grad(FusedProblem.build([f0, f1, f2], K, terms), xp.numpy(), xc.numpy(), 0.7)
-    _assert_close(torch.from_numpy(e), e_ref)
-    _assert_close(torch.from_numpy(g), g_ref)
-
-
-def _adam_both_ways(dtype, kind, nan_problem=False):
-    """Histories of the same problem by torch Adam on the fused energy and by the numpy Adam."""
-    (f0, f1, f2), K, poses = _frames(7, 3, True, dtype=dtype)
-    terms = EnergyTerms()
-    g = torch.Generator().manual_seed(0)
-    xc = (pose_log(pose_inverse(poses[1]) @ poses[2]) + 0.02 * torch.randn(3, 6, generator=g, dtype=torch.float64)).to(dtype)
-    xp = (pose_log(pose_inverse(poses[0]) @ poses[1]) + 0.01 * torch.randn(3, 6, generator=g, dtype=torch.float64)).to(dtype)
-    if nan_problem:
-        xc[1, 4] = float("nan")
-    cfg = DOCConfig(iterations=20)
-    if kind == "pair":
-        problem = FusedProblem.build([f1, f2], K, terms)
-        init, lrs = [xc[:, :3], xc[:, 3:]], [5e-3, 1e-2]
-
-        def energy(p):
-            return problem.pair_energy(torch.cat(p, -1))
-
-        def energy_grad(x):
-            return fused_pair_energy_grad(problem, x)
-    else:
-        problem = FusedProblem.build([f0, f1, f2], K, terms)
-        init, lrs = [xp[:, :3], xp[:, 3:], xc[:, :3], xc[:, 3:]], [5e-4, 1e-3, 5e-3, 1e-2]
-
-        def energy(p):
-            return problem.triplet_energy(torch.cat(p[:2], -1), torch.cat(p[2:], -1), 0.8)
-
-        def energy_grad(x):
-            return fused_triplet_energy_grad(problem, x[:, :6], x[:, 6:], 0.8)
-
-    torch_trace = _adam_best_iterate(energy, init, lrs, cfg)  # no fused_energy_grad attribute: torch.optim.Adam
-    np_hist = fused_adam(energy_grad, init, lrs, cfg.iterations, cfg.betas, cfg.eps)
-    return torch_trace, np_hist
-
-
-@pytest.mark.parametrize("kind", ["pair", "triplet"])
-def test_numpy_adam_equals_torch_adam_float64(kind):
-    """20 Adam iterations, float64: the numpy loop's every iterate and energy equal torch.optim.Adam's
-    on the same energy (1e-10), and so does the best iterate."""
-    tr, (loss, params, nonfinite) = _adam_both_ways(torch.float64, kind)
-    assert params.shape == tr.param_history.shape and loss.dtype == tr.loss_history.dtype
-    assert (params - tr.param_history).abs().max() < 1e-10
-    _assert_close(loss, tr.loss_history, rtol=1e-10)
-    assert torch.equal(loss.argmin(0), tr.best_iteration) and not nonfinite.any()
-
-
-def test_numpy_adam_equals_torch_adam_float32_and_divergence():
-    """float32, with one problem started at a NaN pose: iterates agree to float32 round-off, the NaN
-    problem is flagged, keeps inf energies and never moves the other problems."""
-    tr, (loss, params, nonfinite) = _adam_both_ways(torch.float32, "pair", nan_problem=True)
-    assert params.dtype == torch.float32
-    ok = torch.tensor([True, False, True])
-    assert (params[:, ok] - tr.param_history[:, ok]).abs().max() < 1e-5
-    assert torch.allclose(loss[:, ok], tr.loss_history[:, ok], rtol=1e-4)
-    assert torch.equal(nonfinite, tr.nonfinite) and nonfinite.tolist() == [False, True, False]
-    assert torch.isinf(loss[:, 1]).all() and torch.isinf(tr.loss_history[:, 1]).all()
-
-
 @pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
 def test_valid_counts_equal_tensor_path(dtype):
     """fused_valid_counts (the overlap check's kernel) counts the valid pixels of project_to_source,
     for poses that keep all, part and almost none of the view."""
-    from docvo.geometry.warp import project_to_source
-
     (_, _, cur), K, _ = _frames(3, 3, False, dtype=dtype)
     xi = torch.tensor([[0.0, 0.1, 0.0, 0.5, 0.0, 0.3], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.3, -0.2, 0.1, 2.0, 1.0, 0.0]], dtype=dtype)
     T = pose_exp(xi)
@@ -319,9 +209,10 @@ def test_single_kept_pixel_threshold(dtype):
     cur1 = prepare_frame(cur.image, d, K)
     terms = EnergyTerms(occlusion=False)
     xi = pose_log(pose_inverse(poses[1]) @ poses[2])[None].to(dtype) + 0.001
-    e_ref = pair_energy(xi, prev, cur1, K, terms)
-    e_fused = FusedProblem.build([prev, cur1], K, terms).pair_energy(xi)
-    e_np, _ = fused_pair_energy_grad(FusedProblem.build([prev, cur1], K, terms), xi.double().numpy())
+    e_ref = doc_energy(pair_problem(), xi, [prev, cur1], K, terms)
+    objective = FusedObjective(pair_problem(), [prev, cur1], K, terms)
+    e_fused = objective.value(xi)
+    e_np, _ = objective.value_and_grad(xi.numpy())
     assert torch.allclose(e_fused, e_ref, rtol=1e-5, atol=1e-7)
     assert np.allclose(e_np, e_ref.double().numpy(), rtol=1e-5, atol=1e-7)
 
@@ -341,9 +232,10 @@ def test_two_kept_pixels_threshold(dtype, seed):
     xi = pose_log(pose_inverse(poses[1]) @ poses[2])[None].to(dtype) + 0.002
     w = warp_term(prev, cur2, pose_exp(xi), K, terms)
     assert int(w.valid.sum()) == 2 and int((w.weight > 0).sum()) == 1
-    e_ref = pair_energy(xi, prev, cur2, K, terms)
-    e_fused = FusedProblem.build([prev, cur2], K, terms).pair_energy(xi)
-    e_np, _ = fused_pair_energy_grad(FusedProblem.build([prev, cur2], K, terms), xi.double().numpy())
+    e_ref = doc_energy(pair_problem(), xi, [prev, cur2], K, terms)
+    objective = FusedObjective(pair_problem(), [prev, cur2], K, terms)
+    e_fused = objective.value(xi)
+    e_np, _ = objective.value_and_grad(xi.numpy())
     assert torch.allclose(e_fused, e_ref, rtol=1e-5, atol=1e-7)
     assert np.allclose(e_np, e_ref.double().numpy(), rtol=1e-5, atol=1e-7)
 
@@ -355,10 +247,8 @@ def test_channels_last_images_give_the_same_energy():
     hwc = [f.image[0].permute(1, 2, 0).contiguous().permute(2, 0, 1)[None] for f in (prev, cur)]
     assert not hwc[0].is_contiguous()
     strided = [prepare_frame(i, f.depth, f.K, f.explain) for i, f in zip(hwc, (prev, cur))]
-    xi = (XI_STEP.float() + 0.003)[None].requires_grad_(True)
+    xi = (XI_STEP.float() + 0.003)[None]
     terms = EnergyTerms()
-    e1 = fused_pair_energy(xi, prev, cur, K.float(), terms)
-    (g1,) = torch.autograd.grad(e1.sum(), xi)
-    e2 = fused_pair_energy(xi, *strided, K.float(), terms)
-    (g2,) = torch.autograd.grad(e2.sum(), xi)
-    assert torch.equal(e1, e2) and torch.equal(g1, g2)
+    e1, g1 = FusedObjective(pair_problem(), [prev, cur], K.float(), terms).value_and_grad(xi.numpy())
+    e2, g2 = FusedObjective(pair_problem(), strided, K.float(), terms).value_and_grad(xi.numpy())
+    assert np.array_equal(e1, e2) and np.array_equal(g1, g2)
