@@ -345,10 +345,12 @@ def pipeline_per_frame(H: int, W: int, n_frames: int, reps: int) -> dict[str, fl
     ground-truth initial poses) and with Depth-CNN + Pose-CNN inference (default-size networks,
     random weights, built for ``W x H``); median over ``reps`` runs after a warm-up run."""
     from docvo.vo.depth_sources import GroundTruthDepth, NetworkDepth
-    from docvo.networks.depth_net import DepthNet, DepthNetConfig
-    from docvo.networks.pose_net import PoseNet, PoseNetConfig
+    from docvo.networks.config import DepthNetConfig, PoseNetConfig
+    from docvo.networks.depth_net import DepthNet
+    from docvo.networks.pose_net import PoseNet
     from docvo.vo.pipeline import run_sequence
-    from docvo.vo.pose_sources import NetworkPoses, NoisyGroundTruthPoses, PoseNoise
+    from docvo.vo.pose_sources import NetworkPoses, NoisyGroundTruthPoses
+    from docvo.vo.settings import PoseNoise
 
     seq = corridor_sequence(n_frames=n_frames, size=(W, H), seed=0)
     torch.manual_seed(0)

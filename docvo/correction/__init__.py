@@ -1,1 +1,15 @@
-"""correction"""
+"""The online correction DOC / DOC+ (imports geometry only; conventions: ``docs/CONVENTIONS.md``).
+
+config -- DOCConfig, EnergyTerms and the choices (losses, backends, optimisers); torch-free.
+refine -- refine_pair (DOC) and refine_triplet (DOC+), the entry points.
+results -- CorrectionResult and TripletResult.
+problem -- the structure of DOC and DOC+: frames, pose blocks, warps, weights, T_20 = T_10 T_21.
+energy -- the autograd energy: prepared frames, one directional error, doc_energy.
+photometric, masks -- error maps, truncation M_std, SSIM; occlusion masks.
+objective -- what the optimisers minimise: the Objective protocol, its autograd implementation, the backend choice.
+adam -- the one Adam iteration, for every backend.
+gauss_newton -- IRLS normal equations with analytic warp Jacobians; Gauss-Newton / Levenberg-Marquardt steps.
+guards -- best iterate, non-finite iterates, refusal of a pose that lost the overlap.
+pyramid, coarse_to_fine -- image pyramids; the optimiser run level by level.
+fused -- the numba CPU kernels of the energy, its gradient and the normal equations.
+"""

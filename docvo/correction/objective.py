@@ -52,7 +52,8 @@ class AutogradObjective:
 
     def value_and_grad(self, x: np.ndarray, grad: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
         """Energy ``(B,)`` and gradient ``(B, 6 P)`` at ``x (B, 6 P)``, in ``x``'s dtype.  Problems with
-        a non-finite energy or pose are left out of the backward pass (their gradient is 0)."""
+        a non-finite energy or pose are left out of the summed energy that is differentiated, so they
+        cannot touch the other problems' gradients (theirs may be NaN: the optimiser zeroes it)."""
         xt = torch.from_numpy(x).to(self.K.device).requires_grad_(grad)
         with torch.set_grad_enabled(grad):
             e = doc_energy(self.problem, xt, self.frames, self.K, self.terms)

@@ -1,1 +1,8 @@
-"""geometry"""
+"""Geometry (imports nothing of docvo but :mod:`docvo.errors`; conventions: ``docs/CONVENTIONS.md``).
+
+so3 -- ``[v]_x``, the SO(3) exponential and logarithm (torch, with numpy twins of the exponential).
+se3 -- the paper's pose vector ``(r, t)``, transforms ``T_a_b``, inverse and composition (numpy twins).
+camera -- pixel grids, back-projection, the projection, intrinsics scaling.
+warp -- inverse warping: back-project the target, move into the source, project, sample bilinearly.
+validation -- checks of images, depths, poses and intrinsics with messages naming the argument.
+"""

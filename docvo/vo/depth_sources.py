@@ -175,7 +175,7 @@ DEPTH_SPECS = "gt | noisy | dir:PATH"
 
 
 def depth_source_from_spec(spec: str, seq: Sequence, sigma: float = 0.05, scale_bias: float = 0.0, seed: int = 0) -> DepthSource:
-    """Build a source from a command-line spec: ``gt``, ``noisy`` or ``dir:PATH``."""
+    """Build a source from its spec (``ExperimentSettings.depth``): ``gt``, ``noisy`` or ``dir:PATH``."""
     if spec == "gt":
         return GroundTruthDepth(seq)
     if spec == "noisy":

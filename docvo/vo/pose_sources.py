@@ -149,8 +149,8 @@ POSE_SPECS = "gt-noisy | file:PATH"
 
 def pose_source_from_spec(spec: str, poses_w_c: NDArray[np.float64] | None, n_frames: int, noise: PoseNoise, seed: int,
                           times: ArrayLike | None = None) -> PoseSource:
-    """Build a source from a command-line spec: ``gt-noisy`` or ``file:PATH`` (KITTI, or TUM paired with
-    the frame ``times`` when given)."""
+    """Build a source from its spec (``ExperimentSettings.init``): ``gt-noisy`` or ``file:PATH`` (KITTI,
+    or TUM paired with the frame ``times`` when given)."""
     if spec == "gt-noisy":
         if poses_w_c is None:
             raise ValueError("init='gt-noisy' needs ground-truth poses, and this sequence has none; use init='file:PATH'")

@@ -18,7 +18,7 @@ from docvo.correction.config import DOCConfig
 from docvo.correction.refine import refine_pair
 from docvo.geometry.se3 import pose_exp, relative_pose_error
 from docvo.study.perturbations import make_table
-from docvo.study.presets import StudyScene, render_study_sequence
+from docvo.study.presets.settings import StudyScene, render_study_sequence
 from docvo.study.problems import pair_from_sequence
 from docvo.study.success import SuccessCriterion
 from docvo.study.trials import run_trials
@@ -97,7 +97,7 @@ def test_masks_with_moving_cars_documented_finding(street_with_cars):
     d_m flags nothing while the renderer's exact occlusion is non-empty; without d_m it finds most
     occluded pixels; and using both masks changes the success rate by less than 5 points (measured
     on this pair: 60.4% without, 58.3% with)."""
-    from docvo.study.presets import mask_quality
+    from docvo.study.presets.masks import mask_quality
 
     q = mask_quality(street_with_cars, 5)
     assert q["occlusion_compensated_paper_dm"]["truth"] > 0

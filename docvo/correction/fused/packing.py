@@ -14,7 +14,7 @@ import torch
 from torch import Tensor
 
 from docvo.correction.energy import Frame
-from docvo.correction.fused.kernels import pack_kernel
+from docvo.correction.fused import kernels  # the kernels exist only where numba does
 
 
 def _shared(frame: Frame, K: Tensor) -> bool:
@@ -66,7 +66,7 @@ class FusedFrames:
             # permuted to CHW) needs no contiguous copy first (about 0.7 ms per 832x256 image).
             image = f.image[:n].detach().numpy()
             depth = f.depth[:n, 0].detach().numpy()
-            pack_kernel(image, depth, src[k : k + n], tgt[k : k + n])
+            kernels.pack_kernel(image, depth, src[k : k + n], tgt[k : k + n])
             if f.explain is not None:
                 explain[e : e + n] = f.explain[:n, 0].detach().numpy()
                 e += n

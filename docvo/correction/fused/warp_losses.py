@@ -24,15 +24,8 @@ import torch
 from torch import Tensor
 
 from docvo.correction.config import EnergyTerms
-from docvo.correction.fused.kernels import (
-    NUMBA_AVAILABLE,
-    OCCLUSION_COMPENSATED,
-    OCCLUSION_NONE,
-    OCCLUSION_PRINTED,
-    accumulate_pass,
-    count_valid_kernel,
-    stats_pass,
-)
+from docvo.correction.fused import kernels  # the kernels exist only where numba does
+from docvo.correction.fused.kernels import NUMBA_AVAILABLE, OCCLUSION_COMPENSATED, OCCLUSION_NONE, OCCLUSION_PRINTED
 from docvo.correction.fused.packing import FusedFrames
 from docvo.geometry.warp import EDGE_TOL, Z_EPS
 
@@ -100,7 +93,7 @@ def fused_warp_losses(
     if terms.loss == "l1_truncated":
         # masked_mean_std over the kept pixels (population std); mean + std is the threshold.
         acc = np.empty((J * H, 4), dtype=dt)
-        stats_pass(frames.src, frames.tgt, frames.xs, frames.ys, src_idx, tgt_idx, P, c, acc)
+        kernels.stats_pass(frames.src, frames.tgt, frames.xs, frames.ys, src_idx, tgt_idx, P, c, acc)
         sums = acc.reshape(J, H, 4).sum(1, dtype=np.float64)
         n_keep = np.maximum(sums[:, 1], 1.0)
         mean = sums[:, 2] / n_keep
@@ -115,7 +108,7 @@ def fused_warp_losses(
         # (A per-row max of the errors would stop the pass from vectorising.)
         thr = np.where(sums[:, 1] == 2, mean, thr).astype(dt)
     acc = np.empty((J * H, 11), dtype=dt)
-    accumulate_pass(frames.src, frames.tgt, frames.explain, frames.xs, frames.ys, src_idx, tgt_idx, expl_idx, P, c, thr, acc)
+    kernels.accumulate_pass(frames.src, frames.tgt, frames.explain, frames.xs, frames.ys, src_idx, tgt_idx, expl_idx, P, c, thr, acc)
     rows = acc.reshape(J, H, 11).astype(np.float64)
     n_valid = np.maximum(rows[:, :, 0].sum(1), 1.0)
     loss = rows[:, :, 1].sum(1) / n_valid
@@ -150,5 +143,5 @@ def fused_valid_counts(depth: Tensor, K: Tensor, T_src_tgt: Tensor, stride: int 
     c = np.array([Z_EPS, EDGE_TOL, 0, 0, 0, 0, W - 1, H - 1, 0, 0, 0, 0, 0.0, 1.0], dtype=dt)
     d = np.ascontiguousarray(depth.detach()[:, 0, ::stride, ::stride].numpy())
     out = np.zeros(B, dtype=np.int64)
-    count_valid_kernel(d, np.arange(0, W, stride, dtype=dt), np.arange(0, H, stride, dtype=dt), P, c, out)
+    kernels.count_valid_kernel(d, np.arange(0, W, stride, dtype=dt), np.arange(0, H, stride, dtype=dt), P, c, out)
     return torch.from_numpy(out)
