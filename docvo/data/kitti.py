@@ -1,17 +1,8 @@
 """Sequences in the KITTI odometry layout: rendered by ``sim`` and real KITTI odometry alike, read lazily.
 
-Rendered sequences (``sim.writer.SequenceWriter``, ``sim.sequence.render_to_directory``)::
-
-    DIR/image_2/000000.png   left RGB        DIR/image_3/000000.png   right RGB (stereo only)
-    DIR/depth/000000.npy     float32 (H, W) planar depth in metres, 0 = no geometry
-    DIR/dynamic/000000.png   0/255 moving-object mask
-    DIR/explainable/000000.png  0/255 static Lambertian pixels with geometry
-    DIR/occlusion/000001.png 0/255, frames i >= 1, relative to frame i-1
-    DIR/flow/000001.npy      float32 (H, W, 2), frames i >= 1, NaN where undefined
-    DIR/calib.txt            P0..P3, 12 floats each (P2/P3 rectified left/right, P3[0,3] = -fx b)
-    DIR/poses.txt            KITTI poses: 12 floats per line, row-major 3x4 T_w_c, first = identity
-    DIR/times.txt            seconds, one per line
-    DIR/meta.json            seed, every parameter, library versions, GL renderer (written last)
+The layout (``image_2/``, ``image_3/``, ``depth/``, ``dynamic/``, ``explainable/``, ``occlusion/``,
+``flow/``, ``calib.txt``, ``poses.txt``, ``times.txt``, ``meta.json``) is the one in
+``docs/CONVENTIONS.md`` ("Files"), written by ``sim.writer.SequenceWriter``.
 
 A directory with ``meta.json`` is a rendered one; without it, a real KITTI odometry sequence
 (``dataset/sequences/XX`` with image_2, image_3, calib.txt, times.txt; poses from
