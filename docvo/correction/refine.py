@@ -108,6 +108,23 @@ def _optimise(
     return refuse_lost_overlap(trace, x0, level_frames(0), problem)
 
 
+def _trace_fields(tr: Trace) -> dict[str, object]:
+    """The result fields DOC and DOC+ share, read off the optimiser's trace (``fell_back``: the best
+    iterate is the start)."""
+    idx = torch.arange(tr.best_iteration.shape[0], device=tr.best_iteration.device)
+    return dict(
+        loss=tr.loss_history[tr.best_iteration, idx],
+        loss_initial=tr.loss_history[0],
+        loss_history=tr.loss_history,
+        xi_history=tr.param_history,
+        best_iteration=tr.best_iteration,
+        fell_back=tr.best_iteration == 0,
+        nonfinite=tr.nonfinite,
+        level_loss_history=tr.level_loss_history,
+        level_xi_history=tr.level_param_history,
+    )
+
+
 def refine_pair(
     image_prev: Tensor,
     image_cur: Tensor,
@@ -141,25 +158,11 @@ def refine_pair(
     K = check_intrinsics("K", K, B).to(image_prev.dtype)
     xi0 = pose_log(T_prev_cur)
     tr = _optimise(pair_problem(), (image_prev, image_cur), (depth_prev, depth_cur), (explain_prev, explain_cur), K, xi0, config)
-    idx = torch.arange(B, device=xi0.device)
     xi = tr.best_params
-    T = pose_exp(xi)
     # Return the caller's own matrix where the initial pose is kept (exact, no exp/log round trip).
     kept = tr.best_iteration == 0
-    T = torch.where(kept[:, None, None], T_prev_cur, T)
-    return CorrectionResult(
-        T=T,
-        xi=xi,
-        loss=tr.loss_history[tr.best_iteration, idx],
-        loss_initial=tr.loss_history[0],
-        loss_history=tr.loss_history,
-        xi_history=tr.param_history,
-        best_iteration=tr.best_iteration,
-        fell_back=kept,
-        nonfinite=tr.nonfinite,
-        level_loss_history=tr.level_loss_history,
-        level_xi_history=tr.level_param_history,
-    )
+    T = torch.where(kept[:, None, None], T_prev_cur, pose_exp(xi))
+    return CorrectionResult(T=T, xi=xi, **_trace_fields(tr))
 
 
 def refine_triplet(
@@ -201,23 +204,8 @@ def refine_triplet(
         problem, (image_pp, image_prev, image_cur), (depth_pp, depth_prev, depth_cur), (explain_pp, explain_prev, explain_cur),
         K, torch.cat([xp, xc], -1), config,
     )
-    idx = torch.arange(B, device=xp.device)
     kept = tr.best_iteration == 0
     xi_prev, xi_cur = tr.best_params[:, :6], tr.best_params[:, 6:]
     T_prev = torch.where(kept[:, None, None], T_pp_prev, pose_exp(xi_prev))
     T_cur = torch.where(kept[:, None, None], T_prev_cur, pose_exp(xi_cur))
-    return TripletResult(
-        T_prev=T_prev,
-        T_cur=T_cur,
-        xi_prev=xi_prev,
-        xi_cur=xi_cur,
-        loss=tr.loss_history[tr.best_iteration, idx],
-        loss_initial=tr.loss_history[0],
-        loss_history=tr.loss_history,
-        xi_history=tr.param_history,
-        best_iteration=tr.best_iteration,
-        fell_back=kept,
-        nonfinite=tr.nonfinite,
-        level_loss_history=tr.level_loss_history,
-        level_xi_history=tr.level_param_history,
-    )
+    return TripletResult(T_prev=T_prev, T_cur=T_cur, xi_prev=xi_prev, xi_cur=xi_cur, **_trace_fields(tr))
