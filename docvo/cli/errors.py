@@ -3,8 +3,9 @@
 A user error is one line on stderr, ``docvo COMMAND: error: MESSAGE``, and exit status 1. User errors
 are the library's documented ones: :class:`docvo.errors.DataFormatError` (a bad file or layout) and
 every other ``ValueError`` (validation of an argument), ``OSError`` (a missing or unwritable file),
-:class:`sim.gl.GLUnavailableError` (no off-screen OpenGL here) and an ``ImportError`` for a missing
-optional package.  Anything else (``TypeError``, ``KeyError``, ``AttributeError``, an ``ImportError``
+:class:`sim.gl.GLUnavailableError` (no off-screen OpenGL here), an ``ImportError`` for a missing
+optional package, and a campaign cell's :class:`docvo.study.execution.TaskFailed` caused by one of
+these (the message names the cell).  Anything else (``TypeError``, ``KeyError``, ``AttributeError``, an ``ImportError``
 inside docvo or sim, ...) is a bug and escapes with its traceback.
 
 Library messages name the library's own arguments (``map_stride must be >= 1``,
@@ -69,6 +70,9 @@ def is_user_error(error: BaseException) -> bool:
     """True for the documented user errors of the module docstring."""
     if isinstance(error, (ValueError, OSError)):  # DataFormatError is a ValueError
         return True
+    execution = sys.modules.get("docvo.study.execution")  # a campaign's cell that failed on bad input
+    if execution is not None and isinstance(error, execution.TaskFailed) and error.__cause__ is not None:
+        return is_user_error(error.__cause__)
     if isinstance(error, ImportError):
         return (error.name or "").split(".")[0] not in _OWN_PACKAGES
     gl = sys.modules.get("sim.gl")  # a GLUnavailableError can only exist once sim.gl was imported

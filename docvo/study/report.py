@@ -1,7 +1,16 @@
-"""Study outputs: one CSV row per trial, a summary JSON and the study's PNG plots, all written atomically.
+"""Outputs of the perturbation-table presets over a campaign of (scene, seed) cells: one CSV row per
+trial, a summary JSON with intervals, paired comparisons and verdicts, a Markdown table, the
+timings, and the study's PNG plots, all written atomically.
 
-The plots (frequency of convergence against perturbation magnitude, mean error against iteration,
-final-error distributions) are drawn by :mod:`docvo.viz.study_plots` from the summary.
+Every figure carries its uncertainty (:mod:`docvo.study.intervals`): a pooled success rate has a
+Wilson 95 % interval over its trials; a comparison between two rows is the *paired* difference of
+their per-cell success rates (the same cell, hence the same scene, seed and perturbations, under
+both rows) with a BCa bootstrap interval over the cells.  With one cell there is no interval over
+cells, and every comparison is *inconclusive*.
+
+Wall times are measurements, not results: they go to ``timings.json`` (and ``error_vs_time.png``),
+so that ``summary.json``, ``trials.csv`` and the other figures are byte-identical however many
+workers computed the cells.
 """
 
 from __future__ import annotations
@@ -10,18 +19,21 @@ import csv
 import io
 from collections import defaultdict
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any, Iterable, Sequence
 
 import numpy as np
 
 from docvo.data.atomic import prepare_output_dir, write_bytes_atomic, write_json_atomic
+from docvo.study.intervals import Interval, bootstrap_interval, paired_difference, wilson_interval
 from docvo.study.perturbations import KINDS
 from docvo.study.success import SuccessCriterion
+from docvo.study.tables import markdown_table, verdict_rows
 from docvo.study.trials import TrialRecord
-from docvo.viz.study_plots import plot_convergence_frequency, plot_error_per_iteration, plot_final_errors
+from docvo.study.verdicts import RULE, Claim, judge
+from docvo.viz.study_plots import plot_convergence_frequency, plot_error_per_iteration, plot_final_errors, plot_paired_differences
 
 CSV_COLUMNS = (
-    "label", "method", "problem", "row", "kind", "rot_deg", "trans_m", "init_rot_deg", "init_trans_m",
+    "scene", "seed", "label", "method", "problem", "row", "kind", "rot_deg", "trans_m", "init_rot_deg", "init_trans_m",
     "final_rot_deg", "final_trans_m", "success", "best_iteration", "fell_back", "nonfinite",
 )
 
@@ -35,16 +47,26 @@ def trials_csv(records: Iterable[TrialRecord], criterion: SuccessCriterion) -> s
         t = rec.table
         for i in range(len(t)):
             w.writerow([
-                rec.label, rec.method, rec.problem, i, t.kind[i], t.rot_deg[i], t.trans_m[i],
+                rec.scene, rec.seed, rec.label, rec.method, rec.problem, i, t.kind[i], t.rot_deg[i], t.trans_m[i],
                 f"{rec.init_rot_deg[i]:.6g}", f"{rec.init_trans_m[i]:.6g}", f"{rec.final_rot_deg[i]:.6g}",
                 f"{rec.final_trans_m[i]:.6g}", int(ok[i]), int(rec.best_iteration[i]), int(rec.fell_back[i]), int(rec.nonfinite[i]),
             ])
     return buf.getvalue()
 
 
+def _cell_figures(recs: list[TrialRecord], criterion: SuccessCriterion) -> dict[str, Any]:
+    fr = np.concatenate([r.final_rot_deg for r in recs])
+    ft = np.concatenate([r.final_trans_m for r in recs])
+    ok = criterion(fr, ft)
+    return {"trials": int(len(ok)), "successes": int(ok.sum()), "success_rate": float(ok.mean()),
+            "median_final_rot_deg": float(np.median(fr)), "median_final_trans_m": float(np.median(ft))}
+
+
 def summarise(records: list[TrialRecord], criterion: SuccessCriterion) -> dict[str, Any]:
-    """Per configuration label: success frequency and median final errors for every
-    ``(kind, magnitude)``, the mean error per iteration, and the wall time."""
+    """Per configuration label, pooled over every cell: success frequency with its Wilson interval
+    and median final errors, for the whole table and every ``(kind, magnitude)``; the mean error per
+    iteration; and per cell (``cells``: ``key -> figures``) the same headline figures, with the
+    bootstrap interval of the per-cell success rate over cells (``success_rate_over_cells``)."""
     by_label: dict[str, list[TrialRecord]] = defaultdict(list)
     for r in records:
         by_label[r.label].append(r)
@@ -65,59 +87,107 @@ def summarise(records: list[TrialRecord], criterion: SuccessCriterion) -> dict[s
                     "kind": k, "magnitude": m, "unit": "deg" if k == "rotation" else "m", "trials": int(sel.sum()),
                     "rot_deg": float(rot[sel][0]), "trans_m": float(trans[sel][0]),
                     "success_rate": float(ok[sel].mean()),
+                    "success_interval": wilson_interval(int(ok[sel].sum()), int(sel.sum())).to_dict(),
                     "median_final_rot_deg": float(np.median(fr[sel])), "median_final_trans_m": float(np.median(ft[sel])),
                 })
+        by_cell: dict[str, list[TrialRecord]] = defaultdict(list)
+        for r in recs:
+            by_cell[r.cell].append(r)
+        cells = {key: _cell_figures(rs, criterion) for key, rs in by_cell.items()}
         out[label] = {
             "method": recs[0].method,
             "config": recs[0].config.to_dict(),
-            "problems": [r.problem for r in recs],
+            "problems": list(dict.fromkeys(r.problem for r in recs)),
             "trials": int(len(fr)),
             "success_rate": float(ok.mean()),
+            "success_interval": wilson_interval(int(ok.sum()), int(len(ok))).to_dict(),
+            "success_rate_over_cells": bootstrap_interval([c["success_rate"] for c in cells.values()]).to_dict(),
             "median_final_rot_deg": float(np.median(fr)),
             "median_final_trans_m": float(np.median(ft)),
             "by_magnitude": rows,
+            "cells": cells,
             "mean_rot_err_deg_per_iteration": np.concatenate([r.rot_err_deg for r in recs], axis=1).mean(1).tolist(),
             "mean_trans_err_m_per_iteration": np.concatenate([r.trans_err_m for r in recs], axis=1).mean(1).tolist(),
-            "seconds": float(sum(r.seconds for r in recs)),
-            # every pyramid level's iterations count (a coarse one is cheaper, but still one step)
-            "trial_iterations_per_second": float(
-                len(fr) * sum(recs[0].config.level_iterations) / max(sum(r.seconds for r in recs), 1e-9)),
         }
     return out
 
 
-#: Columns of ``optimizers_sequence.csv``, one line per whole-sequence run.
-SEQUENCE_CSV_COLUMNS = (
-    "scene", "noise", "method", "optimizer", "levels", "rte_percent", "rre_deg_per_100m", "ate_rmse_m",
-    "rpe_trans_rmse_m", "rpe_rot_rmse_deg", "fell_back", "seconds",
-)
+def timings(records: list[TrialRecord]) -> dict[str, Any]:
+    """Wall time per configuration (all cells) and its trial-iterations per second (every pyramid
+    level's iterations count: a coarse one is cheaper, but still one step)."""
+    by_label: dict[str, list[TrialRecord]] = defaultdict(list)
+    for r in records:
+        by_label[r.label].append(r)
+    out = {}
+    for label, recs in by_label.items():
+        seconds = sum(r.seconds for r in recs)
+        n = sum(len(r.table) for r in recs)
+        out[label] = {"seconds": float(seconds),
+                      "trial_iterations_per_second": float(n * sum(recs[0].config.level_iterations) / max(seconds, 1e-9))}
+    return out
 
 
-def write_sequence_rows_csv(path: Path, rows: dict[str, dict[str, Any]]) -> None:
-    """``SEQUENCE_CSV_COLUMNS`` of each whole-sequence row (an evaluation's ``to_dict()`` plus
-    ``scene``, ``noise``, ``method``, ``optimizer``, ``levels``, ``fell_back``, ``seconds``)."""
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(SEQUENCE_CSV_COLUMNS)
-    for r in rows.values():
-        w.writerow([r["scene"], r["noise"], r["method"], r["optimizer"] or "", r["levels"] or "", f"{r['rte_percent']:.6g}",
-                    f"{r['rre_deg_per_100m']:.6g}", f"{r['ate']['rmse']:.6g}", f"{r['rpe_trans']['rmse']:.6g}",
-                    f"{r['rpe_rot']['rmse']:.6g}", r["fell_back"], f"{r['seconds']:.3f}"])
-    write_bytes_atomic(path, buf.getvalue().encode())
+def cell_values(summary: dict[str, Any], metric: str = "success_rate") -> dict[str, list[float]]:
+    """``label -> [metric of each cell]``, cells in the order of the first label (every label has the
+    same cells: a campaign runs every configuration on every cell)."""
+    labels = list(summary)
+    keys = list(summary[labels[0]]["cells"])
+    for label in labels:
+        if list(summary[label]["cells"]) != keys:
+            raise ValueError(f"configuration {label!r} has cells {list(summary[label]['cells'])}, expected {keys}")
+    return {label: [summary[label]["cells"][k][metric] for k in keys] for label in labels}
 
 
-def write_study(out: Path, records: list[TrialRecord], criterion: SuccessCriterion, extra: dict[str, Any] | None = None) -> dict[str, Any]:
-    """Write ``trials.csv``, ``summary.json``, ``perturbations.csv`` and the three plots into ``out``."""
-    out = prepare_output_dir(out)
+def compare_to(summary: dict[str, Any], reference: str, metric: str = "success_rate") -> list[dict[str, Any]]:
+    """Every other label against ``reference``: the paired difference (label - reference) of the
+    per-cell ``metric`` with its bootstrap interval over cells (higher is better)."""
+    values = cell_values(summary, metric)
+    out = []
+    for label in values:
+        if label == reference:
+            continue
+        out.append({"treatment": label, "baseline": reference, "metric": metric,
+                    "difference": paired_difference(values[label], values[reference]).to_dict()})
+    return out
+
+
+def write_study(
+    out: Path,
+    records: list[TrialRecord],
+    criterion: SuccessCriterion,
+    extra: dict[str, Any] | None = None,
+    claims: Sequence[Claim] = (),
+    title: str = "",
+    reference: str | None = None,
+) -> dict[str, Any]:
+    """Write ``trials.csv``, ``summary.json``, ``summary.md``, ``timings.json``, one
+    ``perturbations/seedN.csv`` per seed and the plots into ``out``; the summary compares every
+    configuration with ``reference`` (default: the first) and judges ``claims`` (success rate per cell) by the rule of
+    :mod:`docvo.study.verdicts`."""
     if not records:
         raise ValueError("write_study: no trial records")
+    out = prepare_output_dir(out)
     write_bytes_atomic(out / "trials.csv", trials_csv(records, criterion).encode())
-    records[0].table.save(out / "perturbations.csv")
+    tables = {r.seed: r.table for r in records}
+    prepare_output_dir(out / "perturbations")
+    for seed, table in sorted(tables.items()):
+        table.save(out / "perturbations" / f"seed{seed}.csv")
     summary = summarise(records, criterion)
-    doc = {"criterion": criterion.to_dict(), "perturbation_seed": records[0].table.seed, "configurations": summary, **(extra or {})}
+    reference = reference or next(iter(summary))
+    if reference not in summary:
+        raise ValueError(f"write_study: reference {reference!r} is none of the configurations {list(summary)}")
+    comparisons = compare_to(summary, reference)
+    values = cell_values(summary)
+    verdicts = [judge(c, values) for c in claims]
+    cells = list(next(iter(summary.values()))["cells"])
+    doc = {"criterion": criterion.to_dict(), "cells": cells, "reference": reference, "perturbation_seeds": sorted(tables), "configurations": summary,
+           "comparisons": comparisons, "verdicts": verdicts, "verdict_rule": RULE, **(extra or {})}
     write_json_atomic(out / "summary.json", doc)
+    write_json_atomic(out / "timings.json", {"configurations": timings(records)})
+    write_bytes_atomic(out / "summary.md", summary_markdown(doc, title).encode())
     plot_convergence_frequency(summary, out / "convergence_frequency.png", criterion.rot_deg, criterion.trans_m)
     plot_error_per_iteration(summary, out / "error_per_iteration.png")
+    plot_paired_differences(comparisons, out / "paired_differences.png", f"success rate minus {reference!r}, per cell")
     labels = dict.fromkeys(r.label for r in records)
     final_errors = {
         l: (np.concatenate([r.final_rot_deg for r in records if r.label == l]), np.concatenate([r.final_trans_m for r in records if r.label == l]))
@@ -125,3 +195,48 @@ def write_study(out: Path, records: list[TrialRecord], criterion: SuccessCriteri
     }
     plot_final_errors(final_errors, out / "final_errors.png")
     return doc
+
+
+def summary_markdown(doc: dict[str, Any], title: str = "") -> str:
+    """The summary's headline table (success with its Wilson interval, paired difference with the
+    first row), then the verdicts, as Markdown: the README's study tables are pasted from it."""
+    summary = doc["configurations"]
+    n_cells = len(doc["cells"])
+    diffs = {c["treatment"]: c["difference"] for c in doc["comparisons"]}
+    reference = doc["reference"]
+    rows = []
+    for label, c in summary.items():
+        rows.append([label, f"{c['trials']}", _pct(c["success_interval"]), _pct(c["success_rate_over_cells"]),
+                     "reference" if label == reference else _pct(diffs[label], signed=True),
+                     f"{c['median_final_rot_deg']:.3f} deg, {100 * c['median_final_trans_m']:.2f} cm"])
+    head = ["configuration", "trials", "success (Wilson 95 %)", f"mean over {n_cells} cells (bootstrap 95 %)",
+            f"paired difference vs {reference}", "median final error"]
+    text = (f"{title}\n\n" if title else "") + f"Cells: {', '.join(doc['cells'])}.\n\n" + markdown_table(head, rows)
+    if doc.get("verdicts"):
+        text += "\n" + markdown_table(*verdict_rows(doc["verdicts"], scale=100, unit=" points"))
+        text += f"\nRule: {doc['verdict_rule']}\n"
+    return text
+
+
+def _pct(d: dict[str, Any], signed: bool = False) -> str:
+    return Interval.from_dict(d).format("+.1f" if signed else ".1f", scale=100, unit=" %" if not signed else "")
+
+
+#: Columns of ``optimizers_sequence.csv``, one line per whole-sequence run.
+SEQUENCE_CSV_COLUMNS = (
+    "scene", "seed", "noise", "method", "optimizer", "levels", "rte_percent", "rre_deg_per_100m", "ate_rmse_m",
+    "rpe_trans_rmse_m", "rpe_rot_rmse_deg", "fell_back",
+)
+
+
+def write_sequence_rows_csv(path: Path, rows: Iterable[dict[str, Any]]) -> None:
+    """``SEQUENCE_CSV_COLUMNS`` of each whole-sequence row (an evaluation's ``to_dict()`` plus
+    ``scene``, ``seed``, ``noise``, ``method``, ``optimizer``, ``levels`` and ``fell_back``)."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(SEQUENCE_CSV_COLUMNS)
+    for r in rows:
+        w.writerow([r["scene"], r["seed"], r["noise"], r["method"], r["optimizer"] or "", r["levels"] or "", f"{r['rte_percent']:.6g}",
+                    f"{r['rre_deg_per_100m']:.6g}", f"{r['ate']['rmse']:.6g}", f"{r['rpe_trans']['rmse']:.6g}",
+                    f"{r['rpe_rot']['rmse']:.6g}", r["fell_back"]])
+    write_bytes_atomic(path, buf.getvalue().encode())

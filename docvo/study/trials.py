@@ -42,6 +42,13 @@ class TrialRecord:
     fell_back: np.ndarray
     nonfinite: np.ndarray
     seconds: float
+    scene: str = ""
+    seed: int = 0
+
+    @property
+    def cell(self) -> str:
+        """The (scene, seed) cell it belongs to, e.g. ``street-seed3`` (set by the campaign)."""
+        return f"{self.scene}-seed{self.seed}"
 
     @property
     def init_rot_deg(self) -> np.ndarray:
@@ -126,6 +133,11 @@ def run_configurations(
         problem = triplets[i] if method == "doc+" else pairs[i]
         records.append(run_trials(problem, table, cfg, label=label))
     return records
+
+
+def tag_cell(records: list[TrialRecord], scene: str, seed: int) -> list[TrialRecord]:
+    """``records`` marked with the (scene, seed) cell they were computed in."""
+    return [replace(r, scene=scene, seed=seed) for r in records]
 
 
 def energy_minimum(problem: PairProblem | TripletProblem, config: DOCConfig = DOCConfig(), iterations: int = 300) -> tuple[float, float]:

@@ -9,24 +9,30 @@ choice, and whole-sequence accuracy per optimiser.
 from __future__ import annotations
 
 import os
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
 from docvo.viz.figures import new_figure, save_figure
 
+
 def plot_convergence_frequency(summary: Mapping[str, Any], path: str | os.PathLike[str], success_rot_deg: float, success_trans_m: float) -> None:
     """Frequency of convergence against perturbation magnitude: one panel per perturbation kind, one
-    line per configuration of ``summary`` (:func:`docvo.study.report.summarise`); the title states
-    the success thresholds."""
+    line per configuration of ``summary`` (:func:`docvo.study.report.summarise`) with its Wilson 95 %
+    interval as error bars; the title states the success thresholds."""
     # summaries list their rows kind by kind in the table's order (rotation, translation, combined)
     kinds = list(dict.fromkeys(r["kind"] for s in summary.values() for r in s["by_magnitude"]))
     fig = new_figure(figsize=(4.2 * len(kinds), 3.4))
     axes = fig.subplots(1, len(kinds), squeeze=False)
+    n = len(summary)
     for ax, k in zip(axes[0], kinds):
-        for label, s in summary.items():
+        for j, (label, s) in enumerate(summary.items()):
             rows = [r for r in s["by_magnitude"] if r["kind"] == k]
-            ax.plot([r["magnitude"] for r in rows], [r["success_rate"] for r in rows], marker="o", label=label)
+            # a small multiplicative x offset per configuration keeps equal rates apart on the log axis
+            x = np.array([r["magnitude"] for r in rows]) * 1.06 ** (j - (n - 1) / 2)
+            y = np.array([r["success_rate"] for r in rows])
+            lo, hi = _interval_bounds([r.get("success_interval") for r in rows], y)
+            ax.errorbar(x, y, yerr=[y - lo, hi - y], marker="o", ms=4, capsize=2, lw=1, label=label)
         rows = [r for r in next(iter(summary.values()))["by_magnitude"] if r["kind"] == k]
         ax.set_xscale("log")
         ax.minorticks_off()
@@ -39,8 +45,8 @@ def plot_convergence_frequency(summary: Mapping[str, Any], path: str | os.PathLi
         ax.set_xticks([r["magnitude"] for r in rows], ticks, fontsize=7)
         ax.set(xlabel=xlabel, ylabel="frequency of convergence", title=k, ylim=(-0.03, 1.03))
         ax.grid(alpha=0.3)
-    axes[0][-1].legend(fontsize=7)
-    fig.suptitle(f"success: rotation < {success_rot_deg} deg and translation < {success_trans_m} m", fontsize=9)
+    axes[0][-1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+    fig.suptitle(f"success (95 % Wilson intervals): rotation < {success_rot_deg} deg and translation < {success_trans_m} m", fontsize=9)
     fig.tight_layout()
     save_figure(fig, path, dpi=110)
 
@@ -89,48 +95,107 @@ def plot_final_errors(final_errors: Mapping[str, tuple[np.ndarray, np.ndarray]],
 
 
 def plot_learning_rate_choice(path: str | os.PathLike[str], choice: Mapping[str, Any]) -> None:
-    """Success rate and median final rotation error against the Adam rate (``choice`` of
+    """Success rate (Wilson 95 % intervals) and median final rotation error against the Adam rate,
+    on the tuning seeds and (where ``choice`` has them) the held-out seeds (``choice`` of
     :func:`docvo.study.presets.learning_rate.choose_learning_rate`), the chosen rate dotted."""
-    lrs = [float(k) for k in choice["per_rate"]]
-    rates = [v["success_rate"] for v in choice["per_rate"].values()]
-    errs = [v["median_final_rot_deg"] for v in choice["per_rate"].values()]
-    fig = new_figure(figsize=(5.5, 3.4))
-    a = fig.subplots()
-    a.plot(lrs, rates, "o-", color="C0")
+    lrs = np.array([float(k) for k in choice["per_rate"]])
+    splits = [("tuning seeds", lambda v: v, "o-")]
+    if all("held_out" in v for v in choice["per_rate"].values()):
+        splits.append(("held-out seeds", lambda v: v["held_out"], "s--"))
+    fig = new_figure(figsize=(9, 3.4))
+    a, b = fig.subplots(1, 2)
+    for j, (name, get, style) in enumerate(splits):
+        vals = [get(v) for v in choice["per_rate"].values()]
+        y = np.array([v["success_rate"] for v in vals])
+        lo, hi = _interval_bounds([v.get("success_interval") for v in vals], y)
+        x = lrs * 1.05 ** (j - (len(splits) - 1) / 2)
+        a.errorbar(x, y, yerr=[y - lo, hi - y], fmt=style, ms=4, capsize=2, label=name, color=f"C{j}")
+        b.plot(x, [v["median_final_rot_deg"] for v in vals], style, ms=4, label=name, color=f"C{j}")
     a.set(xscale="log", xlabel="Adam learning rate", ylabel="frequency of convergence", ylim=(-0.03, 1.03))
-    b = a.twinx()
-    b.plot(lrs, errs, "s--", color="C1")
-    b.set(yscale="log", ylabel="median final rotation error (deg)")
-    a.axvline(choice["chosen_lr"], color="k", lw=0.8, ls=":")
-    a.set_title(f"chosen lr = {choice['chosen_lr']:g}", fontsize=9)
+    b.set(xscale="log", yscale="log", xlabel="Adam learning rate", ylabel="median final rotation error (deg)")
+    for ax in (a, b):
+        ax.axvline(choice["chosen_lr"], color="k", lw=0.8, ls=":")
+        ax.grid(alpha=0.3)
+        _plain_ticks(ax.yaxis)
+        _plain_ticks(ax.xaxis)
+    b.legend(fontsize=7)
+    fig.suptitle(f"chosen on the tuning seeds: lr = {choice['chosen_lr']:g} (dotted)", fontsize=9)
     fig.tight_layout()
     save_figure(fig, path, dpi=110)
 
 
-def plot_sequence_accuracy(rows: Mapping[str, Mapping[str, Any]], path: str | os.PathLike[str]) -> None:
-    """RTE (%) and ATE (m) per configuration: one panel per (scene, noise) and metric, one bar group
-    per method and optimiser, pyramid depths side by side, the initial poses as a dashed line."""
-    groups = list(dict.fromkeys((r["scene"], r["noise"]) for r in rows.values()))
-    opts = list(dict.fromkeys(r["optimizer"] for r in rows.values() if r["method"] != "none"))
-    levels = sorted({r["levels"] for r in rows.values() if r["method"] != "none"})
+def plot_sequence_accuracy(per_scene: Mapping[str, Mapping[str, Any]], path: str | os.PathLike[str]) -> None:
+    """Mean RTE (%) and ATE (m) over a scene's cells with bootstrap 95 % intervals: one panel per
+    (scene, noise) and metric, one bar group per method and optimiser, pyramid depths side by side,
+    the initial poses' mean as a dashed line.  ``per_scene``: scene -> ``{"rows": label -> row}``
+    with each row's ``noise``, ``method``, ``optimizer``, ``levels`` and ``metrics`` (intervals)."""
+    groups = [(scene, noise) for scene, v in per_scene.items() for noise in dict.fromkeys(r["noise"] for r in v["rows"].values())]
+    rows_all = [r for v in per_scene.values() for r in v["rows"].values()]
+    opts = list(dict.fromkeys(r["optimizer"] for r in rows_all if r["method"] != "none"))
+    levels = sorted({r["levels"] for r in rows_all if r["method"] != "none"})
     names = {"adam": "Adam", "gauss-newton": "GN", "levenberg-marquardt": "LM"}
-    fig = new_figure(figsize=(4.6 * len(groups), 6.2))
+    fig = new_figure(figsize=(4.6 * len(groups), 6.4))
     axes = fig.subplots(2, len(groups), squeeze=False)
     width = 0.8 / max(len(levels), 1)
     for col, (scene, noise) in enumerate(groups):
-        sel = [r for r in rows.values() if r["scene"] == scene and r["noise"] == noise]
+        sel = [r for r in per_scene[scene]["rows"].values() if r["noise"] == noise]
         base = next(r for r in sel if r["method"] == "none")
         ticks = [(m, o) for m in ("doc", "doc+") for o in opts]
-        for row_i, (metric, label) in enumerate(((lambda r: r["rte_percent"], "RTE (%)"), (lambda r: r["ate"]["rmse"], "ATE RMSE (m)"))):
+        for row_i, (metric, label) in enumerate((("rte_percent", "RTE (%)"), ("ate_rmse_m", "ATE RMSE (m)"))):
             ax = axes[row_i][col]
             for k, lv in enumerate(levels):
-                vals = [next((metric(r) for r in sel if r["method"] == m and r["optimizer"] == o and r["levels"] == lv), np.nan) for m, o in ticks]
-                ax.bar(np.arange(len(ticks)) + (k - (len(levels) - 1) / 2) * width, vals, width, label=f"{lv} level{'s' if lv != 1 else ''}", color=f"C{k}")
-            ax.axhline(metric(base), color="k", ls="--", lw=0.8, label="initial poses")
+                found = [next((r["metrics"][metric] for r in sel if r["method"] == m and r["optimizer"] == o and r["levels"] == lv), None) for m, o in ticks]
+                y = np.array([np.nan if f is None else f["estimate"] for f in found])
+                lo, hi = _interval_bounds(found, y)
+                ax.bar(np.arange(len(ticks)) + (k - (len(levels) - 1) / 2) * width, y, width, yerr=[y - lo, hi - y], capsize=2,
+                       label=f"{lv} level{'s' if lv != 1 else ''}", color=f"C{k}", error_kw={"lw": 0.8})
+            ax.axhline(base["metrics"][metric]["estimate"], color="k", ls="--", lw=0.8, label="initial poses")
             ax.set_xticks(range(len(ticks)), [f"{m.upper()}\n{names.get(o, o)}" for m, o in ticks], fontsize=7)
             ax.set(ylabel=label, yscale="log")
-            ax.set_title(f"{scene}, {noise}", fontsize=9)
+            _plain_ticks(ax.yaxis)
+            ax.set_title(f"{scene}, {noise} ({len(per_scene[scene]['cells'])} seeds)", fontsize=9)
             ax.grid(alpha=0.3, axis="y")
-    axes[0][-1].legend(fontsize=7)
+    axes[0][-1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
     fig.tight_layout()
     save_figure(fig, path, dpi=110)
+
+
+def plot_paired_differences(comparisons: Sequence[Mapping[str, Any]], path: str | os.PathLike[str], xlabel: str) -> None:
+    """Each comparison's paired difference (``difference``: an interval dict) as a point with its 95 %
+    interval, one line per comparison labelled ``treatment`` (a forest plot), zero marked; a
+    comparison without an interval (one cell) is drawn as a hollow point."""
+    fig = new_figure(figsize=(7.5, 0.5 + 0.32 * max(len(comparisons), 1)))
+    ax = fig.subplots()
+    for i, c in enumerate(comparisons):
+        d = c["difference"]
+        y = len(comparisons) - 1 - i
+        if d["low"] is None:
+            ax.plot([d["estimate"]], [y], "o", mfc="none", color="C0")
+        else:
+            ax.errorbar([d["estimate"]], [y], xerr=[[d["estimate"] - d["low"]], [d["high"] - d["estimate"]]], fmt="o", color="C0", capsize=3)
+    ax.axvline(0.0, color="k", lw=0.8)
+    ax.set_yticks(range(len(comparisons)), [c["treatment"] for c in comparisons][::-1], fontsize=7)
+    ax.set_xlabel(xlabel, fontsize=8)
+    ax.grid(alpha=0.3, axis="x")
+    fig.tight_layout()
+    save_figure(fig, path, dpi=110)
+
+
+def _interval_bounds(intervals: Sequence[Mapping[str, Any] | None], estimate: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper bounds of interval dicts, the estimate where there is none (no error bar)."""
+    lo = np.array([e if d is None or d.get("low") is None else d["low"] for d, e in zip(intervals, estimate)], float)
+    hi = np.array([e if d is None or d.get("high") is None else d["high"] for d, e in zip(intervals, estimate)], float)
+    return lo, hi
+
+
+def _plain_ticks(axis: Any) -> None:
+    """Major and minor tick labels of ``axis`` as plain numbers (``4``, ``0.02``), not ``4x10^0``."""
+    from matplotlib.ticker import FuncFormatter
+
+    def minor(v: float, _: Any) -> str:
+        lo, hi = sorted(axis.get_view_interval())
+        # label minor ticks only where a log axis spans at most a decade (else they crowd)
+        return f"{v:g}" if lo > 0 and hi / lo <= 10 else ""
+
+    axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    axis.set_minor_formatter(FuncFormatter(minor))

@@ -6,9 +6,9 @@ import json
 import pytest
 
 from docvo.cli import main
-from docvo.study.presets.optimizers_sequence import SEQUENCE_NOISE, SEQUENCE_OPTIMIZERS, SEQUENCE_SCENES, sequence_segment_lengths
+from docvo.study.presets.optimizers_sequence import DEFAULT_SCENES, SEQUENCE_NOISE, SEQUENCE_OPTIMIZERS, sequence_segment_lengths
 
-TOY = ["--size", "64x24", "--frames", "4", "--pairs", "2", "3", "--trials", "1", "--no-progress"]
+TOY = ["--size", "64x24", "--frames", "4", "--pairs", "2", "3", "--trials", "1", "--no-progress", "--workers", "0"]
 
 
 @pytest.mark.gl
@@ -19,17 +19,18 @@ def test_optimizers_sequence_rows_csv_and_plot(tmp_path, capsys, gl_context):
     has one line per row and the plot is written; the CLI prints every row."""
     assert main(["study", "--preset", "optimizers-sequence", "--sequence-frames", "4", "--out", str(tmp_path), *TOY]) == 0
     doc = json.loads((tmp_path / "optimizers_sequence.json").read_text())
-    assert doc["pyramid_levels"] == [1, 2]
-    expected = len(SEQUENCE_SCENES) * len(SEQUENCE_NOISE) * (1 + 2 * len(SEQUENCE_OPTIMIZERS) * 2)
-    assert len(doc["rows"]) == expected
-    assert all("rte_percent" in r and "rre_deg_per_100m" in r and "ate" in r for r in doc["rows"].values())
-    done = {(r["scene"], r["method"], r["optimizer"], r["levels"]) for r in doc["rows"].values() if r["method"] != "none"}
+    per_scene = len(SEQUENCE_NOISE) * (1 + 2 * len(SEQUENCE_OPTIMIZERS) * 2)
+    assert list(doc["per_scene"]) == list(DEFAULT_SCENES) and doc["cells"] == ["street-seed0", "room-seed0"]
+    for v in doc["per_scene"].values():
+        assert len(v["rows"]) == per_scene
+        assert all(set(r["metrics"]) == {"rte_percent", "rre_deg_per_100m", "ate_rmse_m"} for r in v["rows"].values())
+    done = {(scene, r["method"], r["optimizer"], r["levels"]) for scene, v in doc["per_scene"].items() for r in v["rows"].values()}
     assert ("room", "doc+", "levenberg-marquardt", 2) in done and ("street", "doc", "adam", 1) in done
     with open(tmp_path / "optimizers_sequence.csv", newline="") as f:
-        assert len(list(csv.DictReader(f))) == expected
+        assert len(list(csv.DictReader(f))) == len(DEFAULT_SCENES) * per_scene
     assert (tmp_path / "optimizers_sequence.png").stat().st_size > 0
     out = capsys.readouterr().out
-    assert all(label in out for label in doc["rows"])
+    assert all(label in out for v in doc["per_scene"].values() for label in v["rows"])
 
 
 def test_sequence_segment_lengths_fit_short_paths():

@@ -1,5 +1,6 @@
 """The preset registry: torch-free to import, and every named preset runs through a module of
-docvo.study.presets with a ``run(out, settings)``."""
+docvo.study.presets with the campaign protocol (``DEFAULT_SCENES``, ``cell(s, scene)``,
+``report(out, s, cells)``)."""
 
 import importlib
 import inspect
@@ -17,11 +18,15 @@ def test_registry_imports_without_torch():
 
 
 @pytest.mark.parametrize("name", list(PRESETS))
-def test_every_preset_has_a_description_and_a_runner(name):
+def test_every_preset_has_a_description_and_the_campaign_protocol(name):
+    """One-line description; default scenes; a cell function of (settings, scene) and a report of
+    (out, settings, cells)."""
     preset = PRESETS[name]
     assert preset.description and "\n" not in preset.description
-    run = importlib.import_module(f"docvo.study.presets.{preset.module}").run
-    assert list(inspect.signature(run).parameters) == ["out", "s"]
+    module = importlib.import_module(f"docvo.study.presets.{preset.module}")
+    assert module.DEFAULT_SCENES and all(isinstance(s, str) for s in module.DEFAULT_SCENES)
+    assert len(inspect.signature(module.cell).parameters) == 2
+    assert len(inspect.signature(module.report).parameters) == 3
 
 
 def test_unknown_preset_names_the_choices(tmp_path):

@@ -70,7 +70,8 @@ def test_triplet_trials_start_previous_pose_at_truth(seq):
 
 
 def test_write_study_outputs(seq, tmp_path):
-    """CSV has one row per trial, the summary names the criterion and seed, the plots exist."""
+    """CSV has one row per trial with its cell's scene and seed, the summary names the criterion and
+    the perturbation seeds, the tables, timings and plots exist."""
     p = pair_from_sequence(seq, 1)
     table = make_table(rotation_deg=(0.5, 1.0), trials=2, seed=0)
     recs = [run_trials(p, table, DOCConfig(iterations=2, lr=lr), label=f"lr={lr}") for lr in (1e-3, 1e-2)]
@@ -78,9 +79,13 @@ def test_write_study_outputs(seq, tmp_path):
     rows = list(csv.DictReader((tmp_path / "trials.csv").open()))
     assert len(rows) == 8 and {r["label"] for r in rows} == {"lr=0.001", "lr=0.01"}
     summary = json.loads((tmp_path / "summary.json").read_text())
-    assert summary["criterion"] == {"rot_deg": 0.1, "trans_m": 0.02} and summary["perturbation_seed"] == 0
+    assert {r["scene"] for r in rows} == {""} and {r["seed"] for r in rows} == {"0"}
+    assert summary["criterion"] == {"rot_deg": 0.1, "trans_m": 0.02} and summary["perturbation_seeds"] == [0]
     assert set(summary["configurations"]) == {"lr=0.001", "lr=0.01"}
-    for name in ("convergence_frequency.png", "error_per_iteration.png", "final_errors.png", "perturbations.csv"):
+    assert "seconds" not in summary["configurations"]["lr=0.01"]  # timings are measurements: timings.json
+    assert json.loads((tmp_path / "timings.json").read_text())["configurations"]["lr=0.01"]["seconds"] > 0
+    for name in ("convergence_frequency.png", "error_per_iteration.png", "final_errors.png", "paired_differences.png",
+                 "perturbations/seed0.csv", "summary.md"):
         assert (tmp_path / name).stat().st_size > 0
     assert doc["configurations"]["lr=0.01"]["config"]["lr"] == 0.01
 

@@ -15,7 +15,8 @@ def summary(kinds=("rotation", "translation", "combined"), labels=("A", "B"), it
     for k in kinds:
         for m, (r, t) in enumerate([(0.5, 0.05), (1.0, 0.1)], start=1):
             rows.append({"kind": k, "magnitude": float(m), "unit": "deg" if k == "rotation" else "m", "trials": 2,
-                         "rot_deg": r, "trans_m": t, "success_rate": 0.5, "median_final_rot_deg": 0.1, "median_final_trans_m": 0.01})
+                         "rot_deg": r, "trans_m": t, "success_rate": 0.5, "median_final_rot_deg": 0.1, "median_final_trans_m": 0.01,
+                         "success_interval": {"estimate": 0.5, "low": 0.1, "high": 0.9}})
     return {label: {"by_magnitude": rows, "seconds": 1.0 + j, "mean_rot_err_deg_per_iteration": list(np.geomspace(1, 0.1, iterations)),
                     "mean_trans_err_m_per_iteration": list(np.geomspace(0.1, 0.01, iterations))} for j, label in enumerate(labels)}
 
@@ -33,7 +34,10 @@ def test_convergence_frequency_has_a_panel_per_kind_and_a_line_per_configuration
     study_plots.plot_convergence_frequency(summary(kinds), "unused.png", 0.1, 0.02)
     (fig,) = drawn
     assert [ax.get_title() for ax in fig.axes] == list(kinds)
-    assert all(len(ax.get_lines()) == 2 for ax in fig.axes)
+    assert all(len(ax.containers) == 2 for ax in fig.axes)  # one error-bar series per configuration
+    # the Wilson interval is drawn: the bars of the first series span [0.1, 0.9]
+    (segments,) = [c.get_segments() for c in fig.axes[0].containers[0].lines[2]]
+    assert all(np.allclose(sorted(seg[:, 1]), [0.1, 0.9]) for seg in segments)
     assert "rotation < 0.1 deg and translation < 0.02 m" in fig.get_suptitle()
 
 
@@ -50,14 +54,33 @@ def test_final_errors_has_a_box_per_configuration(drawn):
     assert [t.get_text() for t in drawn[0].axes[0].get_xticklabels()] == ["A", "B"]
 
 
+def interval(estimate, half=0.1):
+    return {"estimate": estimate, "low": estimate - half, "high": estimate + half}
+
+
+def test_learning_rate_plot_shows_tuning_and_held_out_seeds(drawn):
+    """Two series (tuning, held-out) in each panel when the choice has held-out figures."""
+    per_rate = {str(lr): {"success_rate": 0.5, "success_interval": interval(0.5), "median_final_rot_deg": 0.1,
+                          "held_out": {"success_rate": 0.4, "success_interval": interval(0.4), "median_final_rot_deg": 0.12}}
+                for lr in (1e-3, 1e-2)}
+    study_plots.plot_learning_rate_choice("unused.png", {"chosen_lr": 1e-3, "per_rate": per_rate})
+    success, error = drawn[0].axes
+    assert len(success.containers) == 2 and len(error.get_lines()) == 2 + 1  # two series and the chosen rate
+    assert [t.get_text() for t in error.get_legend().get_texts()] == ["tuning seeds", "held-out seeds"]
+
+
 def test_every_study_plot_writes_a_png(tmp_path):
     choice = {"chosen_lr": 1e-3, "per_rate": {"0.0001": {"success_rate": 0.2, "median_final_rot_deg": 0.5},
                                               "0.001": {"success_rate": 0.9, "median_final_rot_deg": 0.05}}}
-    rows = {"initial": {"rte_percent": 4.0, "ate": {"rmse": 0.4}, "scene": "street", "noise": "demo", "method": "none", "optimizer": None, "levels": None},
-            "doc": {"rte_percent": 1.0, "ate": {"rmse": 0.1}, "scene": "street", "noise": "demo", "method": "doc", "optimizer": "adam", "levels": 1}}
+    metrics = lambda rte, ate: {"rte_percent": interval(rte), "ate_rmse_m": interval(ate, 0.01)}
+    rows = {"initial": {"metrics": metrics(4.0, 0.4), "noise": "demo", "method": "none", "optimizer": None, "levels": None},
+            "doc": {"metrics": metrics(1.0, 0.1), "noise": "demo", "method": "doc", "optimizer": "adam", "levels": 1}}
+    per_scene = {"street": {"cells": ["street-seed0", "street-seed1"], "rows": rows}}
+    comparisons = [{"treatment": "B", "difference": interval(0.2)}, {"treatment": "C", "difference": {"estimate": 0.1, "low": None, "high": None}}]
     study_plots.plot_convergence_frequency(summary(), tmp_path / "a.png", 0.1, 0.02)
     study_plots.plot_error_per_iteration(summary(), tmp_path / "b.png")
     study_plots.plot_final_errors({"A": (np.ones(2), np.ones(2))}, tmp_path / "c.png")
     study_plots.plot_learning_rate_choice(tmp_path / "d.png", choice)
-    study_plots.plot_sequence_accuracy(rows, tmp_path / "e.png")
-    assert all((tmp_path / f"{n}.png").read_bytes()[:8] == PNG for n in "abcde")
+    study_plots.plot_sequence_accuracy(per_scene, tmp_path / "e.png")
+    study_plots.plot_paired_differences(comparisons, tmp_path / "f.png", "difference")
+    assert all((tmp_path / f"{n}.png").read_bytes()[:8] == PNG for n in "abcdef")

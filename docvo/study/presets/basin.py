@@ -10,10 +10,12 @@ from typing import Any
 
 from docvo.correction.config import DOCConfig
 from docvo.study.perturbations import make_table
-from docvo.study.presets.settings import COMBINED, ROTATION_DEG, TRANSLATION_M, PresetSettings, render_study_sequence, settings_record
+from docvo.study.presets.settings import COMBINED, ROTATION_DEG, TRANSLATION_M, PresetSettings, StudyScene, render_study_sequence, settings_record
 from docvo.study.problems import PairProblem, pair_from_sequence, triplet_from_sequence
 from docvo.study.report import write_study
-from docvo.study.trials import energy_minimum, run_configurations
+from docvo.study.trials import energy_minimum, run_configurations, tag_cell
+
+DEFAULT_SCENES = ("street",)
 
 
 def energy_minima(problems: list[PairProblem], config: DOCConfig) -> list[dict[str, float]]:
@@ -25,19 +27,30 @@ def energy_minima(problems: list[PairProblem], config: DOCConfig) -> list[dict[s
     return out
 
 
-def run(out: Path, s: PresetSettings) -> dict[str, Any]:
-    """Write the basin study into ``out`` (:func:`docvo.study.report.write_study`) and return its summary."""
-    seq = render_study_sequence(s.scene)
-    pairs = [pair_from_sequence(seq, i) for i in s.scene.pair_frames]
-    triplets = [triplet_from_sequence(seq, i) for i in s.scene.pair_frames]
-    table = make_table(ROTATION_DEG, TRANSLATION_M, COMBINED, trials=s.trials, seed=s.seed)
+def configurations() -> dict[str, tuple[str, DOCConfig]]:
+    """The rows: ``label -> (method, config)``, the paper's DOC first (the reference)."""
     base = DOCConfig()
-    configs = {
+    return {
         f"DOC lr={base.lr:g}": ("doc", base),
         f"DOC lr={base.lr:g}, lr_t={4 * base.lr:g}": ("doc", replace(base, lr_translation=4 * base.lr)),
         f"DOC lr={base.lr:g}, 60 it": ("doc", replace(base, iterations=60)),
         f"DOC+ lr={base.lr:g}": ("doc+", base),
     }
-    records = run_configurations(pairs, table, configs, s.progress, triplets)
-    extra = {"preset": "basin", "settings": settings_record(s), "energy_minimum": energy_minima(pairs, base)}
-    return write_study(out, records, s.criterion, extra)
+
+
+def cell(s: PresetSettings, scene: StudyScene) -> dict[str, Any]:
+    """One cell: its rendered pairs and triplets under every configuration, on the cell's own table."""
+    seq = render_study_sequence(scene)
+    pairs = [pair_from_sequence(seq, i) for i in scene.pair_frames]
+    triplets = [triplet_from_sequence(seq, i) for i in scene.pair_frames]
+    table = make_table(ROTATION_DEG, TRANSLATION_M, COMBINED, trials=s.trials, seed=scene.seed)
+    records = run_configurations(pairs, table, configurations(), False, triplets)
+    minima = [{"cell": scene.key, **m} for m in energy_minima(pairs, DOCConfig())]
+    return {"records": tag_cell(records, scene.scene, scene.seed), "energy_minimum": minima}
+
+
+def report(out: Path, s: PresetSettings, cells: list[tuple[StudyScene, dict[str, Any]]]) -> dict[str, Any]:
+    """Write the basin study into ``out`` (:func:`docvo.study.report.write_study`) and return its summary."""
+    records = [r for _, c in cells for r in c["records"]]
+    extra = {"preset": "basin", "settings": settings_record(s), "energy_minimum": [m for _, c in cells for m in c["energy_minimum"]]}
+    return write_study(out, records, s.criterion, extra, title="basin: success over the whole perturbation table")

@@ -13,10 +13,13 @@ import numpy as np
 from docvo.correction.config import DOCConfig, EnergyTerms
 from docvo.correction.energy import prepare_frame, warp_term
 from docvo.study.perturbations import make_table
-from docvo.study.presets.settings import COMBINED, PresetSettings, render_study_sequence, settings_record
+from docvo.study.presets.settings import COMBINED, PresetSettings, StudyScene, render_study_sequence, settings_record
 from docvo.study.problems import pair_from_sequence
 from docvo.study.report import write_study
-from docvo.study.trials import run_configurations
+from docvo.study.trials import run_configurations, tag_cell
+from docvo.study.verdicts import Claim
+
+DEFAULT_SCENES = ("street",)
 
 
 def precision_recall(flagged: np.ndarray, truth: np.ndarray) -> dict[str, float]:
@@ -56,14 +59,17 @@ def mask_quality(seq: Any, i: int) -> dict[str, Any]:
     return out
 
 
-def run(out: Path, s: PresetSettings) -> dict[str, Any]:
-    """Write the mask study into ``out`` (4 moving cars unless ``s.scene.scene_params`` says otherwise)."""
-    scene = s.scene if s.scene.scene_params else replace(s.scene, scene_params={"n_moving_cars": 4})
-    seq = render_study_sequence(scene)
-    pairs = [pair_from_sequence(seq, i, explain="gt") for i in scene.pair_frames]
-    table = make_table((0.5, 1.0, 2.0, 4.0), (0.02, 0.05, 0.1, 0.2), COMBINED, trials=s.trials, seed=s.seed)
+def scene_for(scene: StudyScene) -> StudyScene:
+    """The cell's scene: a street gets 4 moving cars unless its parameters say otherwise."""
+    if scene.scene == "street" and not scene.scene_params:
+        return replace(scene, scene_params={"n_moving_cars": 4})
+    return scene
+
+
+def configurations() -> dict[str, tuple[str, DOCConfig]]:
+    """The rows: ``label -> (method, config)``, no mask first (the reference)."""
     base = DOCConfig()
-    configs = {
+    return {
         "no mask": ("doc", replace(base, occlusion_mask=False, explainability_mask=False)),
         "occlusion (printed)": ("doc", replace(base, occlusion_form="printed", explainability_mask=False)),
         "occlusion (compensated)": ("doc", replace(base, explainability_mask=False)),
@@ -72,6 +78,30 @@ def run(out: Path, s: PresetSettings) -> dict[str, Any]:
         "both": ("doc", base),
         "both (no d_m)": ("doc", replace(base, d_max=float("inf"))),
     }
-    records = run_configurations(pairs, table, configs, s.progress)
-    quality = [mask_quality(seq, i) for i in scene.pair_frames]
-    return write_study(out, records, s.criterion, {"preset": "masks", "settings": settings_record(s), "scene_params": scene.scene_params, "mask_quality": quality})
+
+
+#: The paper's claim this preset tests, on the success rate per cell (margin: 2 points).
+CLAIMS = (
+    Claim(name="masks help", statement="masks help (Table III: (a) -> (f))", metric="success_rate",
+          treatment="both", baseline="no mask", better="higher", margin=0.02),
+)
+
+
+def cell(s: PresetSettings, scene: StudyScene) -> dict[str, Any]:
+    """One cell: every mask configuration on the cell's pairs (exact explainability), and the
+    masks' precision/recall at each pair."""
+    scene = scene_for(scene)
+    seq = render_study_sequence(scene)
+    pairs = [pair_from_sequence(seq, i, explain="gt") for i in scene.pair_frames]
+    table = make_table((0.5, 1.0, 2.0, 4.0), (0.02, 0.05, 0.1, 0.2), COMBINED, trials=s.trials, seed=scene.seed)
+    records = run_configurations(pairs, table, configurations(), False)
+    quality = [{"cell": scene.key, **mask_quality(seq, i)} for i in scene.pair_frames]
+    return {"records": tag_cell(records, scene.scene, scene.seed), "mask_quality": quality, "scene_params": scene.scene_params}
+
+
+def report(out: Path, s: PresetSettings, done: list[tuple[StudyScene, dict[str, Any]]]) -> dict[str, Any]:
+    """Write the mask study into ``out``, with the verdict on "masks help"."""
+    records = [r for _, c in done for r in c["records"]]
+    extra = {"preset": "masks", "settings": settings_record(s), "scene_params": {sc.key: c["scene_params"] for sc, c in done},
+             "mask_quality": [q for _, c in done for q in c["mask_quality"]]}
+    return write_study(out, records, s.criterion, extra, CLAIMS, title="masks: success over the table, exact explainability")

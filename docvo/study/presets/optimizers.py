@@ -12,11 +12,13 @@ from typing import Any
 from docvo.correction.config import DOCConfig
 from docvo.correction.pyramid import max_pyramid_levels
 from docvo.study.perturbations import make_table
-from docvo.study.presets.settings import COMBINED, ROTATION_DEG, TRANSLATION_M, PresetSettings, render_study_sequence, settings_record
+from docvo.study.presets.settings import COMBINED, ROTATION_DEG, TRANSLATION_M, PresetSettings, StudyScene, render_study_sequence, settings_record
 from docvo.study.problems import pair_from_sequence
-from docvo.study.report import write_study
-from docvo.study.trials import run_configurations
+from docvo.study.report import timings, write_study
+from docvo.study.trials import run_configurations, tag_cell
 from docvo.viz.study_plots import plot_error_per_iteration
+
+DEFAULT_SCENES = ("street",)
 
 #: The configurations: label -> DOCConfig changes.
 OPTIMIZER_ROWS: dict[str, dict[str, Any]] = {
@@ -31,19 +33,32 @@ OPTIMIZER_ROWS: dict[str, dict[str, Any]] = {
 }
 
 
-def run(out: Path, s: PresetSettings) -> dict[str, Any]:
-    """Write the optimiser study and ``error_vs_time.png`` into ``out``."""
-    seq = render_study_sequence(s.scene)
-    pairs = [pair_from_sequence(seq, i) for i in s.scene.pair_frames]
-    table = make_table(ROTATION_DEG, TRANSLATION_M, COMBINED, trials=s.trials, seed=s.seed)
-    # Pyramid rows keep their label; on images too small for 3 levels they use the most that fit
-    # (the summary's config records the levels used).
-    fit = max_pyramid_levels(s.scene.size[1], s.scene.size[0])
+def configurations(size: tuple[int, int]) -> dict[str, tuple[str, DOCConfig]]:
+    """The rows at image ``size`` (W, H).  Pyramid rows keep their label; on images too small for 3
+    levels they use the most that fit (the summary's config records the levels used)."""
+    fit = max_pyramid_levels(size[1], size[0])
     configs = {}
     for label, changes in OPTIMIZER_ROWS.items():
         ch = {**changes, "pyramid_levels": min(changes.get("pyramid_levels", 1), fit)}
         configs[label] = ("doc", replace(DOCConfig(), **ch))
-    records = run_configurations(pairs, table, configs, s.progress)
-    doc = write_study(out, records, s.criterion, {"preset": "optimizers", "settings": settings_record(s)})
-    plot_error_per_iteration(doc["configurations"], out / "error_vs_time.png", against="time")
+    return configs
+
+
+def cell(s: PresetSettings, scene: StudyScene) -> dict[str, Any]:
+    """One cell: every optimiser row on the cell's pairs and the full basin table."""
+    seq = render_study_sequence(scene)
+    pairs = [pair_from_sequence(seq, i) for i in scene.pair_frames]
+    table = make_table(ROTATION_DEG, TRANSLATION_M, COMBINED, trials=s.trials, seed=scene.seed)
+    records = run_configurations(pairs, table, configurations(scene.size), False)
+    return {"records": tag_cell(records, scene.scene, scene.seed)}
+
+
+def report(out: Path, s: PresetSettings, done: list[tuple[StudyScene, dict[str, Any]]]) -> dict[str, Any]:
+    """Write the optimiser study and ``error_vs_time.png`` (from ``timings.json``) into ``out``."""
+    records = [r for _, c in done for r in c["records"]]
+    doc = write_study(out, records, s.criterion, {"preset": "optimizers", "settings": settings_record(s)},
+                      title="optimizers: success over the basin table")
+    seconds = timings(records)
+    timed = {label: {**c, "seconds": seconds[label]["seconds"]} for label, c in doc["configurations"].items()}
+    plot_error_per_iteration(timed, out / "error_vs_time.png", against="time")
     return doc

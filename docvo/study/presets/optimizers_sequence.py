@@ -11,14 +11,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from tqdm.auto import tqdm
-
 from docvo.correction.config import DOCConfig
 from docvo.correction.pyramid import max_pyramid_levels
-from docvo.data.atomic import prepare_output_dir, write_json_atomic
+from docvo.data.atomic import prepare_output_dir, write_bytes_atomic, write_json_atomic
 from docvo.metrics.trajectory import default_segment_lengths, evaluate, path_distances
-from docvo.study.presets.settings import PresetSettings, render_study_sequence, settings_record
+from docvo.study.presets.settings import PresetSettings, StudyScene, render_study_sequence, settings_record
 from docvo.study.report import write_sequence_rows_csv
+from docvo.study.sequence_report import compare_rows, sequence_markdown, summarise_sequences
 from docvo.viz.study_plots import plot_sequence_accuracy
 from docvo.vo.depth_sources import GroundTruthDepth
 from docvo.vo.pipeline import run_sequence
@@ -34,7 +33,7 @@ SEQUENCE_OPTIMIZERS: dict[str, dict[str, Any]] = {
     "Levenberg-Marquardt": {"optimizer": "levenberg-marquardt"},
 }
 SEQUENCE_PYRAMID_LEVELS = (1, 3)
-SEQUENCE_SCENES = ("street", "room")
+DEFAULT_SCENES = ("street", "room")
 SEQUENCE_NOISE: dict[str, dict[str, float]] = {
     "demo noise": {"scale_bias": 0.05, "rotation_deg": 0.15, "translation_m": 0.02},
     "3x noise": {"scale_bias": 0.05, "rotation_deg": 0.45, "translation_m": 0.06},
@@ -55,61 +54,73 @@ def sequence_segment_lengths(gt_w_c: np.ndarray) -> tuple[float, ...]:
     return tuple(round(step * k, 6) for k in range(1, 9))
 
 
-def _row_label(scene: str, noise: str, method: str, optimizer: str | None, levels: int | None) -> str:
+def row_label(noise: str, method: str, optimizer: str | None, levels: int | None) -> str:
+    """A row of one scene's table, e.g. ``demo noise: DOC Gauss-Newton, 3 levels``."""
     if method == "none":
-        return f"{scene}, {noise}: initial poses"
-    return f"{scene}, {noise}: {method.upper()} {optimizer}, {levels} level{'s' if levels != 1 else ''}"
+        return f"{noise}: initial poses"
+    return f"{noise}: {method.upper()} {optimizer}, {levels} level{'s' if levels != 1 else ''}"
 
 
-def run(out: Path, s: PresetSettings) -> dict[str, Any]:
-    """Whole-sequence accuracy of each optimiser with and without a pyramid (the renderer's exact
-    depth and explainability mask, every run of a scene and noise model from the same initial poses).
+def pyramid_levels(size: tuple[int, int]) -> list[int]:
+    """:data:`SEQUENCE_PYRAMID_LEVELS`, each capped at the most that fit an image of ``size`` (W, H)."""
+    W, H = size
+    return sorted({min(n, max_pyramid_levels(H, W)) for n in SEQUENCE_PYRAMID_LEVELS})
 
-    The pyramid has ``SEQUENCE_PYRAMID_LEVELS[-1]`` levels, or fewer where the image is too small
-    (the row records the levels used), with ``DOCConfig().iterations`` per level."""
-    W, H = s.scene.size
-    levels = sorted({min(n, max_pyramid_levels(H, W)) for n in SEQUENCE_PYRAMID_LEVELS})
+
+def cell(s: PresetSettings, scene: StudyScene) -> dict[str, Any]:
+    """One (scene, seed) cell: every noise model, method, optimiser and pyramid depth on one rendered
+    ``s.sequence_frames``-frame sequence with the renderer's exact depth and explainability, every
+    run of a noise model from the same initial poses (seeded by the cell)."""
+    scene = replace(scene, frames=s.sequence_frames)
+    seq = render_study_sequence(scene)
+    gt = np.asarray(seq.poses, dtype=np.float64)
+    lengths = sequence_segment_lengths(gt)
+    depth = GroundTruthDepth(seq)
     rows: dict[str, dict[str, Any]] = {}
-    scenes_used: dict[str, Any] = {}
-    jobs = [
-        (sc, nz, m, o, lv)
-        for sc in SEQUENCE_SCENES for nz in SEQUENCE_NOISE for m in ("doc", "doc+") for o in SEQUENCE_OPTIMIZERS for lv in levels
-    ]
-    bar = tqdm(total=len(jobs), desc="optimizers-sequence", unit="run", disable=not s.progress)
-    for scene_name in SEQUENCE_SCENES:
-        scene = replace(s.scene, scene=scene_name, frames=s.sequence_frames, scene_params={} if scene_name != s.scene.scene else s.scene.scene_params)
-        seq = render_study_sequence(scene)
-        scenes_used[scene_name] = {**asdict(scene), "size": list(scene.size)}
-        gt = np.asarray(seq.poses, dtype=np.float64)
-        lengths = sequence_segment_lengths(gt)
-        depth = GroundTruthDepth(seq)
-        for noise_name, noise in SEQUENCE_NOISE.items():
-            init = NoisyGroundTruthPoses(gt, PoseNoise(**noise), seed=s.seed)
-            base = evaluate(gt, run_sequence(seq, "none", None, init, progress=False).poses, lengths, "se3").to_dict()
-            rows[_row_label(scene_name, noise_name, "none", None, None)] = {
-                **base, "scene": scene_name, "noise": noise_name, "method": "none", "optimizer": None, "levels": None, "fell_back": 0, "seconds": 0.0,
-            }
-            for method in ("doc", "doc+"):
-                for opt_name, changes in SEQUENCE_OPTIMIZERS.items():
-                    for lv in levels:
-                        cfg = replace(DOCConfig(), **changes, pyramid_levels=lv)
-                        t0 = time.perf_counter()
-                        result = run_sequence(seq, method, depth, init, cfg, progress=False)
-                        seconds = time.perf_counter() - t0
-                        rows[_row_label(scene_name, noise_name, method, opt_name, lv)] = {
-                            **evaluate(gt, result.poses, lengths, "se3").to_dict(), "scene": scene_name, "noise": noise_name,
-                            "method": method, "optimizer": cfg.optimizer, "levels": lv, "fell_back": int(result.fell_back.sum()),
-                            "seconds": seconds, "segment_lengths_m": list(lengths),
-                        }
-                        bar.update()
-    bar.close()
+    seconds: dict[str, float] = {}
+    for noise_name, noise in SEQUENCE_NOISE.items():
+        init = NoisyGroundTruthPoses(gt, PoseNoise(**noise), seed=scene.seed)
+        base = evaluate(gt, run_sequence(seq, "none", None, init, progress=False).poses, lengths, "se3").to_dict()
+        rows[row_label(noise_name, "none", None, None)] = {**base, "noise": noise_name, "method": "none", "optimizer": None, "levels": None, "fell_back": 0}
+        for method in ("doc", "doc+"):
+            for opt_name, changes in SEQUENCE_OPTIMIZERS.items():
+                for lv in pyramid_levels(scene.size):
+                    cfg = replace(DOCConfig(), **changes, pyramid_levels=lv)
+                    t0 = time.perf_counter()
+                    result = run_sequence(seq, method, depth, init, cfg, progress=False)
+                    label = row_label(noise_name, method, opt_name, lv)
+                    seconds[label] = time.perf_counter() - t0
+                    rows[label] = {**evaluate(gt, result.poses, lengths, "se3").to_dict(), "noise": noise_name, "method": method,
+                                   "optimizer": cfg.optimizer, "levels": lv, "fell_back": int(result.fell_back.sum())}
+    return {"rows": rows, "seconds": seconds, "segment_lengths": list(lengths), "scene": {**asdict(scene), "size": list(scene.size)}}
+
+
+def report(out: Path, s: PresetSettings, done: list[tuple[StudyScene, dict[str, Any]]]) -> dict[str, Any]:
+    """Per scene (pooled over its seeds): every row's means with intervals and the paired
+    difference of each row against Adam on one level (same method and noise); writes
+    ``optimizers_sequence.{json,csv,md,png}`` and ``timings.json``."""
+    scenes = list(dict.fromkeys(sc.scene for sc, _ in done))
+    per_scene: dict[str, Any] = {}
+    for name in scenes:
+        cells = [(sc.key, c["rows"]) for sc, c in done if sc.scene == name]
+        summary = summarise_sequences(cells)
+        first = cells[0][1]
+        for label, row in first.items():
+            summary[label].update({k: row[k] for k in ("noise", "method", "optimizer", "levels")})
+        pairs = [(label, row_label(r["noise"], r["method"], "Adam", 1)) for label, r in first.items()
+                 if r["method"] != "none" and not (r["optimizer"] == "adam" and r["levels"] == 1)]
+        per_scene[name] = {"cells": [k for k, _ in cells], "rows": summary, "comparisons": compare_rows(summary, pairs)}
     prepare_output_dir(out)
-    write_sequence_rows_csv(out / "optimizers_sequence.csv", rows)
+    write_sequence_rows_csv(out / "optimizers_sequence.csv", [{**r, "scene": sc.scene, "seed": sc.seed} for sc, c in done for r in c["rows"].values()])
     doc = {
-        "preset": "optimizers-sequence", "settings": settings_record(s), "scenes": scenes_used, "pose_noise": SEQUENCE_NOISE,
-        "pyramid_levels": levels, "optimizers": SEQUENCE_OPTIMIZERS, "depth": "ground truth (with its explainability mask)",
-        "alignment": "se3", "rows": rows,
+        "preset": "optimizers-sequence", "settings": settings_record(s), "cells": [sc.key for sc, _ in done],
+        "scenes": {sc.key: c["scene"] for sc, c in done}, "segment_lengths": {sc.key: c["segment_lengths"] for sc, c in done},
+        "pose_noise": SEQUENCE_NOISE, "optimizers": SEQUENCE_OPTIMIZERS, "depth": "ground truth (with its explainability mask)",
+        "alignment": "se3", "per_scene": per_scene,
     }
     write_json_atomic(out / "optimizers_sequence.json", doc)
-    plot_sequence_accuracy(rows, out / "optimizers_sequence.png")
+    write_json_atomic(out / "timings.json", {"cells": {sc.key: c["seconds"] for sc, c in done}})
+    text = "\n".join(sequence_markdown(v["rows"], v["cells"], f"optimizers-sequence, {name}") for name, v in per_scene.items())
+    write_bytes_atomic(out / "optimizers_sequence.md", text.encode())
+    plot_sequence_accuracy(per_scene, out / "optimizers_sequence.png")
     return doc

@@ -1,0 +1,86 @@
+"""A campaign: one preset over every (scene, seed) cell, each cell a task of
+:mod:`docvo.study.execution` (local worker processes or an existing Dask cluster), the results
+merged in cell order and reported by the preset.
+
+A preset module of :mod:`docvo.study.presets` provides
+
+* ``DEFAULT_SCENES``: the scenes used when the settings name none;
+* ``cells(settings) -> list[StudyScene]`` (optional): its cells, by default
+  ``settings.cells(DEFAULT_SCENES)`` (the ``lr`` preset adds its tuning seeds);
+* ``cell(settings, scene) -> result``: the work of one cell, a pure function of the *cell settings*
+  (:func:`cell_settings`: the campaign's settings without its seed and scene lists) and the cell;
+* ``report(out, settings, cells) -> dict``: the outputs, from ``[(scene, result), ...]`` in cell order.
+
+A finished cell is stored in ``OUT/cells/`` under its key with a digest of the cell settings, the
+cell and docvo's source code, so a rerun into the same ``--out`` computes only the cells that are
+missing (a campaign extended from seeds 0-7 to 0-15 computes the eight new ones), and a changed
+setting or changed code never reuses a stale result.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+from dataclasses import asdict, replace
+from functools import lru_cache
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+from docvo.study.execution import Execution, Task, run_tasks, task_digest
+from docvo.study.presets.settings import PresetSettings, StudyScene, settings_record
+from docvo.study.seeds import TUNING_SEEDS
+
+#: The cell store below a campaign's output directory.
+CELLS_DIR = "cells"
+
+
+def preset_module(module: str) -> ModuleType:
+    """The module ``docvo.study.presets.<module>``."""
+    return importlib.import_module(f"docvo.study.presets.{module}")
+
+
+def cell_settings(s: PresetSettings) -> PresetSettings:
+    """``s`` as one cell sees it: no seed or scene lists (a cell is given its own) and no progress
+    bars, so that the cell's digest and result do not depend on the rest of the campaign."""
+    return replace(s, scenes=None, seeds=(0,), tuning_seeds=TUNING_SEEDS, progress=False)
+
+
+@lru_cache(maxsize=1)
+def code_digest() -> str:
+    """A hash of docvo's and sim's Python sources: a stored cell computed by other code is stale."""
+    h = hashlib.sha256()
+    for package in ("docvo", "sim"):
+        root = Path(importlib.import_module(package).__file__).parent
+        for f in sorted(root.rglob("*.py")):
+            h.update(str(f.relative_to(root)).encode() + b"\0" + f.read_bytes() + b"\0")
+    return h.hexdigest()[:16]
+
+
+def compute_cell(module: str, settings: PresetSettings, scene: StudyScene) -> Any:
+    """Run one cell of preset ``module`` (this is the task shipped to a worker: the module's name,
+    the cell settings and the cell; the rendering happens on the worker)."""
+    return preset_module(module).cell(settings, scene)
+
+
+def campaign_cells(module: ModuleType, s: PresetSettings) -> list[StudyScene]:
+    """The preset's cells for ``s`` (its own ``cells`` if it has one)."""
+    cells = module.cells(s) if hasattr(module, "cells") else s.cells(module.DEFAULT_SCENES)
+    keys = [c.key for c in cells]
+    if len(set(keys)) != len(keys):
+        raise ValueError(f"the campaign names a cell twice: {keys}")
+    return cells
+
+
+def run_campaign(module: str, out: str | Path, s: PresetSettings, execution: Execution = Execution()) -> dict[str, Any]:
+    """Every cell of preset ``module`` for ``s`` (computed, or loaded from ``out/cells/``), then the
+    preset's report into ``out``; returns the document the report wrote."""
+    mod = preset_module(module)
+    cells = campaign_cells(mod, s)
+    per_cell = cell_settings(s)
+    record = settings_record(per_cell)
+    tasks = [Task(key=c.key, function=compute_cell, args=(module, per_cell, c),
+                  digest=task_digest(module, record, {**asdict(c), "size": list(c.size)}, code_digest()))
+             for c in cells]
+    results = run_tasks(tasks, Path(out) / CELLS_DIR, execution, desc=f"{module} cells")
+    return mod.report(Path(out), s, list(zip(cells, results)))

@@ -1,0 +1,387 @@
+"""Run the independent tasks of a campaign (its cells) on Dask distributed: stored, resumable, and
+with results that do not depend on how many workers ran them or in which order they finished.
+
+:func:`run_tasks` takes :class:`Task` s (a key, an importable function, its small arguments and a
+digest of everything that determines the result) and returns their results in the order of the
+tasks.  With a store directory (:class:`docvo.study.cell_store.CellStore`) a task already stored
+with the same digest is loaded instead of computed, and each computed result is written atomically
+as soon as it arrives, so an interrupted campaign rerun in the same directory computes only what
+is missing.
+
+How Dask is used (:class:`Execution`):
+
+- ``workers=N`` (the default: the usable cores) starts a ``distributed.LocalCluster`` of N worker
+  processes with one thread each for the length of the call; ``scheduler="tcp://host:8786"``
+  connects to an existing cluster instead (its workers need docvo installed, at the same version;
+  ``dask worker ADDRESS --nworkers N --nthreads 1`` gives one task a process, as locally);
+  ``workers=0`` runs every task in this process, without Dask.
+- What is shipped to a worker is the function *by reference* (its module and name; the worker
+  imports it) and the pickled arguments: a few hundred bytes a task.  The task runs on the worker,
+  its result is pickled back to this process (the client), stored here and put at the task's
+  index; the output is merged in task order, never in order of completion.
+- A worker process that dies while running a task (a crash in native code, the out-of-memory
+  killer, a kill) is restarted by its nanny and the scheduler runs the task again elsewhere; only a
+  task that has killed ``distributed.scheduler.allowed-failures`` + 1 workers (Dask's default 3,
+  and at least 1 here so that one death is always retried) fails, with :class:`TaskFailed` naming it.
+- Every task runs with one thread for torch, numba and BLAS, in every mode, so that no result
+  depends on the mode: the local workers get ``OMP_NUM_THREADS``, ``MKL_NUM_THREADS``,
+  ``OPENBLAS_NUM_THREADS`` and ``NUMBA_NUM_THREADS`` = 1 in their environment before they start
+  (BLAS reads them when numpy is imported, which Dask does before any task arrives), and the task
+  wrapper sets ``torch.set_num_threads(1)`` and ``numba.set_num_threads(1)`` around each task (in
+  this process, for ``workers=0``, the previous counts are restored afterwards).  Workers of an
+  existing cluster get the three BLAS variables from ``dask worker`` itself (Dask's
+  ``distributed.nanny.pre-spawn-environ``); BLAS in this process (``workers=0``) runs with the
+  threads this process started with.
+
+Fault injection for tests: with ``DOCVO_KILL_WORKER_ONCE=<path>`` in the environment of the workers
+(set it before the cluster starts), the first task to start on a Dask worker creates ``<path>``
+(``O_EXCL``: exactly one task wins) and SIGKILLs its own worker process; later tasks, and the
+retry, run normally.  It is never acted on in this process (``workers=0``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import functools
+import hashlib
+import importlib
+import importlib.util
+import json
+import logging
+import math
+import os
+import pickle
+import signal
+import sys
+import uuid
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterator, Sequence
+
+from docvo.study.cell_store import MISSING, PICKLE_PROTOCOL, CellStore, validate_key
+
+#: The environment variable of the fault injection described in the module docstring.
+KILL_WORKER_ONCE_VARIABLE = "DOCVO_KILL_WORKER_ONCE"
+
+#: Set to "1" in the local workers' environment before they start.
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMBA_NUM_THREADS")
+
+#: How long :func:`run_tasks` tries to reach an existing scheduler before giving up (seconds).
+SCHEDULER_TIMEOUT_S = 5.0
+
+
+def default_workers() -> int:
+    """The cores this process may run on (its CPU affinity where the OS has one), at least 1."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # no sched_getaffinity (macOS, Windows)
+        return max(1, os.cpu_count() or 1)
+
+
+class SchedulerUnreachable(OSError):
+    """The Dask scheduler at the given address did not answer in time."""
+
+
+class TaskFailed(RuntimeError):
+    """A task raised, or killed every worker that ran it; ``key`` names it and ``__cause__`` is the
+    original exception (the task's own, or Dask's ``KilledWorker``)."""
+
+    def __init__(self, key: str, message: str) -> None:
+        super().__init__(message)
+        self.key = key
+
+
+@dataclass(frozen=True)
+class Execution:
+    """Where the tasks run: ``workers`` local worker processes with one thread each (0: in this
+    process, without Dask), or the existing Dask cluster at ``scheduler`` (then ``workers`` is not
+    used); ``progress``: a progress bar over the tasks on stderr; ``connect_timeout_s``: how long to
+    try to reach ``scheduler``."""
+
+    workers: int = field(default_factory=default_workers)
+    scheduler: str | None = None
+    progress: bool = True
+    connect_timeout_s: float = SCHEDULER_TIMEOUT_S
+
+    def __post_init__(self) -> None:
+        if isinstance(self.workers, bool) or not isinstance(self.workers, int) or self.workers < 0:
+            raise ValueError(f"workers must be an integer >= 0 (0: run in this process), got {self.workers!r}")
+        if self.scheduler is not None and (not isinstance(self.scheduler, str) or not self.scheduler.strip()):
+            raise ValueError("scheduler must be a Dask scheduler address such as tcp://host:8786 or None, "
+                             f"got {self.scheduler!r}")
+        if not isinstance(self.progress, bool):
+            raise ValueError(f"progress must be True or False, got {self.progress!r}")
+        if not (isinstance(self.connect_timeout_s, (int, float)) and self.connect_timeout_s > 0):
+            raise ValueError(f"connect_timeout_s must be a positive number of seconds, got {self.connect_timeout_s!r}")
+
+
+@dataclass(frozen=True)
+class Task:
+    """One cell: ``function(*args)`` gives its result.  ``key``: unique and file-name safe
+    (``street-seed3``); ``function``: a module-level function (workers import it by name);
+    ``args``: small picklable values; ``digest``: :func:`task_digest` of everything that determines
+    the result (stored beside it: a stored result with another digest is recomputed)."""
+
+    key: str
+    function: Callable[..., Any]
+    args: tuple[Any, ...]
+    digest: str
+
+    def __post_init__(self) -> None:
+        validate_key(self.key)
+        qualname = getattr(self.function, "__qualname__", "")
+        if not callable(self.function) or not qualname or "<" in qualname:
+            raise ValueError(f"task {self.key!r}: function must be a module-level function "
+                             f"(workers import it by name), got {self.function!r}")
+        if not isinstance(self.args, tuple):
+            raise ValueError(f"task {self.key!r}: args must be a tuple, got {type(self.args).__name__}")
+        if not isinstance(self.digest, str) or not self.digest:
+            raise ValueError(f"task {self.key!r}: digest must be a non-empty string, got {self.digest!r}")
+
+
+def _canonical(x: Any) -> Any:
+    """``x`` as plain JSON values that are equal exactly when the inputs are: dataclasses and enums
+    tagged with their type, dicts as sorted pairs, arrays with dtype and shape."""
+    if x is None or isinstance(x, (bool, int, str)):
+        return x
+    if isinstance(x, float):
+        return x if math.isfinite(x) else repr(x)
+    if isinstance(x, enum.Enum):
+        return {"enum": f"{type(x).__module__}.{type(x).__qualname__}", "name": x.name}
+    if dataclasses.is_dataclass(x) and not isinstance(x, type):
+        return {"dataclass": f"{type(x).__module__}.{type(x).__qualname__}",
+                "fields": {f.name: _canonical(getattr(x, f.name)) for f in dataclasses.fields(x)}}
+    if isinstance(x, dict):
+        pairs = [[_canonical(k), _canonical(v)] for k, v in x.items()]
+        return {"dict": sorted(pairs, key=lambda kv: json.dumps(kv[0], sort_keys=True))}
+    if isinstance(x, (list, tuple)):
+        return [_canonical(v) for v in x]
+    if isinstance(x, (set, frozenset)):
+        return {"set": sorted((_canonical(v) for v in x), key=lambda v: json.dumps(v, sort_keys=True))}
+    if isinstance(x, os.PathLike):
+        return {"path": os.fspath(x)}
+    if isinstance(x, bytes):
+        return {"bytes": x.hex()}
+    if hasattr(x, "dtype") and hasattr(x, "shape") and hasattr(x, "tolist"):  # numpy arrays and scalars
+        return {"array": str(x.dtype), "shape": list(x.shape), "data": _canonical(x.tolist())}
+    if callable(x) and hasattr(x, "__module__") and hasattr(x, "__qualname__"):  # functions, classes
+        return {"callable": f"{x.__module__}.{x.__qualname__}"}
+    raise TypeError(f"task_digest cannot hash a {type(x).__name__} stably; "
+                    "pass plain values, dataclasses, enums, arrays, paths or functions")
+
+
+def task_digest(*parts: Any) -> str:
+    """The first 16 hex digits of the SHA-256 of a canonical JSON form of ``parts``: the same in every
+    process and run; changes when any value changes (a float, a field of a settings dataclass, a
+    dict entry; not the order of a dict's keys).  ``TypeError`` for a value without a stable form."""
+    text = json.dumps(_canonical(list(parts)), sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
+
+
+@functools.cache
+def _optional_module(name: str) -> Any:
+    """The module ``name`` if it is installed, else None (imported once a process)."""
+    try:
+        return importlib.import_module(name) if importlib.util.find_spec(name) is not None else None
+    except ImportError:
+        return None
+
+
+@contextmanager
+def _one_thread(restore: bool) -> Iterator[None]:
+    """torch and numba limited to one thread for the block; with ``restore`` the previous counts come
+    back after (in the caller's process).  A worker keeps one thread: restoring there would race
+    with a task running in another thread of the same worker (torch's count is per process)."""
+    torch, numba = _optional_module("torch"), _optional_module("numba")
+    before_torch = torch.get_num_threads() if torch is not None else None
+    before_numba = numba.get_num_threads() if numba is not None else None
+    try:
+        if torch is not None:
+            torch.set_num_threads(1)
+        if numba is not None:
+            numba.set_num_threads(1)
+        yield
+    finally:
+        if restore and torch is not None:
+            torch.set_num_threads(before_torch)
+        if restore and numba is not None:
+            numba.set_num_threads(before_numba)
+
+
+def _kill_worker_once() -> None:
+    """The fault injection of the module docstring: the first caller SIGKILLs its process."""
+    marker = os.environ.get(KILL_WORKER_ONCE_VARIABLE)
+    if not marker:
+        return
+    try:
+        fd = os.open(marker, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+    except FileExistsError:  # another task got there first: run normally
+        return
+    os.write(fd, f"{os.getpid()}\n".encode())
+    os.close(fd)
+    os.kill(os.getpid(), signal.SIGKILL)
+
+
+def _run_task(function: Callable[..., Any], args: tuple[Any, ...], on_worker: bool) -> Any:
+    """What a worker (or this process, for ``workers=0``) runs for one task."""
+    if on_worker:
+        _kill_worker_once()
+    with _one_thread(restore=not on_worker):
+        return function(*args)
+
+
+def _failure(key: str, exc: BaseException) -> TaskFailed:
+    """The error :func:`run_tasks` raises (from ``exc``) when the task ``key`` failed with ``exc``."""
+    killed = "distributed" in sys.modules and isinstance(exc, sys.modules["distributed"].KilledWorker)
+    if killed:
+        tries = getattr(exc, "allowed_failures", -1) + 1
+        return TaskFailed(key, f"task {key!r} failed: every Dask worker that ran it died ({tries} tries; a crash in "
+                               "native code, out of memory or a kill; distributed.scheduler.allowed-failures sets "
+                               "the retries); the workers' logs may say why")
+    return TaskFailed(key, f"task {key!r} failed: {type(exc).__name__}: {exc}")
+
+
+@contextmanager
+def _environment(values: dict[str, str]) -> Iterator[None]:
+    """``os.environ`` updated with ``values`` for the block (child processes started in it inherit
+    them); the previous values, or their absence, restored after."""
+    before = {k: os.environ.get(k) for k in values}
+    os.environ.update(values)
+    try:
+        yield
+    finally:
+        for k, v in before.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+@contextmanager
+def _dask_client(execution: Execution, n_tasks: int) -> Iterator[Any]:
+    """A ``distributed.Client`` of the existing cluster at ``execution.scheduler``, or of a local
+    cluster of ``min(workers, n_tasks)`` one-thread worker processes; closed (and the local cluster
+    with its processes shut down) when the block ends, however it ends."""
+    import dask
+    from distributed import Client, LocalCluster
+
+    if execution.scheduler is not None:
+        client = _connect(execution.scheduler, execution.connect_timeout_s)
+        try:
+            if not client.scheduler_info().get("workers"):
+                print(f"no Dask worker is connected to {execution.scheduler} yet; waiting "
+                      f"(start some with `dask worker {execution.scheduler}`)", file=sys.stderr)
+            yield client
+        finally:
+            client.close()
+        return
+    allowed = max(1, int(dask.config.get("distributed.scheduler.allowed-failures")))
+    # The workers inherit this process's environment when they are spawned (and again when a nanny
+    # restarts one), before they import numpy: so the variables are set here for the cluster's life.
+    with _environment({v: "1" for v in THREAD_VARIABLES}), \
+            dask.config.set({"distributed.scheduler.allowed-failures": allowed}):
+        cluster = LocalCluster(n_workers=min(execution.workers, n_tasks), threads_per_worker=1, processes=True,
+                               dashboard_address=":0", silence_logs=logging.ERROR)
+        try:
+            client = Client(cluster, set_as_default=False)
+            try:
+                yield client
+            finally:
+                client.close()
+        finally:
+            cluster.close()
+
+
+def _connect(address: str, timeout_s: float) -> Any:
+    """A client of the scheduler at ``address``; :class:`SchedulerUnreachable` (one line) if none answers."""
+    from distributed import Client
+
+    try:
+        return Client(address, timeout=timeout_s, set_as_default=False)
+    except ValueError as exc:  # raised by Dask's address parser
+        raise ValueError(f"not a Dask scheduler address: {address!r} ({exc}); expected e.g. tcp://host:8786") from None
+    except OSError as exc:  # includes TimeoutError
+        reason = " ".join(str(exc).split()) or type(exc).__name__
+        raise SchedulerUnreachable(
+            f"cannot reach the Dask scheduler at {address}: {reason}; start one with `dask scheduler` "
+            f"(and workers with `dask worker ADDRESS`) or leave out --scheduler") from None
+
+
+def _run_on_dask(tasks: Sequence[Task], todo: list[int], execution: Execution,
+                 finished: Callable[[int, Any], None]) -> None:
+    """Submit the tasks of ``todo`` (indices into ``tasks``) and hand each result to ``finished`` as it
+    arrives; the first failure cancels the rest and raises :class:`TaskFailed`."""
+    from distributed import as_completed
+
+    run = uuid.uuid4().hex[:8]  # Dask keys are global on a shared scheduler: never reuse another run's
+    with _dask_client(execution, len(todo)) as client:
+        futures = {client.submit(_run_task, tasks[i].function, tasks[i].args, True,
+                                 key=f"{tasks[i].key}-{run}", pure=False): i for i in todo}
+        try:
+            for future in as_completed(futures, loop=client.loop):
+                i = futures[future]
+                try:
+                    result = future.result()
+                except Exception as exc:
+                    raise _failure(tasks[i].key, exc) from exc
+                future.release()  # the worker may forget it now
+                finished(i, result)
+        finally:
+            client.cancel([f for f in futures if not f.done()])
+
+
+def run_tasks(tasks: Sequence[Task], store: str | Path | None, execution: Execution = Execution(),
+              desc: str = "cells") -> list[Any]:
+    """The results of ``tasks``, in the order of ``tasks`` (never the order of completion).
+
+    With a ``store`` directory: a task whose key is stored with the same digest is loaded, not
+    recomputed (stderr says how many); every computed result is written to the store atomically as
+    soon as it arrives (an interrupted run keeps its finished tasks); a stored result with another
+    digest, or an unreadable one, is recomputed and overwritten.  ``execution`` says where the tasks
+    run (module docstring); ``desc`` labels the progress bar.  Raises ``ValueError`` for duplicate
+    keys, :class:`TaskFailed` for a task that raised or killed its workers (the finished ones are
+    stored), :class:`SchedulerUnreachable` when ``execution.scheduler`` does not answer.
+    """
+    from tqdm.auto import tqdm
+
+    tasks = list(tasks)
+    for task in tasks:
+        if not isinstance(task, Task):
+            raise ValueError(f"run_tasks takes Task objects, got {type(task).__name__}")
+    seen: set[str] = set()
+    for task in tasks:
+        if task.key in seen:
+            raise ValueError(f"duplicate task key {task.key!r}")
+        seen.add(task.key)
+    cells = CellStore(store) if store is not None else None
+    results = [cells.load(t.key, t.digest) if cells is not None else MISSING for t in tasks]
+    todo = [i for i, r in enumerate(results) if r is MISSING]
+    reused = len(tasks) - len(todo)
+    if reused:
+        print(f"{desc}: {reused} of {len(tasks)} reused from {store}", file=sys.stderr)
+
+    with tqdm(total=len(tasks), desc=desc, disable=not execution.progress) as bar:
+        bar.update(reused)
+
+        def finished(i: int, result: Any) -> None:
+            if cells is not None:
+                cells.save(tasks[i].key, tasks[i].digest, result)
+            results[i] = result
+            bar.update(1)
+
+        if not todo:
+            pass
+        elif execution.scheduler is None and execution.workers == 0:
+            for i in todo:
+                try:
+                    result = _run_task(tasks[i].function, tasks[i].args, on_worker=False)
+                    # A pickled copy, as a worker's result is: it shares no object with the others
+                    result = pickle.loads(pickle.dumps(result, protocol=PICKLE_PROTOCOL))
+                except Exception as exc:
+                    raise _failure(tasks[i].key, exc) from exc
+                finished(i, result)
+        else:
+            _run_on_dask(tasks, todo, execution, finished)
+    return results

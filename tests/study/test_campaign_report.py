@@ -1,0 +1,125 @@
+"""Pooled study reports over several (scene, seed) cells, on hand-made trial records (no
+rendering): pooled Wilson intervals, per-cell figures, comparisons paired by cell, verdicts by
+the rule, and outputs that depend on the cells' results only."""
+
+import json
+
+import numpy as np
+import pytest
+
+from docvo.correction.config import DOCConfig
+from docvo.study.intervals import Interval, bootstrap_interval, paired_difference, wilson_interval
+from docvo.study.perturbations import make_table
+from docvo.study.report import summarise, write_study
+from docvo.study.sequence_report import compare_rows, summarise_sequences
+from docvo.study.success import SuccessCriterion
+from docvo.study.trials import TrialRecord
+from docvo.study.verdicts import Claim
+
+CRITERION = SuccessCriterion()
+
+
+def record(label, scene, seed, successes, n=8, method="doc"):
+    """A record of ``n`` trials of which the first ``successes`` converged (final error 0.01 deg,
+    1 mm) and the rest did not (1 deg, 10 cm)."""
+    table = make_table(rotation_deg=(1.0,), trials=n, seed=seed)
+    ok = np.arange(n) < successes
+    fr = np.where(ok, 0.01, 1.0)
+    ft = np.where(ok, 0.001, 0.1)
+    hist = np.vstack([table.rot_deg, fr])
+    return TrialRecord(label=label, problem="pair2", method=method, config=DOCConfig(), table=table,
+                       rot_err_deg=hist, trans_err_m=np.vstack([table.trans_m, ft]), loss=np.zeros((2, n)),
+                       final_rot_deg=fr, final_trans_m=ft, best_iteration=np.ones(n, int), fell_back=np.zeros(n, bool),
+                       nonfinite=np.zeros(n, bool), seconds=0.5, scene=scene, seed=seed)
+
+
+def campaign(shift=2, seeds=range(6)):
+    """Rows A and B on six cells; B converges in ``shift`` more trials of 8 than A in every cell."""
+    recs = []
+    for seed in seeds:
+        a = 2 + seed % 3
+        recs += [record("A", "street", seed, a), record("B", "street", seed, a + shift)]
+    return recs
+
+
+def test_pooled_success_has_the_wilson_interval_of_all_trials_and_per_cell_figures():
+    """The pooled rate is k/n over every cell's trials with Wilson's interval of (k, n); each cell
+    keeps its own rate; the rate over cells has a bootstrap interval of the per-cell rates."""
+    s = summarise(campaign(), CRITERION)["A"]
+    rates = [(2 + seed % 3) / 8 for seed in range(6)]
+    k = sum(2 + seed % 3 for seed in range(6))
+    assert s["trials"] == 48 and s["success_rate"] == k / 48
+    assert Interval.from_dict(s["success_interval"]) == wilson_interval(k, 48)
+    assert [c["success_rate"] for c in s["cells"].values()] == rates
+    assert list(s["cells"]) == [f"street-seed{i}" for i in range(6)]
+    assert Interval.from_dict(s["success_rate_over_cells"]) == bootstrap_interval(rates)
+
+
+def test_comparisons_are_paired_by_cell(tmp_path):
+    """B is better by exactly 2/8 in every cell, although the per-cell rates vary a lot: the paired
+    difference is 0.25 with a zero-width interval, and the claim "B improves on A" holds."""
+    claim = Claim(name="B helps", statement="B helps", metric="success_rate", treatment="B", baseline="A", better="higher", margin=0.02)
+    doc = write_study(tmp_path, campaign(), CRITERION, {"preset": "test"}, [claim])
+    (cmp,) = doc["comparisons"]
+    d = Interval.from_dict(cmp["difference"])
+    assert (cmp["treatment"], cmp["baseline"]) == ("B", "A")
+    assert d.estimate == pytest.approx(0.25) and d.low == pytest.approx(0.25) and d.high == pytest.approx(0.25)
+    assert doc["verdicts"][0]["verdict"] == "holds"
+    reversed_doc = write_study(tmp_path / "r", campaign(shift=-2), CRITERION, {"preset": "test"}, [claim])
+    assert reversed_doc["verdicts"][0]["verdict"] == "reversed"
+
+
+def test_one_cell_gives_no_interval_over_cells_and_an_inconclusive_verdict(tmp_path):
+    """With one cell a comparison has no interval, so no claim can be decided."""
+    claim = Claim(name="B helps", statement="B helps", metric="success_rate", treatment="B", baseline="A", better="higher")
+    doc = write_study(tmp_path, campaign(seeds=[0]), CRITERION, {"preset": "test"}, [claim])
+    assert doc["comparisons"][0]["difference"]["low"] is None
+    assert doc["verdicts"][0]["verdict"] == "inconclusive"
+    assert "no interval" in (tmp_path / "summary.md").read_text()
+
+
+def test_outputs_depend_on_the_results_only(tmp_path):
+    """Same records, same bytes: the summary, CSV, Markdown and figures carry no wall time (which
+    goes to timings.json), so two writes of one campaign are identical even if it took longer."""
+    recs = campaign()
+    write_study(tmp_path / "a", recs, CRITERION, {"preset": "test"})
+    slower = [TrialRecord(**{**r.__dict__, "seconds": 9.0}) for r in recs]
+    write_study(tmp_path / "b", slower, CRITERION, {"preset": "test"})
+    for name in ("summary.json", "trials.csv", "summary.md", "convergence_frequency.png", "paired_differences.png", "final_errors.png"):
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name
+    assert (tmp_path / "a" / "timings.json").read_bytes() != (tmp_path / "b" / "timings.json").read_bytes()
+    rows = (tmp_path / "a" / "trials.csv").read_text().splitlines()
+    assert rows[0].startswith("scene,seed,label") and rows[1].startswith("street,0,A")
+
+
+def test_a_reference_that_is_no_configuration_is_refused(tmp_path):
+    with pytest.raises(ValueError, match="reference 'C' is none of the configurations"):
+        write_study(tmp_path, campaign(), CRITERION, reference="C")
+
+
+def sequence_rows(rte_a, rte_b):
+    return {"A": {"rte_percent": rte_a, "rre_deg_per_100m": 3.0, "ate": {"rmse": 0.05}},
+            "B": {"rte_percent": rte_b, "rre_deg_per_100m": 3.0, "ate": {"rmse": 0.05}}}
+
+
+def test_sequence_rows_are_means_over_cells_and_differences_are_paired_lower_is_better():
+    """A row's metric is the mean over cells with a bootstrap interval; B - A is paired by cell and
+    oriented so that positive = B lower (better)."""
+    cells = [(f"street-seed{i}", sequence_rows(1.0 + 0.3 * i, 0.9 + 0.3 * i)) for i in range(5)]
+    summary = summarise_sequences(cells)
+    a = [1.0 + 0.3 * i for i in range(5)]
+    assert Interval.from_dict(summary["A"]["metrics"]["rte_percent"]) == bootstrap_interval(a)
+    rte = next(c for c in compare_rows(summary, [("B", "A")]) if c["metric"] == "rte_percent")
+    assert Interval.from_dict(rte["difference"]) == paired_difference(a, [0.9 + 0.3 * i for i in range(5)])
+    assert rte["difference"]["estimate"] == pytest.approx(0.1) and rte["difference"]["low"] > 0
+
+
+def test_sequence_cells_must_have_the_same_rows():
+    with pytest.raises(ValueError, match="cell street-seed1 has rows"):
+        summarise_sequences([("street-seed0", sequence_rows(1, 1)), ("street-seed1", {"A": sequence_rows(1, 1)["A"]})])
+
+
+def test_summary_json_is_strict():
+    """No NaN reaches the JSON (a missing interval is null)."""
+    s = summarise(campaign(seeds=[0]), CRITERION)
+    json.dumps(s, allow_nan=False)
