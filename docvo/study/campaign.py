@@ -12,7 +12,7 @@ A preset module of :mod:`docvo.study.presets` provides
 * ``report(out, settings, cells) -> dict``: the outputs, from ``[(scene, result), ...]`` in cell order.
 
 A finished cell is stored in ``OUT/cells/`` under its key with a digest of the cell settings, the
-cell and docvo's source code, so a rerun into the same ``--out`` computes only the cells that are
+cell and the source code cells run (:func:`code_digest`), so a rerun into the same ``--out`` computes only the cells that are
 missing (a campaign extended from seeds 0-7 to 0-15 computes the eight new ones), and a changed
 setting or changed code never reuses a stale result.
 """
@@ -46,14 +46,26 @@ def cell_settings(s: PresetSettings) -> PresetSettings:
     return replace(s, scenes=None, seeds=(0,), tuning_seeds=TUNING_SEEDS, progress=False)
 
 
+#: Sources that only turn cell results into outputs (or run the cells), never compute one: a change
+#: to them keeps the stored cells valid, so a report can be redrawn without recomputing.
+PRESENTATION_SOURCES = (
+    "docvo/cli/", "docvo/viz/", "docvo/testing/", "docvo/study/report.py", "docvo/study/sequence_report.py",
+    "docvo/study/tables.py", "docvo/study/verdicts.py", "docvo/study/intervals.py", "docvo/study/campaign.py",
+    "docvo/study/execution.py", "docvo/study/cell_store.py", "docvo/study/registry.py",
+)
+
+
 @lru_cache(maxsize=1)
 def code_digest() -> str:
-    """A hash of docvo's and sim's Python sources: a stored cell computed by other code is stale."""
+    """A hash of the docvo and sim sources a cell can run (all but :data:`PRESENTATION_SOURCES`):
+    a stored cell computed by other code is stale."""
     h = hashlib.sha256()
     for package in ("docvo", "sim"):
         root = Path(importlib.import_module(package).__file__).parent
         for f in sorted(root.rglob("*.py")):
-            h.update(str(f.relative_to(root)).encode() + b"\0" + f.read_bytes() + b"\0")
+            name = f"{package}/{f.relative_to(root).as_posix()}"
+            if not name.startswith(PRESENTATION_SOURCES):
+                h.update(name.encode() + b"\0" + f.read_bytes() + b"\0")
     return h.hexdigest()[:16]
 
 

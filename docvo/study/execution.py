@@ -23,15 +23,15 @@ How Dask is used (:class:`Execution`):
   killer, a kill) is restarted by its nanny and the scheduler runs the task again elsewhere; only a
   task that has killed ``distributed.scheduler.allowed-failures`` + 1 workers (Dask's default 3,
   and at least 1 here so that one death is always retried) fails, with :class:`TaskFailed` naming it.
-- Every task runs with one thread for torch, numba and BLAS, in every mode, so that no result
-  depends on the mode: the local workers get ``OMP_NUM_THREADS``, ``MKL_NUM_THREADS``,
-  ``OPENBLAS_NUM_THREADS`` and ``NUMBA_NUM_THREADS`` = 1 in their environment before they start
-  (BLAS reads them when numpy is imported, which Dask does before any task arrives), and the task
-  wrapper sets ``torch.set_num_threads(1)`` and ``numba.set_num_threads(1)`` around each task (in
-  this process, for ``workers=0``, the previous counts are restored afterwards).  Workers of an
-  existing cluster get the three BLAS variables from ``dask worker`` itself (Dask's
-  ``distributed.nanny.pre-spawn-environ``); BLAS in this process (``workers=0``) runs with the
-  threads this process started with.
+- One thread a task for torch, numba and BLAS, so that no result depends on the mode: the local
+  workers get ``OMP_NUM_THREADS``, ``MKL_NUM_THREADS``, ``OPENBLAS_NUM_THREADS`` and
+  ``NUMBA_NUM_THREADS`` = 1 in their environment before they start (BLAS reads them when numpy is
+  imported, which a worker does before any task arrives), and in every mode the task wrapper sets
+  ``torch.set_num_threads(1)``, ``numba.set_num_threads(1)`` and, with threadpoolctl, one thread
+  for every BLAS and OpenMP pool already loaded (for ``workers=0`` the caller's counts are restored
+  afterwards), so an existing cluster's workers are bounded too.
+- Local workers are spawned processes: a script that calls :func:`run_tasks` with ``workers >= 1``
+  needs the usual ``if __name__ == "__main__":`` guard.
 
 Fault injection for tests: with ``DOCVO_KILL_WORKER_ONCE=<path>`` in the environment of the workers
 (set it before the cluster starts), the first task to start on a Dask worker creates ``<path>``
@@ -194,6 +194,8 @@ def _one_thread(restore: bool) -> Iterator[None]:
     """torch and numba limited to one thread for the block; with ``restore`` the previous counts come
     back after (in the caller's process).  A worker keeps one thread: restoring there would race
     with a task running in another thread of the same worker (torch's count is per process)."""
+    from threadpoolctl import threadpool_limits
+
     torch, numba = _optional_module("torch"), _optional_module("numba")
     before_torch = torch.get_num_threads() if torch is not None else None
     before_numba = numba.get_num_threads() if numba is not None else None
@@ -202,7 +204,9 @@ def _one_thread(restore: bool) -> Iterator[None]:
             torch.set_num_threads(1)
         if numba is not None:
             numba.set_num_threads(1)
-        yield
+        # BLAS (and any other OpenMP pool) already loaded: the environment variables only act at load
+        with threadpool_limits(limits=1):
+            yield
     finally:
         if restore and torch is not None:
             torch.set_num_threads(before_torch)
@@ -339,7 +343,9 @@ def run_tasks(tasks: Sequence[Task], store: str | Path | None, execution: Execut
     With a ``store`` directory: a task whose key is stored with the same digest is loaded, not
     recomputed (stderr says how many); every computed result is written to the store atomically as
     soon as it arrives (an interrupted run keeps its finished tasks); a stored result with another
-    digest, or an unreadable one, is recomputed and overwritten.  ``execution`` says where the tasks
+    digest, or an unreadable one, is recomputed and overwritten.  A result computed in this process
+    is returned as a pickled copy, as one from a worker or the store is, so every mode returns the
+    same objects (sharing nothing between results).  ``execution`` says where the tasks
     run (module docstring); ``desc`` labels the progress bar.  Raises ``ValueError`` for duplicate
     keys, :class:`TaskFailed` for a task that raised or killed its workers (the finished ones are
     stored), :class:`SchedulerUnreachable` when ``execution.scheduler`` does not answer.

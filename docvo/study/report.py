@@ -65,7 +65,8 @@ def _cell_figures(recs: list[TrialRecord], criterion: SuccessCriterion) -> dict[
 def summarise(records: list[TrialRecord], criterion: SuccessCriterion) -> dict[str, Any]:
     """Per configuration label, pooled over every cell: success frequency with its Wilson interval
     and median final errors, for the whole table and every ``(kind, magnitude)``; the mean error per
-    iteration; and per cell (``cells``: ``key -> figures``) the same headline figures, with the
+    iteration; per scene (``scenes``, pooled over its seeds, with Wilson intervals) and per cell
+    (``cells``: ``key -> figures``) the same headline figures, with the
     bootstrap interval of the per-cell success rate over cells (``success_rate_over_cells``)."""
     by_label: dict[str, list[TrialRecord]] = defaultdict(list)
     for r in records:
@@ -94,6 +95,13 @@ def summarise(records: list[TrialRecord], criterion: SuccessCriterion) -> dict[s
         for r in recs:
             by_cell[r.cell].append(r)
         cells = {key: _cell_figures(rs, criterion) for key, rs in by_cell.items()}
+        by_scene: dict[str, list[TrialRecord]] = defaultdict(list)
+        for r in recs:
+            by_scene[r.scene].append(r)
+        scenes = {}
+        for scene, rs in by_scene.items():
+            f = _cell_figures(rs, criterion)
+            scenes[scene] = {**f, "success_interval": wilson_interval(f["successes"], f["trials"]).to_dict()}
         out[label] = {
             "method": recs[0].method,
             "config": recs[0].config.to_dict(),
@@ -105,6 +113,7 @@ def summarise(records: list[TrialRecord], criterion: SuccessCriterion) -> dict[s
             "median_final_rot_deg": float(np.median(fr)),
             "median_final_trans_m": float(np.median(ft)),
             "by_magnitude": rows,
+            "scenes": scenes,
             "cells": cells,
             "mean_rot_err_deg_per_iteration": np.concatenate([r.rot_err_deg for r in recs], axis=1).mean(1).tolist(),
             "mean_trans_err_m_per_iteration": np.concatenate([r.trans_err_m for r in recs], axis=1).mean(1).tolist(),
@@ -212,6 +221,10 @@ def summary_markdown(doc: dict[str, Any], title: str = "") -> str:
     head = ["configuration", "trials", "success (Wilson 95 %)", f"mean over {n_cells} cells (bootstrap 95 %)",
             f"paired difference vs {reference}", "median final error"]
     text = (f"{title}\n\n" if title else "") + f"Cells: {', '.join(doc['cells'])}.\n\n" + markdown_table(head, rows)
+    scenes = list(next(iter(summary.values()))["scenes"])
+    if len(scenes) > 1:
+        text += "\n" + markdown_table(["configuration"] + [f"success, {sc} (Wilson 95 %)" for sc in scenes],
+                                      [[label] + [_pct(c["scenes"][sc]["success_interval"]) for sc in scenes] for label, c in summary.items()])
     if doc.get("verdicts"):
         text += "\n" + markdown_table(*verdict_rows(doc["verdicts"], scale=100, unit=" points"))
         text += f"\nRule: {doc['verdict_rule']}\n"

@@ -34,11 +34,13 @@ def without_timing(obj):
     return obj
 
 
-def assert_same_outputs(a: Path, b: Path, timed: set[str] = frozenset()) -> int:
+def assert_same_outputs(a: Path, b: Path, timed: set[str] = frozenset(), skip: str | None = None) -> int:
     """Every file of ``a`` equals its namesake in ``b`` byte for byte (``timed`` JSON files: after removing
-    timing entries).  Returns the number of files compared."""
+    timing entries; files under the folder ``skip``: only present in both).  Returns the number of files compared."""
     names = sorted(p.relative_to(a).as_posix() for p in a.rglob("*") if p.is_file())
     assert names == sorted(p.relative_to(b).as_posix() for p in b.rglob("*") if p.is_file())
+    if skip is not None:
+        names = [n for n in names if not n.startswith(f"{skip}/")]
     for name in names:
         if name in timed:
             assert without_timing(json.loads((a / name).read_text())) == without_timing(json.loads((b / name).read_text())), name
@@ -91,11 +93,12 @@ def test_training_twice_gives_identical_weights(tmp_path) -> None:
 @pytest.mark.gl
 @pytest.mark.slow
 def test_study_twice_gives_identical_csvs(tmp_path, capsys) -> None:
-    """docvo study (basin, toy size) twice: identical trials.csv and perturbations.csv and plots of the
-    errors; summary.json equal less its timing."""
+    """docvo study (basin, toy size) twice: identical trials.csv, perturbations, summary.json,
+    summary.md and plots; timings.json equal less its timing (the cell store holds each cell's wall
+    time, so only its presence is compared)."""
     argv = ["study", "--preset", "basin", "--scene", "plane", "--size", "32x16", "--frames", "4", "--pairs", "2", "--trials", "1",
             "--no-progress"]
     for name in ("a", "b"):
         assert main([*argv, "--out", str(tmp_path / name)]) == 0
     capsys.readouterr()
-    assert assert_same_outputs(tmp_path / "a", tmp_path / "b", timed={"summary.json"}) >= 5
+    assert assert_same_outputs(tmp_path / "a", tmp_path / "b", timed={"timings.json"}, skip="cells") >= 8

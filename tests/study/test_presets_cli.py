@@ -74,5 +74,6 @@ def test_learning_rate_choice_rule():
     }
     for v in summary.values():
         v["median_final_trans_m"] = 0.01
+        v["success_interval"] = {"estimate": v["success_rate"], "low": 0.0, "high": 1.0}
     choice = choose_learning_rate(summary, {"a": 1e-3, "b": 2e-3, "c": 1e-2})
     assert choice["chosen_lr"] == 2e-3
