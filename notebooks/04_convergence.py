@@ -171,7 +171,8 @@ show(fig)
 # ## Adam learning rates
 #
 # The paper does not give its correction rate.  The same table over a grid of rates (`docvo study
-# --preset lr` runs the full grid; docvo's default 5e-3 came from it):
+# --preset lr` runs the full grid, chooses a rate on tuning seeds and reports every rate on
+# held-out seeds; docvo's default 5e-3 came from it):
 
 # %%
 lr_records = [run_trials(p, table, DOCConfig(lr=lr), label=f"lr={lr:g}") for lr in LEARNING_RATES for p in problems]
@@ -189,8 +190,9 @@ _ = rate_table(lr_summary, "translation")
 # $20 \times 10^{-3}$ rad = 1.1 deg, and indeed no 2-degree trial converges.  Large rates travel far
 # but overshoot and end with a larger final error, because Adam's step only shrinks as fast as its
 # momentum decays.  With this small table the rates 1e-3 to 5e-3 are within noise of each other
-# overall; 5e-3 reaches farthest in rotation, which is why the project's larger `lr` study chose it
-# (the comment on `docvo.correction.config.DEFAULT_LR` gives its numbers).
+# overall (one scene, one seed: no interval here); 5e-3 reaches farthest in rotation.  The project's
+# `lr` campaign chose it on eight tuning seeds and confirmed it on eight held-out ones (the comment
+# on `docvo.correction.config.DEFAULT_LR` gives its numbers with their intervals).
 #
 # ## Per-iteration curves
 #

@@ -13,12 +13,14 @@ from dataclasses import asdict, dataclass
 from typing import Literal
 
 #: Default Adam rate (per coordinate: radians and metres share it, as in the paper, which does not
-#: give its value).  Chosen by the learning-rate study, ``docvo study --preset lr --pairs 2 3 5 6
-#: --trials 16`` (street, 208x64, 704 trials per rate, rates 1e-4 ... 5e-2): 5e-3 has both the widest
-#: basin (30.0% of the table converges; 2e-3: 28.6%, 1e-2: 19.3%) and the lowest median final
-#: rotation error (0.129 deg), so it wins under the rule "widest basin among rates within 50% of the
-#: best final error".  A separate, larger translation rate (``lr_translation``) widens the
-#: translation basin further (see the basin study in the README).
+#: give its value).  Chosen on *tuning* seeds, reported on held-out ones: ``docvo study --preset lr
+#: --seeds 0-7 --tuning-seeds 100-107`` (street, 208x64, 1408 trials per rate and seed set, rates
+#: 1e-4 ... 5e-2), rule "widest basin among rates within 50% of the best median final rotation
+#: error": on the tuning seeds 5e-3 converges in 27.3% of the table [25.0, 29.7] (2e-3: 26.9%,
+#: 1e-2: 15.8%) with the lowest median final rotation error (0.136 deg); on the held-out seeds
+#: 27.9% [25.6, 30.3], 2e-3 within the paired interval (-1.0 points [-3.1, +0.8]).  A separate,
+#: larger translation rate (``lr_translation``) helps on the street and hurts in the room (see the
+#: basin study in the README).
 DEFAULT_LR = 5e-3
 
 LossName = Literal["l1_truncated", "l1", "ssim"]

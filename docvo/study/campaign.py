@@ -55,18 +55,24 @@ PRESENTATION_SOURCES = (
 )
 
 
-@lru_cache(maxsize=1)
-def code_digest() -> str:
-    """A hash of the docvo and sim sources a cell can run (all but :data:`PRESENTATION_SOURCES`):
-    a stored cell computed by other code is stale."""
+def source_digest(packages: dict[str, Path], exclude: tuple[str, ...] = ()) -> str:
+    """A hash of the ``*.py`` files under each ``name -> directory`` of ``packages``, by path and
+    content, leaving out the paths ``name/...`` that start with one of ``exclude``."""
     h = hashlib.sha256()
-    for package in ("docvo", "sim"):
-        root = Path(importlib.import_module(package).__file__).parent
-        for f in sorted(root.rglob("*.py")):
+    for package, root in packages.items():
+        for f in sorted(Path(root).rglob("*.py")):
             name = f"{package}/{f.relative_to(root).as_posix()}"
-            if not name.startswith(PRESENTATION_SOURCES):
+            if not name.startswith(exclude):
                 h.update(name.encode() + b"\0" + f.read_bytes() + b"\0")
     return h.hexdigest()[:16]
+
+
+@lru_cache(maxsize=1)
+def code_digest() -> str:
+    """:func:`source_digest` of the docvo and sim sources a cell can run (all but
+    :data:`PRESENTATION_SOURCES`): a stored cell computed by other code is stale."""
+    roots = {p: Path(importlib.import_module(p).__file__).parent for p in ("docvo", "sim")}
+    return source_digest(roots, PRESENTATION_SOURCES)
 
 
 def compute_cell(module: str, settings: PresetSettings, scene: StudyScene) -> Any:

@@ -18,6 +18,15 @@ def markdown_table(head: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
     return "\n".join(lines) + "\n"
 
 
+#: How a metric is named in a table (differences of rates are in percentage points).
+METRIC_LABELS = {
+    "success_rate": "success (points)",
+    "rte_percent": "RTE (points of %)",
+    "rre_deg_per_100m": "RRE (deg/100 m)",
+    "ate_rmse_m": "ATE (m)",
+}
+
+
 def verdict_rows(verdicts: Sequence[dict[str, Any]], scale: float = 1.0, unit: str = "") -> tuple[list[str], list[list[str]]]:
     """Head and rows of a verdict table: claim, metric, the paired difference oriented so that
     positive favours the paper (times ``scale``, with ``unit``), the margin, and the verdict."""
@@ -25,7 +34,7 @@ def verdict_rows(verdicts: Sequence[dict[str, Any]], scale: float = 1.0, unit: s
     rows = []
     for v in verdicts:
         s = v.get("scale", scale)
-        rows.append([v["statement"] or v["claim"], v["metric"], f"{v['treatment']} vs {v['baseline']}",
+        rows.append([v["statement"] or v["claim"], METRIC_LABELS.get(v["metric"], v["metric"]), f"{v['treatment']} vs {v['baseline']}",
                      Interval.from_dict(v["difference"]).format("+.3g", scale=s, unit=v.get("unit", unit)),
                      f"{v['margin'] * s:.3g}" if v["margin"] else "-", f"**{v['verdict']}**"])
     return head, rows
