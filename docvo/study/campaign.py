@@ -87,7 +87,22 @@ def campaign_cells(module: ModuleType, s: PresetSettings) -> list[StudyScene]:
     keys = [c.key for c in cells]
     if len(set(keys)) != len(keys):
         raise ValueError(f"the campaign names a cell twice: {keys}")
+    check_scenes(cells)
     return cells
+
+
+def check_scenes(cells: list[StudyScene]) -> None:
+    """Every cell's scene exists and takes its parameters, checked before any worker starts (the
+    message lists the scenes or the parameters)."""
+    from dataclasses import fields
+
+    from sim.scenes import scene_params
+
+    for c in cells:
+        allowed = [f.name for f in fields(scene_params(c.scene))]
+        unknown = sorted(set(c.scene_params) - set(allowed))
+        if unknown:
+            raise ValueError(f"scene {c.scene!r} has no parameter(s) {unknown}; its parameters are {allowed}")
 
 
 def run_campaign(module: str, out: str | Path, s: PresetSettings, execution: Execution = Execution()) -> dict[str, Any]:

@@ -206,6 +206,31 @@ def write_study(
     return doc
 
 
+#: A perturbation size is inside a configuration's *reliable basin* when the Wilson lower bound of
+#: its success rate, and of every smaller size of its kind, is at least this.
+RELIABLE_SUCCESS = 0.8
+
+
+def reliable_basin(configuration: dict[str, Any], kind: str, floor: float = RELIABLE_SUCCESS) -> str:
+    """The largest perturbation of ``kind`` up to which every size's Wilson lower bound is at least
+    ``floor`` (``"-"`` if the smallest already falls short), as text: ``2 deg``, ``10 cm``,
+    ``1 deg + 10 cm``."""
+    reached = None
+    for r in configuration["by_magnitude"]:
+        if r["kind"] != kind:
+            continue
+        if r["success_interval"]["low"] < floor:
+            break
+        reached = r
+    if reached is None:
+        return "-"
+    if kind == "rotation":
+        return f"{reached['rot_deg']:g} deg"
+    if kind == "translation":
+        return f"{100 * reached['trans_m']:g} cm"
+    return f"{reached['rot_deg']:g} deg + {100 * reached['trans_m']:g} cm"
+
+
 def summary_markdown(doc: dict[str, Any], title: str = "") -> str:
     """The summary's headline table (success with its Wilson interval, paired difference with the
     first row), then the verdicts, as Markdown: the README's study tables are pasted from it."""
@@ -217,9 +242,11 @@ def summary_markdown(doc: dict[str, Any], title: str = "") -> str:
     for label, c in summary.items():
         rows.append([label, f"{c['trials']}", _pct(c["success_interval"]), _pct(c["success_rate_over_cells"]),
                      "reference" if label == reference else _pct(diffs[label], signed=True),
-                     f"{c['median_final_rot_deg']:.3f} deg, {100 * c['median_final_trans_m']:.2f} cm"])
+                     f"{c['median_final_rot_deg']:.3f} deg, {100 * c['median_final_trans_m']:.2f} cm",
+                     " / ".join(reliable_basin(c, k) for k in KINDS)])
     head = ["configuration", "trials", "success (Wilson 95 %)", f"mean over {n_cells} cells (bootstrap 95 %)",
-            f"paired difference vs {reference}", "median final error"]
+            f"paired difference vs {reference}", "median final error",
+            f"reliable basin: rotation / translation / combined (Wilson low >= {RELIABLE_SUCCESS:.0%})"]
     text = (f"{title}\n\n" if title else "") + f"Cells: {', '.join(doc['cells'])}.\n\n" + markdown_table(head, rows)
     scenes = list(next(iter(summary.values()))["scenes"])
     if len(scenes) > 1:

@@ -123,3 +123,19 @@ def test_summary_json_is_strict():
     """No NaN reaches the JSON (a missing interval is null)."""
     s = summarise(campaign(seeds=[0]), CRITERION)
     json.dumps(s, allow_nan=False)
+
+
+def test_reliable_basin_stops_at_the_first_size_whose_wilson_bound_falls_short():
+    """Sizes 1, 2, 3 deg with 40/40, 38/40 and 40/40 successes: the Wilson lower bound of 38/40 is
+    0.84 (>= 0.8), so the basin reaches 3 deg; with 30/40 at 2 deg it stops at 1 deg, although 3 deg
+    converges again."""
+    from docvo.study.report import reliable_basin
+
+    def config(counts):
+        return {"by_magnitude": [{"kind": "rotation", "magnitude": m, "rot_deg": m, "trans_m": 0.0,
+                                  "success_interval": wilson_interval(k, 40).to_dict()} for m, k in zip((1, 2, 3), counts)]}
+
+    assert reliable_basin(config((40, 38, 40)), "rotation") == "3 deg"
+    assert reliable_basin(config((40, 30, 40)), "rotation") == "1 deg"
+    assert reliable_basin(config((20, 40, 40)), "rotation") == "-"
+    assert reliable_basin(config((40, 40, 40)), "translation") == "-"

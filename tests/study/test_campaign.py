@@ -1,6 +1,6 @@
-"""What makes a stored cell stale: the digest of the sources cells run changes with any computing
-file and not with a presentation-only one, and a cell's task digest ignores the campaign's other
-cells."""
+"""The campaign's cells: what makes a stored cell stale (the digest of the sources cells run
+changes with any computing file, not with a presentation-only one), cell inputs that ignore the
+campaign's other cells, and scenes checked before any cell runs."""
 
 from dataclasses import replace
 
@@ -41,3 +41,14 @@ def test_cell_settings_forget_the_other_cells():
     cells = campaign_cells(preset_module("basin"), b)
     assert [c.key for c in cells] == ["street-seed0", "street-seed1", "street-seed2", "street-seed3",
                                       "room-seed0", "room-seed1", "room-seed2", "room-seed3"]
+
+
+def test_unknown_scenes_and_parameters_are_refused_before_any_cell_runs():
+    import pytest
+
+    from docvo.study.presets.settings import StudyScene
+
+    with pytest.raises(ValueError, match="unknown scene 'moon'; available scenes: boxes, plane, room, street"):
+        campaign_cells(preset_module("basin"), PresetSettings(scenes=("street", "moon")))
+    with pytest.raises(ValueError, match="scene 'street' has no parameter"):
+        campaign_cells(preset_module("basin"), PresetSettings(scene=StudyScene(scene_params={"n_wings": 2})))
