@@ -133,6 +133,17 @@ def test_bootstrap_covers_the_true_mean_at_about_its_level():
     assert 0.88 <= covered / 400 <= 0.99
 
 
+@pytest.mark.parametrize("n, lo, hi", [(3, 0.62, 0.80), (4, 0.73, 0.89), (8, 0.83, 0.95)])
+def test_bootstrap_undercovers_on_few_cells_as_documented(n, lo, hi):
+    """The README's figures for campaigns of few cells: 300 normal samples (fixed seeds) of n = 3,
+    4 and 8 give a 95 % BCa coverage of 71 %, 82 % and 89 % (binomial sd about 2.5 %; the
+    bounds are about 3 sd wide), so verdicts over 2-4 seeds are weak evidence."""
+    rng = np.random.default_rng(1)
+    covered = sum(bool(bootstrap_interval(rng.normal(0.0, 1.0, n), resamples=1999, seed=k).excludes(0.0)) is False
+                  for k in range(300))
+    assert lo <= covered / 300 <= hi, covered / 300
+
+
 def test_bootstrap_is_deterministic_for_a_seed():
     """The same seed gives the same interval; another seed gives other bounds."""
     x = np.random.default_rng(0).normal(size=12)

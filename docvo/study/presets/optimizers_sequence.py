@@ -17,7 +17,9 @@ from docvo.data.atomic import prepare_output_dir, write_bytes_atomic, write_json
 from docvo.metrics.trajectory import default_segment_lengths, evaluate, path_distances
 from docvo.study.presets.settings import PresetSettings, StudyScene, render_study_sequence, settings_record
 from docvo.study.report import write_sequence_rows_csv
+from docvo.study.intervals import Interval
 from docvo.study.sequence_report import compare_rows, sequence_markdown, summarise_sequences
+from docvo.study.tables import markdown_table
 from docvo.viz.study_plots import plot_sequence_accuracy
 from docvo.vo.depth_sources import GroundTruthDepth
 from docvo.vo.pipeline import run_sequence
@@ -95,6 +97,28 @@ def cell(s: PresetSettings, scene: StudyScene) -> dict[str, Any]:
     return {"rows": rows, "seconds": seconds, "segment_lengths": list(lengths), "scene": {**asdict(scene), "size": list(scene.size)}}
 
 
+def overview_markdown(per_scene: dict[str, Any]) -> str:
+    """One table: a row per method, optimiser and pyramid depth, a column per (scene, noise), each
+    entry the mean RTE and ATE over the scene's cells with their 95 % intervals."""
+    columns = [(scene, noise) for scene in per_scene for noise in SEQUENCE_NOISE]
+    first = next(iter(per_scene.values()))["rows"]
+    keys = list(dict.fromkeys((r["method"], r["optimizer"], r["levels"]) for r in first.values()))
+    names = {"adam": "Adam", "gauss-newton": "Gauss-Newton", "levenberg-marquardt": "Levenberg-Marquardt"}
+    rows = []
+    for method, optimizer, levels in keys:
+        label = "initial poses" if method == "none" else f"{method.upper()} {names[optimizer]}, {levels} level{'s' if levels != 1 else ''}"
+        entries = []
+        for scene, noise in columns:
+            r = next(v for v in per_scene[scene]["rows"].values()
+                     if (v["noise"], v["method"], v["optimizer"], v["levels"]) == (noise, method, optimizer, levels))
+            rte, ate = Interval.from_dict(r["metrics"]["rte_percent"]), Interval.from_dict(r["metrics"]["ate_rmse_m"])
+            entries.append(f"{rte.format('.3g')} / {ate.format('.2g')}")
+        rows.append([label] + entries)
+    n = {scene: len(v["cells"]) for scene, v in per_scene.items()}
+    head = ["RTE % / ATE m, mean (95 %)"] + [f"{scene}, {noise} ({n[scene]} seeds)" for scene, noise in columns]
+    return markdown_table(head, rows)
+
+
 def report(out: Path, s: PresetSettings, done: list[tuple[StudyScene, dict[str, Any]]]) -> dict[str, Any]:
     """Per scene (pooled over its seeds): every row's means with intervals and the paired
     difference of each row against Adam on one level (same method and noise); writes
@@ -120,7 +144,8 @@ def report(out: Path, s: PresetSettings, done: list[tuple[StudyScene, dict[str, 
     }
     write_json_atomic(out / "optimizers_sequence.json", doc)
     write_json_atomic(out / "timings.json", {"cells": {sc.key: c["seconds"] for sc, c in done}})
-    text = "\n".join(sequence_markdown(v["rows"], v["cells"], f"optimizers-sequence, {name}") for name, v in per_scene.items())
+    text = overview_markdown(per_scene) + "\n" + "\n".join(
+        sequence_markdown(v["rows"], v["cells"], f"optimizers-sequence, {name}") for name, v in per_scene.items())
     write_bytes_atomic(out / "optimizers_sequence.md", text.encode())
     plot_sequence_accuracy(per_scene, out / "optimizers_sequence.png")
     return doc
