@@ -219,10 +219,11 @@ def test_cli_bad_input_is_one_line(case_id, argv, status, fragment, files, capsy
 
 @pytest.mark.parametrize("command", [["render", "--scene", "plane", "--frames", "2", "--size", "16x8"],
                                      ["study", "--preset", "basin", "--scene", "plane", "--size", "16x8", "--frames", "4",
-                                      "--pairs", "2", "--trials", "1", "--no-progress"]])
+                                      "--pairs", "2", "--trials", "1", "--no-progress", "--workers", "0"]])
 def test_no_opengl_is_one_line(command, tmp_path, capsys, monkeypatch) -> None:
     """Without an off-screen GL context (GLUnavailableError, a RuntimeError), render and study exit 1
-    with one line naming the problem instead of a traceback."""
+    with one line naming the problem (study: and the cell it stopped) instead of a traceback (the
+    study runs in this process, where the context is patched away)."""
     import sim.render
     from sim.gl import GLUnavailableError
 
@@ -232,7 +233,8 @@ def test_no_opengl_is_one_line(command, tmp_path, capsys, monkeypatch) -> None:
     monkeypatch.setattr(sim.render.Renderer, "__init__", no_gl)
     assert main([*command, "--out", str(tmp_path / "o")]) == 1
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0] == f"docvo {command[0]}: error: no EGL or OSMesa context (set SIM_GL_PLATFORM)"
+    prefix = "task 'plane-seed0' failed: GLUnavailableError: " if command[0] == "study" else ""
+    assert len(err) == 1 and err[0] == f"docvo {command[0]}: error: {prefix}no EGL or OSMesa context (set SIM_GL_PLATFORM)"
 
 
 def test_row_ids_are_unique() -> None:

@@ -54,11 +54,22 @@ def pickled(results):
     return [pickle.dumps(r) for r in results]
 
 
+_BEFORE: set[int] = set()
+
+
+@pytest.fixture(autouse=True)
+def processes_before():
+    """The child processes that exist before each test (other tests of the same session may leave
+    helpers such as multiprocessing's resource tracker): only processes started since count."""
+    _BEFORE.clear()
+    _BEFORE.update(p.pid for p in psutil.Process().children(recursive=True))
+
+
 def worker_processes():
-    """Child processes of this one, but for multiprocessing's resource tracker (which lives as long as
-    the interpreter once any process has been spawned)."""
+    """Child processes of this one started during the test, but for multiprocessing's resource
+    tracker (which lives as long as the interpreter once any process has been spawned)."""
     children = psutil.Process().children(recursive=True)
-    return [p for p in children if "multiprocessing.resource_tracker" not in " ".join(p.cmdline())]
+    return [p for p in children if p.pid not in _BEFORE and "multiprocessing.resource_tracker" not in " ".join(p.cmdline())]
 
 
 def test_results_and_stored_bytes_identical_for_0_1_2_workers_and_any_completion_order(tmp_path):
