@@ -142,7 +142,7 @@ def add_lengths_and_align(p: argparse.ArgumentParser) -> None:
     p.add_argument("--align", choices=ALIGN_METHODS, default=defaults(ExperimentSettings)["alignment"], help="alignment for ATE")
 
 
-def add_threads(p: argparse.ArgumentParser, text: str = "torch CPU threads") -> None:
+def add_threads(p: argparse.ArgumentParser, text: str = "CPU threads of torch, numba and BLAS together") -> None:
     """``--threads`` (default 1: the machines this runs on are shared, see :func:`set_threads`)."""
     p.add_argument("--threads", type=int, default=1, help=text)
 
@@ -157,7 +157,7 @@ def add_output_options(p: argparse.ArgumentParser, out: str) -> None:
     p.add_argument("--error-map-frames", type=int, default=run["error_map_frames"], help="frames that get before/after error-map figures")
     p.add_argument("--map-stride", type=int, default=run["map_stride"], help="point-cloud map: every n-th pixel in each direction")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
-    add_threads(p, "torch CPU threads; more than 1 only helps on an otherwise idle machine (OpenMP threads "
+    add_threads(p, "CPU threads of torch, numba and BLAS; more than 1 only helps on an otherwise idle machine (threads "
                    "competing with other processes for the cores slow the correction down many times)")
 
 
@@ -174,12 +174,13 @@ def experiment_settings(args: argparse.Namespace, methods: Sequence[str]) -> Exp
 
 
 def set_threads(n: int) -> None:
-    """``torch.set_num_threads(n)`` after checking ``n >= 1`` (imports torch)."""
+    """:func:`docvo.threads.limit_threads` (torch, numba and BLAS together) after checking ``n >= 1``
+    (imports torch and numba)."""
     if n < 1:
         raise ValueError(f"--threads must be >= 1, got {n}")
-    import torch
+    from docvo.threads import limit_threads
 
-    torch.set_num_threads(n)
+    limit_threads(n)
 
 
 def print_result(result: Any, started: float) -> None:

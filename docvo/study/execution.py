@@ -43,10 +43,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
-import functools
 import hashlib
-import importlib
-import importlib.util
 import json
 import logging
 import math
@@ -61,6 +58,7 @@ from pathlib import Path
 from typing import Any, Callable, Iterator, Sequence
 
 from docvo.study.cell_store import MISSING, PICKLE_PROTOCOL, CellStore, validate_key
+from docvo.threads import limit_threads, threads_limited
 
 #: The environment variable of the fault injection described in the module docstring.
 KILL_WORKER_ONCE_VARIABLE = "DOCVO_KILL_WORKER_ONCE"
@@ -180,40 +178,6 @@ def task_digest(*parts: Any) -> str:
     return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
 
 
-@functools.cache
-def _optional_module(name: str) -> Any:
-    """The module ``name`` if it is installed, else None (imported once a process)."""
-    try:
-        return importlib.import_module(name) if importlib.util.find_spec(name) is not None else None
-    except ImportError:
-        return None
-
-
-@contextmanager
-def _one_thread(restore: bool) -> Iterator[None]:
-    """torch and numba limited to one thread for the block; with ``restore`` the previous counts come
-    back after (in the caller's process).  A worker keeps one thread: restoring there would race
-    with a task running in another thread of the same worker (torch's count is per process)."""
-    from threadpoolctl import threadpool_limits
-
-    torch, numba = _optional_module("torch"), _optional_module("numba")
-    before_torch = torch.get_num_threads() if torch is not None else None
-    before_numba = numba.get_num_threads() if numba is not None else None
-    try:
-        if torch is not None:
-            torch.set_num_threads(1)
-        if numba is not None:
-            numba.set_num_threads(1)
-        # BLAS (and any other OpenMP pool) already loaded: the environment variables only act at load
-        with threadpool_limits(limits=1):
-            yield
-    finally:
-        if restore and torch is not None:
-            torch.set_num_threads(before_torch)
-        if restore and numba is not None:
-            numba.set_num_threads(before_numba)
-
-
 def _kill_worker_once() -> None:
     """The fault injection of the module docstring: the first caller SIGKILLs its process."""
     marker = os.environ.get(KILL_WORKER_ONCE_VARIABLE)
@@ -232,7 +196,11 @@ def _run_task(function: Callable[..., Any], args: tuple[Any, ...], on_worker: bo
     """What a worker (or this process, for ``workers=0``) runs for one task."""
     if on_worker:
         _kill_worker_once()
-    with _one_thread(restore=not on_worker):
+    if on_worker:
+        # a worker keeps one thread: restoring would race with a task in another of its threads
+        limit_threads(1)
+        return function(*args)
+    with threads_limited(1):
         return function(*args)
 
 

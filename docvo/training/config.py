@@ -36,7 +36,8 @@ class TrainConfig:
         lr: Adam learning rate, dropped 10x for the last quarter of the steps (paper: 15 + 5 epochs).
         seed: seeds weights, data order and every random choice.
         checkpoint_every, val_every, log_every: periods in steps (0 = only at the end).
-        num_threads: torch CPU threads per process (0 = leave torch's default).
+        num_threads: CPU threads per process for torch, numba and BLAS together
+            (:func:`docvo.threads.limit_threads`; 0 = leave the libraries' defaults).
     """
 
     height: int = 192
@@ -70,7 +71,7 @@ class TrainConfig:
         if self.steps < 1 or self.batch_size < 1:
             raise ValueError(f"steps and batch_size must be >= 1, got {self.steps}, {self.batch_size}")
         if self.num_threads < 0:
-            raise ValueError(f"num_threads must be >= 0 (0 = torch's default), got {self.num_threads}")
+            raise ValueError(f"num_threads must be >= 0 (0 = the libraries' defaults), got {self.num_threads}")
 
     @property
     def lr_drop_step(self) -> int:

@@ -36,6 +36,7 @@ from docvo.data.atomic import prepare_output_dir, write_json_atomic
 from docvo.networks.checkpoint import load_checkpoint, save_checkpoint
 from docvo.networks.depth_net import DepthNet
 from docvo.networks.pose_net import PoseNet
+from docvo.threads import limit_threads
 from docvo.training.config import TrainConfig
 from docvo.training.dataset import FrameTriplets, SequenceLike
 from docvo.training.distributed import DistInfo, barrier, init_distributed, mean_over_ranks, shutdown_distributed, wrap_model
@@ -125,7 +126,7 @@ def _train(
     if config.batch_size % info.world_size:
         raise ValueError(f"batch_size {config.batch_size} is not divisible by WORLD_SIZE {info.world_size}")
     if config.num_threads > 0:
-        torch.set_num_threads(config.num_threads)
+        limit_threads(config.num_threads)
     ckpt_path = out / CHECKPOINT
     if info.is_main:
         prepare_output_dir(out)

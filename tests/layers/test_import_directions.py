@@ -16,6 +16,7 @@ ROOT = Path(__file__).resolve().parents[2]
 #: What each layer of docvo may import from docvo (its own layer is always allowed).
 ALLOWED: dict[str, set[str]] = {
     "errors": set(),
+    "threads": set(),
     "geometry": {"errors"},
     "correction": {"geometry", "errors"},
     "metrics": {"geometry", "errors"},
@@ -23,11 +24,11 @@ ALLOWED: dict[str, set[str]] = {
     "networks": {"geometry", "data", "errors"},
     "data": {"geometry", "metrics", "errors"},
     "viz": {"geometry", "metrics", "data", "errors"},
-    "vo": {"geometry", "correction", "metrics", "synthetic", "networks", "data", "viz", "errors"},
-    "training": {"geometry", "correction", "metrics", "synthetic", "networks", "data", "errors"},
-    "study": {"geometry", "correction", "metrics", "synthetic", "networks", "data", "viz", "vo", "errors"},
-    "testing": {"geometry", "correction", "metrics", "synthetic", "networks", "data", "viz", "vo", "study", "training", "errors"},
-    "cli": {"geometry", "correction", "metrics", "synthetic", "networks", "data", "viz", "vo", "study", "training", "testing", "errors"},
+    "vo": {"geometry", "correction", "metrics", "synthetic", "networks", "data", "viz", "errors", "threads"},
+    "training": {"geometry", "correction", "metrics", "synthetic", "networks", "data", "errors", "threads"},
+    "study": {"geometry", "correction", "metrics", "synthetic", "networks", "data", "viz", "vo", "errors", "threads"},
+    "testing": {"geometry", "correction", "metrics", "synthetic", "networks", "data", "viz", "vo", "study", "training", "errors", "threads"},
+    "cli": {"geometry", "correction", "metrics", "synthetic", "networks", "data", "viz", "vo", "study", "training", "testing", "errors", "threads"},
 }
 CORE = {"geometry", "correction", "metrics"}
 #: Third-party packages of files, images and plots that the numerical core must not import.

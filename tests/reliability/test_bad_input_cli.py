@@ -190,7 +190,7 @@ ROWS: list[tuple[str, list[str], int, str]] = [
      "not a sequence directory of a supported layout"),
     ("train/steps 0", ["train", "--data", "{tmp}/missing", "--out", "{tmp}/t", "--steps", "0"], 1, "steps"),
     ("train/batch-size 0", ["train", "--data", "{tmp}/missing", "--out", "{tmp}/t", "--batch-size", "0"], 1, "batch"),
-    ("train/threads -1", ["train", "--data", "{tmp}/missing", "--out", "{tmp}/t", "--threads", "-1"], 1, "num_threads must be >= 0 (0 = torch's default), got -1 (--threads)"),
+    ("train/threads -1", ["train", "--data", "{tmp}/missing", "--out", "{tmp}/t", "--threads", "-1"], 1, "num_threads must be >= 0 (0 = the libraries' defaults), got -1 (--threads)"),
     ("train/resume without checkpoint", ["train", "--data", "{tmp}/missing", "--out", "{tmp}/t", "--resume"], 1, "missing"),
 ]
 
