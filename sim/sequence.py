@@ -134,7 +134,7 @@ def iter_frames(scene: Scene, camera: PinholeCamera, poses: np.ndarray, seed: in
         dyn_objects = {k + 1: scene.objects[[o.name for o in scene.objects].index(lab.objects[0])]
                        for k, lab in enumerate(renderer.labels) if lab.dynamic}
         prev = None
-        for i in tqdm(range(len(poses)), desc=f"render {scene.name}", disable=not options.progress):
+        for i in tqdm(range(len(poses)), desc=f"render {scene.name}", disable=None if options.progress else True):
             t = i / fps
             lights = (options.nuisance.lights(scene.lights, seed, i)
                       if options.nuisance.changes_lighting else None)

@@ -25,10 +25,21 @@ COMMANDS = {"render": render, "run": run, "eval": evaluate, "demo": demo, "study
             "eval-depth": eval_depth}
 
 
+def installed_version() -> str:
+    """docvo's version as installed (``pyproject.toml``), or ``unknown`` when it runs uninstalled."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("docvo")
+    except PackageNotFoundError:
+        return "unknown (not installed)"
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``docvo`` parser; each command's parser sets ``args.command`` and ``args.run``."""
     parser = Parser(prog="docvo", formatter_class=Formatter,
                     description="Deep Online Correction (DOC/DOC+) of monocular visual odometry on rendered sequences.")
+    parser.add_argument("--version", action="version", version=f"docvo {installed_version()}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, module in COMMANDS.items():
         p = sub.add_parser(name, formatter_class=Formatter, help=module.HELP, description=module.DESCRIPTION)

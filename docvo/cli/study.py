@@ -46,7 +46,7 @@ def configure(p: argparse.ArgumentParser) -> None:
                    help="run the cells on an existing Dask cluster (e.g. tcp://host:8786) instead of local workers")
     add_threads(p, "torch CPU threads of this process (each cell runs on one thread, in any mode)")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
-    p.add_argument("--out", default="out/study", help="output directory")
+    p.add_argument("--out", default=None, help="output directory (default: out/study/PRESET)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -61,9 +61,10 @@ def run(args: argparse.Namespace) -> int:
                               trials=args.trials, criterion=SuccessCriterion(args.success_rot_deg, args.success_trans_m),
                               sequence_frames=args.sequence_frames, progress=not args.no_progress)
     execution = Execution(workers=args.workers, scheduler=args.scheduler, progress=not args.no_progress)
-    doc = run_preset(args.preset, args.out, settings, execution)
+    out = args.out or f"out/study/{args.preset}"
+    doc = run_preset(args.preset, out, settings, execution)
     print_summary(doc)
-    print(f"outputs in {args.out}/ (wall time {time.perf_counter() - started:.0f} s)")
+    print(f"outputs in {out}/ (wall time {time.perf_counter() - started:.0f} s)")
     return 0
 
 

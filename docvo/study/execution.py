@@ -336,7 +336,7 @@ def run_tasks(tasks: Sequence[Task], store: str | Path | None, execution: Execut
     if reused:
         print(f"{desc}: {reused} of {len(tasks)} reused from {store}", file=sys.stderr)
 
-    with tqdm(total=len(tasks), desc=desc, disable=not execution.progress) as bar:
+    with tqdm(total=len(tasks), desc=desc, disable=None if execution.progress else True) as bar:
         bar.update(reused)
 
         def finished(i: int, result: Any) -> None:

@@ -129,7 +129,7 @@ def run_configurations(
     the pair ``pairs[i]`` for ``doc``, the triplet ``triplets[i]`` for ``doc+``; configuration-major order."""
     records = []
     jobs = [(label, method, cfg, i) for label, (method, cfg) in configs.items() for i in range(len(pairs))]
-    for label, method, cfg, i in tqdm(jobs, desc="trials", unit="config", disable=not progress):
+    for label, method, cfg, i in tqdm(jobs, desc="trials", unit="config", disable=None if progress else True):
         problem = triplets[i] if method == "doc+" else pairs[i]
         records.append(run_trials(problem, table, cfg, label=label))
     return records

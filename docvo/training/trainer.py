@@ -180,7 +180,7 @@ def _train(
             val_history.append({"step": step, **evaluate(model, val_set, config.batch_size, info.device)})
 
     end = config.steps if stop_at is None else min(stop_at, config.steps)
-    bar = tqdm(total=config.steps, initial=step, disable=not (progress and info.is_main), desc="train", unit="step")
+    bar = tqdm(total=config.steps, initial=step, disable=None if progress and info.is_main else True, desc="train", unit="step")
     rate = 0.0
     while step < end:
         t0 = time.perf_counter()

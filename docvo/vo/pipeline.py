@@ -191,7 +191,7 @@ def run_sequence(
     done = 1  # frames whose pose is final in ``poses[:done]`` (frame 0 = identity)
     written = 0
     start = time.perf_counter()
-    bar = tqdm(range(1, N), desc=method, unit="frame", disable=not progress, leave=False, dynamic_ncols=True)
+    bar = tqdm(range(1, N), desc=method, unit="frame", disable=None if progress else True, leave=False, dynamic_ncols=True)
     try:
         for i in bar:
             prev, cur = frames[i - 1], frames[i]

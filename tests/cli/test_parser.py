@@ -104,3 +104,23 @@ def test_unknown_method_is_one_line(capsys):
     assert e.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "invalid choice: 'dso'" in err[0]
+
+
+def test_version_is_the_installed_one(capsys):
+    """``docvo --version`` prints the version pyproject.toml gives and exits 0."""
+    from importlib.metadata import version
+
+    with pytest.raises(SystemExit) as e:
+        main(["--version"])
+    assert e.value.code == 0 and capsys.readouterr().out.strip() == f"docvo {version('docvo')}"
+
+
+@pytest.mark.gl
+def test_study_writes_each_preset_to_its_own_default_folder(tmp_path, monkeypatch, capsys, gl_context):
+    """Without --out, ``docvo study --preset P`` writes to out/study/P (two presets never share a folder)."""
+    monkeypatch.chdir(tmp_path)
+    toy = ["--scene", "plane", "--size", "32x16", "--frames", "4", "--pairs", "2", "--trials", "1", "--no-progress", "--workers", "0"]
+    for preset in ("basin", "masks"):
+        assert main(["study", "--preset", preset, *toy]) == 0
+        assert (tmp_path / "out" / "study" / preset / "summary.json").is_file()
+    assert "outputs in out/study/masks/" in capsys.readouterr().out
