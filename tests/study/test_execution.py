@@ -207,9 +207,11 @@ def test_unreachable_scheduler_is_one_clear_line(tmp_path):
         run_tasks(eigen_tasks((0.0,)), tmp_path, Execution(scheduler="no-port-here", progress=False))
 
 
-def test_progress_bar_counts_every_task_including_reused_ones(tmp_path, capsys):
+def test_progress_bar_counts_every_task_including_reused_ones(tmp_path, capsys, monkeypatch):
     """The bar (on stderr, labelled by ``desc``) reaches the number of tasks, reused ones included;
-    ``progress=False`` prints no bar."""
+    ``progress=False`` prints no bar.  (Bars are drawn only on a terminal: the captured stderr
+    claims to be one.)"""
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
     tasks = eigen_tasks((0.0,) * 3)
     run_tasks(tasks[:2], tmp_path, IN_PROCESS, desc="toy cells")
     assert capsys.readouterr().err == ""
