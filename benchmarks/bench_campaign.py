@@ -24,6 +24,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from docvo.correction.config import DOCConfig
 from docvo.study.campaign import CELLS_DIR, campaign_cells, cell_settings, preset_module
 from docvo.study.execution import Execution
 from docvo.study.presets.settings import PresetSettings, StudyScene
@@ -34,8 +35,10 @@ COMPARED = ("summary.json", "trials.csv", "summary.md", "convergence_frequency.p
 
 def trial_iterations(doc: dict) -> int:
     """Trials times iterations (every pyramid level's), summed over the configurations."""
-    return sum(c["trials"] * sum(c["config"].get("pyramid_iterations") or [c["config"]["iterations"]] * c["config"]["pyramid_levels"])
-               for c in doc["configurations"].values())
+    def iterations(config: dict) -> int:
+        return sum(DOCConfig(**{**config, "pyramid_iterations": config["pyramid_iterations"] and tuple(config["pyramid_iterations"])}).level_iterations)
+
+    return sum(c["trials"] * iterations(c["config"]) for c in doc["configurations"].values())
 
 
 def main() -> int:

@@ -46,17 +46,20 @@ def thread_counts() -> dict[str, int]:
     }
 
 
-def limit_threads(n: int) -> None:
-    """Bound torch, numba and every loaded BLAS / OpenMP pool of this process to ``n`` threads
-    (numba to at most the threads it was started with, ``NUMBA_NUM_THREADS``)."""
-    from threadpoolctl import threadpool_limits
-
-    _check(n)
+def _set_torch_and_numba(n: int) -> None:
     torch, numba = _loaded("torch"), _loaded("numba")
     if torch is not None:
         torch.set_num_threads(n)
     if numba is not None:
         numba.set_num_threads(min(n, numba.config.NUMBA_NUM_THREADS))
+
+
+def limit_threads(n: int) -> None:
+    """Bound torch, numba and every loaded BLAS / OpenMP pool of this process to ``n`` threads
+    (numba to at most the threads it was started with, ``NUMBA_NUM_THREADS``)."""
+    from threadpoolctl import threadpool_limits
+
+    _set_torch_and_numba(_check(n))
     threadpool_limits(limits=n)
 
 
@@ -67,18 +70,14 @@ def threads_limited(n: int) -> Iterator[None]:
     from threadpoolctl import threadpool_limits
 
     _check(n)
-    torch, numba = _loaded("torch"), _loaded("numba")
-    before_torch = torch.get_num_threads() if torch is not None else None
-    before_numba = numba.get_num_threads() if numba is not None else None
+    before = thread_counts()
     try:
-        if torch is not None:
-            torch.set_num_threads(n)
-        if numba is not None:
-            numba.set_num_threads(min(n, numba.config.NUMBA_NUM_THREADS))
+        _set_torch_and_numba(n)
         with threadpool_limits(limits=n):
             yield
     finally:
+        torch, numba = _loaded("torch"), _loaded("numba")
         if torch is not None:
-            torch.set_num_threads(before_torch)
+            torch.set_num_threads(before["torch"])
         if numba is not None:
-            numba.set_num_threads(before_numba)
+            numba.set_num_threads(before["numba"])

@@ -94,15 +94,10 @@ def campaign_cells(module: ModuleType, s: PresetSettings) -> list[StudyScene]:
 def check_scenes(cells: list[StudyScene]) -> None:
     """Every cell's scene exists and takes its parameters, checked before any worker starts (the
     message lists the scenes or the parameters)."""
-    from dataclasses import fields
-
-    from sim.scenes import scene_params
+    from sim.scenes import check_params
 
     for c in cells:
-        allowed = [f.name for f in fields(scene_params(c.scene))]
-        unknown = sorted(set(c.scene_params) - set(allowed))
-        if unknown:
-            raise ValueError(f"scene {c.scene!r} has no parameter(s) {unknown}; its parameters are {allowed}")
+        check_params(c.scene, c.scene_params)
 
 
 def run_campaign(module: str, out: str | Path, s: PresetSettings, execution: Execution = Execution()) -> dict[str, Any]:

@@ -54,22 +54,33 @@ def plot_convergence_frequency(summary: Mapping[str, Any], path: str | os.PathLi
 def plot_error_per_iteration(summary: Mapping[str, Any], path: str | os.PathLike[str], against: str = "iteration") -> None:
     """Mean rotation and translation error of the table per iterate, against the iteration or
     (``against="time"``) the wall time, the iterations spread evenly over each configuration's
-    measured ``seconds``."""
+    measured ``seconds`` on a log time axis (iterate 0, the start all share, is left out there).
+    Line styles alternate and each line ends in a marker, so that nearly equal series stay
+    visible; the legend sits outside the panels."""
     if against not in ("iteration", "time"):
         raise ValueError(f"against must be 'iteration' or 'time', got {against!r}")
-    fig = new_figure(figsize=(9, 3.4))
+    fig = new_figure(figsize=(10.5, 3.4))
     a, b = fig.subplots(1, 2)
-    for label, s in summary.items():
-        rot = s["mean_rot_err_deg_per_iteration"]
-        x = np.arange(len(rot)) if against == "iteration" else np.linspace(0, s["seconds"], len(rot))
-        a.plot(x, rot, label=label)
-        b.plot(x, s["mean_trans_err_m_per_iteration"], label=label)
-    xlabel = "iteration" if against == "iteration" else "wall time for the table (s)"
+    styles = ("-", "--", "-.", ":")
+    for j, (label, s) in enumerate(summary.items()):
+        rot, trans = s["mean_rot_err_deg_per_iteration"], s["mean_trans_err_m_per_iteration"]
+        if against == "iteration":
+            x = np.arange(len(rot))
+        else:
+            x = np.linspace(0, s["seconds"], len(rot))[1:]
+            rot, trans = rot[1:], trans[1:]
+        for ax, y in ((a, rot), (b, trans)):
+            ax.plot(x, y, ls=styles[j % len(styles)], color=f"C{j}", marker="o", ms=4, markevery=[len(x) - 1], label=label)
+    xlabel = "iteration" if against == "iteration" else "wall time for the table (s, log)"
     a.set(xlabel=xlabel, ylabel="mean rotation error (deg)", yscale="log")
     b.set(xlabel=xlabel, ylabel="mean translation error (m)", yscale="log")
     for ax in (a, b):
+        if against == "time":
+            ax.set_xscale("log")
+            _plain_ticks(ax.xaxis)
+        _plain_ticks(ax.yaxis)
         ax.grid(alpha=0.3)
-    b.legend(fontsize=7)
+    b.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
     fig.tight_layout()
     save_figure(fig, path, dpi=110)
 

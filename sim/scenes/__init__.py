@@ -23,7 +23,7 @@ _REGISTRY: dict[str, tuple[type, Callable[[int, Any], Scene]]] = {
     "room": (room.RoomParams, room.build),
 }
 
-__all__ = ["DirectionalLight", "Scene", "SceneObject", "build_scene", "list_scenes", "scene_params"]
+__all__ = ["DirectionalLight", "Scene", "SceneObject", "build_scene", "check_params", "list_scenes", "scene_params"]
 
 
 def list_scenes() -> list[str]:
@@ -44,9 +44,16 @@ def build_scene(name: str, seed: int = 0, **params: Any) -> Scene:
     Raises:
         ValueError: unknown scene name (the message lists the available ones) or unknown parameter.
     """
+    cls = check_params(name, params)
+    return _REGISTRY[name][1](int(seed), cls(**params))
+
+
+def check_params(name: str, params: dict[str, Any]) -> type:
+    """The parameter dataclass of scene ``name`` after checking that it has every key of
+    ``params``; ``ValueError`` (listing the scenes or the parameters) otherwise."""
     cls = scene_params(name)
     allowed = [f.name for f in dataclasses.fields(cls)]
     unknown = sorted(set(params) - set(allowed))
     if unknown:
         raise ValueError(f"scene {name!r} has no parameter(s) {unknown}; its parameters are {allowed}")
-    return _REGISTRY[name][1](int(seed), cls(**params))
+    return cls
