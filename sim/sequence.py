@@ -28,6 +28,7 @@ from sim.nuisance import Nuisance
 from sim.scenes import build_scene
 from sim.scenes.base import Scene
 from sim.trajectories import from_poses
+from sim.variants import is_variant, resolve
 
 FORMAT = "docvo-sim/1"
 
@@ -162,8 +163,17 @@ def iter_frames(scene: Scene, camera: PinholeCamera, poses: np.ndarray, seed: in
             prev = (view.depth, poses[i], t)
 
 
+def _resolve(scene: str | Scene, scene_params: dict[str, Any] | None,
+             options: dict[str, Any]) -> tuple[str | Scene, dict[str, Any] | None, dict[str, Any], str | None]:
+    """A variant name expanded into its scene, parameters and options (``sim.variants``)."""
+    if not isinstance(scene, str) or not is_variant(scene):
+        return scene, scene_params, options, None
+    name, params, opts = resolve(scene, scene_params, options)
+    return name, params, opts, scene
+
+
 def _meta(scene: Scene, camera: PinholeCamera, poses: np.ndarray, seed: int,
-          options: SequenceOptions, fps: float, gl_info: dict[str, Any]) -> dict[str, Any]:
+          options: SequenceOptions, fps: float, gl_info: dict[str, Any], variant: str | None = None) -> dict[str, Any]:
     from sim.writer import library_versions
 
     params = dataclasses.asdict(scene.params) if dataclasses.is_dataclass(scene.params) else None
@@ -174,7 +184,7 @@ def _meta(scene: Scene, camera: PinholeCamera, poses: np.ndarray, seed: int,
         "baseline": options.baseline, "fps": fps, "options": opts,
         "T_scene_first": poses[0].tolist(), "n_faces": scene.n_faces,
         "gl": gl_info, "versions": library_versions(),
-    }
+    } | ({"variant": variant} if variant else {})
 
 
 def rebase(poses: np.ndarray) -> np.ndarray:
@@ -192,17 +202,19 @@ def generate_sequence(scene: str | Scene, frames: int, size: str | tuple[int, in
     """Render a sequence into memory.
 
     Args:
-        scene: a registered scene name (built with ``seed`` and ``scene_params``) or a Scene.
+        scene: a registered scene or variant name (``sim.variants``; built with ``seed`` and
+            ``scene_params``) or a Scene.
         frames: number of frames N; size: (W, H) or "WxH".
         seed: seeds the scene, its default trajectory and the nuisances.
         trajectory: optional (N, 4, 4) OpenCV T_w_c in the scene's world (default: the scene's).
         **options: SequenceOptions / Nuisance fields (see ``make_options``).
     """
+    scene, scene_params, options, variant = _resolve(scene, scene_params, options)
     opts = make_options(**options)
     scene_obj, camera, poses, fps = _prepare(scene, frames, size, seed, scene_params, trajectory, opts)
     gl_info: dict[str, Any] = {}
     recs = list(iter_frames(scene_obj, camera, poses, seed, opts, fps, gl_info))
-    meta = _meta(scene_obj, camera, poses, seed, opts, fps, gl_info)
+    meta = _meta(scene_obj, camera, poses, seed, opts, fps, gl_info, variant)
     return InMemorySequence(
         camera.K, camera.size, opts.baseline, meta, rebase(poses), [r.image for r in recs],
         None if opts.baseline is None else [r.image_right for r in recs], [r.depth for r in recs],
@@ -221,6 +233,7 @@ def render_to_directory(scene: str | Scene, frames: int, size: str | tuple[int, 
     """
     from sim.writer import SequenceWriter
 
+    scene, scene_params, options, variant = _resolve(scene, scene_params, options)
     opts = make_options(**options)
     scene_obj, camera, poses, fps = _prepare(scene, frames, size, seed, scene_params, trajectory, opts)
     gl_info: dict[str, Any] = {}
@@ -228,5 +241,5 @@ def render_to_directory(scene: str | Scene, frames: int, size: str | tuple[int, 
     for rec in iter_frames(scene_obj, camera, poses, seed, opts, fps, gl_info):
         writer.write_frame(rec)
     writer.finish(camera.K, opts.baseline, rebase(poses), np.arange(frames) / fps,
-                  _meta(scene_obj, camera, poses, seed, opts, fps, gl_info))
+                  _meta(scene_obj, camera, poses, seed, opts, fps, gl_info, variant))
     return Path(out)

@@ -2,7 +2,7 @@
 
 Choices and defaults come from the library (:mod:`docvo.correction.config`, :mod:`docvo.vo.settings`,
 :mod:`docvo.metrics.alignment`), never retyped.  The renderer's are the exception: importing ``sim``
-would slow down every command line, so :data:`SHADINGS`, :data:`GL_PLATFORMS`, :data:`SCENES` and
+would slow down every command line, so :data:`SHADINGS`, :data:`GL_PLATFORMS`, :data:`SCENES`, :data:`SCENE_VARIANTS` and
 :data:`STEREO_BASELINE` repeat ``sim``'s, and ``tests/cli/test_render.py`` pins them to it.
 This module imports neither torch nor sim: the commands import those when they run.
 """
@@ -24,6 +24,7 @@ from docvo.vo.settings import ExperimentSettings, PoseNoise
 SHADINGS = ("flat", "lambertian", "specular")
 GL_PLATFORMS = ("egl", "osmesa")
 SCENES = ("boxes", "plane", "room", "street")
+SCENE_VARIANTS = ("street-busy", "street-exposure", "street-glossy", "street-occluders", "street-traffic")
 STEREO_BASELINE = 0.54
 
 #: Image size of ``docvo demo`` and the default of ``docvo render``.
@@ -70,7 +71,8 @@ def key_value(text: str) -> tuple[str, Any]:
 
 def add_render_options(p: argparse.ArgumentParser, frames: int = 200, size: str = DEMO_SIZE) -> None:
     """What ``docvo render`` and ``docvo demo`` render: scene, frames, size, seed, shading, nuisances."""
-    p.add_argument("--scene", default="street", help=f"scene name (sim.scenes.list_scenes(): {', '.join(SCENES)})")
+    p.add_argument("--scene", default="street", help=f"scene name (sim.scenes.list_scenes(): {', '.join(SCENES)}) "
+                                                       f"or variant (sim.variants.list_variants(): {', '.join(SCENE_VARIANTS)})")
     p.add_argument("--frames", type=int, default=frames, help="number of frames to render")
     p.add_argument("--size", type=image_size, default=size, help="image size WIDTHxHEIGHT in pixels")
     p.add_argument("--seed", type=int, default=0, help="seed of the scene, its trajectory and every noise model")

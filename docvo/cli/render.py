@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Any
 
 from docvo.cli.options import add_render_options
 
@@ -23,12 +24,23 @@ def render_sequence(args: argparse.Namespace, out: Path, progress: bool = True) 
 
     if not args.mono and not 0 < args.baseline < float("inf"):  # checked before the progress bar starts
         raise ValueError(f"--baseline must be a positive number of metres (or use --mono), got {args.baseline}")
-    return render_to_directory(
-        args.scene, args.frames, args.size, args.seed, out, scene_params=dict(args.param) or None,
-        baseline=None if args.mono else args.baseline, shading=args.shading, fps=args.fps,
-        exposure_std=args.exposure_std, brightness_std=args.brightness_std, noise_std=args.noise_std,
-        gl_platform=args.gl_platform, progress=progress,
-    )
+    options = dict(baseline=None if args.mono else args.baseline, shading=args.shading, fps=args.fps,
+                   exposure_std=args.exposure_std, brightness_std=args.brightness_std, noise_std=args.noise_std)
+    return render_to_directory(args.scene, args.frames, args.size, args.seed, out, scene_params=dict(args.param) or None,
+                               gl_platform=args.gl_platform, progress=progress, **variant_options(args.scene, options))
+
+
+def variant_options(scene: str, options: dict[str, Any]) -> dict[str, Any]:
+    """``options`` without those a scene variant sets and the command line left at their defaults,
+    so that ``--scene street-glossy`` renders with the variant's shading unless ``--shading`` says otherwise."""
+    from sim.nuisance import Nuisance
+    from sim.sequence import SequenceOptions
+    from sim.variants import VARIANTS
+
+    if scene not in VARIANTS:
+        return options
+    defaults = {**vars(SequenceOptions()), **vars(Nuisance())}
+    return {k: v for k, v in options.items() if not (k in VARIANTS[scene].options and v == defaults.get(k))}
 
 
 def run(args: argparse.Namespace) -> int:

@@ -92,12 +92,14 @@ def campaign_cells(module: ModuleType, s: PresetSettings) -> list[StudyScene]:
 
 
 def check_scenes(cells: list[StudyScene]) -> None:
-    """Every cell's scene exists and takes its parameters, checked before any worker starts (the
-    message lists the scenes or the parameters)."""
+    """Every cell's scene (or scene variant, :mod:`sim.variants`) exists and takes its parameters,
+    checked before any worker starts (the message lists the scenes or the parameters)."""
     from sim.scenes import check_params
+    from sim.variants import resolve
 
     for c in cells:
-        check_params(c.scene, c.scene_params)
+        scene, params, _ = resolve(c.scene, c.scene_params, c.options)
+        check_params(scene, params)
 
 
 def run_campaign(module: str, out: str | Path, s: PresetSettings, execution: Execution = Execution()) -> dict[str, Any]:

@@ -36,6 +36,17 @@ class StreetParams:
         n_moving_cars: moving cars (even: oncoming lane, odd: ahead in the camera's lane, driving
             3 m/s faster than the default camera so it never catches them up).
         moving_car_speed: speed of the oncoming cars (m/s).
+        near_occluder_spacing: mean spacing (m, along the road) of *near occluders* beside the
+            camera's lane, 1.5-5 m from its path: posts (1.5-2 m, in front of the parked
+            vehicles), poles and small trees on the kerb (4.3-5 m); 0 = none.  With them the parked
+            vehicles (2.2-4 m) are the backdrop, so occlusion boundaries inside ``d_m`` = 5 m sweep
+            across the image's right side as the camera passes.
+        parked_van_share: share of the parked vehicles that are vans (2.1-2.4 m tall) instead of cars.
+        n_overtaking_cars: cars overtaking the default camera in the left lane (3.5 m from its
+            path), 0.3-0.7 m per frame faster than it; the first starts beside the camera, the
+            others 9 m further back each.
+        crossing_spacing: one pedestrian or cyclist crosses the road every this many metres of the
+            camera's path, timed to cross the camera's lane while the camera is 12-20 m away; 0 = none.
         speed: camera metres per frame of the default trajectory; start: its first arc length.
         texture_size: pixels per texture side.
     """
@@ -53,6 +64,10 @@ class StreetParams:
     parked_car_prob: float = 0.45
     n_moving_cars: int = 0
     moving_car_speed: float = 8.0
+    near_occluder_spacing: float = 0.0
+    parked_van_share: float = 0.0
+    n_overtaking_cars: int = 0
+    crossing_spacing: float = 0.0
     speed: float = 1.0
     start: float = 5.0
     texture_size: int = 512
@@ -190,12 +205,17 @@ def build(seed: int, p: StreetParams) -> Scene:
 
     # parked cars along both kerbs
     colours = ("car_red", "car_blue", "car_silver")
+    # Later additions draw from their own stream, so the default street stays as it was.
+    extra = np.random.default_rng([seed, 17])
     for side in (1.0, -1.0):
         for k, sc in enumerate(np.arange(15.0, p.length - 5.0, 7.0)):
             if rng.random() >= p.parked_car_prob:
                 continue
             T = _pose_on(path, sc + rng.uniform(-0.5, 0.5), side * (w - 1.2), 0.0, rng.uniform(-0.05, 0.05))
-            static(f"parked{side:+.0f}_{k}", car_body(rng), colours[rng.integers(3)], T, glossy=True)
+            body = car_body(rng)
+            if p.parked_van_share > 0 and extra.random() < p.parked_van_share:
+                body = van_body(extra)
+            static(f"parked{side:+.0f}_{k}", body, colours[rng.integers(3)], T, glossy=True)
             static(f"parked_wheels{side:+.0f}_{k}", car_wheels(), "tyre", T)
 
     # moving cars with their own trajectories
@@ -215,6 +235,21 @@ def build(seed: int, p: StreetParams) -> Scene:
         objs.append(SceneObject(f"car{k}", body, colours[k % 3], motion(np.zeros(1))[0],
                                 motion=motion, glossy=True))
 
+    if p.near_occluder_spacing > 0:
+        objs += _near_occluders(extra, path, p)
+    frame_m = p.speed * 10.0     # camera metres per second at the scene's 10 fps
+    for k in range(p.n_overtaking_cars):
+        s0, v = p.start + 2.0 - 9.0 * k, frame_m + extra.uniform(3.0, 7.0)
+
+        def overtake(t: np.ndarray, s0: float = s0, v: float = v) -> np.ndarray:
+            return _pose_on(path, s0 + v * np.asarray(t), LANE)
+
+        body = meshes.concatenate([car_body(extra), car_wheels()])
+        objs.append(SceneObject(f"overtaking{k}", body, colours[k % 3], overtake(np.zeros(1))[0],
+                                motion=overtake, glossy=True))
+    if p.crossing_spacing > 0:
+        objs += _crossers(extra, path, p, frame_m)
+
     def trajectory(n: int) -> np.ndarray:
         if p.start + n * p.speed * 1.15 > p.length:
             raise ValueError(f"street of {p.length:.0f} m is too short for {n} frames at {p.speed} m/frame; "
@@ -224,3 +259,84 @@ def build(seed: int, p: StreetParams) -> Scene:
     return Scene("street", p, seed, objs, tex, trajectory,
                  lights=[DirectionalLight((0.35, 0.45, -0.82), 0.6)], ambient=0.45,
                  background=(0.63, 0.76, 0.92), fps=10.0)
+
+
+def _near_occluders(rng: np.random.Generator, path: Path2D, p: StreetParams) -> list[SceneObject]:
+    """Posts 1.5-2 m right of the camera's path (in front of the parked vehicles), poles and small
+    trees on the right kerb (4.3-5 m).  Lateral offsets are relative to the default camera's lane
+    (``-LANE``).  Objects this near must be tall to be seen at all: a KITTI-like image spans only
+    +-15 deg vertically (+-0.5 m at 2 m), so a 1 m bollard 2 m away lies below the image."""
+    objs = []
+    s, k = 8.0, 0
+    while s < p.length - 5.0:
+        kind = rng.choice(["post", "post", "pole", "tree"])
+        if kind == "post":
+            lat = -(LANE + rng.uniform(1.5, 1.8))
+            mesh, texture, z = meshes.cylinder(rng.uniform(0.08, 0.16), rng.uniform(2.6, 3.4), 8, 0.5), "metal", 0.0
+        elif kind == "pole":
+            lat = -(LANE + rng.uniform(4.3, 4.6))
+            mesh, texture, z = meshes.cylinder(0.09, rng.uniform(3.5, 4.5), 8, 0.5), "metal", KERB
+        else:
+            lat = -(LANE + rng.uniform(4.5, 5.0))
+            h, r = rng.uniform(2.0, 2.5), rng.uniform(0.5, 0.8)
+            mesh = meshes.concatenate([meshes.cylinder(0.12, h, 6, 0.5), _offset(meshes.uv_sphere(r, 5, 9, 1.5), z=h + r * 0.7)])
+            texture, z = "foliage", KERB
+        objs.append(SceneObject(f"near_{kind}{k}", mesh, texture, _pose_on(path, s, lat, z)))
+        s += p.near_occluder_spacing * rng.uniform(0.6, 1.4)
+        k += 1
+    return objs
+
+
+def van_body(rng: np.random.Generator) -> MeshData:
+    """A van in its own frame (x forward, z up, on z = 0): a 2.1-2.4 m tall box on wheels."""
+    L, W, H = rng.uniform(4.8, 5.4), rng.uniform(1.9, 2.0), rng.uniform(1.8, 2.1)
+    return _offset(meshes.box((L, W, H), 1.0), z=0.3 + H / 2)
+
+
+def pedestrian(rng: np.random.Generator) -> MeshData:
+    """A standing person (about 1.75 m), facing +x."""
+    h = rng.uniform(1.6, 1.9)
+    return meshes.concatenate([
+        _offset(meshes.box((0.3, 0.5, 0.55 * h - 0.1), 1.0), z=0.45 * h + (0.55 * h - 0.1) / 2),     # torso
+        _offset(meshes.box((0.25, 0.35, 0.45 * h), 1.0), z=0.225 * h),                                # legs
+        _offset(meshes.uv_sphere(0.11, 4, 8, 1.0), z=h - 0.11),                                      # head
+    ])
+
+
+def cyclist(rng: np.random.Generator) -> MeshData:
+    """A person on a bicycle (about 1.8 m long, 1.8 m tall), riding along +x."""
+    wheels = []
+    for x in (-0.55, 0.55):
+        R = np.eye(4)
+        R[:3, :3] = trajectories.rotation_xyz(np.pi / 2, 0.0, 0.0)
+        R[:3, 3] = (x, 0.0, 0.35)
+        wheels.append(meshes.transform(_offset(meshes.cylinder(0.35, 0.05, 10, 0.5), z=-0.025), R))
+    rider = _offset(pedestrian(rng), z=0.35)
+    return meshes.concatenate(wheels + [_offset(meshes.box((1.1, 0.08, 0.08), 0.5), z=0.6), rider])
+
+
+def _crossers(rng: np.random.Generator, path: Path2D, p: StreetParams, frame_m: float) -> list[SceneObject]:
+    """Pedestrians (1.2-1.6 m/s) and cyclists (3-5 m/s) crossing the road, one every
+    ``crossing_spacing`` m of the camera's path, each crossing the camera's lane (``-LANE``) when
+    the camera (at its mean speed) is 12-20 m away, in either direction."""
+    objs = []
+    colours = ("car_red", "car_blue", "car_silver")
+    for k, sc in enumerate(np.arange(p.start + 14.0, p.length - 5.0, p.crossing_spacing)):
+        sc = sc + rng.uniform(-2.0, 2.0)
+        is_cyclist = rng.random() < 0.4
+        v = rng.uniform(3.0, 5.0) if is_cyclist else rng.uniform(1.2, 1.6)
+        direction = rng.choice([-1.0, 1.0])
+        t_cross = max(sc - rng.uniform(12.0, 20.0) - p.start, 0.0) / frame_m
+        mesh = cyclist(rng) if is_cyclist else pedestrian(rng)
+
+        def cross(t: np.ndarray, sc: float = sc, v: float = v, d: float = direction, t0: float = t_cross) -> np.ndarray:
+            t = np.atleast_1d(np.asarray(t, dtype=np.float64))
+            lateral = np.clip(-LANE + d * v * (t - t0), -(p.road_half_width + 2.0), p.road_half_width + 2.0)
+            road = _pose_on(path, sc, 0.0)
+            T = np.repeat((road @ _yaw(d * np.pi / 2))[None], len(t), axis=0)
+            T[:, :3, 3] += lateral[:, None] * road[:3, 1]       # road frame: y points left
+            return T
+
+        objs.append(SceneObject(f"{'cyclist' if is_cyclist else 'pedestrian'}{k}", mesh, colours[rng.integers(3)],
+                                cross(np.zeros(1))[0], motion=cross))
+    return objs

@@ -9,8 +9,9 @@ import sim.gl
 import sim.render
 import sim.scenes
 import sim.sequence
+import sim.variants
 from docvo.cli import main
-from docvo.cli.options import GL_PLATFORMS, SCENES, SHADINGS, STEREO_BASELINE
+from docvo.cli.options import GL_PLATFORMS, SCENE_VARIANTS, SCENES, SHADINGS, STEREO_BASELINE
 
 
 def test_render_options_match_sim():
@@ -18,6 +19,7 @@ def test_render_options_match_sim():
     assert SHADINGS == sim.render.SHADINGS
     assert GL_PLATFORMS == sim.gl.PLATFORMS
     assert list(SCENES) == sim.scenes.list_scenes()
+    assert list(SCENE_VARIANTS) == sim.variants.list_variants()
     baseline = next(f for f in dataclasses.fields(sim.sequence.SequenceOptions) if f.name == "baseline")
     assert STEREO_BASELINE == baseline.default
     assert SHADINGS[0] == next(f for f in dataclasses.fields(sim.sequence.SequenceOptions) if f.name == "shading").default
