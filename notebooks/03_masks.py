@@ -41,6 +41,9 @@ SEED = 0
 N_MOVING_CARS = 4
 TEXTURE_SIZE = 256
 TRIALS = 4            # perturbations per magnitude in the small mask study at the end
+VARIANT = "street-busy"   # near occluders and traffic (sim.variants)
+VARIANT_SEED = 5          # not a seed the shipped networks were trained on (1-4)
+VARIANT_SIZE = (416, 128)  # the shipped Depth-CNN's training size
 
 # %%
 import warnings
@@ -49,12 +52,13 @@ warnings.filterwarnings("ignore", message="IProgress not found")  # tqdm.auto wi
 import matplotlib.pyplot as plt
 import numpy as np
 from dataclasses import replace
+from pathlib import Path
 
 from docvo.correction.config import DOCConfig, EnergyTerms
 from docvo.correction.energy import prepare_frame, warp_term
 from docvo.geometry.se3 import pose_inverse
 from docvo.study.perturbations import make_table
-from docvo.study.presets.masks import mask_quality
+from docvo.study.mask_quality import D_MAX_M, network_explainer, pair_mask_counts, phenomenon_shares, pool, rates
 from docvo.study.problems import pair_from_sequence
 from docvo.study.report import summarise
 from docvo.study.success import SuccessCriterion
@@ -207,14 +211,100 @@ show(fig)
 # decide everywhere.  With exact depth that is clearly better; with a network's depth the far
 # pixels' errors are what $d_m$ protects against.
 #
-# The study module's `mask_quality` computes the same precision/recall for the forward warp,
-# together with how well the truncation $M_{std}$ alone catches unexplainable pixels:
+# The study module `docvo.study.mask_quality` computes the same precision/recall for the forward
+# warp, together with how well the truncation $M_{std}$ alone catches unexplainable pixels:
 
 # %%
-q = mask_quality(seq, PAIR)
-for key, v in q.items():
-    if isinstance(v, dict):
-        print(f"{key:42s} flagged {v['flagged']:5d}  precision {v['precision']:.2f}  recall {v['recall']:.2f}")
+q = pair_mask_counts(seq, PAIR)
+for key, c in q.items():
+    r = rates(c)
+    print(f"{key:42s} flagged {c['flagged']:5d}  precision {r['precision']:.2f}  recall {r['recall']:.2f}")
+
+# %% [markdown]
+# ## A street where the masks have work: near occluders and traffic
+#
+# On KITTI the occluders that matter (parked cars, poles, pedestrians) are a few metres from the
+# camera, and moving objects cover a real share of the image.  The scene variants of `sim.variants`
+# put them back: `street-occluders` has posts 1.5-1.8 m from the camera's path in front of parked
+# cars and vans (2.2-4 m), `street-traffic` has cars overtaking 3.5 m to the left and pedestrians
+# and cyclists crossing ahead, and `street-busy` has both.  Objects this near must be tall to be
+# seen at all: the KITTI-like image spans only $\pm 15^\circ$ vertically.
+#
+# Below, one pair of `street-busy` at the shipped networks' size, with the exact masks (left)
+# beside each estimated mask.
+
+# %%
+import docvo
+
+# the shipped networks live in the repository's checkpoints/ (an editable install's parent)
+CHECKPOINT = str(Path(docvo.__file__).resolve().parents[1] / "checkpoints" / "tiny_street" / "networks.pt")
+vseq = generate_sequence(VARIANT, FRAMES, VARIANT_SIZE, VARIANT_SEED, progress=False)
+i = PAIR
+vp = pair_from_sequence(vseq, i, explain="gt")
+vK, vT = vp.K[None], vp.T_gt[None]
+vprev, vcur = prepare_frame(vp.image_prev, vp.depth_prev, vK), prepare_frame(vp.image_cur, vp.depth_cur, vK)
+shares = phenomenon_shares(vseq, i)
+print(", ".join(f"{k.replace('_', ' ')} {100 * v:.2f} %" for k, v in shares.items()))
+
+
+def removed(terms):
+    """(pixels the mask removes, valid) of the forward warp at the true pose."""
+    w = warp_term(vprev, vcur, vT, vK, terms)
+    valid = w.valid[0, 0].numpy()
+    kept = w.occlusion[0, 0].numpy() if terms.occlusion else (w.weight[0, 0].numpy() > 0)
+    return ~kept & valid, valid
+
+
+v_occ = np.asarray(vseq.occlusion(i), bool)
+v_depth = np.asarray(vseq.depth(i))
+v_unexpl = ~np.asarray(vseq.explainable_mask(i), bool) & (v_depth > 0)
+occ5, valid_v = removed(EnergyTerms(loss="l1", occlusion=True, d_max=5.0))
+occ_inf, _ = removed(EnergyTerms(loss="l1", occlusion=True, d_max=float("inf")))
+mstd, _ = removed(EnergyTerms(loss="l1_truncated", occlusion=False))
+explainers = {}
+if os.path.isfile(CHECKPOINT):
+    explainers["shipped"] = network_explainer(CHECKPOINT)
+    with torch.no_grad():
+        net_flag = (explainers["shipped"](vp.image_cur.float())[0, 0].numpy() < 0.5) & valid_v
+else:
+    print(f"{CHECKPOINT} is missing: no network panel (make checkpoint trains it)")
+    net_flag = np.zeros_like(valid_v)
+panels = [
+    (rgb(vp.image_cur), f"{VARIANT}, frame {i}"), (v_occ & valid_v, "exact occlusion"),
+    (v_occ & valid_v & (v_depth <= 5.0), "exact occlusion within 5 m"), (occ5, "M_o compensated, d_m = 5 m: removed"),
+    (occ_inf, "M_o compensated, no d_m: removed"), (v_unexpl & valid_v, "exact unexplainable (moving, glossy)"),
+    (mstd, "M_std: removed"), (net_flag, "Depth-CNN M_e < 0.5 (shipped network)"),
+]
+fig, ax = plt.subplots(4, 2, figsize=(12, 6.2))
+for a, (img, title) in zip(ax.ravel(), panels):
+    a.imshow(img, cmap=None if img.ndim == 3 else "gray")
+    a.set_title(title, fontsize=9)
+    a.set_axis_off()
+show(fig)
+
+# %% [markdown]
+# Precision and recall over every pair of this sequence (pooled), the same numbers the
+# `mask-quality` preset reports with intervals over seeds:
+
+# %%
+vq = pool([pair_mask_counts(vseq, j, D_MAX_M, explainers) for j in range(1, FRAMES)])
+for key, c in vq.items():
+    r = rates(c)
+    print(f"{key:42s} flagged {c['flagged']:6d}  true {c['truth']:6d}  precision {r['precision']:.2f}  recall {r['recall']:.2f}")
+
+# %% [markdown]
+# Where each mask helps and where it fails, on this variant:
+# * **$M_o$ with $d_m = 5$ m** now fires: the strips beside the posts, where a parked car or van
+#   1-4 m behind a post was hidden in the previous frame, are flagged, and most of what it flags is
+#   truly occluded.  It still misses every occlusion farther than 5 m (behind the far poles and
+#   trees), which is most of the occluded pixels.
+# * **$M_o$ without $d_m$** finds nearly all occlusions, and also flags depth-edge blends and the
+#   moving objects (the warp at the camera's pose puts them in the wrong place).
+# * **$M_{std}$** removes the largest errors: high-contrast edges, occlusion strips and the
+#   outlines of moving objects, but not the interior of a uniformly coloured car, so its recall of
+#   moving pixels is low.
+# * **The shipped Depth-CNN's $M_e$** was trained on the plain street (seeds 1-3, no traffic); read
+#   its row as what a network that has never seen crossing pedestrians does with them.
 
 # %% [markdown]
 # ## Explainability against ground truth (paper, Figure 5)

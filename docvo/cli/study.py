@@ -25,7 +25,8 @@ def configure(p: argparse.ArgumentParser) -> None:
     scene, settings, success = defaults(StudyScene), defaults(PresetSettings), defaults(SuccessCriterion)
     p.add_argument("--preset", required=True, choices=tuple(PRESETS), help="which study")
     p.add_argument("--scene", nargs="+", default=None,
-                   help="scene names (default: the preset's own, street for most; optimizers-sequence: street room)")
+                   help="scene or scene-variant names, e.g. street street-occluders (default: the preset's own; "
+                        "masks and ablation: street street-occluders street-traffic; optimizers-sequence: street room)")
     p.add_argument("--seeds", nargs="+", default=["0"], metavar="SEEDS",
                    help="seeds of the evaluation cells: 0-15, 0,3,5 or 7 (each seeds its scene, perturbations and noise)")
     p.add_argument("--tuning-seeds", nargs="+", default=[f"{TUNING_SEEDS[0]}-{TUNING_SEEDS[-1]}"], metavar="SEEDS",
@@ -80,16 +81,19 @@ def print_summary(doc: dict) -> None:
         lr = doc["learning_rate"]
         print(f"chosen learning rate on the tuning seeds {lr['tuning_seeds']}: {lr['chosen_lr']:g} ({lr['rule']}); "
               f"DOCConfig's default: {lr['default_lr']:g}")
-    if doc.get("preset") == "ablation":
-        print(f"mean over {len(cells)} cells with a bootstrap 95 % interval:")
-        for label, r in doc["rows"].items():
-            m = {k: Interval.from_dict(v) for k, v in r["metrics"].items()}
-            print(f"  {label:<28} RTE {m['rte_percent'].format('.3g', unit=' %')}  RRE {m['rre_deg_per_100m'].format('.3g')} deg/100m  "
-                  f"ATE {m['ate_rmse_m'].format('.3g', unit=' m')}")
     for scene, v in doc.get("per_scene", {}).items():
         print(f"{scene}: mean over {len(v['cells'])} cells with a bootstrap 95 % interval:")
         for label, r in v["rows"].items():
             print(f"  {label:<44} RTE {Interval.from_dict(r['metrics']['rte_percent']).format('.3g', unit=' %')}  "
                   f"ATE {Interval.from_dict(r['metrics']['ate_rmse_m']).format('.3g', unit=' m')}")
+        for d in v.get("verdicts", []):
+            print(f"  verdict: {d['statement'] or d['claim']} [{d['metric']}]: {d['verdict']}")
+    for scene, v in doc.get("variants", {}).items():
+        shares = ", ".join(f"{k.replace('_', ' ')} {100 * v['shares'][k]['estimate']:.2f} %"
+                           for k in ("occluded", "occluded_within_dm5", "dynamic", "glossy"))
+        print(f"{scene} ({len(v['cells'])} cells): pixels {shares}")
+        for key, m in v["masks"].items():
+            p_, r_ = m["precision"]["estimate"], m["recall"]["estimate"]
+            print(f"  {key:<42} precision {'-' if p_ is None else f'{100 * p_:.1f} %':>8}  recall {'-' if r_ is None else f'{100 * r_:.1f} %':>8}")
     for v in doc.get("verdicts", []):
         print(f"verdict: {v['statement'] or v['claim']} [{v['metric']}]: {v['verdict']}")

@@ -26,7 +26,8 @@ class StudyPreset:
 PRESETS: dict[str, StudyPreset] = {
     "basin": StudyPreset("frequency of convergence against perturbation size for DOC variants and DOC+, and the energy's own minimum", "basin"),
     "lr": StudyPreset("the basin table over a log grid of Adam rates: one chosen on tuning seeds, reported on held-out ones", "learning_rate"),
-    "masks": StudyPreset("occlusion and explainability masks on a street with moving cars, and their precision/recall", "masks"),
+    "masks": StudyPreset("success rates under each mask (and d_m) on the street and its mask variants", "masks"),
+    "mask-quality": StudyPreset("precision and recall of every mask against the exact masks, per scene variant", "mask_quality"),
     "ablation": StudyPreset("the paper's Table III rows (a)-(h) as whole-sequence runs (RTE, RRE, ATE), with verdicts on its claims", "ablation"),
     "sweeps": StudyPreset("loss, depth noise, photometric nuisances and scene on one basin table", "sweeps"),
     "optimizers": StudyPreset("Adam, Gauss-Newton and Levenberg-Marquardt, with and without a pyramid, on the basin table", "optimizers"),

@@ -171,24 +171,71 @@ def plot_sequence_accuracy(per_scene: Mapping[str, Mapping[str, Any]], path: str
     save_figure(fig, path, dpi=110)
 
 
-def plot_paired_differences(comparisons: Sequence[Mapping[str, Any]], path: str | os.PathLike[str], xlabel: str) -> None:
+def plot_paired_differences(comparisons: Sequence[Mapping[str, Any]] | Mapping[str, Sequence[Mapping[str, Any]]],
+                            path: str | os.PathLike[str], xlabel: str) -> None:
     """Each comparison's paired difference (``difference``: an interval dict) as a point with its 95 %
     interval, one line per comparison labelled ``treatment`` (a forest plot), zero marked; a
-    comparison without an interval (one cell) is drawn as a hollow point."""
-    fig = new_figure(figsize=(7.5, 0.5 + 0.32 * max(len(comparisons), 1)))
-    ax = fig.subplots()
-    for i, c in enumerate(comparisons):
-        d = c["difference"]
-        y = len(comparisons) - 1 - i
-        if d["low"] is None:
-            ax.plot([d["estimate"]], [y], "o", mfc="none", color="C0")
-        else:
-            ax.errorbar([d["estimate"]], [y], xerr=[[d["estimate"] - d["low"]], [d["high"] - d["estimate"]]], fmt="o", color="C0", capsize=3)
-    ax.axvline(0.0, color="k", lw=0.8)
-    ax.set_yticks(range(len(comparisons)), [c["treatment"] for c in comparisons][::-1], fontsize=7)
-    ax.set_xlabel(xlabel, fontsize=8)
-    ax.grid(alpha=0.3, axis="x")
+    comparison without an interval (one cell) is drawn as a hollow point.  A mapping ``panel title
+    -> comparisons`` (the same treatments in each) draws one panel per entry, side by side."""
+    panels = dict(comparisons) if isinstance(comparisons, Mapping) else {"": comparisons}
+    labels = list(dict.fromkeys(c["treatment"] for cs in panels.values() for c in cs))
+    fig = new_figure(figsize=(3.0 + 3.2 * len(panels) if len(panels) > 1 else 7.5, 0.8 + 0.32 * max(len(labels), 1)))
+    axes = fig.subplots(1, len(panels), sharey=True, squeeze=False)[0]
+    for ax, (title, cs) in zip(axes, panels.items()):
+        for c in cs:
+            d = c["difference"]
+            y = len(labels) - 1 - labels.index(c["treatment"])
+            if d["low"] is None:
+                ax.plot([d["estimate"]], [y], "o", mfc="none", color="C0")
+            else:
+                ax.errorbar([d["estimate"]], [y], xerr=[[d["estimate"] - d["low"]], [d["high"] - d["estimate"]]], fmt="o", color="C0", capsize=3)
+        ax.axvline(0.0, color="k", lw=0.8)
+        ax.set_xlabel(xlabel if len(panels) == 1 else "", fontsize=8)
+        if title:
+            ax.set_title(title, fontsize=8)
+        ax.grid(alpha=0.3, axis="x")
+        ax.tick_params(axis="x", labelsize=7)
+    axes[0].set_yticks(range(len(labels)), labels[::-1], fontsize=7)
+    if len(panels) > 1:
+        fig.supxlabel(xlabel, fontsize=8)
     fig.tight_layout()
+    save_figure(fig, path, dpi=110)
+
+
+def plot_mask_quality(summary: Mapping[str, Any], labels: Mapping[str, str], path: str | os.PathLike[str]) -> None:
+    """Precision (left) and recall (right) of each mask, one row per mask of ``labels`` (key ->
+    label), one marker per scene variant of ``summary`` (``mask-quality``'s ``variants``) with its
+    95 % interval, variants offset vertically within a row so none hides another; legend below."""
+    keys = [k for k in labels if any(k in v["masks"] for v in summary.values())]
+    names = list(summary)
+    fig = new_figure(figsize=(10.0, 1.2 + 0.36 * len(keys)))
+    axes = fig.subplots(1, 2, sharey=True)
+    markers = "osD^vP*X"
+    for ax, metric in zip(axes, ("precision", "recall")):
+        seen: set[str] = set()
+        for j, name in enumerate(names):
+            off = 0.7 * (j - (len(names) - 1) / 2) / max(len(names), 1)
+            for i, k in enumerate(keys):
+                m = summary[name]["masks"].get(k)
+                iv = None if m is None else m[metric]
+                if iv is None or iv["estimate"] is None:
+                    continue
+                y = len(keys) - 1 - i + off
+                e = 100 * iv["estimate"]
+                lo = e if iv["low"] is None else 100 * iv["low"]
+                hi = e if iv["high"] is None else 100 * iv["high"]
+                ax.errorbar([e], [y], xerr=[[e - lo], [hi - e]], fmt=markers[j % len(markers)], ms=4, capsize=2, lw=1,
+                            color=f"C{j % 10}", label=None if name in seen else name)
+                seen.add(name)
+        ax.set_xlim(-3, 103)
+        ax.set_xlabel(f"{metric} (%)", fontsize=8)
+        ax.grid(alpha=0.3, axis="x")
+    axes[0].set_yticks(range(len(keys)), [labels[k] for k in keys][::-1], fontsize=7)
+    handles, names_drawn = axes[1].get_legend_handles_labels()
+    unique = dict(zip(names_drawn, handles))
+    fig.legend(unique.values(), unique.keys(), loc="lower center", ncol=min(len(unique), 6), fontsize=7, frameon=False)
+    fig.suptitle("masks against the renderer's exact masks (mean over cells, BCa 95 %)", fontsize=9)
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
     save_figure(fig, path, dpi=110)
 
 

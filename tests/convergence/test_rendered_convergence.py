@@ -90,19 +90,18 @@ def street_with_cars(gl_context):
 
 
 def test_masks_with_moving_cars_documented_finding(street_with_cars):
-    """Finding, not the paper's claim: with moving cars and poles in view, the masks barely change
-    the success rate here (masks preset: no mask 29.0%, both 30.1%, the gain all from the
-    ground-truth explainability mask), because with the paper's d_m = 5 m the occlusion mask never
-    fires on a street: every occluded pixel is farther than 5 m.  Checked: the occlusion mask with
-    d_m flags nothing while the renderer's exact occlusion is non-empty; without d_m it finds most
-    occluded pixels; and using both masks changes the success rate by less than 5 points (measured
-    on this pair: 60.4% without, 58.3% with)."""
-    from docvo.study.presets.masks import mask_quality
+    """Finding, not the paper's claim: on the plain street (moving cars, poles beyond the parking
+    lane) the occlusion mask with the paper's d_m = 5 m flags nothing while the renderer's exact
+    occlusion is non-empty, because every occluded pixel is farther than 5 m; without d_m it finds
+    most occluded pixels; and using both masks changes the success rate by less than 5 points
+    (measured on this pair: 60.4% without, 58.3% with).  The ``street-occluders`` variant is the
+    counterpart where d_m = 5 m does flag (test below)."""
+    from docvo.study.mask_quality import pair_mask_counts, rates
 
-    q = mask_quality(street_with_cars, 5)
-    assert q["occlusion_compensated_paper_dm"]["truth"] > 0
-    assert q["occlusion_compensated_paper_dm"]["flagged"] == 0
-    assert q["occlusion_compensated_no_dm"]["recall"] > 0.8
+    q = pair_mask_counts(street_with_cars, 5)
+    assert q["occlusion_compensated_dm5"]["truth"] > 0
+    assert q["occlusion_compensated_dm5"]["flagged"] == 0
+    assert rates(q["occlusion_compensated_no_dm"])["recall"] > 0.8
     p = pair_from_sequence(street_with_cars, 5, explain="gt")
     table = make_table((0.5, 1.0), (0.02, 0.05), trials=12, seed=4)
     crit = SuccessCriterion()
@@ -113,6 +112,22 @@ def test_masks_with_moving_cars_documented_finding(street_with_cars):
     rate_both = crit(both.final_rot_deg, both.final_trans_m).mean()
     print(f"\nmoving cars: success without masks {rate_none:.1%}, with both masks {rate_both:.1%}")
     assert rate_both >= rate_none - 0.05
+
+
+def test_near_occluders_make_the_paper_occlusion_mask_fire(gl_context):
+    """The done criterion of the mask variants: on ``street-occluders`` (posts 1.5-1.8 m from the
+    camera's path in front of parked vehicles) the compensated occlusion mask with the paper's
+    d_m = 5 m flags a measurable share of the exactly occluded pixels (pooled over the 7 pairs of
+    seed 5: recall well above 0, precision well above chance), where on the plain street it flags
+    nothing (test above)."""
+    from docvo.study.mask_quality import pair_mask_counts, pool, rates
+
+    seq = render_study_sequence(StudyScene(scene="street-occluders", frames=8, size=(208, 64), seed=5))
+    c = pool([pair_mask_counts(seq, i) for i in range(1, 8)])["occlusion_compensated_dm5"]
+    r = rates(c)
+    chance = c["truth"] / (64 * 208 * 7)
+    print(f"\nstreet-occluders seed 5, d_m = 5 m: {c}, precision {r['precision']:.2f}, recall {r['recall']:.3f}")
+    assert c["tp"] >= 50 and r["recall"] > 0.03 and r["precision"] > 10 * chance
 
 
 def test_doc_plus_drifts_less_than_doc_over_short_sequences():

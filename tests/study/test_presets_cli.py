@@ -1,12 +1,13 @@
 """Study presets end to end through ``docvo study`` at toy size (rendered scenes: needs GL)."""
 
 import json
+from importlib import import_module
 
 import pytest
 
 from docvo.cli import main
 from docvo.study.presets.learning_rate import choose_learning_rate
-from docvo.study.registry import run_preset
+from docvo.study.registry import PRESETS, run_preset
 
 TOY = ["--size", "64x24", "--frames", "4", "--pairs", "2", "3", "--trials", "1", "--no-progress", "--workers", "0"]
 
@@ -24,7 +25,8 @@ def test_preset_writes_csv_json_and_plots(preset, tmp_path, capsys):
         assert (tmp_path / name).stat().st_size > 0
     out = capsys.readouterr().out
     assert all(label in out for label in summary["configurations"])
-    assert summary["cells"] == ["street-seed0"] and "Wilson" in out
+    scenes = import_module(f"docvo.study.presets.{PRESETS[preset].module}").DEFAULT_SCENES
+    assert summary["cells"] == [f"{scene}-seed0" for scene in scenes] and "Wilson" in out
     if preset == "lr":
         assert (tmp_path / "learning_rate.png").is_file() and "chosen learning rate on the tuning seeds [100]" in out
         assert summary["learning_rate"]["tuning_seeds"] == [100] and (tmp_path / "tuning" / "summary.json").is_file()
@@ -37,21 +39,43 @@ def test_preset_writes_csv_json_and_plots(preset, tmp_path, capsys):
         assert {c["config"]["optimizer"] for c in summary["configurations"].values()} == {"adam", "gauss-newton", "levenberg-marquardt"}
         assert (tmp_path / "error_vs_time.png").stat().st_size > 0
     if preset == "masks":
-        q = summary["mask_quality"][0]
-        assert {"occlusion_printed_paper_dm", "occlusion_compensated_no_dm", "truncation_vs_unexplainable"} <= set(q)
+        assert "occlusion (compensated, d_m = 2 m)" in summary["configurations"]
 
 
 @pytest.mark.gl
 def test_ablation_preset_rows(tmp_path):
-    """The ablation writes Table III's eight rows plus the initial poses, each with RTE, RRE and ATE
-    per cell and their means, and judges the paper's four claims on each metric (one cell: every
-    verdict inconclusive)."""
-    assert main(["study", "--preset", "ablation", "--sequence-frames", "5", "--out", str(tmp_path), *TOY]) == 0
+    """The ablation writes, per scene, Table III's eight rows, the d_m sweep and the initial poses,
+    each with RTE, RRE and ATE per cell and their means, and judges the paper's four claims on each
+    metric with margins of 5 % of row (f) (one cell per scene: every verdict inconclusive)."""
+    assert main(["study", "--preset", "ablation", "--sequence-frames", "5", "--scene", "street", "street-occluders",
+                 "--out", str(tmp_path), *TOY]) == 0
     doc = json.loads((tmp_path / "ablation.json").read_text())
-    assert len(doc["rows"]) == 9
-    assert all(set(r["metrics"]) == {"rte_percent", "rre_deg_per_100m", "ate_rmse_m"} for r in doc["rows"].values())
-    assert len(doc["verdicts"]) == 12 and {v["verdict"] for v in doc["verdicts"]} == {"inconclusive"}
-    assert (tmp_path / "ablation.md").is_file() and (tmp_path / "ablation_differences.png").is_file()
+    assert list(doc["per_scene"]) == ["street", "street-occluders"]
+    for r in doc["per_scene"].values():
+        assert len(r["rows"]) == 12 and {"(f) d_m = 2 m", "(f) no d_m"} <= set(r["rows"])
+        assert all(set(row["metrics"]) == {"rte_percent", "rre_deg_per_100m", "ate_rmse_m"} for row in r["rows"].values())
+        assert len(r["verdicts"]) == 12 and {v["verdict"] for v in r["verdicts"]} == {"inconclusive"}
+        f = r["rows"]["(f) DOC"]["metrics"]["rte_percent"]["estimate"]
+        assert next(v for v in r["verdicts"] if v["metric"] == "rte_percent")["margin"] == pytest.approx(0.05 * f, rel=0.05)  # 2 significant digits
+    text = (tmp_path / "ablation.md").read_text()
+    assert "## street-occluders" in text and "Verdicts (RTE / RRE / ATE) per scene" in text
+    assert (tmp_path / "ablation_differences.png").is_file()
+
+
+@pytest.mark.gl
+def test_mask_quality_preset(tmp_path):
+    """``mask-quality`` writes precision and recall of every mask, per variant, with the phenomenon
+    shares; the shipped network's explainability is measured when its checkpoint is present."""
+    assert main(["study", "--preset", "mask-quality", "--scene", "street", "street-traffic", "--out", str(tmp_path), *TOY]) == 0
+    doc = json.loads((tmp_path / "mask_quality.json").read_text())
+    assert list(doc["variants"]) == ["street", "street-traffic"]
+    masks = doc["variants"]["street-traffic"]["masks"]
+    assert {"occlusion_printed_dm5", "occlusion_compensated_no_dm", "truncation_vs_unexplainable"} <= set(masks)
+    assert doc["variants"]["street-traffic"]["shares"]["dynamic"]["estimate"] > doc["variants"]["street"]["shares"]["dynamic"]["estimate"]
+    assert ("explainability_shipped" in masks) == (doc["checkpoint"] is not None)
+    text = (tmp_path / "mask_quality.md").read_text()
+    assert "**street-traffic**" in text and "occluded within 5 m" in text
+    assert (tmp_path / "mask_quality.png").stat().st_size > 0
 
 
 def test_unknown_preset_and_bad_pairs(tmp_path, capsys):

@@ -1,0 +1,143 @@
+"""``mask-quality``: precision and recall of every DOC mask against the renderer's exact masks, per
+scene variant, as means over (variant, seed) cells with bootstrap intervals; plus the share of pixels
+each phenomenon covers (occluded within ``d_m``, dynamic, glossy), so a reader sees it is present.
+
+Masks measured (:mod:`docvo.study.mask_quality`): the printed and compensated occlusion forms with
+``d_m`` = 2, 5, 10 m and none; the truncation ``M_std``; and the explainability output of the
+shipped Depth-CNN (``checkpoints/tiny_street``, trained on street seeds 1-3 at 416x128), when that
+file is present.  Every pair ``(i-1, i)`` of a cell's sequence counts, at the true pose.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from docvo.data.atomic import prepare_output_dir, write_bytes_atomic, write_json_atomic
+from docvo.study.intervals import bootstrap_interval
+from docvo.study.mask_quality import (D_MAX_M, d_max_tag, explainability_separation, network_explainer, pair_mask_counts,
+                                      phenomenon_shares, pool, rates)
+from docvo.study.presets.settings import PresetSettings, StudyScene, render_study_sequence, settings_record
+from docvo.study.tables import markdown_table
+from docvo.viz.study_plots import plot_mask_quality
+
+DEFAULT_SCENES = ("street", "street-occluders", "street-traffic", "street-busy", "street-glossy", "street-exposure")
+#: The shipped networks (relative to the working directory, as for ``docvo demo``).
+CHECKPOINT = "checkpoints/tiny_street/networks.pt"
+
+#: Rows of the tables: mask key -> (label, what it is measured against, short label of the figure).
+MASKS: dict[str, tuple[str, str, str]] = {
+    **{f"occlusion_{form}_{d_max_tag(d)}": (f"occlusion, {form}, " + (dm := "no d_m" if not np.isfinite(d) else f"d_m = {d:g} m"), "occluded",
+                                            f"M_o {form}, {dm}")
+       for form in ("printed", "compensated") for d in D_MAX_M},
+    "truncation_vs_unexplainable": ("truncation M_std", "unexplainable", "M_std vs unexplainable"),
+    "truncation_vs_unexplainable_or_occluded": ("truncation M_std", "unexplainable or occluded", "M_std vs unexplainable or occluded"),
+    "explainability_shipped": ("Depth-CNN explainability < 0.5 (shipped)", "unexplainable", "Depth-CNN M_e < 0.5 vs unexplainable"),
+}
+SHARE_LABELS = {
+    "occluded": "occluded", **{f"occluded_within_{d_max_tag(d)}": f"occluded within {d:g} m" for d in D_MAX_M if np.isfinite(d)},
+    "dynamic": "dynamic", "glossy": "glossy (static, non-Lambertian)",
+}
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def cell(s: PresetSettings, scene: StudyScene) -> dict[str, Any]:
+    """One cell: the pooled mask counts over every pair of the cell's sequence, per pair too, and the
+    phenomenon shares per frame."""
+    seq = render_study_sequence(scene)
+    explainers, checkpoint = {}, Path(CHECKPOINT)
+    if checkpoint.is_file():
+        explainers["shipped"] = network_explainer(str(checkpoint))
+    frames = range(1, scene.frames)
+    per_pair = [pair_mask_counts(seq, i, D_MAX_M, explainers) for i in frames]
+    shares = [phenomenon_shares(seq, i, D_MAX_M) for i in frames]
+    separation = {name: [explainability_separation(seq, i, e) for i in frames] for name, e in explainers.items()}
+    return {"counts": pool(per_pair), "per_pair": per_pair, "shares": shares, "frames": list(frames), "separation": separation,
+            "checkpoint": {"path": CHECKPOINT, "sha256": _sha256(checkpoint)} if explainers else None}
+
+
+def _interval(values: list[float]) -> dict[str, Any]:
+    finite = [v for v in values if np.isfinite(v)]
+    if not finite:
+        return {"estimate": None, "low": None, "high": None, "n": 0, "cells_defined": 0, "cells": len(values)}
+    return {**bootstrap_interval(finite).to_dict(), "cells_defined": len(finite), "cells": len(values)}
+
+
+def summarise(done: list[tuple[StudyScene, dict[str, Any]]]) -> dict[str, Any]:
+    """Per scene (variant): per mask, the per-cell precision and recall and their means with
+    intervals (cells where a rate is undefined left out and counted); per phenomenon, the per-cell
+    mean share and its interval."""
+    out: dict[str, Any] = {}
+    for name in dict.fromkeys(sc.scene for sc, _ in done):
+        cells = [(sc, c) for sc, c in done if sc.scene == name]
+        masks = {}
+        for key in MASKS:
+            per_cell = [rates(c["counts"][key]) for _, c in cells if key in c["counts"]]
+            if not per_cell:
+                continue
+            masks[key] = {"precision": _interval([r["precision"] for r in per_cell]), "recall": _interval([r["recall"] for r in per_cell]),
+                          "flagged": sum(c["counts"][key]["flagged"] for _, c in cells), "truth": sum(c["counts"][key]["truth"] for _, c in cells)}
+        shares = {k: _interval([float(np.mean([f[k] for f in c["shares"]])) for _, c in cells]) for k in SHARE_LABELS}
+        separation = {}
+        for net in dict.fromkeys(n for _, c in cells for n in c.get("separation", {})):
+            separation[net] = {k: _interval([_nanmean([f[k] for f in c["separation"][net]]) for _, c in cells])
+                               for k in ("auc", "mean_unexplainable", "mean_explainable")}
+        out[name] = {"cells": [sc.key for sc, _ in cells], "masks": masks, "shares": shares, "separation": separation}
+    return out
+
+
+def _nanmean(values: list[float]) -> float:
+    finite = [v for v in values if np.isfinite(v)]
+    return float(np.mean(finite)) if finite else float("nan")
+
+
+def _fmt(iv: dict[str, Any], percent: bool = True) -> str:
+    if iv["estimate"] is None:
+        return "-"
+    f = (lambda v: f"{100 * v:.1f}") if percent else (lambda v: f"{v:.3g}")
+    text = f"{f(iv['estimate'])} [{f(iv['low'])}, {f(iv['high'])}]" if iv["low"] is not None else f(iv["estimate"])
+    if iv["cells_defined"] < iv["cells"]:
+        text += f" ({iv['cells_defined']} of {iv['cells']} cells)"
+    return text
+
+
+def markdown(summary: dict[str, Any]) -> str:
+    """One table of phenomenon shares (variants as columns) and one precision/recall table per variant."""
+    names = list(summary)
+    n = {name: len(summary[name]["cells"]) for name in names}
+    head = ["share of pixels, % (mean over cells, 95 %)"] + [f"{name} ({n[name]} cells)" for name in names]
+    rows = [[label] + [_fmt(summary[name]["shares"][k]) for name in names] for k, label in SHARE_LABELS.items()]
+    text = "Phenomena present (share of each frame's pixels, mean over frames, then over cells):\n\n" + markdown_table(head, rows) + "\n"
+    for name in names:
+        masks = summary[name]["masks"]
+        rows = [[MASKS[k][0], MASKS[k][1], _fmt(m["precision"]), _fmt(m["recall"]), f"{m['flagged']} / {m['truth']}"] for k, m in masks.items()]
+        text += (f"\n**{name}** ({n[name]} cells): precision and recall (%, mean over cells, BCa 95 %)\n\n"
+                 + markdown_table(["mask (flags what it removes)", "against exact", "precision", "recall", "flagged / true pixels, all cells"], rows) + "\n")
+    nets = list(dict.fromkeys(net for name in names for net in summary[name]["separation"]))
+    for net in nets:
+        head = [f"Depth-CNN explainability ({net}), mean over cells (95 %)"] + [f"{name}" for name in names]
+        labels = {"auc": "ROC area, unexplainable vs explainable pixels (0.5 = chance)", "mean_unexplainable": "mean M_e on unexplainable pixels",
+                  "mean_explainable": "mean M_e on explainable pixels"}
+        rows = [[label] + [_fmt(summary[name]["separation"][net][k], percent=False) if net in summary[name]["separation"] else "-" for name in names]
+                for k, label in labels.items()]
+        text += "\nWhatever the threshold, how well the network's explainability separates the exact unexplainable pixels:\n\n" + markdown_table(head, rows) + "\n"
+    return text
+
+
+def report(out: Path, s: PresetSettings, done: list[tuple[StudyScene, dict[str, Any]]]) -> dict[str, Any]:
+    """``mask_quality.json`` (per-cell counts, summary), ``mask_quality.md`` and ``mask_quality.png``."""
+    summary = summarise(done)
+    doc = {"preset": "mask-quality", "settings": settings_record(s), "cells": [sc.key for sc, _ in done],
+           "checkpoint": next((c["checkpoint"] for _, c in done if c["checkpoint"]), None),
+           "per_cell": {sc.key: {"counts": c["counts"], "frames": c["frames"]} for sc, c in done}, "variants": summary}
+    prepare_output_dir(out)
+    write_json_atomic(out / "mask_quality.json", doc)
+    write_bytes_atomic(out / "mask_quality.md", ("# mask quality against the exact masks\n\n" + markdown(summary)).encode())
+    plot_mask_quality(summary, {k: v[2] for k, v in MASKS.items()}, out / "mask_quality.png")
+    return doc
