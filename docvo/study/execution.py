@@ -247,7 +247,7 @@ def _dask_client(execution: Execution, n_tasks: int) -> Iterator[Any]:
                       f"(start some with `dask worker {execution.scheduler}`)", file=sys.stderr)
             yield client
         finally:
-            client.close()
+            _close(client, "client")
         return
     allowed = max(1, int(dask.config.get("distributed.scheduler.allowed-failures")))
     # The workers inherit this process's environment when they are spawned (and again when a nanny
@@ -261,9 +261,18 @@ def _dask_client(execution: Execution, n_tasks: int) -> Iterator[Any]:
             try:
                 yield client
             finally:
-                client.close()
+                _close(client, "client")
         finally:
-            cluster.close()
+            _close(cluster, "local cluster")
+
+
+def _close(thing: Any, what: str) -> None:
+    """Close a Dask client or local cluster; a shutdown that times out (a loaded machine) is reported
+    and ignored: every result is already stored, and the worker processes end with this one."""
+    try:
+        thing.close()
+    except TimeoutError:
+        print(f"docvo: closing the Dask {what} timed out (the results are complete and stored)", file=sys.stderr)
 
 
 def _connect(address: str, timeout_s: float) -> Any:

@@ -107,6 +107,21 @@ def _fmt(iv: dict[str, Any], percent: bool = True) -> str:
     return text
 
 
+def overview_markdown(summary: dict[str, Any]) -> str:
+    """Every mask (rows) on every variant (columns): ``precision / recall`` in %, means over cells."""
+    names = list(summary)
+    pct = lambda iv: "-" if iv["estimate"] is None else f"{100 * iv['estimate']:.0f}"  # noqa: E731
+    rows = []
+    for key, (label, against, _) in MASKS.items():
+        if not any(key in summary[n]["masks"] for n in names):
+            continue
+        cells = [f"{pct(summary[n]['masks'][key]['precision'])} / {pct(summary[n]['masks'][key]['recall'])}" if key in summary[n]["masks"] else "-"
+                 for n in names]
+        rows.append([f"{label} (vs {against})"] + cells)
+    head = ["mask: precision / recall, % (mean over cells)"] + [f"{n} ({len(summary[n]['cells'])})" for n in names]
+    return markdown_table(head, rows)
+
+
 def markdown(summary: dict[str, Any]) -> str:
     """One table of phenomenon shares (variants as columns) and one precision/recall table per variant."""
     names = list(summary)
@@ -114,6 +129,7 @@ def markdown(summary: dict[str, Any]) -> str:
     head = ["share of pixels, % (mean over cells, 95 %)"] + [f"{name} ({n[name]} cells)" for name in names]
     rows = [[label] + [_fmt(summary[name]["shares"][k]) for name in names] for k, label in SHARE_LABELS.items()]
     text = "Phenomena present (share of each frame's pixels, mean over frames, then over cells):\n\n" + markdown_table(head, rows) + "\n"
+    text += "\nOverview (the per-variant tables below give the intervals):\n\n" + overview_markdown(summary) + "\n"
     for name in names:
         masks = summary[name]["masks"]
         rows = [[MASKS[k][0], MASKS[k][1], _fmt(m["precision"]), _fmt(m["recall"]), f"{m['flagged']} / {m['truth']}"] for k, m in masks.items()]
