@@ -23,7 +23,9 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("data", help="sequence directory (docvo render output, or a KITTI odometry, TUM RGB-D or EuRoC MAV sequence), "
                                 f"or '{ANALYTIC}' (the ray-cast corridor of docvo.synthetic.corridor, no renderer: --frames or "
                                 f"{ANALYTIC_FRAMES} frames at --working-size or {ANALYTIC_SIZE[0]}x{ANALYTIC_SIZE[1]})")
-    p.add_argument("--method", nargs="+", choices=METHODS, default=list(METHODS), help="methods to run, in order")
+    p.add_argument("--method", nargs="+", default=list(METHODS), metavar="METHOD",
+                   help=f"methods to run, in order: {', '.join(METHODS)} or a method's import path package.module:Name or "
+                        "path/to/file.py:Name (docvo.correction.method)")
     p.add_argument("--frames", type=int, default=None, help="use the first N frames (None = all)")
     p.add_argument("--seed", type=int, default=0, help="seed of the noise models")
     add_source_options(p)

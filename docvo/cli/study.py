@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 
 from docvo.cli.options import add_threads, defaults, image_size, key_value, set_threads
@@ -37,6 +38,10 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--pairs", type=int, nargs="+", default=list(scene["pair_frames"]),
                    help="frames i whose pairs (i-1, i) / triplets are studied")
     p.add_argument("--trials", type=int, default=settings["trials"], help="perturbations per magnitude and cell")
+    p.add_argument("--method", action="append", default=[], metavar="SPEC",
+                   help="an extra method run beside the preset's rows (basin, masks, optimizers; repeatable): a built-in name "
+                        "(doc, doc+, gauss-newton, levenberg-marquardt, doc+gauss-newton) or an import path package.module:Name "
+                        "or path/to/file.py:Name (docvo.correction.method)")
     p.add_argument("--scene-param", type=key_value, action="append", default=[], metavar="KEY=VALUE",
                    help="parameter of the first --scene, e.g. n_moving_cars=4 (masks and ablation default to 4 moving cars on a street)")
     p.add_argument("--success-rot-deg", type=float, default=success["rot_deg"], help="success threshold on the final rotation error")
@@ -60,12 +65,19 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--pairs must lie in [2, --frames - 1] = [2, {template.frames - 1}], got {list(template.pair_frames)}")
     settings = PresetSettings(scene=template, scenes=scenes, seeds=parse_seeds(args.seeds), tuning_seeds=parse_seeds(args.tuning_seeds),
                               trials=args.trials, criterion=SuccessCriterion(args.success_rot_deg, args.success_trans_m),
-                              sequence_frames=args.sequence_frames, progress=not args.no_progress)
+                              sequence_frames=args.sequence_frames, methods=tuple(args.method), progress=not args.no_progress)
     execution = Execution(workers=args.workers, scheduler=args.scheduler, progress=not args.no_progress)
     out = args.out or f"out/study/{args.preset}"
     doc = run_preset(args.preset, out, settings, execution)
     print_summary(doc)
     print(f"outputs in {out}/ (wall time {time.perf_counter() - started:.0f} s)")
+    failures = doc.get("method_failures", [])
+    for f in failures[:20]:
+        print(f"docvo study: {f}", file=sys.stderr)
+    if failures:
+        more = f" ({len(failures) - 20} more in summary.json)" if len(failures) > 20 else ""
+        print(f"docvo study: {len(failures)} hypotheses failed (counted as not converged){more}", file=sys.stderr)
+        return 1
     return 0
 
 

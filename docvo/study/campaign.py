@@ -102,15 +102,31 @@ def check_scenes(cells: list[StudyScene]) -> None:
         check_params(scene, params)
 
 
+def check_methods(mod: ModuleType, module: str, specs: tuple[str, ...]) -> str:
+    """Every extra method of the campaign resolves here, before any worker starts (a bad import path
+    fails once, with its message, not once per cell), and the preset takes methods; returns a digest
+    of the methods' source files, so that cells recompute when a method's code changes."""
+    if not specs:
+        return ""
+    if not getattr(mod, "TAKES_METHODS", False):
+        raise ValueError(f"preset module {module!r} runs no extra methods; --method works with the presets basin, masks and optimizers")
+    from docvo.vo.method_registry import make_method, source_digest
+
+    for spec in specs:
+        make_method(spec)
+    return hashlib.sha256("".join(source_digest(spec) for spec in specs).encode()).hexdigest()[:16]
+
+
 def run_campaign(module: str, out: str | Path, s: PresetSettings, execution: Execution = Execution()) -> dict[str, Any]:
     """Every cell of preset ``module`` for ``s`` (computed, or loaded from ``out/cells/``), then the
     preset's report into ``out``; returns the document the report wrote."""
     mod = preset_module(module)
     cells = campaign_cells(mod, s)
+    methods = check_methods(mod, module, s.methods)
     per_cell = cell_settings(s)
     record = settings_record(per_cell)
     tasks = [Task(key=c.key, function=compute_cell, args=(module, per_cell, c),
-                  digest=task_digest(module, record, {**asdict(c), "size": list(c.size)}, code_digest()))
+                  digest=task_digest(module, record, {**asdict(c), "size": list(c.size)}, code_digest() + methods))
              for c in cells]
     results = run_tasks(tasks, Path(out) / CELLS_DIR, execution, desc=f"{module} cells")
     return mod.report(Path(out), s, list(zip(cells, results)))

@@ -115,8 +115,9 @@ def summarise(records: list[TrialRecord], criterion: SuccessCriterion) -> dict[s
             "by_magnitude": rows,
             "scenes": scenes,
             "cells": cells,
-            "mean_rot_err_deg_per_iteration": np.concatenate([r.rot_err_deg for r in recs], axis=1).mean(1).tolist(),
-            "mean_trans_err_m_per_iteration": np.concatenate([r.trans_err_m for r in recs], axis=1).mean(1).tolist(),
+            # a hypothesis a method failed on has no iterates (NaN): the means are over the others
+            "mean_rot_err_deg_per_iteration": _nanmean_rows(np.concatenate([r.rot_err_deg for r in recs], axis=1)),
+            "mean_trans_err_m_per_iteration": _nanmean_rows(np.concatenate([r.trans_err_m for r in recs], axis=1)),
         }
     return out
 
@@ -160,6 +161,12 @@ def compare_to(summary: dict[str, Any], reference: str, metric: str = "success_r
     return out
 
 
+def _nanmean_rows(a: np.ndarray) -> list[float]:
+    with np.errstate(invalid="ignore"):
+        counts = np.isfinite(a).sum(1)
+        return np.where(counts > 0, np.nansum(np.where(np.isfinite(a), a, 0.0), 1) / np.maximum(counts, 1), np.nan).tolist()
+
+
 def write_study(
     out: Path,
     records: list[TrialRecord],
@@ -190,7 +197,8 @@ def write_study(
     verdicts = [judge(c, values) for c in claims]
     cells = list(next(iter(summary.values()))["cells"])
     doc = {"criterion": criterion.to_dict(), "cells": cells, "reference": reference, "perturbation_seeds": sorted(tables), "configurations": summary,
-           "comparisons": comparisons, "verdicts": verdicts, "verdict_rule": RULE, **(extra or {})}
+           "comparisons": comparisons, "verdicts": verdicts, "verdict_rule": RULE,
+           "method_failures": [f for r in records for f in r.failures], **(extra or {})}
     write_json_atomic(out / "summary.json", doc)
     write_json_atomic(out / "timings.json", {"configurations": timings(records)})
     write_bytes_atomic(out / "summary.md", summary_markdown(doc, title).encode())

@@ -8,16 +8,19 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 import torch
 from tqdm.auto import tqdm
 
+from docvo.correction.builtin_methods import DOCMethod, DOCPlusMethod
 from docvo.correction.config import DOCConfig
-from docvo.correction.refine import refine_pair, refine_triplet
+from docvo.correction.method import MethodError, PairInput, PoseCorrectionMethod, TripletInput, check_method, check_result
 from docvo.geometry.se3 import pose_exp, relative_pose_error
 from docvo.study.perturbations import PerturbationTable
 from docvo.study.problems import PairProblem, TripletProblem
+from docvo.vo.method_registry import make_method
 
 
 @dataclass
@@ -25,7 +28,8 @@ class TrialRecord:
     """Outcome of one table on one problem under one configuration (``n`` rows, ``N`` iterations).
 
     ``rot_err_deg``/``trans_err_m``/``loss`` are ``(N + 1, n)`` per iterate (iterate 0 = start);
-    ``final_*`` are the errors of the *returned* pose (best iterate by loss).
+    ``final_*`` are the errors of the *returned* pose (best iterate by loss); ``failures`` names
+    the table rows the method failed on (they count as not converged).
     """
 
     label: str
@@ -44,6 +48,7 @@ class TrialRecord:
     seconds: float
     scene: str = ""
     seed: int = 0
+    failures: tuple[str, ...] = ()
 
     @property
     def cell(self) -> str:
@@ -59,9 +64,49 @@ class TrialRecord:
         return self.trans_err_m[0]
 
 
-def _errors_of_history(xi_history: torch.Tensor, T_gt: torch.Tensor) -> tuple[np.ndarray, np.ndarray]:
-    r, t = relative_pose_error(pose_exp(xi_history.double()), T_gt.double())
+def _errors_of_history(history: torch.Tensor, T_gt: torch.Tensor) -> tuple[np.ndarray, np.ndarray]:
+    """``(N + 1, B, 4, 4)`` iterates -> rotation (deg) and translation (m) errors ``(N + 1, B)``."""
+    r, t = relative_pose_error(history.double(), T_gt.double())
     return np.degrees(r.numpy()), t.numpy()
+
+
+def method_input(problem: PairProblem | TripletProblem, T_init: torch.Tensor) -> PairInput | TripletInput:
+    """The method-interface input of a study problem for hypotheses ``T_init (B, 4, 4)``; a triplet's
+    previous pose starts at its truth."""
+    if isinstance(problem, TripletProblem):
+        T_prev = problem.T_pp_prev_gt[None].expand(len(T_init), 4, 4)
+        return TripletInput(problem.images, problem.depths, problem.K, T_prev, T_init, problem.explains)
+    return PairInput(problem.image_prev, problem.image_cur, problem.depth_prev, problem.depth_cur, problem.K, T_init,
+                     problem.explain_prev, problem.explain_cur)
+
+
+def _call(method: PoseCorrectionMethod, problem: PairProblem | TripletProblem, T0: torch.Tensor, first: int,
+          failures: list[str]) -> tuple[torch.Tensor, torch.Tensor, dict[str, Any], torch.Tensor]:
+    """``(history (N + 1, b, 4, 4) float64, T (b, 4, 4), diagnostics, ok (b,))`` of hypotheses ``T0``
+    (rows ``first...`` of the table).  A raising chunk is retried hypothesis by hypothesis, so that
+    only the hypotheses that raise fail; a failed or non-rigid hypothesis gets NaN iterates and an
+    infinite final error, and a message naming the method, the problem and the table row."""
+    where = f" on problem {problem.name!r}"
+    try:
+        result, ok = check_result(method.name, method(method_input(problem, T0)), len(T0), where)
+    except MethodError:
+        raise
+    except Exception as e:   # the method's own failure: isolate the hypotheses that cause it
+        if len(T0) == 1:
+            failures.append(f"method {method.name!r}{where}, table row {first}: raised {type(e).__name__}: {e}")
+            nan = torch.full((2, 1, 4, 4), float("nan"), dtype=torch.float64)
+            return nan, T0.double(), {}, torch.zeros(1, dtype=torch.bool)
+        parts = [_call(method, problem, T0[j : j + 1], first + j, failures) for j in range(len(T0))]
+        n = max(p[0].shape[0] for p in parts)
+        pad = lambda h: torch.cat([h, h[-1:].expand(n - h.shape[0], *h.shape[1:])]) if h.shape[0] < n else h  # noqa: E731
+        return (torch.cat([pad(p[0]) for p in parts], 1), torch.cat([p[1] for p in parts]), {},
+                torch.cat([p[3] for p in parts]))
+    history = result.history.double() if result.history is not None else torch.stack([T0.double(), result.T.detach().double()])
+    for j in torch.nonzero(~ok).flatten().tolist():
+        failures.append(f"method {method.name!r}{where}, table row {first + j}: returned a non-finite or non-rigid pose")
+    history = torch.where(ok[None, :, None, None], history, torch.full_like(history, float("nan")))
+    diagnostics = {k: getattr(result, k) for k in ("loss_history", "best_iteration", "fell_back", "nonfinite")}
+    return history, result.T.detach(), diagnostics, ok
 
 
 def run_trials(
@@ -70,40 +115,57 @@ def run_trials(
     config: DOCConfig = DOCConfig(),
     label: str = "",
     chunk: int = 256,
+    method: PoseCorrectionMethod | None = None,
 ) -> TrialRecord:
-    """Correct ``T_gt @ exp(delta)`` for every row of ``table``.
+    """Correct ``T_gt @ exp(delta)`` for every row of ``table`` with ``method`` (default: DOC with
+    ``config`` for a pair, DOC+ for a :class:`TripletProblem`).
 
-    For a :class:`TripletProblem` (DOC+) the previous pose starts at its truth (as if refined at the
-    previous frame) and the table perturbs the current one; errors are those of the current pose.
+    For a triplet the previous pose starts at its truth (as if refined at the previous frame) and
+    the table perturbs the current one; errors are those of the current pose.  A method without an
+    iterate history is recorded at its start and its result (``N = 1``); a hypothesis the method
+    fails on (raises, non-finite or non-rigid pose) counts as not converged, with an infinite final
+    error, and is listed in ``failures``.
     """
     if chunk < 1:
         raise ValueError(f"chunk must be >= 1, got {chunk}")
     triplet = isinstance(problem, TripletProblem)
+    if method is None:
+        method = DOCPlusMethod(config) if triplet else DOCMethod(config)
+    method = check_method(method)
+    if (method.kind == "triplet") != triplet:
+        raise MethodError(f"method {method.name!r} is a {method.kind} method; problem {problem.name!r} is a "
+                          f"{'triplet' if triplet else 'pair'} problem")
     T_gt = problem.T_prev_cur_gt if triplet else problem.T_gt
     T_init = table.apply(T_gt.double()).float()
-    parts = []
+    parts, failures, lengths = [], [], set()
     t0 = time.perf_counter()
     for s in range(0, len(table), chunk):
         T0 = T_init[s : s + chunk]
-        if triplet:
-            T_prev = problem.T_pp_prev_gt[None].expand(len(T0), 4, 4)
-            res = refine_triplet(*problem.images, *problem.depths, problem.K, T_prev, T0, config, *problem.explains)
-            xi_hist, T_final = res.xi_history[..., 6:], res.T_cur
-        else:
-            res = refine_pair(
-                problem.image_prev, problem.image_cur, problem.depth_prev, problem.depth_cur, problem.K, T0, config,
-                problem.explain_prev, problem.explain_cur,
-            )
-            xi_hist, T_final = res.xi_history, res.T
-        rot, trans = _errors_of_history(xi_hist, T_gt)
-        fr, ft = relative_pose_error(T_final.double(), T_gt.double())
-        parts.append((rot, trans, res.loss_history.numpy(), np.degrees(fr.numpy()), ft.numpy(), res.best_iteration.numpy(), res.fell_back.numpy(), res.nonfinite.numpy()))
+        history, T_final, diag, ok = _call(method, problem, T0, s, failures)
+        lengths.add(history.shape[0])
+        if len(lengths) > 1:
+            raise MethodError(f"method {method.name!r} returned histories of different lengths {sorted(lengths)} on problem {problem.name!r}")
+        b, n = len(T0), history.shape[0] - 1
+        rot, trans = _errors_of_history(history, T_gt)
+        fr, ft = relative_pose_error(torch.where(ok[:, None, None], T_final.double(), torch.eye(4, dtype=torch.float64)), T_gt.double())
+        okn = ok.numpy()
+        fr, ft = np.where(okn, np.degrees(fr.numpy()), np.inf), np.where(okn, ft.numpy(), np.inf)
+        loss = diag.get("loss_history")
+        best = diag.get("best_iteration")
+        fell = diag.get("fell_back")
+        nonf = diag.get("nonfinite")
+        parts.append((rot, trans,
+                      np.full((n + 1, b), np.nan) if loss is None else loss.detach().numpy(),
+                      fr, ft,
+                      np.full(b, n) if best is None else best.numpy(),
+                      np.zeros(b, bool) if fell is None else fell.numpy(),
+                      ~okn if nonf is None else (nonf.numpy() | ~okn)))
     seconds = time.perf_counter() - t0
     cat = [np.concatenate([p[k] for p in parts], axis=-1) for k in range(8)]
     return TrialRecord(
-        label=label or ("doc+" if triplet else "doc"),
+        label=label or method.name,
         problem=problem.name,
-        method="doc+" if triplet else "doc",
+        method=method.name,
         config=config,
         table=table,
         rot_err_deg=cat[0],
@@ -115,7 +177,20 @@ def run_trials(
         fell_back=cat[6],
         nonfinite=cat[7],
         seconds=seconds,
+        failures=tuple(failures),
     )
+
+
+def with_methods(configs: dict[str, tuple[str, DOCConfig]], specs: tuple[str, ...]) -> dict[str, tuple[str, DOCConfig]]:
+    """``configs`` followed by one row per method spec of ``specs``: ``label -> (spec, DOCConfig())``,
+    the label being the method's ``name`` (followed by its spec where it would repeat a label)."""
+    out = dict(configs)
+    for spec in specs:
+        label = make_method(spec).name
+        if label in out:
+            label = f"{label} ({spec})"
+        out[label] = (spec, DOCConfig())
+    return out
 
 
 def run_configurations(
@@ -125,13 +200,19 @@ def run_configurations(
     progress: bool = True,
     triplets: list[TripletProblem] | None = None,
 ) -> list[TrialRecord]:
-    """``table`` under every labelled configuration ``label -> (method, config)`` on every problem:
-    the pair ``pairs[i]`` for ``doc``, the triplet ``triplets[i]`` for ``doc+``; configuration-major order."""
+    """``table`` under every labelled configuration ``label -> (method spec, config)`` on every
+    problem (:func:`docvo.vo.method_registry.make_method`): the pair ``pairs[i]`` for a pair method,
+    the triplet ``triplets[i]`` for a triplet method (DOC+); configuration-major order."""
+    methods = {label: make_method(spec, cfg) for label, (spec, cfg) in configs.items()}
+    for label, m in methods.items():
+        if m.kind == "triplet" and triplets is None:
+            raise ValueError(f"configuration {label!r} runs the triplet method {m.name!r}, but no triplets were given")
     records = []
-    jobs = [(label, method, cfg, i) for label, (method, cfg) in configs.items() for i in range(len(pairs))]
-    for label, method, cfg, i in tqdm(jobs, desc="trials", unit="config", disable=None if progress else True):
-        problem = triplets[i] if method == "doc+" else pairs[i]
-        records.append(run_trials(problem, table, cfg, label=label))
+    jobs = [(label, cfg, i) for label, (_, cfg) in configs.items() for i in range(len(pairs))]
+    for label, cfg, i in tqdm(jobs, desc="trials", unit="config", disable=None if progress else True):
+        m = methods[label]
+        problem = triplets[i] if m.kind == "triplet" else pairs[i]
+        records.append(run_trials(problem, table, cfg, label=label, method=m))
     return records
 
 

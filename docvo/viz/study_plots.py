@@ -87,10 +87,11 @@ def plot_error_per_iteration(summary: Mapping[str, Any], path: str | os.PathLike
 
 def plot_final_errors(final_errors: Mapping[str, tuple[np.ndarray, np.ndarray]], path: str | os.PathLike[str]) -> None:
     """Box plots of the final rotation (deg) and translation (m) errors, ``label -> (rot (n,), trans (n,))``,
-    one box per configuration (floored at 1e-6 deg and 1e-7 m for the log axis)."""
+    one box per configuration (floored at 1e-6 deg and 1e-7 m for the log axis; the infinite
+    errors of hypotheses a method failed on are left out)."""
     labels = list(final_errors)
-    rot = [final_errors[l][0] for l in labels]
-    trans = [final_errors[l][1] for l in labels]
+    rot = [final_errors[l][0][np.isfinite(final_errors[l][0])] for l in labels]
+    trans = [final_errors[l][1][np.isfinite(final_errors[l][1])] for l in labels]
     fig = new_figure(figsize=(max(6, 1.2 * len(labels) + 4), 3.6))
     a, b = fig.subplots(1, 2)
     a.boxplot([np.maximum(x, 1e-6) for x in rot])

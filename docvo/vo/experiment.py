@@ -17,6 +17,7 @@ from typing import Callable, Mapping
 import numpy as np
 import torch
 
+from docvo.correction.config import DOCConfig
 from docvo.correction.pyramid import check_pyramid_size
 from docvo.data.atomic import prepare_output_dir
 from docvo.data.ply import write_ply
@@ -25,6 +26,7 @@ from docvo.data.sequence import Sequence
 from docvo.metrics.trajectory import EvaluationResult, default_segment_lengths, evaluate
 from docvo.viz.run_plots import plot_error_maps, plot_frame_errors, plot_point_cloud_map, plot_top_view
 from docvo.vo.depth_sources import DepthSource, NetworkDepth, depth_source_from_spec
+from docvo.vo.method_registry import make_method
 from docvo.vo.methods import METHOD_LABELS
 from docvo.vo.outputs import TrajectoryCheckpoint, method_slug, write_ground_truth, write_metrics
 from docvo.vo.pipeline import RunResult, run_sequence
@@ -59,7 +61,7 @@ def format_table(
     )
     rows = [f"{'Method':<22}{'RTE (%)':>9}{'RRE (deg/100m)':>16}{'ATE (m)':>9}{'FPS':>8}"]
     for m, e in evaluations.items():
-        rows.append(f"{METHOD_LABELS[m]:<22}{e.rte_percent:>9.2f}{e.rre_deg_per_100m:>16.2f}{e.ate.rmse:>9.2f}{runs[m].fps:>8.1f}")
+        rows.append(f"{METHOD_LABELS.get(m, runs[m].method):<22}{e.rte_percent:>9.2f}{e.rre_deg_per_100m:>16.2f}{e.ate.rmse:>9.2f}{runs[m].fps:>8.1f}")
     return head + "\n".join(rows)
 
 
@@ -91,6 +93,11 @@ def _sources(seq: Sequence, n: int, settings: ExperimentSettings) -> tuple[Depth
     return depth, init
 
 
+def method_labels(methods: tuple[str, ...], config: DOCConfig) -> dict[str, str]:
+    """Row label of each method: the built-ins' (``METHOD_LABELS``), else the method's ``name``."""
+    return {m: METHOD_LABELS[m] if m in METHOD_LABELS else make_method(m, config).name for m in methods}
+
+
 def run_experiment(
     seq: Sequence, settings: ExperimentSettings, out_dir: str | Path, log: Callable[[str], None] = print
 ) -> ExperimentResult:
@@ -114,6 +121,7 @@ def run_experiment(
     samples = _sample_frames(n, settings.error_map_frames)
     runs: dict[str, RunResult] = {}
     evaluations: dict[str, EvaluationResult] = {}
+    labels = method_labels(settings.methods, settings.config)
     for method in settings.methods:
         runs[method] = run_sequence(
             seq, method, depth, init, settings.config, n_frames=n, working_size=settings.working_size,
@@ -121,23 +129,23 @@ def run_experiment(
             checkpoint_every=settings.checkpoint_every, progress=settings.progress,
         )
         evaluations[method] = evaluate(gt, runs[method].poses, lengths, settings.alignment)
-        log(f"{METHOD_LABELS[method]}: {evaluations[method]}  [{runs[method].fps:.1f} frames/s]")
+        log(f"{labels[method]}: {evaluations[method]}  [{runs[method].fps:.1f} frames/s]")
     parameters = {
         **settings.to_dict(), "segment_lengths": list(lengths), "depth_source": depth.describe(),
         "init_source": init.describe(), "frames": n,
     }
     write_metrics(out / "metrics.json", evaluations, runs, lengths, parameters, seq.meta)
-    estimates = {METHOD_LABELS[m]: r.poses for m, r in runs.items()}
+    estimates = {labels[m]: r.poses for m, r in runs.items()}
     plot_top_view(out / "top_view.png", gt, estimates)
     plot_frame_errors(out / "frame_errors.png", gt, estimates, settings.alignment)
     for m, r in runs.items():
         for maps in r.samples:
-            plot_error_maps(out / f"error_maps_{method_slug(m)}_{maps.frame:04d}.png", maps, METHOD_LABELS[m])
+            plot_error_maps(out / f"error_maps_{method_slug(m)}_{maps.frame:04d}.png", maps, labels[m])
     per_frame = _camera_points(seq, depth, n, settings)
     for m, r in runs.items():
         cloud = assemble_map(per_frame, r.poses)
         write_ply(out / f"map_{method_slug(m)}.ply", cloud.points, cloud.colors, "docvo point-cloud map (estimate's world frame)")
-        plot_point_cloud_map(out / f"map_{method_slug(m)}.png", cloud, gt, r.poses, METHOD_LABELS[m], seed=settings.seed)
+        plot_point_cloud_map(out / f"map_{method_slug(m)}.png", cloud, gt, r.poses, labels[m], seed=settings.seed)
     return ExperimentResult(runs, evaluations, tuple(lengths), out, settings.init)
 
 

@@ -14,6 +14,8 @@ has them, else ``i / fps`` with ``fps`` from the sequence metadata, else 10 Hz.
 
 from __future__ import annotations
 
+import re
+
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -30,8 +32,9 @@ DEFAULT_FPS = 10.0
 
 
 def method_slug(method: str) -> str:
-    """File-name form of a method: ``doc+`` -> ``doc_plus``."""
-    return method.replace("+", "_plus")
+    """File-name form of a method: ``doc+`` -> ``doc_plus``; an import path's ``/``, ``:`` and
+    other characters outside ``[A-Za-z0-9_.-]`` become ``_``."""
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", method.replace("+", "_plus"))
 
 
 def trajectory_paths(out_dir: str | Path, name: str) -> tuple[Path, Path]:

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Callable, Iterable
+from typing import Any, Callable, Iterable
 
 import numpy as np
 import torch
@@ -28,6 +28,7 @@ from torch import Tensor
 from tqdm import tqdm
 
 from docvo.correction.config import DOCConfig
+from docvo.correction.method import MethodError, MethodResult, PairInput, PoseCorrectionMethod, TripletInput, check_method, check_result
 from docvo.correction.refine import refine_pair, refine_triplet
 from docvo.data.resize import at_resolution, resize_nearest
 from docvo.data.sequence import Sequence, check_frame_image
@@ -35,6 +36,7 @@ from docvo.geometry.se3 import pose_exp
 from docvo.metrics.alignment import check_poses
 from docvo.vo.depth_sources import DepthSource
 from docvo.vo.error_maps import ErrorMaps, error_maps
+from docvo.vo.method_registry import make_method
 from docvo.vo.methods import METHODS
 from docvo.vo.pose_sources import PoseSource
 
@@ -137,9 +139,40 @@ def _initial_pose(pose_source: PoseSource, i: int, prev: _Frame, cur: _Frame) ->
     return check_poses(T[None], f"initial pose of frame {i}")[0]
 
 
+def _run_plugin(method: PoseCorrectionMethod, frames: Any, i: int, K: torch.Tensor, T0: torch.Tensor,
+                rel: np.ndarray, poses: np.ndarray) -> None:
+    """Frame ``i`` by a method of the interface: its pair ``(i-1, i)``, or for a triplet method its
+    triplet ``(i-2, i-1, i)`` from the refined previous pose (which it may re-refine).  A method that
+    raises or returns a non-finite or non-rigid pose stops the run with a :class:`MethodError`
+    naming it and the frame (the poses before it are checkpointed)."""
+    prev, cur = frames[i - 1], frames[i]
+    where = f" at frame {i}"
+    if method.kind == "pair":
+        x: PairInput | TripletInput = PairInput(prev.image, cur.image, prev.depth, cur.depth, K, T0, prev.explain, cur.explain)
+    else:
+        pp = frames[i - 2]
+        T_pp_prev = torch.from_numpy(rel[i - 2]).to(torch.float32)[None]
+        x = TripletInput((pp.image, prev.image, cur.image), (pp.depth, prev.depth, cur.depth), K, T_pp_prev, T0,
+                         (pp.explain, prev.explain, cur.explain))
+    try:
+        out = method(x)
+    except Exception as e:
+        raise MethodError(f"method {method.name!r} raised{where}: {type(e).__name__}: {e}") from e
+    result, ok = check_result(method.name, out, 1, where)
+    if not bool(ok[0]):
+        raise MethodError(f"method {method.name!r} returned a non-finite or non-rigid pose{where}")
+    if method.kind == "triplet" and result.T_pp_prev is not None:
+        _, ok_prev = check_result(method.name, MethodResult(T=result.T_pp_prev), 1, where + " (previous pose)")
+        if not bool(ok_prev[0]):
+            raise MethodError(f"method {method.name!r} returned a non-finite or non-rigid previous pose{where}")
+        rel[i - 2] = result.T_pp_prev[0].detach().double().numpy()
+        poses[i - 1] = poses[i - 2] @ rel[i - 2]
+    rel[i - 1] = result.T[0].detach().double().numpy()
+
+
 def run_sequence(
     seq: Sequence,
-    method: str,
+    method: str | PoseCorrectionMethod,
     depth_source: DepthSource | None,
     pose_source: PoseSource,
     config: DOCConfig = DOCConfig(),
@@ -155,7 +188,10 @@ def run_sequence(
 
     Args:
         seq: the sequence (only images are needed for ``none``; depth comes from ``depth_source``).
-        method: ``"none"``, ``"doc"`` or ``"doc+"``.
+        method: ``"none"``, ``"doc"``, ``"doc+"``, another method spec
+            (:func:`docvo.vo.method_registry.make_method`: a built-in name or an import path) or a
+            method object (:mod:`docvo.correction.method`).  A triplet method keeps frame 1's
+            initial pose and refines from the second triplet on.
         depth_source: depth and explainability; may be None for ``none``.
         pose_source: initial relative poses.
         config: correction settings (``config.explainability_mask`` decides whether the depth
@@ -167,8 +203,11 @@ def run_sequence(
             and, when the run raises (or is interrupted), with what was done before re-raising.
         progress: show a tqdm bar (frames/s).
     """
-    if method not in METHODS:
-        raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+    plugin = None
+    if not isinstance(method, str):   # a method object (docvo.correction.method)
+        plugin = check_method(method)
+    elif method not in METHODS:
+        plugin = make_method(method, config)
     if method != "none" and depth_source is None:
         raise ValueError(f"method {method!r} needs a depth source")
     if checkpoint_every < 1:
@@ -197,7 +236,12 @@ def run_sequence(
             prev, cur = frames[i - 1], frames[i]
             rel_init[i - 1] = _initial_pose(pose_source, i, prev, cur)
             T0 = torch.from_numpy(rel_init[i - 1]).to(torch.float32)[None]
-            if method == "none":
+            if plugin is not None:
+                if plugin.kind == "pair" or i >= 2:
+                    _run_plugin(plugin, frames, i, K, T0, rel, poses)
+                else:   # a triplet method starts at its second triplet: frame 1 keeps its initial pose
+                    rel[i - 1] = rel_init[i - 1]
+            elif method == "none":
                 rel[i - 1] = rel_init[i - 1]
             elif method == "doc" or i == 1:
                 r = refine_pair(prev.image, cur.image, prev.depth, cur.depth, K, T0, config, prev.explain, cur.explain)
@@ -236,7 +280,7 @@ def run_sequence(
     if checkpoint is not None and done > written:
         checkpoint(poses[:done])
     return RunResult(
-        method=method,
+        method=method if plugin is None else plugin.name,
         poses=poses,
         relative_initial=rel_init,
         relative=rel,

@@ -80,9 +80,12 @@ class ExperimentSettings:
     progress: bool = True
 
     def __post_init__(self) -> None:
-        unknown = [m for m in self.methods if m not in METHODS]
+        unknown = [m for m in self.methods if m not in METHODS and ":" not in m]
         if unknown or not self.methods:
-            raise ValueError(f"unknown method(s) {unknown}; choose from {', '.join(METHODS)}")
+            raise ValueError(f"unknown method(s) {unknown}; choose from {', '.join(METHODS)} or give an import path "
+                             f"package.module:Name or path/to/file.py:Name (docvo.correction.method)")
+        if len(set(self.methods)) != len(self.methods):
+            raise ValueError(f"a method is listed twice: {list(self.methods)}")
         # Checked here, before any frame is processed (they used to fail only after the whole run).
         if self.error_map_frames < 0:
             raise ValueError(f"error_map_frames must be >= 0, got {self.error_map_frames}")

@@ -98,12 +98,10 @@ def test_study_help_lists_every_preset(capsys):
 
 
 def test_unknown_method_is_one_line(capsys):
-    """A parser error: exit 2, one line naming the bad value."""
-    with pytest.raises(SystemExit) as e:
-        main(["run", "analytic", "--method", "dso"])
-    assert e.value.code == 2
+    """An unknown method (neither built-in nor an import path): exit 1, one line naming it and the forms."""
+    assert main(["run", "analytic", "--method", "dso"]) == 1
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "invalid choice: 'dso'" in err[0]
+    assert len(err) == 1 and "unknown method(s) ['dso']" in err[0] and "import path" in err[0]
 
 
 def test_version_is_the_installed_one(capsys):

@@ -138,3 +138,64 @@ def test_runs_are_bit_identical(corridor):
     np.testing.assert_array_equal(run(), run())
 
 
+
+
+class _Oracle:
+    """A pair method returning the true relative pose (it reads the test's ground truth)."""
+
+    name, kind = "oracle", "pair"
+
+    def __init__(self, poses):
+        self.rel = [np.linalg.inv(a) @ b for a, b in zip(poses[:-1], poses[1:])]
+        self.calls = 0
+
+    def __call__(self, p):
+        import torch
+
+        from docvo.correction.method import MethodResult
+
+        self.calls += 1
+        return MethodResult(T=torch.as_tensor(self.rel[self.calls - 1], dtype=p.T_init.dtype)[None])
+
+
+class _Breaks:
+    """Returns a scaled rotation (non-rigid) from frame 3 on."""
+
+    name, kind = "breaks", "pair"
+
+    def __init__(self):
+        self.calls = 0
+
+    def __call__(self, p):
+        from docvo.correction.method import MethodResult
+
+        self.calls += 1
+        T = p.T_init.clone()
+        if self.calls >= 3:
+            T[:, :3, :3] *= 2
+        return MethodResult(T=T)
+
+
+def test_a_method_object_runs_a_sequence(corridor):
+    """A method of the interface (here an oracle) runs like a built-in: its poses chain into the
+    trajectory and the run is labelled with its name; DOC's own spec goes through the registry too."""
+    init = NoisyGroundTruthPoses(corridor.poses, PoseNoise(), seed=0)
+    depth = GroundTruthDepth(corridor)
+    oracle = _Oracle(corridor.poses)
+    r = run_sequence(corridor, oracle, depth, init, progress=False)
+    assert r.method == "oracle" and oracle.calls == len(corridor) - 1
+    np.testing.assert_allclose(r.poses, rebase_to_first(corridor.poses), atol=1e-5)
+    gn = run_sequence(corridor, "gauss-newton", depth, init, DOCConfig(iterations=2), progress=False, n_frames=3)
+    assert gn.method == "gauss-newton" and np.isfinite(gn.poses).all()
+
+
+def test_a_broken_method_stops_the_run_naming_it_and_the_frame(corridor, tmp_path):
+    """A non-rigid pose at frame 3 is a MethodError naming the method and the frame; the poses of
+    frames 0-2 are checkpointed."""
+    from docvo.correction.method import MethodError
+
+    init = NoisyGroundTruthPoses(corridor.poses, PoseNoise(), seed=0)
+    saved = []
+    with pytest.raises(MethodError, match="'breaks' returned a non-finite or non-rigid pose at frame 3"):
+        run_sequence(corridor, _Breaks(), GroundTruthDepth(corridor), init, progress=False, checkpoint=saved.append)
+    assert len(saved[-1]) == 3

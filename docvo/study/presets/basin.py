@@ -13,8 +13,10 @@ from docvo.study.perturbations import make_table
 from docvo.study.presets.settings import COMBINED, ROTATION_DEG, TRANSLATION_M, PresetSettings, StudyScene, render_study_sequence, settings_record
 from docvo.study.problems import PairProblem, pair_from_sequence, triplet_from_sequence
 from docvo.study.report import write_study
-from docvo.study.trials import energy_minimum, run_configurations, tag_cell
+from docvo.study.trials import with_methods, energy_minimum, run_configurations, tag_cell
 
+#: ``--method`` rows run beside the preset's own (:func:`docvo.study.trials.with_methods`).
+TAKES_METHODS = True
 DEFAULT_SCENES = ("street",)
 
 
@@ -44,7 +46,7 @@ def cell(s: PresetSettings, scene: StudyScene) -> dict[str, Any]:
     pairs = [pair_from_sequence(seq, i) for i in scene.pair_frames]
     triplets = [triplet_from_sequence(seq, i) for i in scene.pair_frames]
     table = make_table(ROTATION_DEG, TRANSLATION_M, COMBINED, trials=s.trials, seed=scene.seed)
-    records = run_configurations(pairs, table, configurations(), False, triplets)
+    records = run_configurations(pairs, table, with_methods(configurations(), s.methods), False, triplets)
     minima = [{"cell": scene.key, **m} for m in energy_minima(pairs, DOCConfig())]
     return {"records": tag_cell(records, scene.scene, scene.seed), "energy_minimum": minima}
 

@@ -14,9 +14,11 @@ from docvo.study.perturbations import make_table
 from docvo.study.presets.settings import COMBINED, PresetSettings, StudyScene, render_study_sequence, settings_record
 from docvo.study.problems import pair_from_sequence
 from docvo.study.report import write_study
-from docvo.study.trials import run_configurations, tag_cell
+from docvo.study.trials import with_methods, run_configurations, tag_cell
 from docvo.study.verdicts import Claim
 
+#: ``--method`` rows run beside the preset's own (:func:`docvo.study.trials.with_methods`).
+TAKES_METHODS = True
 DEFAULT_SCENES = ("street", "street-occluders", "street-traffic")
 
 
@@ -57,7 +59,7 @@ def cell(s: PresetSettings, scene: StudyScene) -> dict[str, Any]:
     seq = render_study_sequence(scene)
     pairs = [pair_from_sequence(seq, i, explain="gt") for i in scene.pair_frames]
     table = make_table((0.5, 1.0, 2.0, 4.0), (0.02, 0.05, 0.1, 0.2), COMBINED, trials=s.trials, seed=scene.seed)
-    records = run_configurations(pairs, table, configurations(), False)
+    records = run_configurations(pairs, table, with_methods(configurations(), s.methods), False)
     return {"records": tag_cell(records, scene.scene, scene.seed), "scene_params": scene.scene_params}
 
 

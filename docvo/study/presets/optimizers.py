@@ -15,9 +15,11 @@ from docvo.study.perturbations import make_table
 from docvo.study.presets.settings import COMBINED, ROTATION_DEG, TRANSLATION_M, PresetSettings, StudyScene, render_study_sequence, settings_record
 from docvo.study.problems import pair_from_sequence
 from docvo.study.report import timings, write_study
-from docvo.study.trials import run_configurations, tag_cell
+from docvo.study.trials import with_methods, run_configurations, tag_cell
 from docvo.viz.study_plots import plot_error_per_iteration
 
+#: ``--method`` rows run beside the preset's own (:func:`docvo.study.trials.with_methods`).
+TAKES_METHODS = True
 DEFAULT_SCENES = ("street",)
 
 #: The configurations: label -> DOCConfig changes.
@@ -49,7 +51,7 @@ def cell(s: PresetSettings, scene: StudyScene) -> dict[str, Any]:
     seq = render_study_sequence(scene)
     pairs = [pair_from_sequence(seq, i) for i in scene.pair_frames]
     table = make_table(ROTATION_DEG, TRANSLATION_M, COMBINED, trials=s.trials, seed=scene.seed)
-    records = run_configurations(pairs, table, configurations(scene.size), False)
+    records = run_configurations(pairs, table, with_methods(configurations(scene.size), s.methods), False)
     return {"records": tag_cell(records, scene.scene, scene.seed)}
 
 

@@ -48,7 +48,9 @@ class PresetSettings:
     (``lr``) chooses it, never evaluation seeds.  ``scene`` is the template of every cell (its
     ``scene`` and ``seed`` are replaced per cell).  ``sequence_frames`` is the length of the
     whole-sequence presets' runs; the pair presets use ``scene.frames`` frames and the pairs
-    ``scene.pair_frames``.
+    ``scene.pair_frames``.  ``methods`` are method specs (:mod:`docvo.vo.method_registry`: a
+    built-in name or an import path ``package.module:Name`` / ``file.py:Name``) run as extra rows
+    beside the preset's own, by the presets that take methods (``basin``, ``masks``, ``optimizers``).
     """
 
     scene: StudyScene = field(default_factory=StudyScene)
@@ -58,6 +60,7 @@ class PresetSettings:
     trials: int = 8
     criterion: SuccessCriterion = field(default_factory=SuccessCriterion)
     sequence_frames: int = 40
+    methods: tuple[str, ...] = ()
     progress: bool = True
 
     def __post_init__(self) -> None:
@@ -71,6 +74,8 @@ class PresetSettings:
                 raise ValueError(f"PresetSettings.{name} repeats a seed: {list(values)}")
         if self.trials < 1:
             raise ValueError(f"PresetSettings.trials must be >= 1, got {self.trials}")
+        if len(set(self.methods)) != len(self.methods) or not all(isinstance(m, str) and m for m in self.methods):
+            raise ValueError(f"PresetSettings.methods must be distinct non-empty method specs, got {list(self.methods)}")
 
     def cells(self, default_scenes: tuple[str, ...], seeds: tuple[int, ...] | None = None) -> list[StudyScene]:
         """The cells ``scenes x seeds`` (scene-major, in the order given) as scenes of the template;
@@ -92,6 +97,6 @@ def settings_record(s: PresetSettings) -> dict[str, Any]:
     d["scene"]["size"] = list(s.scene.size)
     d["scene"]["pair_frames"] = list(s.scene.pair_frames)
     d.pop("progress")
-    for name in ("scenes", "seeds", "tuning_seeds"):
+    for name in ("scenes", "seeds", "tuning_seeds", "methods"):
         d[name] = None if d[name] is None else list(d[name])
     return d

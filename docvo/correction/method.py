@@ -1,0 +1,165 @@
+"""The pose-correction method interface: what any method the testbed runs is given and returns.
+
+A **pair method** refines ``B`` hypotheses of one relative pose from one frame pair; a **triplet
+method** refines the two relative poses of three frames (DOC+'s form).  A method is any object with
+
+* ``name: str`` (its row label when no other is given),
+* ``kind: "pair"`` or ``"triplet"``,
+* ``__call__(problem) -> MethodResult``, ``problem`` a :class:`PairInput` or :class:`TripletInput`.
+
+Frames and conventions are docvo's (``docs/CONVENTIONS.md``): ``T_prev_cur`` maps points of the
+current camera into the previous one (OpenCV axes), depth is planar z in metres with 0 = invalid,
+images are float RGB in [0, 1].  DOC, DOC+ and the Gauss-Newton / Levenberg-Marquardt settings are
+methods of this interface too (:mod:`docvo.correction.builtin_methods`); a study or a run treats
+every method alike (:mod:`docvo.vo.method_registry` resolves names and import paths).
+
+:func:`check_result` is what the testbed applies to every result: a wrong shape is the method's bug
+(:class:`MethodError`); a non-finite or non-rigid pose marks that hypothesis as failed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal, Protocol, runtime_checkable
+
+import torch
+from torch import Tensor
+
+MethodKind = Literal["pair", "triplet"]
+
+#: A returned rotation may deviate from orthonormal by this much (``max |R^T R - I|``), and its
+#: determinant from 1: float32 products of a few rotations stay well inside it.
+RIGIDITY_TOL = 1e-3
+
+
+@dataclass(frozen=True)
+class PairInput:
+    """One frame pair and ``B`` initial poses.
+
+    Attributes:
+        image_prev, image_cur: ``(1, C, H, W)`` float RGB in [0, 1] of frames ``i-1`` and ``i``.
+        depth_prev, depth_cur: ``(1, 1, H, W)`` planar depth in metres, 0 = invalid.
+        K: ``(3, 3)`` pinhole intrinsics shared by both frames.
+        T_init: ``(B, 4, 4)`` initial ``T_prev_cur`` hypotheses.
+        explain_prev, explain_cur: optional ``(1, 1, H, W)`` explainability in [0, 1].
+    """
+
+    image_prev: Tensor
+    image_cur: Tensor
+    depth_prev: Tensor
+    depth_cur: Tensor
+    K: Tensor
+    T_init: Tensor
+    explain_prev: Tensor | None = None
+    explain_cur: Tensor | None = None
+
+    @property
+    def batch(self) -> int:
+        return int(self.T_init.shape[0])
+
+
+@dataclass(frozen=True)
+class TripletInput:
+    """Three frames ``i-2, i-1, i`` (``pp, prev, cur``) and ``B`` initial pose pairs.
+
+    Attributes:
+        images, depths: ``(pp, prev, cur)``, each as in :class:`PairInput`.
+        K: ``(3, 3)``.
+        T_pp_prev_init: ``(B, 4, 4)`` initial ``T_{i-2<-i-1}``; T_prev_cur_init: ``(B, 4, 4)`` initial ``T_{i-1<-i}``.
+        explains: ``(pp, prev, cur)`` explainability or ``(None, None, None)``.
+    """
+
+    images: tuple[Tensor, Tensor, Tensor]
+    depths: tuple[Tensor, Tensor, Tensor]
+    K: Tensor
+    T_pp_prev_init: Tensor
+    T_prev_cur_init: Tensor
+    explains: tuple[Tensor | None, Tensor | None, Tensor | None] = (None, None, None)
+
+    @property
+    def batch(self) -> int:
+        return int(self.T_prev_cur_init.shape[0])
+
+
+@dataclass
+class MethodResult:
+    """What a method returns for ``B`` hypotheses.
+
+    Attributes:
+        T: ``(B, 4, 4)`` the refined ``T_prev_cur`` (triplet: the current pose ``T_{i-1<-i}``).
+        history: optional ``(N + 1, B, 4, 4)`` every iterate, the start first; without it a study
+            records only the start and the result (``N = 1``).
+        loss_history: optional ``(N + 1, B)`` the method's own objective per iterate.
+        T_pp_prev: triplet methods: optional ``(B, 4, 4)`` the re-refined previous pose.
+        best_iteration, fell_back, nonfinite: optional ``(B,)`` diagnostics (DOC's guards).
+    """
+
+    T: Tensor
+    history: Tensor | None = None
+    loss_history: Tensor | None = None
+    T_pp_prev: Tensor | None = None
+    best_iteration: Tensor | None = None
+    fell_back: Tensor | None = None
+    nonfinite: Tensor | None = None
+    extras: dict = field(default_factory=dict)
+
+
+@runtime_checkable
+class PoseCorrectionMethod(Protocol):
+    """Any pair or triplet method (see the module docstring)."""
+
+    name: str
+    kind: MethodKind
+
+    def __call__(self, problem: PairInput | TripletInput) -> MethodResult: ...
+
+
+class MethodError(RuntimeError):
+    """A method broke the interface (wrong kind, raised, or returned the wrong shape); the message
+    names the method and, where known, the problem and the hypotheses."""
+
+
+def check_method(method: object, where: str = "") -> PoseCorrectionMethod:
+    """``method`` if it has a ``name``, a ``kind`` of ``"pair"``/``"triplet"`` and is callable;
+    :class:`MethodError` naming what is missing otherwise."""
+    label = getattr(method, "name", None) or type(method).__name__
+    missing = [a for a in ("name", "kind") if not isinstance(getattr(method, a, None), str)]
+    if missing or not callable(method):
+        what = ", ".join(f"a string attribute {a!r}" for a in missing) + ("" if callable(method) else " and __call__(problem)")
+        raise MethodError(f"method {label!r}{where} is not a pose-correction method: it needs {what.strip(', ')} "
+                          f"(docvo.correction.method)")
+    if method.kind not in ("pair", "triplet"):
+        raise MethodError(f"method {label!r}{where}: kind must be 'pair' or 'triplet', got {method.kind!r}")
+    return method  # type: ignore[return-value]
+
+
+def rigid_and_finite(T: Tensor, tol: float = RIGIDITY_TOL) -> Tensor:
+    """``(B,)`` bool: each ``(4, 4)`` of ``T (B, 4, 4)`` is finite, has a rotation block with
+    ``max |R^T R - I| <= tol`` and ``|det R - 1| <= tol``, and the bottom row ``(0, 0, 0, 1)``."""
+    T = T.double()
+    finite = torch.isfinite(T).flatten(1).all(1)
+    Ts = torch.where(finite[:, None, None], T, torch.eye(4, dtype=T.dtype).expand_as(T))
+    R = Ts[:, :3, :3]
+    ortho = (R.transpose(1, 2) @ R - torch.eye(3, dtype=T.dtype)).abs().flatten(1).amax(1) <= tol
+    det = (torch.linalg.det(R) - 1).abs() <= tol
+    bottom = (Ts[:, 3] - torch.tensor([0.0, 0.0, 0.0, 1.0], dtype=T.dtype)).abs().amax(1) <= tol
+    return finite & ortho & det & bottom
+
+
+def check_result(name: str, result: object, batch: int, where: str = "") -> tuple[MethodResult, Tensor]:
+    """``(result, valid)`` where ``valid (B,)`` marks the hypotheses with a finite, rigid pose.
+
+    Raises:
+        MethodError: ``result`` is not a :class:`MethodResult` with a tensor ``T``, or ``T`` /
+            ``history`` do not have the shapes of the interface.
+    """
+    if not isinstance(result, MethodResult) or not isinstance(result.T, Tensor):
+        raise MethodError(f"method {name!r}{where} returned {type(result).__name__}, not a MethodResult with a tensor T "
+                          f"(docvo.correction.method.MethodResult)")
+    T = result.T
+    if tuple(T.shape) != (batch, 4, 4):
+        raise MethodError(f"method {name!r}{where} returned T of shape {tuple(T.shape)}, expected ({batch}, 4, 4)")
+    h = result.history
+    if h is not None and (h.ndim != 4 or tuple(h.shape[1:]) != (batch, 4, 4) or h.shape[0] < 2):
+        raise MethodError(f"method {name!r}{where} returned a history of shape {tuple(h.shape)}, expected (N + 1, {batch}, 4, 4) with N >= 1")
+    return result, rigid_and_finite(T.detach())

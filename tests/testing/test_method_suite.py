@@ -1,0 +1,60 @@
+"""The plug-in path end to end: the example method written outside docvo (``examples/``) runs
+through ``docvo study`` and through the packaged property suite from pytest, and a deliberately
+broken method fails the suite with the drawn example that breaks it (rendered scenes: needs GL)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from docvo.cli import main
+
+ROOT = Path(__file__).resolve().parents[2]
+LBFGS = f"{ROOT / 'examples' / 'lbfgs_alignment.py'}:LBFGSAlignment"
+DRIFTING = f"{ROOT / 'examples' / 'drifting_method.py'}:DriftingDOC"
+
+pytestmark = pytest.mark.gl
+
+
+def _suite(method: str, cache: Path, examples: int) -> subprocess.CompletedProcess:
+    env = {**os.environ, "DOCVO_RENDER_CACHE": str(cache), "DOCVO_SUITE_EXAMPLES": str(examples),
+           "OMP_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1", "PYTHONPATH": str(ROOT)}
+    # -p no:docvo -p MODULE: the plugin once, whether or not its entry point is installed
+    cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-p", "no:docvo", "-p", "docvo.testing.pytest_plugin",
+           "--pyargs", "docvo.testing.method_suite", "--docvo-method", method]
+    return subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=cache, timeout=900)
+
+
+def test_the_example_method_passes_the_packaged_suite(tmp_path):
+    r = _suite(LBFGS, tmp_path, 1)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-2000:]
+    assert "3 passed" in r.stdout
+
+
+def test_a_broken_method_fails_with_the_example_that_breaks_it(tmp_path):
+    """The fixed-point property fails for DOC + 0.3 deg, and the report shows the drawn problem."""
+    r = _suite(DRIFTING, tmp_path, 1)
+    assert r.returncode == 1
+    assert "test_returns_the_truth_when_started_at_the_truth" in r.stdout and "Falsifying example" in r.stdout
+    assert "RenderedPair(scene='street'" in r.stdout and "started at the truth moved 0.3" in r.stdout
+
+
+def test_the_example_method_runs_through_the_basin_preset(tmp_path):
+    """``--method`` adds the example's row beside the preset's, in the same summary and CSV."""
+    args = ["study", "--preset", "basin", "--method", LBFGS, "--size", "64x24", "--frames", "4", "--pairs", "2",
+            "--trials", "1", "--no-progress", "--workers", "0", "--out", str(tmp_path)]
+    assert main(args) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert "LBFGS (kornia warp)" in summary["configurations"] and summary["method_failures"] == []
+    assert "LBFGS (kornia warp)" in (tmp_path / "trials.csv").read_text()
+    assert list(summary["configurations"])[0] == "DOC lr=0.005"
+
+
+def test_a_preset_without_methods_refuses_one(tmp_path, capsys):
+    assert main(["study", "--preset", "lr", "--method", LBFGS, "--out", str(tmp_path), "--workers", "0"]) == 1
+    assert "--method works with the presets basin, masks and optimizers" in capsys.readouterr().err
