@@ -32,8 +32,13 @@ DEFAULT_FPS = 10.0
 
 
 def method_slug(method: str) -> str:
-    """File-name form of a method: ``doc+`` -> ``doc_plus``; an import path's ``/``, ``:`` and
-    other characters outside ``[A-Za-z0-9_.-]`` become ``_``."""
+    """File-name form of a method: ``doc+`` -> ``doc_plus``; an import path ``dir/mod.py:Name`` or
+    ``pkg.mod:Name`` -> ``mod_Name`` (characters outside ``[A-Za-z0-9_.-]`` become ``_``)."""
+    if ":" in method:
+        module, name = method.rsplit(":", 1)
+        stem = module.replace("\\", "/").rsplit("/", 1)[-1]
+        stem = stem[:-3] if stem.endswith(".py") else stem.rsplit(".", 1)[-1]
+        method = f"{stem}_{name}"
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", method.replace("+", "_plus"))
 
 

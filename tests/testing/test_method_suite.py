@@ -58,3 +58,14 @@ def test_the_example_method_runs_through_the_basin_preset(tmp_path):
 def test_a_preset_without_methods_refuses_one(tmp_path, capsys):
     assert main(["study", "--preset", "lr", "--method", LBFGS, "--out", str(tmp_path), "--workers", "0"]) == 1
     assert "--method works with the presets basin, masks and optimizers" in capsys.readouterr().err
+
+
+def test_the_example_method_runs_a_sequence(tmp_path):
+    """``docvo run --method`` takes an import path beside the built-ins: both rows are evaluated and
+    the example's trajectory is written under its slug."""
+    out = tmp_path / "run"
+    assert main(["run", "analytic", "--frames", "3", "--working-size", "96x32", "--method", "doc", LBFGS, "--no-progress",
+                 "--out", str(out)]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert "doc" in json.dumps(metrics) and "lbfgs_alignment" in json.dumps(metrics)
+    assert (out / "trajectory_lbfgs_alignment_LBFGSAlignment.kitti.txt").is_file()
