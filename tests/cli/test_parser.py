@@ -79,9 +79,11 @@ def choices(argv: list[str], capsys) -> tuple[str, ...]:
 
 
 def test_choices_are_the_librarys(capsys):
-    """--method, --loss, --occlusion-form, --optimizer, study --preset and train --config offer exactly
-    the library's names (the old help listed 5 of the 7 presets)."""
-    assert choices(["run", "analytic", "--method", "x"], capsys) == METHODS
+    """--loss, --occlusion-form, --optimizer, study --preset and train --config offer exactly the
+    library's names (the old help listed 5 of the 7 presets); run --method also takes import paths,
+    and an unknown one is refused naming the library's methods."""
+    assert main(["run", "analytic", "--method", "x"]) == 1
+    assert f"choose from {', '.join(METHODS)} or give an import path" in capsys.readouterr().err
     assert choices(["run", "analytic", "--loss", "x"], capsys) == LOSSES
     assert choices(["demo", "--occlusion-form", "x"], capsys) == OCCLUSION_FORMS
     assert choices(["demo", "--optimizer", "x"], capsys) == OPTIMIZERS
