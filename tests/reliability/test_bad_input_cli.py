@@ -69,7 +69,7 @@ ROWS: list[tuple[str, list[str], int, str]] = [
     # --- parser-level (exit 2) -------------------------------------------------------------
     ("no command", [], 2, "required"),
     ("unknown command", ["fly"], 2, "invalid choice: 'fly'"),
-    ("run/unknown method", ["run", "analytic", "--method", "dso"], 2, "invalid choice: 'dso'"),
+    ("run/unknown method", ["run", "analytic", "--method", "dso"], 1, "unknown method(s) ['dso']"),
     ("run/size not WxH", ["run", "analytic", "--working-size", "big"], 2, "WIDTHxHEIGHT"),
     ("run/size zero", ["run", "analytic", "--working-size", "0x10"], 2, "positive"),
     ("run/frames not int", ["run", "analytic", "--frames", "three"], 2, "invalid int value"),

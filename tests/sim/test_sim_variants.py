@@ -78,7 +78,7 @@ def shares(gl_context):
         expl = np.stack([seq.explainable_mask(i) for i in frames])
         out[name] = {"near_occluded": float((occ & (depth > 0) & (depth <= 5.0)).mean()), "dynamic": float(dyn.mean()),
                      "glossy": float((~expl & ~dyn & (depth > 0)).mean()),
-                     "brightness_std": float(np.std([np.asarray(seq.image(i), float).mean() for i in range(8)])),
+                     "brightness": np.array([np.asarray(seq.image(i), float).mean() for i in range(8)]),
                      "variant": seq.meta.get("variant")}
     return out
 
@@ -87,13 +87,17 @@ def shares(gl_context):
 def test_each_variant_switches_on_its_phenomenon(shares):
     """street-occluders: pixels occluded within d_m = 5 m at least ten times the plain street's and at
     least 0.3 % of the image; street-traffic: 5-25 % dynamic pixels; street-glossy: over 5 % glossy
-    pixels (none on the flat-shaded street); street-exposure: frame brightness varies several times
-    more than on the street.  Measured values are printed."""
+    pixels (none on the flat-shaded street); street-exposure: frame brightness changes frame by frame
+    against the street: the log ratio of its frames' mean brightness to the street's (same seed,
+    same geometry) has a std of at least 0.02 (log-gain std 0.05, clipped at white).  Measured values
+    are printed."""
     for name, v in shares.items():
         print(f"\n{name}: {v}")
     street = shares["street"]
     assert shares["street-occluders"]["near_occluded"] >= max(0.003, 10 * street["near_occluded"])
     assert 0.05 <= shares["street-traffic"]["dynamic"] <= 0.25 and street["dynamic"] == 0.0
     assert shares["street-glossy"]["glossy"] > 0.05 and street["glossy"] == 0.0
-    assert shares["street-exposure"]["brightness_std"] > 3 * street["brightness_std"]
+    gain = np.log(shares["street-exposure"]["brightness"] / street["brightness"])
+    print(f"exposure: std of the per-frame log brightness ratio to the street {gain.std():.3f}")
+    assert gain.std() > 0.02
     assert shares["street-occluders"]["variant"] == "street-occluders" and street["variant"] is None

@@ -40,7 +40,9 @@ def test_a_broken_method_fails_with_the_example_that_breaks_it(tmp_path):
     """The fixed-point property fails for DOC + 0.3 deg, and the report shows the drawn problem."""
     r = _suite(DRIFTING, tmp_path, 1)
     assert r.returncode == 1
-    assert "test_returns_the_truth_when_started_at_the_truth" in r.stdout and "Falsifying example" in r.stdout
+    # hypothesis heads the drawn example "Failing test case" without shrinking ("Falsifying example" with it)
+    assert "test_returns_the_truth_when_started_at_the_truth" in r.stdout
+    assert "Failing test case" in r.stdout or "Falsifying example" in r.stdout
     assert "RenderedPair(scene='street'" in r.stdout and "started at the truth moved 0.3" in r.stdout
 
 
