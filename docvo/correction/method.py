@@ -5,7 +5,9 @@ method** refines the two relative poses of three frames (DOC+'s form).  A method
 
 * ``name: str`` (its row label when no other is given),
 * ``kind: "pair"`` or ``"triplet"``,
-* ``__call__(problem) -> MethodResult``, ``problem`` a :class:`PairInput` or :class:`TripletInput`.
+* ``__call__(problem) -> MethodResult``, ``problem`` a :class:`PairInput` or :class:`TripletInput`;
+* optionally, for a triplet method, ``first_pair``: a pair method for a sequence's first frame pair,
+  which has no frame ``i-2`` (DOC+ uses DOC); without it a run keeps frame 1's initial pose.
 
 Frames and conventions are docvo's (``docs/CONVENTIONS.md``): ``T_prev_cur`` maps points of the
 current camera into the previous one (OpenCV axes), depth is planar z in metres with 0 = invalid,
@@ -86,18 +88,24 @@ class MethodResult:
     """What a method returns for ``B`` hypotheses.
 
     Attributes:
-        T: ``(B, 4, 4)`` the refined ``T_prev_cur`` (triplet: the current pose ``T_{i-1<-i}``).
+        T: ``(B, 4, 4)`` the refined ``T_prev_cur`` (triplet: the current pose ``T_{i-1<-i}``), any
+            float dtype (float64 keeps a chained trajectory rigid to float64 precision).
         history: optional ``(N + 1, B, 4, 4)`` every iterate, the start first; without it a study
             records only the start and the result (``N = 1``).
         loss_history: optional ``(N + 1, B)`` the method's own objective per iterate.
         T_pp_prev: triplet methods: optional ``(B, 4, 4)`` the re-refined previous pose.
-        best_iteration, fell_back, nonfinite: optional ``(B,)`` diagnostics (DOC's guards).
+        loss_initial, loss: optional ``(B,)`` the method's objective at the start and at the result
+            (a sequence run records them per frame).
+        best_iteration, fell_back, nonfinite: optional ``(B,)`` diagnostics (DOC's guards);
+            ``fell_back`` means the method kept its initial pose, which a run then keeps exactly.
     """
 
     T: Tensor
     history: Tensor | None = None
     loss_history: Tensor | None = None
     T_pp_prev: Tensor | None = None
+    loss_initial: Tensor | None = None
+    loss: Tensor | None = None
     best_iteration: Tensor | None = None
     fell_back: Tensor | None = None
     nonfinite: Tensor | None = None

@@ -1,18 +1,22 @@
 """Visual odometry over a sequence: initial relative poses, optionally refined by DOC or DOC+, chained.
 
-Methods (:data:`docvo.vo.methods.METHODS`):
+Methods (:data:`docvo.vo.methods.METHODS` names the built-in rows):
 
 * ``none``: the initial relative poses as they come (the noisy-initialisation / Pose-CNN baseline).
-* ``doc``: every pair ``(i-1, i)`` refined by :func:`docvo.correction.refine.refine_pair`.
+* ``doc``: every pair ``(i-1, i)`` refined by :func:`docvo.correction.refine.refine_pair`
+  (:class:`docvo.correction.builtin_methods.DOCMethod`).
 * ``doc+``: the first pair by DOC (there is no ``i-2``), then for every ``i >= 2`` the triplet
   ``(i-2, i-1, i)`` by :func:`docvo.correction.refine.refine_triplet`, whose previous pose is the one already
-  refined at ``i-1``; its re-refined value replaces it in the trajectory (docs/CONVENTIONS.md).
+  refined at ``i-1``; its re-refined value replaces it in the trajectory (docs/CONVENTIONS.md)
+  (:class:`docvo.correction.builtin_methods.DOCPlusMethod`).
+* any other method of the interface (:mod:`docvo.correction.method`), by name or import path,
+  exactly as DOC and DOC+: there is no private path for the built-ins.
 
 Poses chain as ``T_w_cur = T_w_prev @ T_prev_cur`` from ``T_w_0 = I`` (the estimate's world frame is
 the first camera frame).  Every pose is finite: the correction returns its initial pose where it
 cannot improve on it (``fell_back``).  The correction runs in float32 on the working-resolution
-images; relative poses are turned back into float64 matrices (``pose_exp`` of the refined pose
-vector) before chaining, so every written pose is rigid to float64 precision.
+images; DOC and DOC+ return float64 matrices (``pose_exp`` of the refined pose vector) for
+chaining, so every written pose is rigid to float64 precision.
 """
 
 from __future__ import annotations
@@ -29,15 +33,12 @@ from tqdm import tqdm
 
 from docvo.correction.config import DOCConfig
 from docvo.correction.method import MethodError, MethodResult, PairInput, PoseCorrectionMethod, TripletInput, check_method, check_result
-from docvo.correction.refine import refine_pair, refine_triplet
 from docvo.data.resize import at_resolution, resize_nearest
 from docvo.data.sequence import Sequence, check_frame_image
-from docvo.geometry.se3 import pose_exp
 from docvo.metrics.alignment import check_poses
 from docvo.vo.depth_sources import DepthSource
 from docvo.vo.error_maps import ErrorMaps, error_maps
 from docvo.vo.method_registry import make_method
-from docvo.vo.methods import METHODS
 from docvo.vo.pose_sources import PoseSource
 
 #: Called with the poses ``T_e_c (k, 4, 4)`` of the frames done so far (see :func:`run_sequence`).
@@ -49,13 +50,13 @@ class RunResult:
     """One method's run over ``N`` frames.
 
     Attributes:
-        method: one of ``METHODS``.
+        method: ``none`` or the method's name (``doc``, ``doc+``, a plug-in's ``name``).
         poses: ``(N, 4, 4)`` estimated ``T_e_c``, ``T_e_c0 = I``.
         relative_initial: ``(N-1, 4, 4)`` initial ``T_{i-1<-i}`` from the pose source.
         relative: ``(N-1, 4, 4)`` final ``T_{i-1<-i}`` (DOC+: after its re-refinement).
         loss_initial, loss_final: ``(N-1,)`` energy the method minimised at frame ``i`` (pair energy
             for DOC, triplet energy for DOC+ from ``i = 2``), at the start and at the result; NaN
-            for ``none``.
+            for ``none`` and for a method that reports none (``MethodResult.loss_initial``/``loss``).
         fell_back: ``(N-1,)`` the correction kept the initial pose at frame ``i``.
         seconds: wall time of the frame loop.
         K, size: working intrinsics and ``(W, H)``.
@@ -120,17 +121,6 @@ class _FrameCache:
         return self._frames[i]
 
 
-def _as_matrix(xi: Tensor, kept: bool, initial: NDArray[np.float64]) -> tuple[NDArray[np.float64], bool]:
-    """The refined ``T`` in float64 and whether ``initial`` is kept instead: where the correction kept
-    it, and (a guard: the correction promises finite poses) where the refined pose is not finite."""
-    if kept:
-        return initial.copy(), True
-    T = pose_exp(xi.detach().to(torch.float64))[0].numpy()
-    if not np.isfinite(T).all():
-        return initial.copy(), True
-    return T, False
-
-
 def _initial_pose(pose_source: PoseSource, i: int, prev: _Frame, cur: _Frame) -> NDArray[np.float64]:
     """``T_{i-1<-i}`` from the pose source, checked: a finite rigid ``(4, 4)`` transform."""
     T = np.asarray(pose_source.relative_pose(i, prev.image, cur.image), dtype=np.float64)
@@ -139,21 +129,9 @@ def _initial_pose(pose_source: PoseSource, i: int, prev: _Frame, cur: _Frame) ->
     return check_poses(T[None], f"initial pose of frame {i}")[0]
 
 
-def _run_plugin(method: PoseCorrectionMethod, frames: Any, i: int, K: torch.Tensor, T0: torch.Tensor,
-                rel: np.ndarray, poses: np.ndarray) -> None:
-    """Frame ``i`` by a method of the interface: its pair ``(i-1, i)``, or for a triplet method its
-    triplet ``(i-2, i-1, i)`` from the refined previous pose (which it may re-refine).  A method that
-    raises or returns a non-finite or non-rigid pose stops the run with a :class:`MethodError`
-    naming it and the frame (the poses before it are checkpointed)."""
-    prev, cur = frames[i - 1], frames[i]
-    where = f" at frame {i}"
-    if method.kind == "pair":
-        x: PairInput | TripletInput = PairInput(prev.image, cur.image, prev.depth, cur.depth, K, T0, prev.explain, cur.explain)
-    else:
-        pp = frames[i - 2]
-        T_pp_prev = torch.from_numpy(rel[i - 2]).to(torch.float32)[None]
-        x = TripletInput((pp.image, prev.image, cur.image), (pp.depth, prev.depth, cur.depth), K, T_pp_prev, T0,
-                         (pp.explain, prev.explain, cur.explain))
+def _call_method(method: PoseCorrectionMethod, x: PairInput | TripletInput, where: str) -> MethodResult:
+    """``method(x)``, checked: a method that raises or returns a non-finite or non-rigid pose stops
+    the run with a :class:`MethodError` naming it and the frame."""
     try:
         out = method(x)
     except Exception as e:
@@ -161,13 +139,46 @@ def _run_plugin(method: PoseCorrectionMethod, frames: Any, i: int, K: torch.Tens
     result, ok = check_result(method.name, out, 1, where)
     if not bool(ok[0]):
         raise MethodError(f"method {method.name!r} returned a non-finite or non-rigid pose{where}")
-    if method.kind == "triplet" and result.T_pp_prev is not None:
+    if result.T_pp_prev is not None:
         _, ok_prev = check_result(method.name, MethodResult(T=result.T_pp_prev), 1, where + " (previous pose)")
         if not bool(ok_prev[0]):
             raise MethodError(f"method {method.name!r} returned a non-finite or non-rigid previous pose{where}")
-        rel[i - 2] = result.T_pp_prev[0].detach().double().numpy()
+    return result
+
+
+def _correct_frame(method: PoseCorrectionMethod, frames: Any, i: int, K: torch.Tensor, rel_init: np.ndarray,
+                   rel: np.ndarray, poses: np.ndarray) -> tuple[bool, float, float]:
+    """Frame ``i`` by ``method``: its pair ``(i-1, i)``, or for a triplet method its triplet
+    ``(i-2, i-1, i)`` from the refined previous pose, which it may re-refine (then ``poses[i-1]``
+    moves with it).  A triplet method's first frame goes to its ``first_pair`` method, or keeps its
+    initial pose.  Where the method keeps its initial poses (``fell_back``) they are kept exactly.
+    Returns ``(kept, loss at the start, loss at the result)``, the losses NaN where not reported."""
+    prev, cur = frames[i - 1], frames[i]
+    where = f" at frame {i}"
+    T0 = torch.from_numpy(rel_init[i - 1]).to(torch.float32)[None]
+    if method.kind == "triplet" and i == 1:
+        method = getattr(method, "first_pair", None)
+        if method is None:
+            rel[0] = rel_init[0]
+            return True, float("nan"), float("nan")
+    if method.kind == "pair":
+        x: PairInput | TripletInput = PairInput(prev.image, cur.image, prev.depth, cur.depth, K, T0, prev.explain, cur.explain)
+    else:
+        pp = frames[i - 2]
+        T_pp_prev = torch.from_numpy(rel[i - 2]).to(torch.float32)[None]
+        x = TripletInput((pp.image, prev.image, cur.image), (pp.depth, prev.depth, cur.depth), K, T_pp_prev, T0,
+                         (pp.explain, prev.explain, cur.explain))
+    r = _call_method(method, x, where)
+    value = lambda t: float(t.reshape(-1)[0]) if t is not None else float("nan")  # noqa: E731
+    loss0 = value(r.loss_initial)
+    if r.fell_back is not None and bool(r.fell_back.reshape(-1)[0]):
+        rel[i - 1] = rel_init[i - 1]
+        return True, loss0, loss0
+    if r.T_pp_prev is not None:
+        rel[i - 2] = r.T_pp_prev[0].detach().double().numpy()
         poses[i - 1] = poses[i - 2] @ rel[i - 2]
-    rel[i - 1] = result.T[0].detach().double().numpy()
+    rel[i - 1] = r.T[0].detach().double().numpy()
+    return False, loss0, value(r.loss)
 
 
 def run_sequence(
@@ -203,11 +214,8 @@ def run_sequence(
             and, when the run raises (or is interrupted), with what was done before re-raising.
         progress: show a tqdm bar (frames/s).
     """
-    plugin = None
-    if not isinstance(method, str):   # a method object (docvo.correction.method)
-        plugin = check_method(method)
-    elif method not in METHODS:
-        plugin = make_method(method, config)
+    # "none" is no correction; every other method, DOC and DOC+ included, runs through the interface
+    method_obj = None if method == "none" else check_method(method) if not isinstance(method, str) else make_method(method, config)
     if method != "none" and depth_source is None:
         raise ValueError(f"method {method!r} needs a depth source")
     if checkpoint_every < 1:
@@ -230,41 +238,19 @@ def run_sequence(
     done = 1  # frames whose pose is final in ``poses[:done]`` (frame 0 = identity)
     written = 0
     start = time.perf_counter()
-    bar = tqdm(range(1, N), desc=method, unit="frame", disable=None if progress else True, leave=False, dynamic_ncols=True)
+    bar = tqdm(range(1, N), desc="none" if method_obj is None else method_obj.name, unit="frame", disable=None if progress else True, leave=False, dynamic_ncols=True)
     try:
         for i in bar:
             prev, cur = frames[i - 1], frames[i]
             rel_init[i - 1] = _initial_pose(pose_source, i, prev, cur)
-            T0 = torch.from_numpy(rel_init[i - 1]).to(torch.float32)[None]
-            if plugin is not None:
-                if plugin.kind == "pair" or i >= 2:
-                    _run_plugin(plugin, frames, i, K, T0, rel, poses)
-                else:   # a triplet method starts at its second triplet: frame 1 keeps its initial pose
-                    rel[i - 1] = rel_init[i - 1]
-            elif method == "none":
+            if method_obj is None:
                 rel[i - 1] = rel_init[i - 1]
-            elif method == "doc" or i == 1:
-                r = refine_pair(prev.image, cur.image, prev.depth, cur.depth, K, T0, config, prev.explain, cur.explain)
-                rel[i - 1], kept = _as_matrix(r.xi, bool(r.fell_back[0]), rel_init[i - 1])
-                loss0[i - 1], fell_back[i - 1] = float(r.loss_initial[0]), kept
-                loss1[i - 1] = loss0[i - 1] if kept else float(r.loss[0])
             else:
-                pp = frames[i - 2]
-                T_pp_prev = torch.from_numpy(rel[i - 2]).to(torch.float32)[None]
-                r = refine_triplet(pp.image, prev.image, cur.image, pp.depth, prev.depth, cur.depth, K, T_pp_prev, T0, config,
-                                   pp.explain, prev.explain, cur.explain)
-                kept = bool(r.fell_back[0])
-                T_prev, kept_prev = _as_matrix(r.xi_prev, kept, rel[i - 2])
-                T_cur, kept_cur = _as_matrix(r.xi_cur, kept, rel_init[i - 1])
-                if kept_prev or kept_cur:  # both or neither: the pair was refined jointly
-                    T_prev, T_cur, kept = rel[i - 2].copy(), rel_init[i - 1].copy(), True
-                rel[i - 2], rel[i - 1] = T_prev, T_cur
-                poses[i - 1] = poses[i - 2] @ rel[i - 2]
-                loss0[i - 1], fell_back[i - 1] = float(r.loss_initial[0]), kept
-                loss1[i - 1] = loss0[i - 1] if kept else float(r.loss[0])
+                fell_back[i - 1], loss0[i - 1], loss1[i - 1] = _correct_frame(method_obj, frames, i, K, rel_init, rel, poses)
             poses[i] = poses[i - 1] @ rel[i - 1]
             done = i + 1
             if i in samples_wanted:
+                T0 = torch.from_numpy(rel_init[i - 1]).to(torch.float32)[None]
                 samples.append(error_maps(i, prev.image, cur.image, prev.depth, cur.depth, K[None], T0,
                                           torch.from_numpy(rel[i - 1]).to(torch.float32)[None], config, cur.explain))
             if checkpoint is not None and i % checkpoint_every == 0:
@@ -280,7 +266,7 @@ def run_sequence(
     if checkpoint is not None and done > written:
         checkpoint(poses[:done])
     return RunResult(
-        method=method if plugin is None else plugin.name,
+        method="none" if method_obj is None else method_obj.name,
         poses=poses,
         relative_initial=rel_init,
         relative=rel,

@@ -199,3 +199,36 @@ def test_a_broken_method_stops_the_run_naming_it_and_the_frame(corridor, tmp_pat
     with pytest.raises(MethodError, match="'breaks' returned a non-finite or non-rigid pose at frame 3"):
         run_sequence(corridor, _Breaks(), GroundTruthDepth(corridor), init, progress=False, checkpoint=saved.append)
     assert len(saved[-1]) == 3
+
+
+class _Triplet:
+    """A triplet method outside the core: DOC+'s correction behind a plain object, with or without
+    a ``first_pair`` method for the sequence's first pair."""
+
+    name, kind = "my-triplet", "triplet"
+
+    def __init__(self, first_pair):
+        from docvo.correction.builtin_methods import DOCPlusMethod
+
+        self._inner = DOCPlusMethod()
+        if first_pair:
+            self.first_pair = self._inner.first_pair
+
+    def __call__(self, p):
+        return self._inner(p)
+
+
+def test_a_triplet_method_runs_like_doc_plus(corridor):
+    """DOC+ has no private path: a triplet method that does what DOC+ does, with DOC for the first
+    pair, gives DOC+'s trajectory bit for bit; without ``first_pair`` frame 1 keeps its initial pose
+    (reported as kept) and the triplets start from it."""
+    init = NoisyGroundTruthPoses(corridor.poses, PoseNoise(), seed=0)
+    depth = GroundTruthDepth(corridor)
+    plus = run_sequence(corridor, "doc+", depth, init, progress=False, n_frames=5)
+    same = run_sequence(corridor, _Triplet(first_pair=True), depth, init, progress=False, n_frames=5)
+    np.testing.assert_array_equal(same.poses, plus.poses)
+    np.testing.assert_array_equal(same.loss_final, plus.loss_final)
+    bare = run_sequence(corridor, _Triplet(first_pair=False), depth, init, progress=False, n_frames=5)
+    assert bare.fell_back[0] and np.isnan(bare.loss_initial[0]) and not bare.fell_back[1:].any()
+    assert not np.array_equal(bare.poses, plus.poses)
+    assert np.isfinite(bare.loss_final[1:]).all() and (bare.loss_final[1:] <= bare.loss_initial[1:]).all()
