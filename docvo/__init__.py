@@ -31,6 +31,12 @@ _API: dict[str, str] = {
     "DOCConfig": "docvo.correction.config", "refine_pair": "docvo.correction.refine",
     "refine_triplet": "docvo.correction.refine", "CorrectionResult": "docvo.correction.results",
     "TripletResult": "docvo.correction.results",
+    # the method interface: any pose-correction method, docvo's own included
+    "PairInput": "docvo.correction.method", "TripletInput": "docvo.correction.method",
+    "MethodResult": "docvo.correction.method", "PoseCorrectionMethod": "docvo.correction.method",
+    "MethodError": "docvo.correction.method", "DOCMethod": "docvo.correction.builtin_methods",
+    "DOCPlusMethod": "docvo.correction.builtin_methods", "make_method": "docvo.vo.method_registry",
+    "register_method": "docvo.vo.method_registry",
     # metrics
     "evaluate": "docvo.metrics.trajectory", "EvaluationResult": "docvo.metrics.trajectory",
     "kitti_segments": "docvo.metrics.trajectory", "ate_rmse": "docvo.metrics.trajectory",
@@ -55,6 +61,8 @@ _API: dict[str, str] = {
     "run_preset": "docvo.study.registry", "two_planes": "docvo.synthetic.planes",
     "render_planes": "docvo.synthetic.planes",
     "default_intrinsics": "docvo.synthetic.planes", "corridor_sequence": "docvo.synthetic.corridor",
+    # testing a method on rendered problems
+    "rendered_pairs": "docvo.testing.rendered", "rendered_sequence": "docvo.testing.rendered",
 }
 
 __all__ = sorted(_API)

@@ -1,5 +1,9 @@
-"""Testing aids for users of docvo (no renderer or downloads needed).
+"""Testing aids for users of docvo and of their own methods (no downloads needed).
 
 ``strategies``: hypothesis strategies for poses, intrinsics, depth maps and images;
-``dataset_layouts``: write any sequence in the KITTI-odometry, TUM RGB-D or EuRoC layout.
+``dataset_layouts``: write any sequence in the KITTI-odometry, TUM RGB-D or EuRoC layout;
+``rendered``: rendered problems with exact ground truth, cached on disk (``rendered_pairs``; needs
+off-screen GL); ``method_properties``: properties any pair method should have on them;
+``method_suite``: those properties as a pytest suite for any method (``--docvo-method``);
+``pytest_plugin``: the ``docvo`` pytest plugin (the option and fixtures).
 """

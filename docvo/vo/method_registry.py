@@ -36,6 +36,8 @@ BUILTIN: dict[str, Factory] = {
     "doc+gauss-newton": lambda c: DOCPlusMethod(replace(c, optimizer="gauss-newton"), name="doc+gauss-newton"),
 }
 _REGISTERED: dict[str, Factory] = {}
+#: Module key -> sha256 of the file's source when it was imported (file-path methods).
+_LOADED_DIGEST: dict[str, str] = {}
 
 
 def register_method(name: str, factory: Factory) -> None:
@@ -63,7 +65,9 @@ def _module_of(path: str, spec: str) -> Any:
         if not file.is_file():
             raise MethodError(f"method {spec!r}: no file {file}")
         key = "docvo_method_" + hashlib.sha256(str(file).encode()).hexdigest()[:16]
-        if key not in sys.modules:
+        # an edited file is imported afresh (a notebook or a long session edits its method)
+        digest = hashlib.sha256(file.read_bytes()).hexdigest()
+        if key not in sys.modules or _LOADED_DIGEST.get(key) != digest:
             loader_spec = importlib.util.spec_from_file_location(key, file)
             module = importlib.util.module_from_spec(loader_spec)  # type: ignore[arg-type]
             sys.modules[key] = module
@@ -72,6 +76,7 @@ def _module_of(path: str, spec: str) -> Any:
             except Exception as e:
                 del sys.modules[key]
                 raise MethodError(f"method {spec!r}: importing {file} failed: {type(e).__name__}: {e}") from e
+            _LOADED_DIGEST[key] = digest
         return sys.modules[key]
     try:
         return importlib.import_module(path)

@@ -149,6 +149,18 @@ def test_import_paths(tmp_path, monkeypatch):
         make_method(f"{f}:not_a_method")
 
 
+def test_an_edited_method_file_is_imported_afresh(tmp_path):
+    """A file-path method reflects the file as it is now (a notebook edits its method and resolves it
+    again): an added class resolves and a changed one runs its new code."""
+    f = tmp_path / "edited.py"
+    body = 'from docvo.correction.method import MethodResult\nclass A:\n    name, kind = "{}", "pair"\n' \
+           '    def __call__(self, p):\n        return MethodResult(T=p.T_init)\n'
+    f.write_text(body.format("first"))
+    assert make_method(f"{f}:A").name == "first"
+    f.write_text(body.format("second") + body.replace("class A", "class B").format("b"))
+    assert make_method(f"{f}:A").name == "second" and make_method(f"{f}:B").name == "b"
+
+
 def test_with_methods_labels():
     rows = with_methods({"DOC": ("doc", DOCConfig())}, ("doc", "gauss-newton"))
     assert list(rows) == ["DOC", "doc", "gauss-newton"] and rows["gauss-newton"][0] == "gauss-newton"
