@@ -9,6 +9,8 @@ import os
 import pytest
 from hypothesis import HealthCheck, settings
 
+from docvo.testing.pytest_plugin import gl_renderer_or_skip
+
 settings.register_profile("default", max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 settings.register_profile("deep", max_examples=500, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
@@ -17,16 +19,7 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
 @pytest.fixture(scope="session")
 def gl_context() -> str:
     """The GL renderer string; skips the test when no off-screen context can be made."""
-    from sim.camera import PinholeCamera
-    from sim.gl import GLUnavailableError
-    from sim.render import Renderer
-    from sim.scenes import build_scene
-
-    try:
-        with Renderer(build_scene("plane", 0, texture_size=16), PinholeCamera.default(8, 8)) as r:
-            return r.gl_info["renderer"]
-    except GLUnavailableError as exc:
-        pytest.skip(f"no off-screen OpenGL context: {exc}")
+    return gl_renderer_or_skip()
 
 
 @pytest.fixture(autouse=True)

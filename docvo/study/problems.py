@@ -14,6 +14,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
+from docvo.correction.method import PairInput, TripletInput
 from docvo.vo.depth_sources import DepthSource, GroundTruthDepth
 
 ExplainSource = Literal["none", "gt", "network"]
@@ -22,7 +23,8 @@ ExplainSource = Literal["none", "gt", "network"]
 @dataclass(frozen=True)
 class PairProblem:
     """Frames ``i-1`` (prev) and ``i`` (cur): images ``(1, 3, H, W)``, depths ``(1, 1, H, W)``,
-    ``K (3, 3)``, the true ``T_gt = T_prev_cur (4, 4)`` and optional explainability ``(1, 1, H, W)``."""
+    ``K (3, 3)``, the true ``T_gt = T_prev_cur (4, 4)`` and optional explainability ``(1, 1, H, W)``.
+    A method is given :meth:`method_input`, which holds everything but the truth."""
 
     name: str
     image_prev: Tensor
@@ -33,6 +35,11 @@ class PairProblem:
     T_gt: Tensor
     explain_prev: Tensor | None = None
     explain_cur: Tensor | None = None
+
+    def method_input(self, T_init: Tensor) -> PairInput:
+        """The method-interface input for hypotheses ``T_init (B, 4, 4)``."""
+        return PairInput(self.image_prev, self.image_cur, self.depth_prev, self.depth_cur, self.K, T_init,
+                         self.explain_prev, self.explain_cur)
 
 
 @dataclass(frozen=True)
@@ -46,6 +53,12 @@ class TripletProblem:
     T_pp_prev_gt: Tensor
     T_prev_cur_gt: Tensor
     explains: tuple[Tensor | None, Tensor | None, Tensor | None] = (None, None, None)
+
+    def method_input(self, T_init: Tensor) -> TripletInput:
+        """The method-interface input for current-pose hypotheses ``T_init (B, 4, 4)``; the previous
+        pose starts at its truth (as if refined at the previous frame)."""
+        T_prev = self.T_pp_prev_gt[None].expand(len(T_init), 4, 4)
+        return TripletInput(self.images, self.depths, self.K, T_prev, T_init, self.explains)
 
 
 def _frame(seq: Any, depth: DepthSource, explain: ExplainSource, i: int) -> tuple[Tensor, Tensor, Tensor | None]:

@@ -16,7 +16,7 @@ from tqdm.auto import tqdm
 
 from docvo.correction.builtin_methods import DOCMethod, DOCPlusMethod
 from docvo.correction.config import DOCConfig
-from docvo.correction.method import MethodError, PairInput, PoseCorrectionMethod, TripletInput, check_method, check_result
+from docvo.correction.method import MethodError, PoseCorrectionMethod, check_method, check_result
 from docvo.geometry.se3 import pose_exp, relative_pose_error
 from docvo.study.perturbations import PerturbationTable
 from docvo.study.problems import PairProblem, TripletProblem
@@ -70,16 +70,6 @@ def _errors_of_history(history: torch.Tensor, T_gt: torch.Tensor) -> tuple[np.nd
     return np.degrees(r.numpy()), t.numpy()
 
 
-def method_input(problem: PairProblem | TripletProblem, T_init: torch.Tensor) -> PairInput | TripletInput:
-    """The method-interface input of a study problem for hypotheses ``T_init (B, 4, 4)``; a triplet's
-    previous pose starts at its truth."""
-    if isinstance(problem, TripletProblem):
-        T_prev = problem.T_pp_prev_gt[None].expand(len(T_init), 4, 4)
-        return TripletInput(problem.images, problem.depths, problem.K, T_prev, T_init, problem.explains)
-    return PairInput(problem.image_prev, problem.image_cur, problem.depth_prev, problem.depth_cur, problem.K, T_init,
-                     problem.explain_prev, problem.explain_cur)
-
-
 def _call(method: PoseCorrectionMethod, problem: PairProblem | TripletProblem, T0: torch.Tensor, first: int,
           failures: list[str]) -> tuple[torch.Tensor, torch.Tensor, dict[str, Any], torch.Tensor]:
     """``(history (N + 1, b, 4, 4) float64, T (b, 4, 4), diagnostics, ok (b,))`` of hypotheses ``T0``
@@ -88,7 +78,7 @@ def _call(method: PoseCorrectionMethod, problem: PairProblem | TripletProblem, T
     infinite final error, and a message naming the method, the problem and the table row."""
     where = f" on problem {problem.name!r}"
     try:
-        result, ok = check_result(method.name, method(method_input(problem, T0)), len(T0), where)
+        result, ok = check_result(method.name, method(problem.method_input(T0)), len(T0), where)
     except MethodError:
         raise
     except Exception as e:   # the method's own failure: isolate the hypotheses that cause it

@@ -23,9 +23,9 @@ def pytest_addoption(parser: pytest.Parser) -> None:
                     help="method for docvo's property suite and the docvo_method fixture (a built-in name or an import path)")
 
 
-@pytest.fixture(scope="session")
-def docvo_gl() -> str:
-    """The off-screen GL renderer string; skips the test with the reason where no context can be made."""
+def gl_renderer_or_skip() -> str:
+    """The off-screen GL renderer string; ``pytest.skip`` with the reason where no context can be
+    made (docvo's own suite uses it for its ``gl`` marker)."""
     from sim.camera import PinholeCamera
     from sim.gl import GLUnavailableError
     from sim.render import Renderer
@@ -36,6 +36,12 @@ def docvo_gl() -> str:
             return r.gl_info["renderer"]
     except GLUnavailableError as exc:
         pytest.skip(f"no off-screen OpenGL context: {exc}")
+
+
+@pytest.fixture(scope="session")
+def docvo_gl() -> str:
+    """The off-screen GL renderer string; skips the test with the reason where there is none."""
+    return gl_renderer_or_skip()
 
 
 @pytest.fixture(scope="session")

@@ -133,9 +133,7 @@ class RenderedPair:
 
     def input(self, T_init: torch.Tensor | None = None) -> PairInput:
         """The method-interface input, from ``T_init`` (default: the perturbed start)."""
-        p = self.problem
-        return PairInput(p.image_prev, p.image_cur, p.depth_prev, p.depth_cur, p.K, self.T_init if T_init is None else T_init,
-                         p.explain_prev, p.explain_cur)
+        return self.problem.method_input(self.T_init if T_init is None else T_init)
 
     def __repr__(self) -> str:
         return (f"RenderedPair(scene={self.scene!r}, seed={self.seed}, frame={self.frame}, "

@@ -43,7 +43,7 @@ def kernel_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def test_notebooks_found() -> None:
-    assert len(NOTEBOOKS) == 7, [p.name for p in NOTEBOOKS]
+    assert len(NOTEBOOKS) == 8, [p.name for p in NOTEBOOKS]
 
 
 def _parameters_cell_first(nb) -> None:
