@@ -8,7 +8,8 @@
     DIR/explainable/000000.png  0/255 static Lambertian pixels with geometry
     DIR/occlusion/000001.png 0/255, frames i >= 1, relative to frame i-1
     DIR/flow/000001.npy      float32 (H, W, 2), frames i >= 1, NaN where undefined
-    DIR/calib.txt            P0..P3, 12 floats each (P2/P3 rectified left/right, P3[0,3] = -fx b)
+    DIR/calib.txt            P0..P3, 12 floats each (P2/P3 rectified left/right, P3[0,3] = -fx b),
+                             and Tr (velodyne-to-camera-0; identity: a rendered rig has no lidar)
     DIR/poses.txt            KITTI poses: 12 floats per line, row-major 3x4 T_w_c, first = identity
     DIR/times.txt            seconds, one per line
     DIR/meta.json            seed, every parameter, library versions, GL renderer
@@ -85,11 +86,13 @@ def format_kitti_poses(poses: np.ndarray) -> str:
 
 
 def format_calib(K: np.ndarray, baseline: float | None) -> str:
-    """calib.txt for a rectified rig: P0 = P2 = K [I | 0], P1 = P3 = K [I | (-b, 0, 0)]."""
+    """calib.txt for a rectified rig: P0 = P2 = K [I | 0], P1 = P3 = K [I | (-b, 0, 0)], and the
+    odometry benchmark's ``Tr`` line (velodyne to camera 0), identity, so that KITTI tools that
+    require it (``pykitti.odometry``) open the folder."""
     left = np.hstack([K, np.zeros((3, 1))])
     right = left.copy()
     right[0, 3] = -K[0, 0] * (baseline or 0.0)
-    rows = {"P0": left, "P1": right, "P2": left, "P3": right}
+    rows = {"P0": left, "P1": right, "P2": left, "P3": right, "Tr": np.eye(4)[:3]}
     # %.12e, unlike the poses (this is not a pose file): the K read back from this text is the K of
     # every result computed on a rendered sequence, so more digits would change those results.
     return "".join(f"{k}: " + " ".join(f"{x:.12e}" for x in P.reshape(-1)) + "\n" for k, P in rows.items())

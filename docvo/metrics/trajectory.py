@@ -9,16 +9,20 @@ one trajectory corresponds to frame ``i`` of the other; nothing here reads files
   ``E = inv(inv(P_est_f) P_est_l) @ (inv(P_gt_f) P_gt_l)``, ``t_err = |E_t| / length``,
   ``r_err = acos(clamp((trace(E_R) - 1) / 2, -1, 1)) / length``, scores are means over all pooled
   segments (not per-length means). Reported as RTE in % and RRE in deg per 100 m. The devkit
-  computes in float32; this is float64, with the devkit's literal ``acos``, whose noise floor is
-  ~sqrt(eps) = 2e-8 rad per segment (identical trajectories give RRE ~1e-5 deg/100 m, not 0).
-  The segment lengths are a parameter and travel with the result.
+  computes in float32; this is float64, with the devkit's literal ``acos`` (angles below its float64
+  resolution, ~6e-8 rad, count as 0) and its general matrix inverse, so two identical files score
+  RRE 0 whatever their printed precision.  The segment lengths
+  are a parameter and travel with the result; :func:`default_segment_lengths` gives the devkit's
+  for every path of 350 m or more.
 * ATE: RMSE of ``|t_w_c_gt - t_w_c_aligned|`` after Umeyama alignment (``none``/``se3``/``sim3``,
   see :mod:`docvo.metrics.alignment`), as ``evo_ape --pose_relation trans_part [-a | -as]``.
 * RPE: consecutive pairs (delta 1 frame), no alignment, as ``evo_rpe --delta 1 --delta_unit f``:
   ``E_i = inv(inv(Q_i) Q_i+1) @ (inv(P_i) P_i+1)`` with ``Q`` the ground truth and ``P`` the
   estimate; translation error ``|E_t|`` (m), rotation error ``angle(E_R)`` (deg).
 
-Degenerate input raises ``ValueError`` with a message naming the problem, never returns NaN.
+Degenerate input raises ``ValueError`` with a message naming the problem.  The one NaN is by design:
+:func:`evaluate` on a path that no segment fits still returns ATE and RPE (as evo does), with RTE
+and RRE NaN and the reason in ``EvaluationResult.kitti_note``.
 """
 
 from __future__ import annotations
@@ -33,6 +37,16 @@ from docvo.metrics.alignment import ALIGN_METHODS, Alignment, AlignMethod, align
 
 KITTI_SEGMENT_LENGTHS: tuple[float, ...] = (100.0, 200.0, 300.0, 400.0, 500.0, 600.0, 700.0, 800.0)
 KITTI_STEP_SIZE = 10
+#: Paths at least this long get the devkit's lengths by default (every KITTI odometry sequence is).
+DEVKIT_LENGTHS_FROM_M = 350.0
+
+
+#: ``1 - cos`` below this (rotations under ~6e-8 rad) counts as no rotation (see kitti_segments).
+_ACOS_FLOOR = 8 * np.finfo(np.float64).eps
+
+
+class NoSegmentError(ValueError):
+    """No KITTI segment fits the ground-truth path (every length is longer than the path)."""
 
 
 def _check_pair(poses_w_c: ArrayLike, poses_e_c: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -51,23 +65,15 @@ def _format_lengths(lengths: Sequence[float] | NDArray[np.float64]) -> str:
 
 
 def _relative(T: NDArray[np.float64], i: NDArray[np.intp], j: NDArray[np.intp]) -> NDArray[np.float64]:
-    """``inv(T[i]) @ T[j]`` for rigid ``T``, batched over index arrays."""
-    R_i_t = np.swapaxes(T[i, :3, :3], 1, 2)
-    out = np.zeros((len(i), 4, 4))
-    out[:, :3, :3] = R_i_t @ T[j, :3, :3]
-    out[:, :3, 3] = (R_i_t @ (T[j, :3, 3] - T[i, :3, 3])[:, :, None])[:, :, 0]
-    out[:, 3, 3] = 1.0
-    return out
+    """``inv(T[i]) @ T[j]``, batched over index arrays (the general inverse: :func:`_inverse`)."""
+    return _inverse(T[i]) @ T[j]
 
 
 def _inverse(T: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``inv(T)`` for a rigid ``(M, 4, 4)`` stack."""
-    out = np.zeros_like(T)
-    R_t = np.swapaxes(T[:, :3, :3], 1, 2)
-    out[:, :3, :3] = R_t
-    out[:, :3, 3] = -(R_t @ T[:, :3, 3:4])[:, :, 0]
-    out[:, 3, 3] = 1.0
-    return out
+    """``inv(T)`` of a ``(M, 4, 4)`` stack by the general matrix inverse, as the devkit does: a pose
+    file's rotations are orthonormal only to its printed digits, and the transpose of such a
+    rotation is not its inverse (two identical 7-digit files would score RRE ~1e-5 deg/100 m)."""
+    return np.linalg.inv(T)
 
 
 def _rotation_angle(R: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -166,7 +172,7 @@ def kitti_segments(
     last = np.searchsorted(dist, dist[first] + length, side="right")
     ok = last < gt.shape[0]
     if not ok.any():
-        raise ValueError(
+        raise NoSegmentError(
             f"no KITTI segment fits: the ground-truth path is {dist[-1]:.3f} m long, shorter than every "
             f"segment length {_format_lengths(lengths)} m; pass shorter segment lengths"
         )
@@ -174,6 +180,9 @@ def kitti_segments(
     E = _inverse(_relative(est, first, last)) @ _relative(gt, first, last)
     t_err = np.linalg.norm(E[:, :3, 3], axis=1) / length
     cos = np.clip(0.5 * (np.trace(E[:, :3, :3], axis1=1, axis2=2) - 1.0), -1.0, 1.0)
+    # acos turns float64 rounding of an identity (1 - cos ~ eps) into ~2e-8 rad: below that
+    # resolution the angle is 0, so identical trajectories score exactly 0
+    cos = np.where(1.0 - cos <= _ACOS_FLOOR, 1.0, cos)
     r_err = np.arccos(cos) / length
     return KittiSegments(first, last, length, t_err, r_err)
 
@@ -212,7 +221,8 @@ class EvaluationResult:
     ``segment_lengths`` (m) are the requested KITTI lengths and ``segments_per_length`` how many
     segments each contributed (0 for a length longer than the path from every start frame).
     RTE is in %, RRE in deg/100 m (``r_err`` rad/m * 180/pi * 100). ``ate``, ``rpe_trans`` (m) and
-    ``rpe_rot`` (deg) are full statistics; their ``rmse`` is the headline number.
+    ``rpe_rot`` (deg) are full statistics; their ``rmse`` is the headline number.  Where no
+    segment fits the path, RTE and RRE are NaN and ``kitti_note`` says why.
     """
 
     num_poses: int
@@ -226,6 +236,18 @@ class EvaluationResult:
     ate: ErrorStatistics
     rpe_trans: ErrorStatistics
     rpe_rot: ErrorStatistics
+    kitti_note: str = ""
+
+    @property
+    def has_kitti(self) -> bool:
+        """Whether RTE and RRE were computed (some segment fits the path)."""
+        return self.num_segments > 0
+
+    @property
+    def devkit_lengths(self) -> bool:
+        """Whether the segment lengths are the KITTI devkit's (only then are RTE and RRE
+        comparable with published KITTI figures)."""
+        return tuple(self.segment_lengths) == KITTI_SEGMENT_LENGTHS
 
     @property
     def num_segments(self) -> int:
@@ -238,6 +260,10 @@ class EvaluationResult:
         d["segment_lengths"] = list(self.segment_lengths)
         d["segments_per_length"] = list(self.segments_per_length)
         d["num_segments"] = self.num_segments
+        d["devkit_lengths"] = self.devkit_lengths
+        for k in ("rte_percent", "rre_deg_per_100m"):   # strict JSON: absent, not NaN
+            if not np.isfinite(d[k]):
+                d[k] = None
         return d
 
     def __str__(self) -> str:
@@ -259,14 +285,22 @@ def evaluate(
     """RTE, RRE, ATE and RPE of the estimate ``T_e_c`` against ground truth ``T_w_c`` (both ``(N, 4, 4)``).
 
     KITTI errors use the unaligned poses (they are invariant to a global rigid motion of either
-    trajectory); ATE uses ``alignment``; RPE is frame-to-frame without alignment.
+    trajectory); ATE uses ``alignment``; RPE is frame-to-frame without alignment.  A path that no
+    segment fits gets NaN RTE/RRE and the reason in ``kitti_note``.
     """
     if alignment not in ALIGN_METHODS:
         raise ValueError(f"unknown alignment {alignment!r}; choose one of {', '.join(ALIGN_METHODS)}")
     gt, est = _check_pair(poses_w_c, poses_e_c)
-    seg = kitti_segments(gt, est, segment_lengths, step_size)
     lengths = tuple(float(x) for x in segment_lengths)
-    per_length = tuple(int(np.count_nonzero(seg.length == x)) for x in lengths)
+    note = ""
+    try:
+        seg = kitti_segments(gt, est, segment_lengths, step_size)
+    except NoSegmentError as e:   # ATE and RPE are still defined; say why RTE/RRE are not
+        note = str(e)
+        per_length, rte, rre = tuple(0 for _ in lengths), float("nan"), float("nan")
+    else:
+        per_length = tuple(int(np.count_nonzero(seg.length == x)) for x in lengths)
+        rte, rre = seg.rte_percent, seg.rre_deg_per_100m
     ate, fit = position_errors(gt, est, alignment)
     rpe_t, rpe_r = frame_to_frame_errors(gt, est)
     return EvaluationResult(
@@ -274,26 +308,33 @@ def evaluate(
         segment_lengths=lengths,
         step_size=int(step_size),
         segments_per_length=per_length,
-        rte_percent=seg.rte_percent,
-        rre_deg_per_100m=seg.rre_deg_per_100m,
+        rte_percent=rte,
+        rre_deg_per_100m=rre,
         alignment=alignment,
         alignment_scale=fit.scale,
         ate=ErrorStatistics.of(ate),
         rpe_trans=ErrorStatistics.of(rpe_t),
         rpe_rot=ErrorStatistics.of(rpe_r),
+        kitti_note=note,
     )
 
 
-_NICE_STEPS = (1.0, 2.0, 5.0, 10.0, 25.0, 50.0, 100.0)
+_NICE_STEPS = (1.0, 2.0, 5.0, 10.0, 25.0)
 
 
 def default_segment_lengths(gt_w_c: ArrayLike) -> tuple[float, ...]:
-    """KITTI's 100, 200, ..., 800 m scaled to the ground-truth path: ``step * (1..8)`` with ``step``
-    the largest of 1, 2, 5, 10, 25, 50, 100 m such that ``8 step <= 0.6 * path length`` (1 m if none).
+    """The KITTI devkit's 100, 200, ..., 800 m for a ground-truth path of 350 m or more (every KITTI
+    odometry sequence: lengths a path cannot hold contribute no segment, as in the devkit); below
+    that, the devkit's lengths scaled to the path, ``step * (1..8)`` with ``step`` the largest of
+    1, 2, 5, 10, 25 m such that ``8 step <= 0.6 * path length`` (1 m if none).
 
-    A 150 m street gets 10, 20, ..., 80 m; a KITTI sequence of 1.4 km or more gets the devkit's lengths.
+    A 150 m street gets 10, 20, ..., 80 m; KITTI 10 (920 m) gets 100..800 m.  Scaled lengths make
+    short synthetic drives measurable but are not comparable with published KITTI figures
+    (:attr:`EvaluationResult.devkit_lengths` says which a result used).
     """
     length = float(path_distances(np.asarray(gt_w_c, dtype=np.float64))[-1])
+    if length >= DEVKIT_LENGTHS_FROM_M:
+        return KITTI_SEGMENT_LENGTHS
     fitting = [s for s in _NICE_STEPS if 8 * s <= 0.6 * length]
     step = fitting[-1] if fitting else _NICE_STEPS[0]
-    return KITTI_SEGMENT_LENGTHS if step == 100.0 else tuple(step * k for k in range(1, 9))
+    return tuple(step * k for k in range(1, 9))

@@ -55,13 +55,17 @@ def format_table(
     """Rows per method, columns RTE (%), RRE (deg/100m), ATE (m) as the paper's Table II, plus speed."""
     any_eval = next(iter(evaluations.values()))
     lengths = ", ".join(f"{x:g}" for x in segment_lengths)
+    which = "the devkit's" if any_eval.devkit_lengths else "scaled to the path, not the devkit's"
     head = (
         f"{any_eval.num_poses} frames, initial poses: {init}; RTE/RRE over segment lengths {lengths} m "
-        f"({any_eval.num_segments} segments); ATE after {any_eval.alignment} alignment\n"
+        f"({which}; {any_eval.num_segments} segments); ATE after {any_eval.alignment} alignment\n"
     )
+    if not any_eval.has_kitti:
+        head += f"RTE and RRE not computed: {any_eval.kitti_note}\n"
     rows = [f"{'Method':<22}{'RTE (%)':>9}{'RRE (deg/100m)':>16}{'ATE (m)':>9}{'FPS':>8}"]
     for m, e in evaluations.items():
-        rows.append(f"{METHOD_LABELS.get(m, runs[m].method):<22}{e.rte_percent:>9.2f}{e.rre_deg_per_100m:>16.2f}{e.ate.rmse:>9.2f}{runs[m].fps:>8.1f}")
+        rte, rre = (f"{e.rte_percent:>9.2f}", f"{e.rre_deg_per_100m:>16.2f}") if e.has_kitti else (f"{'-':>9}", f"{'-':>16}")
+        rows.append(f"{METHOD_LABELS.get(m, runs[m].method):<22}{rte}{rre}{e.ate.rmse:>9.2f}{runs[m].fps:>8.1f}")
     return head + "\n".join(rows)
 
 

@@ -80,3 +80,30 @@ def test_eval_bad_files_are_one_line(capsys, tmp_path):
     bad = tmp_path / "bad.txt"
     bad.write_text("1 2 3\n")
     assert "bad.txt:1" in one_line_error(capsys, ["eval", str(bad), str(bad)])
+
+
+def test_eval_scores_a_kitti_length_path_on_the_devkit_lengths(capsys, tmp_path):
+    """A 920 m path (KITTI 10's length) is scored on the devkit's 100..800 m by default and the
+    header says so; a 60 m path gets scaled lengths, flagged as not comparable."""
+    n = 921
+    gt = np.tile(np.eye(4), (n, 1, 1))
+    gt[:, 2, 3] = np.arange(n, dtype=float)
+    est = gt.copy()
+    est[:, 2, 3] *= 1.01
+    write_kitti(tmp_path / "gt.txt", gt)
+    write_kitti(tmp_path / "est.txt", est)
+    assert main(["eval", str(tmp_path / "gt.txt"), str(tmp_path / "est.txt")]) == 0
+    out = capsys.readouterr().out
+    assert "segment lengths 100, 200, 300, 400, 500, 600, 700, 800 (m; the KITTI devkit's lengths)" in out
+    write_kitti(tmp_path / "gt60.txt", gt[:61])
+    write_kitti(tmp_path / "est60.txt", est[:61])
+    assert main(["eval", str(tmp_path / "gt60.txt"), str(tmp_path / "est60.txt")]) == 0
+    assert "not comparable with published KITTI figures" in capsys.readouterr().out
+
+
+def test_eval_without_a_fitting_segment_still_prints_ate_and_rpe(capsys, tmp_path):
+    write_kitti(tmp_path / "gt.txt", walk(30))
+    write_kitti(tmp_path / "est.txt", walk(30))
+    assert main(["eval", str(tmp_path / "gt.txt"), str(tmp_path / "est.txt"), "--lengths", "500"]) == 0
+    out = capsys.readouterr().out
+    assert "RTE and RRE not computed: no KITTI segment fits" in out and "ATE rmse" in out

@@ -3,6 +3,7 @@ literal port of the KITTI devkit's ``calcSequenceErrors``, and with hand-compute
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -13,7 +14,8 @@ from scipy.spatial.transform import Rotation
 
 from docvo.metrics.alignment import align_trajectory
 from docvo.metrics.report import format_evaluation
-from docvo.metrics.trajectory import default_segment_lengths, evaluate, frame_to_frame_errors, kitti_segments, position_errors
+from docvo.metrics.trajectory import (KITTI_SEGMENT_LENGTHS, default_segment_lengths, evaluate, frame_to_frame_errors,
+                                      kitti_segments, position_errors)
 
 SEEDS = range(8)
 TOL = 1e-6
@@ -202,14 +204,41 @@ def test_report_prints_ape_like_evo_and_the_segment_lengths() -> None:
     report = format_evaluation(evaluate(gt, est, [10.0, 25.0, 1000.0], alignment="sim3"), "gt.txt", "est.txt")
     assert ape.get_result().pretty_str(title=False) in report
     assert evo_block in report
-    assert "segment lengths 10, 25, 1000 (m)" in report
+    assert "segment lengths 10, 25, 1000 (m; not the devkit's 100..800 m" in report
     assert "no segment for 1000 m" in report
 
 
+def test_a_path_no_segment_fits_still_gets_ate_and_rpe() -> None:
+    """As evo does: ATE and RPE are reported; RTE/RRE are NaN (None in JSON) with the reason, and
+    the report says why they are absent instead of failing."""
+    gt, est = gt_and_estimate(0)
+    r = evaluate(gt, est, [5000.0])
+    assert np.isnan(r.rte_percent) and np.isnan(r.rre_deg_per_100m) and not r.has_kitti
+    assert "no KITTI segment fits" in r.kitti_note and r.ate.rmse > 0 and r.rpe_trans.rmse > 0
+    d = r.to_dict()
+    assert d["rte_percent"] is None and d["rre_deg_per_100m"] is None
+    json.dumps(d, allow_nan=False)
+    report = format_evaluation(r, "gt.txt", "est.txt")
+    assert "RTE and RRE not computed: no KITTI segment fits" in report and "ATE rmse" in report
+    assert "\n       RTE\t" not in report
+
+
+def test_identical_kitti_files_score_zero(tmp_path) -> None:
+    """Two identical files at a KITTI file's printed precision (rotations orthonormal only to ~1e-7)
+    score RRE 0 and RTE ~0: the inverses are general matrix inverses, as the devkit's."""
+    gt, _ = gt_and_estimate(0)
+    rounded = np.array([[float(f"{v:.6e}") for v in row] for row in gt.reshape(-1, 16)]).reshape(-1, 4, 4)
+    R = rounded[:, :3, :3]
+    assert np.abs(np.swapaxes(R, 1, 2) @ R - np.eye(3)).max() > 1e-9   # not orthonormal to float64
+    r = evaluate(rounded, rounded, [10.0, 25.0])
+    assert r.rre_deg_per_100m == 0.0 and r.rte_percent < 1e-9 and r.rpe_rot.rmse < 1e-6
+
+
 def test_default_segment_lengths():
-    """KITTI's 100..800 m scaled to the path: a 150 m path gets 10..80 m, a 1.5 km one the devkit's."""
+    """The devkit's 100..800 m for every path of 350 m or more (KITTI 10's 920 m included); KITTI's
+    lengths scaled to the path below that: 150 m gets 10..80 m, 349 m gets 25..200 m."""
     poses = np.tile(np.eye(4), (151, 1, 1))
-    poses[:, 2, 3] = np.arange(151.0)
-    assert default_segment_lengths(poses) == tuple(10.0 * k for k in range(1, 9))
-    poses[:, 2, 3] = np.arange(151.0) * 10
-    assert default_segment_lengths(poses)[-1] == 800.0
+    for length, expected in ((150.0, tuple(10.0 * k for k in range(1, 9))), (349.0, tuple(25.0 * k for k in range(1, 9))),
+                             (350.0, KITTI_SEGMENT_LENGTHS), (920.0, KITTI_SEGMENT_LENGTHS), (1500.0, KITTI_SEGMENT_LENGTHS)):
+        poses[:, 2, 3] = np.linspace(0.0, length, 151)
+        assert default_segment_lengths(poses) == expected, length

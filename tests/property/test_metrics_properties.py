@@ -126,7 +126,7 @@ DEGENERATE = {
     "two poses for se3 alignment": (lambda: ate_rmse(GT[:2], GT[:2], "se3"), "at least 3 poses"),
     "two poses for sim3 alignment": (lambda: ate_rmse(GT[:2], GT[:2], "sim3"), "at least 3 poses"),
     "one pose": (lambda: ate_rmse(GT[:1], GT[:1], "none"), "at least 2 poses"),
-    "lengths longer than the path": (lambda: evaluate(GT, GT, [30.0, 100.0]), "no KITTI segment fits"),
+    "lengths longer than the path": (lambda: kitti_segments(GT, GT, [30.0, 100.0]), "no KITTI segment fits"),
     "mismatched counts": (lambda: evaluate(GT, GT[:-1], [5.0]), "30 poses but the estimate has 29"),
     "NaN in the estimate": (lambda: evaluate(GT, _with(GT, (4, 0, 3), np.nan), [5.0]), "pose 4 has non-finite"),
     "inf in the ground truth": (lambda: evaluate(_with(GT, (2, 1, 1), np.inf), GT, [5.0]), "pose 2 has non-finite"),

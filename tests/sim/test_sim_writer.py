@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import os
 import stat
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -158,3 +159,20 @@ def test_rendered_directory_matches_in_memory_sequence(rendered):
     umask = os.umask(0)
     os.umask(umask)
     assert modes == {0o666 & ~umask}, "every rendered file has the mode docvo's outputs get"
+
+
+@pytest.mark.gl
+def test_pykitti_opens_the_rendered_layout(rendered, tmp_path):
+    """The rendered folder, placed as a KITTI odometry sequence (``sequences/00``, ground truth as
+    ``poses/00.txt``), opens with ``pykitti.odometry``: its calibration, poses and images are ours."""
+    pykitti = pytest.importorskip("pykitti")
+    path, mem = rendered
+    (tmp_path / "sequences").mkdir()
+    (tmp_path / "sequences" / "00").symlink_to(path, target_is_directory=True)
+    (tmp_path / "poses").mkdir()
+    shutil.copy(path / "poses.txt", tmp_path / "poses" / "00.txt")
+    data = pykitti.odometry(str(tmp_path), "00")
+    assert np.allclose(data.calib.K_cam2, mem.K, atol=1e-9) and np.allclose(data.calib.T_cam0_velo, np.eye(4))
+    assert abs(data.calib.b_rgb - 0.54) < 1e-9
+    assert len(data.poses) == 3 and np.allclose(np.array(data.poses), mem.poses, atol=1e-12)
+    assert np.array_equal(np.asarray(data.get_cam2(1)), (mem.image(1) * 255).round().astype(np.uint8))
