@@ -144,7 +144,7 @@ class RenderedPair:
 
 
 def _unit(draw: Any) -> np.ndarray:
-    v = np.array([draw(st.floats(-1, 1)) for _ in range(3)])
+    v = np.array([draw(st.floats(-1, 1, allow_subnormal=False)) for _ in range(3)])
     n = np.linalg.norm(v)
     return v / n if n > 1e-3 else np.array([1.0, 0.0, 0.0])
 

@@ -27,12 +27,13 @@ if TYPE_CHECKING:  # annotations only: viz draws what vo computes, it does not i
 Poses = NDArray[np.float64]
 
 
-def plot_top_view(path: str | os.PathLike[str], gt_w_c: Poses, estimates: Mapping[str, Poses]) -> None:
-    """Ground truth against each estimate, x-z plane of the first camera."""
+def plot_top_view(path: str | os.PathLike[str], gt_w_c: Poses | None, estimates: Mapping[str, Poses]) -> None:
+    """Ground truth (where there is one) against each estimate, x-z plane of the first camera."""
     fig = new_figure(figsize=(6, 6))
     ax = fig.subplots()
-    gt = rebase_to_first(gt_w_c)
-    ax.plot(gt[:, 0, 3], gt[:, 2, 3], "k-", lw=2, label="ground truth")
+    if gt_w_c is not None:
+        gt = rebase_to_first(gt_w_c)
+        ax.plot(gt[:, 0, 3], gt[:, 2, 3], "k-", lw=2, label="ground truth")
     for name, est in estimates.items():
         ax.plot(est[:, 0, 3], est[:, 2, 3], lw=1.2, label=name)
     ax.plot(0, 0, "ko", ms=4)
@@ -96,13 +97,14 @@ def plot_error_maps(path: str | os.PathLike[str], maps: ErrorMaps, method: str) 
 def plot_point_cloud_map(
     path: str | os.PathLike[str],
     cloud: PointCloud,
-    gt_w_c: Poses,
+    gt_w_c: Poses | None,
     est_e_c: Poses,
     method: str,
     max_points: int = 40000,
     seed: int = 0,
 ) -> None:
-    """Fig. 1: the map in a top view and a perspective view, with both trajectories.
+    """Fig. 1: the map in a top view and a perspective view, with the estimate and the ground truth
+    (where there is one).
 
     At most ``max_points`` points (a seeded random subset) are drawn; the PLY file has all of them.
     """
@@ -110,11 +112,12 @@ def plot_point_cloud_map(
     if len(idx) > max_points:
         idx = np.sort(np.random.default_rng(seed).choice(len(idx), max_points, replace=False))
     p, c = cloud.points[idx], cloud.colors[idx] / 255.0
-    gt = rebase_to_first(gt_w_c)
+    gt = rebase_to_first(gt_w_c) if gt_w_c is not None else None
     fig = new_figure(figsize=(13, 6))
     ax = fig.add_subplot(1, 2, 1)
     ax.scatter(p[:, 0], p[:, 2], c=c, s=0.5, linewidths=0)
-    ax.plot(gt[:, 0, 3], gt[:, 2, 3], "k-", lw=1.5, label="ground truth")
+    if gt is not None:
+        ax.plot(gt[:, 0, 3], gt[:, 2, 3], "k-", lw=1.5, label="ground truth")
     ax.plot(est_e_c[:, 0, 3], est_e_c[:, 2, 3], "r-", lw=1.5, label=method)
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x (m)")
@@ -125,10 +128,11 @@ def plot_point_cloud_map(
     ax3.set_proj_type("persp")
     # Axes (x, z, -y): forward into the picture, up = -y (OpenCV y points down).
     ax3.scatter(p[:, 0], p[:, 2], -p[:, 1], c=c, s=0.5, linewidths=0, depthshade=False)
-    ax3.plot(gt[:, 0, 3], gt[:, 2, 3], -gt[:, 1, 3], "k-", lw=1.5)
+    if gt is not None:
+        ax3.plot(gt[:, 0, 3], gt[:, 2, 3], -gt[:, 1, 3], "k-", lw=1.5)
     ax3.plot(est_e_c[:, 0, 3], est_e_c[:, 2, 3], -est_e_c[:, 1, 3], "r-", lw=1.5)
     ax3.view_init(elev=25, azim=-120)
-    xyz = np.column_stack([p[:, 0], p[:, 2], -p[:, 1]]) if len(p) else gt[:, :3, 3][:, [0, 2, 1]]
+    xyz = np.column_stack([p[:, 0], p[:, 2], -p[:, 1]]) if len(p) else est_e_c[:, :3, 3][:, [0, 2, 1]]
     ax3.set_box_aspect(np.maximum(np.ptp(xyz, axis=0), 1.0))
     ax3.set_xlabel("x (m)")
     ax3.set_ylabel("z (m)")

@@ -25,7 +25,7 @@ from docvo.data.resize import at_resolution, resize_nearest
 from docvo.data.sequence import Sequence
 from docvo.metrics.trajectory import EvaluationResult, default_segment_lengths, evaluate
 from docvo.viz.run_plots import plot_error_maps, plot_frame_errors, plot_point_cloud_map, plot_top_view
-from docvo.vo.depth_sources import DepthSource, NetworkDepth, depth_source_from_spec
+from docvo.vo.depth_sources import DepthSource, DepthSourceError, NetworkDepth, depth_source_from_spec
 from docvo.vo.method_registry import make_method
 from docvo.vo.methods import METHOD_LABELS
 from docvo.vo.outputs import TrajectoryCheckpoint, method_slug, write_ground_truth, write_metrics
@@ -53,6 +53,9 @@ def format_table(
     evaluations: Mapping[str, EvaluationResult], runs: Mapping[str, RunResult], segment_lengths: tuple[float, ...], init: str
 ) -> str:
     """Rows per method, columns RTE (%), RRE (deg/100m), ATE (m) as the paper's Table II, plus speed."""
+    if not evaluations:   # no ground truth: speed only
+        rows = [f"{'Method':<22}{'FPS':>8}"] + [f"{METHOD_LABELS.get(m, r.method):<22}{r.fps:>8.1f}" for m, r in runs.items()]
+        return f"{next(iter(runs.values())).poses.shape[0]} frames, initial poses: {init}; {NO_GROUND_TRUTH}\n" + "\n".join(rows)
     any_eval = next(iter(evaluations.values()))
     lengths = ", ".join(f"{x:g}" for x in segment_lengths)
     which = "the devkit's" if any_eval.devkit_lengths else "scaled to the path, not the devkit's"
@@ -97,6 +100,25 @@ def _sources(seq: Sequence, n: int, settings: ExperimentSettings) -> tuple[Depth
     return depth, init
 
 
+#: Why a run without ground-truth poses has no metrics (printed and stored in metrics.json).
+NO_GROUND_TRUTH = "the sequence has no ground-truth poses, so the trajectories are written but not evaluated"
+
+#: The shipped networks, suggested where a sequence has no depth.
+SHIPPED_CHECKPOINT = "checkpoints/tiny_street/networks.pt"
+
+
+def _check_depth_source(seq: Sequence, depth: DepthSource, settings: ExperimentSettings) -> None:
+    """The depth of frame 0, so that a sequence without depth fails before the first method runs,
+    with the options that give it depth."""
+    image = torch.from_numpy(np.ascontiguousarray(seq.image(0), dtype=np.float32)).permute(2, 0, 1)[None]
+    try:
+        depth.depth(0, image)
+    except DepthSourceError as e:
+        raise DepthSourceError(
+            f"{e}, or the Depth-CNN's: depth='network', init='network', checkpoint={SHIPPED_CHECKPOINT!r} "
+            f"(docvo run: --depth network --init network --checkpoint {SHIPPED_CHECKPOINT})") from e
+
+
 def method_labels(methods: tuple[str, ...], config: DOCConfig) -> dict[str, str]:
     """Row label of each method: the built-ins' (``METHOD_LABELS``), else the method's ``name``."""
     return {m: METHOD_LABELS[m] if m in METHOD_LABELS else make_method(m, config).name for m in methods}
@@ -105,23 +127,31 @@ def method_labels(methods: tuple[str, ...], config: DOCConfig) -> dict[str, str]
 def run_experiment(
     seq: Sequence, settings: ExperimentSettings, out_dir: str | Path, log: Callable[[str], None] = print
 ) -> ExperimentResult:
-    """Run every method of ``settings`` on ``seq`` and write all outputs into ``out_dir``."""
-    if seq.poses is None:
-        raise ValueError("the sequence has no ground-truth poses: nothing to evaluate against (use docvo eval)")
-    if len(seq.poses) != len(seq):
+    """Run every method of ``settings`` on ``seq`` and write all outputs into ``out_dir``.
+
+    Every source is checked before the first method runs (a missing depth fails now, not after the
+    ``none`` row).  A sequence without ground-truth poses is run all the same: trajectories, maps
+    and ``metrics.json`` (speed and correction statistics, ``evaluated: false`` with the reason)
+    are written, and the metrics are skipped."""
+    if seq.poses is not None and len(seq.poses) != len(seq):
         raise ValueError(f"the sequence has {len(seq.poses)} ground-truth poses for {len(seq)} frames")
-    out = prepare_output_dir(out_dir)
     n = len(seq) if settings.frames is None else settings.frames
     if not 2 <= n <= len(seq):
         raise ValueError(f"frames must be between 2 and {len(seq)} (the sequence length), got {n}")
-    gt = np.asarray(seq.poses[:n], dtype=np.float64)
-    lengths = settings.segment_lengths or default_segment_lengths(gt)
+    gt = None if seq.poses is None else np.asarray(seq.poses[:n], dtype=np.float64)
+    lengths = settings.segment_lengths or (default_segment_lengths(gt) if gt is not None else ())
     if settings.config.pyramid_levels > 1:  # refused now rather than after the first method's run
         W, H = settings.working_size or seq.size
         check_pyramid_size(settings.config.pyramid_levels, H, W)
     depth, init = _sources(seq, n, settings)
+    if any(m != "none" for m in settings.methods):
+        _check_depth_source(seq, depth, settings)
+    out = prepare_output_dir(out_dir)
     times = getattr(seq, "times", None)  # real stamps for the TUM files, where the sequence has them
-    write_ground_truth(out, gt, seq.meta, times)
+    if gt is not None:
+        write_ground_truth(out, gt, seq.meta, times)
+    else:
+        log(f"no ground-truth poses: {NO_GROUND_TRUTH}")
     samples = _sample_frames(n, settings.error_map_frames)
     runs: dict[str, RunResult] = {}
     evaluations: dict[str, EvaluationResult] = {}
@@ -132,16 +162,21 @@ def run_experiment(
             sample_frames=samples, checkpoint=TrajectoryCheckpoint(out, method, seq.meta, times),
             checkpoint_every=settings.checkpoint_every, progress=settings.progress,
         )
-        evaluations[method] = evaluate(gt, runs[method].poses, lengths, settings.alignment)
-        log(f"{labels[method]}: {evaluations[method]}  [{runs[method].fps:.1f} frames/s]")
+        if gt is not None:
+            evaluations[method] = evaluate(gt, runs[method].poses, lengths, settings.alignment)
+            log(f"{labels[method]}: {evaluations[method]}  [{runs[method].fps:.1f} frames/s]")
+        else:
+            log(f"{labels[method]}: {n} frames, not evaluated  [{runs[method].fps:.1f} frames/s]")
     parameters = {
         **settings.to_dict(), "segment_lengths": list(lengths), "depth_source": depth.describe(),
         "init_source": init.describe(), "frames": n,
     }
-    write_metrics(out / "metrics.json", evaluations, runs, lengths, parameters, seq.meta)
+    write_metrics(out / "metrics.json", evaluations, runs, lengths, parameters, seq.meta,
+                  None if gt is not None else NO_GROUND_TRUTH)
     estimates = {labels[m]: r.poses for m, r in runs.items()}
     plot_top_view(out / "top_view.png", gt, estimates)
-    plot_frame_errors(out / "frame_errors.png", gt, estimates, settings.alignment)
+    if gt is not None:
+        plot_frame_errors(out / "frame_errors.png", gt, estimates, settings.alignment)
     for m, r in runs.items():
         for maps in r.samples:
             plot_error_maps(out / f"error_maps_{method_slug(m)}_{maps.frame:04d}.png", maps, labels[m])

@@ -102,12 +102,17 @@ def write_metrics(
     segment_lengths: tuple[float, ...],
     parameters: Mapping[str, Any],
     sequence_meta: Mapping[str, Any],
+    not_evaluated: str | None = None,
 ) -> None:
-    """``metrics.json``: results per method, segment lengths, parameters (with the seed), sequence metadata."""
+    """``metrics.json``: results per method, segment lengths, parameters (with the seed), sequence
+    metadata; ``evaluated`` says whether there are metrics, and ``not_evaluated`` why not (a
+    sequence without ground truth: then every run has its speed and correction statistics only)."""
     write_json_atomic(path, {
         "segment_lengths_m": list(segment_lengths),
         "parameters": dict(parameters),
         "seed": parameters.get("seed"),
         "sequence": dict(sequence_meta),
-        "results": {m: {**evaluations[m].to_dict(), **run_summary(runs[m])} for m in evaluations},
+        "evaluated": not_evaluated is None,
+        **({"not_evaluated": not_evaluated} if not_evaluated is not None else {}),
+        "results": {m: {**(evaluations[m].to_dict() if m in evaluations else {}), **run_summary(runs[m])} for m in runs},
     })

@@ -35,6 +35,7 @@ from docvo.correction.config import DOCConfig
 from docvo.correction.method import MethodError, MethodResult, PairInput, PoseCorrectionMethod, TripletInput, check_method, check_result
 from docvo.data.resize import at_resolution, resize_nearest
 from docvo.data.sequence import Sequence, check_frame_image
+from docvo.geometry.validation import check_intrinsics
 from docvo.metrics.alignment import check_poses
 from docvo.vo.depth_sources import DepthSource
 from docvo.vo.error_maps import ErrorMaps, error_maps
@@ -225,7 +226,8 @@ def run_sequence(
     if not 2 <= N <= len(seq):
         raise ValueError(f"need 2 <= frames <= {len(seq)} (the sequence length), got {N}")
     frames = _FrameCache(seq, depth_source if method != "none" else None, config.explainability_mask)
-    K = torch.as_tensor(np.asarray(seq.K), dtype=torch.float32)
+    # what every method is handed is checked here, so that bad input is docvo's error, not the method's
+    K = check_intrinsics("the sequence's K", torch.as_tensor(np.asarray(seq.K), dtype=torch.float32), 1)[0]
     samples_wanted = set(sample_frames) if method != "none" else set()
 
     poses = np.tile(np.eye(4), (N, 1, 1))

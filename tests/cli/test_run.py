@@ -52,3 +52,41 @@ def test_library_messages_get_the_option_they_name(argv, message, capsys, tmp_pa
     err = one_line_error(capsys, ["run", "analytic", "--frames", "3", "--working-size", "32x16", "--no-progress",
                                   "--out", str(tmp_path), *argv])
     assert err.endswith(message), err
+
+
+def _kitti_folder(tmp_path, depth: bool, poses: bool):
+    """A KITTI odometry sequence folder as downloaded (no meta.json), with or without depth and poses."""
+    import shutil
+
+    from docvo.synthetic.corridor import warmed_corridor
+    from docvo.testing.dataset_layouts import write_kitti_odometry
+
+    seq = warmed_corridor(5, (64, 24))
+    root = write_kitti_odometry(seq, tmp_path / "sequences" / "00")
+    for name in ("meta.json", *(() if poses else ("poses.txt",))):
+        (root / name).unlink()
+    for name in ("dynamic", "explainable", "occlusion", "flow", *(() if depth else ("depth",))):
+        shutil.rmtree(root / name)
+    return root, seq
+
+
+def test_a_folder_without_depth_fails_before_the_first_method_and_says_what_to_pass(capsys, tmp_path):
+    root, _ = _kitti_folder(tmp_path, depth=False, poses=True)
+    out = tmp_path / "out"
+    err = one_line_error(capsys, ["run", str(root), "--method", "none", "doc", "--no-progress", "--out", str(out)])
+    assert "frame 0 has none" in err and "--depth network --init network --checkpoint checkpoints/tiny_street/networks.pt" in err
+    assert "RTE" not in capsys.readouterr().out and not out.exists()   # no 'none' row was run first
+
+
+def test_a_folder_without_poses_runs_and_writes_unevaluated_trajectories(capsys, tmp_path):
+    from docvo.data.trajectory_files import write_kitti
+
+    root, seq = _kitti_folder(tmp_path, depth=True, poses=False)
+    write_kitti(tmp_path / "init.txt", seq.poses)
+    out = tmp_path / "out"
+    assert main(["run", str(root), "--method", "none", "doc", "--init", f"file:{tmp_path / 'init.txt'}",
+                 "--depth", f"dir:{root / 'depth'}", "--no-progress", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "not evaluated" in text and "RTE (%)" not in text
+    assert json.loads((out / "metrics.json").read_text())["evaluated"] is False
+    assert (out / "trajectory_doc.kitti.txt").is_file()

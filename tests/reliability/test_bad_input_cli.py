@@ -151,9 +151,8 @@ ROWS: list[tuple[str, list[str], int, str]] = [
     ("eval/binary", ["eval", "{tmp}/binary.txt", "{tmp}/gt.txt"], 1, "binary.txt"),
     ("eval/columns", ["eval", "{tmp}/cols.txt", "{tmp}/gt.txt"], 1, "cols.txt:1"),
     ("eval/non-rigid", ["eval", "{tmp}/gt.txt", "{tmp}/scaled.txt", "--lengths", "1"], 1, "scaled.txt:1"),
-    ("eval/static ground truth", ["eval", "{tmp}/static.txt", "{tmp}/gt.txt", "--lengths", "1"], 1, "segment"),
+    ("eval/static ground truth", ["eval", "{tmp}/static.txt", "{tmp}/gt.txt", "--lengths", "1"], 1, "coincide"),
     ("eval/lengths negative", ["eval", "{tmp}/gt.txt", "{tmp}/gt.txt", "--lengths", "-5"], 1, "segment lengths"),
-    ("eval/lengths too long", ["eval", "{tmp}/gt.txt", "{tmp}/gt.txt", "--lengths", "50"], 1, "50"),
     # --- render / demo ----------------------------------------------------------------------
     ("render/unknown scene", ["render", "--scene", "moon", "--frames", "2", "--out", "{tmp}/r"], 1, "unknown scene 'moon'"),
     ("render/frames 0", ["render", "--scene", "plane", "--frames", "0", "--size", "16x8", "--out", "{tmp}/r"], 1, "frames"),

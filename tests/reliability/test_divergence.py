@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 
 import numpy as np
 import pytest
@@ -132,10 +133,12 @@ def test_pipeline_never_writes_a_nan_pose_with_absurd_rates(method, tiny_corrido
 
 
 @pytest.mark.parametrize("method", ["doc", "doc+"])
-def test_pipeline_falls_back_when_the_correction_returns_nan(method, monkeypatch, tiny_corridor) -> None:
-    """Guard: if the correction ever returned a non-finite pose vector (unflagged), the pipeline keeps
-    the initial pose(s) for that frame and flags it, instead of chaining NaN into the trajectory."""
-    import docvo.vo.pipeline as pipeline
+def test_pipeline_stops_naming_the_method_when_the_correction_returns_nan(method, monkeypatch, tiny_corridor) -> None:
+    """Guard: if the correction ever returned a non-finite pose vector (unflagged: a bug, since its
+    own guards fall back), the run stops with a MethodError naming the method and the frame, as for
+    any method of the interface, and the poses before it are checkpointed, all finite."""
+    import docvo.correction.builtin_methods as builtin
+    from docvo.correction.method import MethodError
 
     def breaking(real, fields):
         def broken(*args, **kwargs):
@@ -147,9 +150,11 @@ def test_pipeline_falls_back_when_the_correction_returns_nan(method, monkeypatch
 
         return broken
 
-    monkeypatch.setattr(pipeline, "refine_pair", breaking(pipeline.refine_pair, ["xi"]))
-    monkeypatch.setattr(pipeline, "refine_triplet", breaking(pipeline.refine_triplet, ["xi_cur"]))
+    monkeypatch.setattr(builtin, "refine_pair", breaking(builtin.refine_pair, ["xi"]))
+    monkeypatch.setattr(builtin, "refine_triplet", breaking(builtin.refine_triplet, ["xi_cur"]))
     init = NoisyGroundTruthPoses(tiny_corridor.poses, PoseNoise(), seed=0)
-    r = run_sequence(tiny_corridor, method, GroundTruthDepth(tiny_corridor), init, DOCConfig(iterations=1), progress=False)
-    assert np.isfinite(r.poses).all() and r.fell_back.all()
-    np.testing.assert_array_equal(r.relative, r.relative_initial)
+    saved = []
+    with pytest.raises(MethodError, match=re.escape(f"method '{method}' returned a non-finite or non-rigid pose at frame 1")):
+        run_sequence(tiny_corridor, method, GroundTruthDepth(tiny_corridor), init, DOCConfig(iterations=1),
+                     progress=False, checkpoint=saved.append)
+    assert saved and np.isfinite(saved[-1]).all()
