@@ -1,15 +1,22 @@
 # Two entry points: `make demo` and `make test`. Both (re)build .venv from pyproject.toml when it
 # is missing or older than pyproject.toml.
+#
+# A smaller install (docvo runs on the CPU; PyPI's torch brings ~3 GB of CUDA libraries):
+#   make demo TORCH_INDEX_URL=https://download.pytorch.org/whl/cpu   torch from that index first
+#   make demo VENV_FLAGS=--system-site-packages                      reuse a torch already installed
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 PIP := $(PY) -m pip
+TORCH_INDEX_URL ?=
+VENV_FLAGS ?=
 
 .PHONY: demo test bench checkpoint clean-venv
 
 $(VENV)/.runtime: pyproject.toml
-	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV_FLAGS) $(VENV)
 	$(PIP) install -q --upgrade pip
+	$(if $(TORCH_INDEX_URL),$(PIP) install -q torch --index-url $(TORCH_INDEX_URL))
 	$(PIP) install -q -e .
 	@touch $@
 
