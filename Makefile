@@ -11,7 +11,7 @@ PIP := $(PY) -m pip
 TORCH_INDEX_URL ?=
 VENV_FLAGS ?=
 
-.PHONY: demo test bench checkpoint clean-venv
+.PHONY: demo test notebooks bench checkpoint clean-venv
 
 $(VENV)/.runtime: pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV_FLAGS) $(VENV)
@@ -29,6 +29,14 @@ demo: $(VENV)/.runtime
 
 test: $(VENV)/.dev
 	$(PY) -m pytest -q
+
+# The lessons in JupyterLab: right-click a notebooks/NN_*.py file, Open With > Jupytext Notebook.
+$(VENV)/.notebooks: pyproject.toml $(VENV)/.runtime
+	$(PIP) install -q -e '.[notebooks]'
+	@touch $@
+
+notebooks: $(VENV)/.notebooks
+	$(VENV)/bin/jupyter lab notebooks/
 
 bench: $(VENV)/.dev
 	$(PY) benchmarks/bench_correction.py

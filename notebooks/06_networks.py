@@ -27,7 +27,6 @@
 # %% tags=["parameters"]
 import os
 
-os.environ["MPLBACKEND"] = "Agg"  # headless-safe backend; figures are shown as PNGs by show()
 for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
     os.environ.setdefault(_var, "1")  # the machine may be shared: one thread each
 import torch

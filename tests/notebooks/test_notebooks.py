@@ -7,8 +7,8 @@ The kernel: a kernelspec named ``python3`` is written into a temporary directory
 ``sys.executable`` (the interpreter running pytest, i.e. the venv's), so the test needs no
 ``ipykernel install`` by hand and cannot pick up another Python from ``PATH`` (the venv's own
 ``share/jupyter/kernels/python3`` spec runs plain ``python``).  Its environment pins one thread for
-OpenMP, MKL and numba and selects the Agg backend (the machine is shared; competing threads slowed
-the correction many times).
+OpenMP, MKL and numba (the machine is shared; competing threads slowed the correction many times) and
+uses Jupyter's inline matplotlib backend, as a student's kernel does.
 """
 
 from __future__ import annotations
@@ -24,7 +24,9 @@ ROOT = Path(__file__).resolve().parents[2]
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.py"))
 #: Per-cell limit (seconds); the notebooks aim at well under a minute each in total.
 CELL_TIMEOUT = 300
-THREAD_ENV = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
+THREAD_ENV = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"}
+#: Jupyter's own backend (what a kernel uses when nothing else is set), also for headless runs.
+INLINE = "module://matplotlib_inline.backend_inline"
 
 
 @pytest.fixture(scope="session")
@@ -37,7 +39,7 @@ def kernel_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
         "argv": [sys.executable, "-m", "ipykernel_launcher", "-f", "{connection_file}"],
         "display_name": "docvo test kernel",
         "language": "python",
-        "env": THREAD_ENV,
+        "env": {**THREAD_ENV, "MPLBACKEND": INLINE},
     }))
     return root
 
@@ -46,12 +48,18 @@ def test_notebooks_found() -> None:
     assert len(NOTEBOOKS) == 8, [p.name for p in NOTEBOOKS]
 
 
+def nb_source(nb) -> str:
+    return "\n".join(c.source for c in nb.cells if c.cell_type == "code")
+
+
 def _parameters_cell_first(nb) -> None:
     code = [c for c in nb.cells if c.cell_type == "code"]
     assert code, "notebook has no code cell"
     first = code[0]
     assert "parameters" in first.metadata.get("tags", []), "the first code cell must be tagged 'parameters'"
-    assert "torch.set_num_threads(1)" in first.source and "MPLBACKEND" in first.source
+    assert "torch.set_num_threads(1)" in first.source
+    # Jupyter's inline backend, as a student's own plt.show() needs: no lesson forces another
+    assert "MPLBACKEND" not in nb_source(nb) and "matplotlib.use(" not in nb_source(nb)
 
 
 @pytest.mark.gl
@@ -79,3 +87,18 @@ def test_notebook_executes(path: Path, kernel_dir: Path, tmp_path: Path) -> None
     images = sum(1 for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])
                  if "image/png" in o.get("data", {}))
     assert images >= 1, "the notebook showed no picture"
+
+
+def test_a_students_own_plot_shows_in_a_lesson_kernel(kernel_dir: Path, tmp_path: Path) -> None:
+    """``plt.plot(...); plt.show()`` in a cell gives an image, as in Jupyter (the lessons force no
+    headless backend that would swallow it)."""
+    nbformat = pytest.importorskip("nbformat")
+    nbclient = pytest.importorskip("nbclient")
+    from jupyter_client.kernelspec import KernelSpecManager
+    from jupyter_client.manager import KernelManager
+
+    nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell("import matplotlib.pyplot as plt\nplt.plot([0, 1], [1, 0]); plt.show()")])
+    ksm = KernelSpecManager(kernel_dirs=[str(kernel_dir)], ensure_native_kernel=False)
+    km = KernelManager(kernel_name="python3", kernel_spec_manager=ksm)
+    nbclient.NotebookClient(nb, km=km, kernel_name="python3", timeout=120).execute(cwd=str(tmp_path))
+    assert any("image/png" in o.get("data", {}) for o in nb.cells[0].outputs), nb.cells[0].outputs
