@@ -32,7 +32,17 @@ DEMO_SIZE = "416x128"
 
 
 class Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
-    """Defaults in every option's help, descriptions kept as written."""
+    """Defaults in an option's help where it has one to show, descriptions kept as written: no
+    "(default: None)" (a required option, or one whose absence means "the preset's own"), no
+    "(default: False)" on a flag, and none added to a help that already states its default."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        help_text = action.help or ""
+        if (action.default is None or action.default is argparse.SUPPRESS or action.required
+                or isinstance(action, (argparse._StoreTrueAction, argparse._StoreFalseAction))
+                or "default" in help_text or not help_text):
+            return action.help
+        return super()._get_help_string(action)
 
 
 class Parser(argparse.ArgumentParser):

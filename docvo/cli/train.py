@@ -25,8 +25,11 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, help="override the preset's seed")
     p.add_argument("--supervision", choices=SUPERVISIONS, help="override the loss (default: self)")
     p.add_argument("--batch-size", type=int, help="override the preset's batch size")
-    p.add_argument("--threads", type=int, help="torch CPU threads per process")
-    p.add_argument("--device", choices=DEVICES, default="cpu")
+    p.add_argument("--threads", type=int, help="threads per process for torch, numba and BLAS together "
+                   "(default: the preset's)")
+    p.add_argument("--device", choices=DEVICES, default="cpu",
+                   help="cpu; cuda (one GPU per process, cuda:LOCAL_RANK under torchrun; refused where torch sees "
+                        "none); auto (cuda where available, else cpu)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -43,6 +46,24 @@ def run(args: argparse.Namespace) -> int:
     metadata = {"preset": args.config, "data": [str(p) for p in args.data], "val": [str(p) for p in (args.val or [])]}
     sequences = [open_sequence(p) for p in args.data]
     val = [open_sequence(p) for p in args.val] if args.val else None
-    train(config, sequences, args.out, val_sequences=val, resume=args.resume, progress=not args.no_progress,
-          device=args.device, metadata=metadata)
+    result = train(config, sequences, args.out, val_sequences=val, resume=args.resume, progress=not args.no_progress,
+                   device=args.device, metadata=metadata)
+    if result.is_main:   # under torchrun only rank 0 reports (it wrote the files)
+        print(trained_summary(result))
     return 0
+
+
+def trained_summary(result) -> str:
+    """What a finished training wrote and where it ended: step, last losses, the files."""
+    from docvo.training.trainer import CHECKPOINT, CONFIG, HISTORY, NETWORKS
+
+    last = result.history[-1] if result.history else {}
+    val = result.val_history[-1] if result.val_history else {}
+    loss = last.get("total_mean_over_ranks", last.get("total"))
+    losses = f"training loss {loss:.4f}" if loss is not None else "no training loss logged"
+    if val:
+        key = "total" if "total" in val else next(iter(val))
+        losses += f", validation {key} {val[key]:.4f}"
+    files = ", ".join(str(result.out_dir / f) for f in (NETWORKS, CHECKPOINT, HISTORY, CONFIG))
+    return (f"trained to step {result.step} ({losses})\nwrote {files}\n"
+            f"use it with: docvo run DIR --depth network --init network --checkpoint {result.out_dir / NETWORKS}")

@@ -60,6 +60,7 @@ class TrainResult:
     pose_net: PoseNet
     out_dir: Path
     metadata: dict[str, Any] = field(default_factory=dict)
+    is_main: bool = True   # this process is rank 0 (the one that wrote the files)
 
 
 def batch_indices(step: int, batch_size: int, n: int, seed: int) -> list[int]:
@@ -216,4 +217,4 @@ def _train(
                             metadata={**run_meta, "history": history, "val_history": val_history})
     barrier(info)
     return TrainResult(step=step, history=history, val_history=val_history, depth_net=model.depth_net,
-                       pose_net=model.pose_net, out_dir=out, metadata=run_meta)
+                       pose_net=model.pose_net, out_dir=out, metadata=run_meta, is_main=info.is_main)

@@ -2,6 +2,7 @@
 light start (``docvo --help`` and ``docvo eval`` load neither torch, sim nor matplotlib)."""
 
 import dataclasses
+import re
 import subprocess
 import sys
 
@@ -25,6 +26,27 @@ def test_help_exits_zero(command, capsys):
     assert "usage: docvo" in text
     if command in (["run"], ["demo"]):
         assert "--lr-translation" in text and "(default: " in text
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_help_shows_only_defaults_worth_showing(command):
+    """Every option has a help text, and no help reads "(default: None)", "(default: False)" or
+    names a default twice."""
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.dest == "command").choices[command]
+    text = sub.format_help()
+    assert "(default: None)" not in text and "(default: False)" not in text
+    assert not re.search(r"\(default: [^)]*\)\s*\(default:", text), text
+    for action in sub._actions:
+        assert action.help, f"docvo {command} {'/'.join(action.option_strings) or action.dest} has no help"
+
+
+def test_top_level_help_lists_every_study_preset(capsys):
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    for name in PRESETS:
+        assert name in text
 
 
 def test_start_is_light(tmp_path):

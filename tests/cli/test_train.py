@@ -26,7 +26,9 @@ def test_train_then_eval_depth(directory, tmp_path, capsys, one_torch_thread):
     assert ckpt["step"] == 2 and ckpt["train_config"]["seed"] == 3 and ckpt["train_config"]["batch_size"] == 2
     config = json.loads((out / "config.json").read_text())
     assert config["metadata"]["preset"] == "tiny" and config["metadata"]["data"] == [str(directory)]
-    capsys.readouterr()
+    said = capsys.readouterr().out   # a finished training says what it wrote and how to use it
+    assert "trained to step 2 (training loss" in said and "validation" in said
+    assert str(out / "networks.pt") in said and str(out / "history.json") in said and "--checkpoint" in said
     assert main(["eval-depth", "--checkpoint", str(out / "networks.pt"), "--data", str(directory)]) == 0
     report = json.loads(capsys.readouterr().out)
     assert set(report[str(directory)]) == {"abs_rel", "abs_rel_median_scaled", "pixels"}
