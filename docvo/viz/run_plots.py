@@ -13,12 +13,14 @@ import os
 from typing import TYPE_CHECKING, Mapping
 
 import numpy as np
+from matplotlib.ticker import MaxNLocator
 from numpy.typing import NDArray
 
 from docvo.data.sequence import rebase_to_first
 from docvo.metrics.alignment import AlignMethod
 from docvo.metrics.trajectory import frame_to_frame_errors, position_errors
 from docvo.viz.figures import new_figure, save_figure
+from docvo.viz.style import legend_outside, series_styles
 
 if TYPE_CHECKING:  # annotations only: viz draws what vo computes, it does not import vo
     from docvo.vo.error_maps import ErrorMaps
@@ -28,21 +30,26 @@ Poses = NDArray[np.float64]
 
 
 def plot_top_view(path: str | os.PathLike[str], gt_w_c: Poses | None, estimates: Mapping[str, Poses]) -> None:
-    """Ground truth (where there is one) against each estimate, x-z plane of the first camera."""
-    fig = new_figure(figsize=(6, 6))
+    """Ground truth (where there is one) against each estimate, x-z plane of the first camera; each
+    method in its own colour and line style (:mod:`docvo.viz.style`), the legend outside."""
+    fig = new_figure(figsize=(7.5, 6))
     ax = fig.subplots()
+    styles = series_styles(["ground truth", *estimates])
     if gt_w_c is not None:
         gt = rebase_to_first(gt_w_c)
-        ax.plot(gt[:, 0, 3], gt[:, 2, 3], "k-", lw=2, label="ground truth")
+        st = styles["ground truth"]
+        ax.plot(gt[:, 0, 3], gt[:, 2, 3], lw=st["lw"], label="ground truth", color=st["color"], alpha=0.5)
     for name, est in estimates.items():
-        ax.plot(est[:, 0, 3], est[:, 2, 3], lw=1.2, label=name)
+        st = styles[name]
+        ax.plot(est[:, 0, 3], est[:, 2, 3], label=name, ms=4, markevery=[len(est) - 1], **st)
     ax.plot(0, 0, "ko", ms=4)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("z (m)")
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_title("Top view (first camera frame, unaligned)")
-    ax.legend()
+    legend_outside(ax, fontsize=8)
     ax.grid(alpha=0.3)
+    fig.tight_layout()
     save_figure(fig, path)
 
 
@@ -50,22 +57,24 @@ def plot_frame_errors(
     path: str | os.PathLike[str], gt_w_c: Poses, estimates: Mapping[str, Poses], alignment: AlignMethod = "se3"
 ) -> None:
     """Per frame: position error after ``alignment`` (ATE's terms) and frame-to-frame RPE."""
-    fig = new_figure(figsize=(8, 8))
+    fig = new_figure(figsize=(9.5, 8))
     axes = fig.subplots(3, 1, sharex=True)
+    styles = series_styles(estimates)
     for name, est in estimates.items():
         ate, _ = position_errors(gt_w_c, est, alignment)
         rpe_t, rpe_r = frame_to_frame_errors(gt_w_c, est)
         frames = np.arange(len(est))
-        axes[0].plot(frames, ate, label=name)
-        axes[1].plot(frames[1:], rpe_t, label=name)
-        axes[2].plot(frames[1:], rpe_r, label=name)
+        st = {k: styles[name][k] for k in ("color", "ls", "lw")}
+        axes[0].plot(frames, ate, label=name, **st)
+        axes[1].plot(frames[1:], rpe_t, label=name, **st)
+        axes[2].plot(frames[1:], rpe_r, label=name, **st)
     axes[0].set_ylabel(f"position error (m)\n{alignment} aligned")
     axes[1].set_ylabel("RPE translation (m)")
     axes[2].set_ylabel("RPE rotation (deg)")
     axes[2].set_xlabel("frame")
     for ax in axes:
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+    legend_outside(axes[0], fontsize=8)
     fig.tight_layout()
     save_figure(fig, path)
 
@@ -115,28 +124,34 @@ def plot_point_cloud_map(
     gt = rebase_to_first(gt_w_c) if gt_w_c is not None else None
     fig = new_figure(figsize=(13, 6))
     ax = fig.add_subplot(1, 2, 1)
+    colour = series_styles(["ground truth", method])[method]["color"]
     ax.scatter(p[:, 0], p[:, 2], c=c, s=0.5, linewidths=0)
     if gt is not None:
         ax.plot(gt[:, 0, 3], gt[:, 2, 3], "k-", lw=1.5, label="ground truth")
-    ax.plot(est_e_c[:, 0, 3], est_e_c[:, 2, 3], "r-", lw=1.5, label=method)
+    ax.plot(est_e_c[:, 0, 3], est_e_c[:, 2, 3], "--", color=colour, lw=1.5, label=method)
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("z (m)")
-    ax.set_title(f"Map from {method} poses: top view")
-    ax.legend()
+    ax.xaxis.set_major_locator(MaxNLocator(5))   # a long thin map otherwise crowds its x ticks
+    ax.set_title(f"Map from the poses of {method}: top view", fontsize=10)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(0.0, -0.12), ncol=2, frameon=False)
     ax3 = fig.add_subplot(1, 2, 2, projection="3d")
     ax3.set_proj_type("persp")
     # Axes (x, z, -y): forward into the picture, up = -y (OpenCV y points down).
     ax3.scatter(p[:, 0], p[:, 2], -p[:, 1], c=c, s=0.5, linewidths=0, depthshade=False)
     if gt is not None:
         ax3.plot(gt[:, 0, 3], gt[:, 2, 3], -gt[:, 1, 3], "k-", lw=1.5)
-    ax3.plot(est_e_c[:, 0, 3], est_e_c[:, 2, 3], -est_e_c[:, 1, 3], "r-", lw=1.5)
+    ax3.plot(est_e_c[:, 0, 3], est_e_c[:, 2, 3], -est_e_c[:, 1, 3], "--", color=colour, lw=1.5)
     ax3.view_init(elev=25, azim=-120)
     xyz = np.column_stack([p[:, 0], p[:, 2], -p[:, 1]]) if len(p) else est_e_c[:, :3, 3][:, [0, 2, 1]]
     ax3.set_box_aspect(np.maximum(np.ptp(xyz, axis=0), 1.0))
-    ax3.set_xlabel("x (m)")
-    ax3.set_ylabel("z (m)")
-    ax3.set_zlabel("up (m)")
-    ax3.set_title("perspective view")
+    for axis in (ax3.xaxis, ax3.yaxis, ax3.zaxis):
+        axis.set_major_locator(MaxNLocator(4))   # few ticks: a 3-D axis seen end-on overprints its labels
+    ax3.tick_params(labelsize=7)
+    ax3.set_xlabel("x (m)", fontsize=8)
+    ax3.set_ylabel("z (m)", fontsize=8)
+    ax3.zaxis.set_rotate_label(False)           # read bottom to top, not upside down
+    ax3.set_zlabel("up (m)", rotation=90, fontsize=8)
+    ax3.set_title("perspective view", fontsize=10)
     fig.tight_layout()
     save_figure(fig, path)

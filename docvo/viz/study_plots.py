@@ -14,6 +14,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from docvo.viz.figures import new_figure, save_figure
+from docvo.viz.style import legend_outside, plain_ticks, series_styles
 
 
 def plot_convergence_frequency(summary: Mapping[str, Any], path: str | os.PathLike[str], success_rot_deg: float, success_trans_m: float) -> None:
@@ -25,6 +26,7 @@ def plot_convergence_frequency(summary: Mapping[str, Any], path: str | os.PathLi
     fig = new_figure(figsize=(4.2 * len(kinds), 3.4))
     axes = fig.subplots(1, len(kinds), squeeze=False)
     n = len(summary)
+    styles = series_styles(summary)
     for ax, k in zip(axes[0], kinds):
         for j, (label, s) in enumerate(summary.items()):
             rows = [r for r in s["by_magnitude"] if r["kind"] == k]
@@ -32,7 +34,7 @@ def plot_convergence_frequency(summary: Mapping[str, Any], path: str | os.PathLi
             x = np.array([r["magnitude"] for r in rows]) * 1.06 ** (j - (n - 1) / 2)
             y = np.array([r["success_rate"] for r in rows])
             lo, hi = _interval_bounds([r.get("success_interval") for r in rows], y)
-            ax.errorbar(x, y, yerr=[y - lo, hi - y], marker="o", ms=4, capsize=2, lw=1, label=label)
+            ax.errorbar(x, y, yerr=[y - lo, hi - y], ms=4, capsize=2, label=label, **styles[label])
         rows = [r for r in next(iter(summary.values()))["by_magnitude"] if r["kind"] == k]
         ax.set_xscale("log")
         ax.minorticks_off()
@@ -45,7 +47,7 @@ def plot_convergence_frequency(summary: Mapping[str, Any], path: str | os.PathLi
         ax.set_xticks([r["magnitude"] for r in rows], ticks, fontsize=7)
         ax.set(xlabel=xlabel, ylabel="frequency of convergence", title=k, ylim=(-0.03, 1.03))
         ax.grid(alpha=0.3)
-    axes[0][-1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+    legend_outside(axes[0][-1])
     fig.suptitle(f"success (95 % Wilson intervals): rotation < {success_rot_deg} deg and translation < {success_trans_m} m", fontsize=9)
     fig.tight_layout()
     save_figure(fig, path, dpi=110)
@@ -61,8 +63,8 @@ def plot_error_per_iteration(summary: Mapping[str, Any], path: str | os.PathLike
         raise ValueError(f"against must be 'iteration' or 'time', got {against!r}")
     fig = new_figure(figsize=(10.5, 3.4))
     a, b = fig.subplots(1, 2)
-    styles = ("-", "--", "-.", ":")
-    for j, (label, s) in enumerate(summary.items()):
+    styles = series_styles(summary)
+    for label, s in summary.items():
         rot, trans = s["mean_rot_err_deg_per_iteration"], s["mean_trans_err_m_per_iteration"]
         if against == "iteration":
             x = np.arange(len(rot))
@@ -70,38 +72,50 @@ def plot_error_per_iteration(summary: Mapping[str, Any], path: str | os.PathLike
             x = np.linspace(0, s["seconds"], len(rot))[1:]
             rot, trans = rot[1:], trans[1:]
         for ax, y in ((a, rot), (b, trans)):
-            ax.plot(x, y, ls=styles[j % len(styles)], color=f"C{j}", marker="o", ms=4, markevery=[len(x) - 1], label=label)
+            ax.plot(x, y, ms=4, markevery=[len(x) - 1], label=label, **styles[label])
     xlabel = "iteration" if against == "iteration" else "wall time for the table (s, log)"
     a.set(xlabel=xlabel, ylabel="mean rotation error (deg)", yscale="log")
     b.set(xlabel=xlabel, ylabel="mean translation error (m)", yscale="log")
     for ax in (a, b):
         if against == "time":
             ax.set_xscale("log")
-            _plain_ticks(ax.xaxis)
-        _plain_ticks(ax.yaxis)
+            plain_ticks(ax.xaxis)
+        plain_ticks(ax.yaxis)
         ax.grid(alpha=0.3)
-    b.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+    legend_outside(b)
     fig.tight_layout()
     save_figure(fig, path, dpi=110)
 
 
 def plot_final_errors(final_errors: Mapping[str, tuple[np.ndarray, np.ndarray]], path: str | os.PathLike[str]) -> None:
-    """Box plots of the final rotation (deg) and translation (m) errors, ``label -> (rot (n,), trans (n,))``,
-    one box per configuration (floored at 1e-6 deg and 1e-7 m for the log axis; the infinite
-    errors of hypotheses a method failed on are left out)."""
+    """Horizontal box plots of the final rotation (deg) and translation (m) errors, ``label -> (rot
+    (n,), trans (n,))``, one box per configuration in its method's colour (labels read across, however
+    long), on log axes: errors of exactly 0 (a start kept at the truth) cannot be drawn there and
+    are counted in the label instead of being floored, and the infinite errors of hypotheses a
+    method failed on are left out."""
     labels = list(final_errors)
-    rot = [final_errors[l][0][np.isfinite(final_errors[l][0])] for l in labels]
-    trans = [final_errors[l][1][np.isfinite(final_errors[l][1])] for l in labels]
-    fig = new_figure(figsize=(max(6, 1.2 * len(labels) + 4), 3.6))
-    a, b = fig.subplots(1, 2)
-    a.boxplot([np.maximum(x, 1e-6) for x in rot])
-    b.boxplot([np.maximum(x, 1e-7) for x in trans])
-    a.set(ylabel="final rotation error (deg)", yscale="log")
-    b.set(ylabel="final translation error (m)", yscale="log")
-    for ax in (a, b):
-        ax.set_xticks(range(1, len(labels) + 1), labels)
-        ax.tick_params(axis="x", rotation=30, labelsize=7)
-        ax.grid(alpha=0.3)
+    styles = series_styles(labels)
+    fig = new_figure(figsize=(10, 1.2 + 0.45 * len(labels)))
+    axes = fig.subplots(1, 2, sharey=True)
+    names = list(labels)
+    for ax, k, name in ((axes[0], 0, "final rotation error (deg)"), (axes[1], 1, "final translation error (m)")):
+        for i, label in enumerate(labels):
+            x = np.asarray(final_errors[label][k], float)
+            x = x[np.isfinite(x)]
+            positive = x[x > 0]
+            zeros = int((x == 0).sum())
+            y = len(labels) - i
+            if len(positive):
+                box = ax.boxplot([positive], positions=[y], widths=0.6, orientation="horizontal", patch_artist=True,
+                                 medianprops={"color": "black"}, flierprops={"ms": 2, "alpha": 0.3, "mec": "0.4"})
+                for patch in box["boxes"]:
+                    patch.set(facecolor=styles[label]["color"], alpha=0.35, edgecolor=styles[label]["color"])
+            if zeros and k == 0:
+                names[i] = f"{label} ({zeros} at 0 deg)"
+        ax.set(xlabel=name, xscale="log", ylim=(0.4, len(labels) + 0.6))
+        plain_ticks(ax.xaxis)
+        ax.grid(alpha=0.3, axis="x")
+    axes[0].set_yticks(range(len(labels), 0, -1), names, fontsize=7)
     fig.tight_layout()
     save_figure(fig, path, dpi=110)
 
@@ -128,9 +142,9 @@ def plot_learning_rate_choice(path: str | os.PathLike[str], choice: Mapping[str,
     for ax in (a, b):
         ax.axvline(choice["chosen_lr"], color="k", lw=0.8, ls=":")
         ax.grid(alpha=0.3)
-        _plain_ticks(ax.yaxis)
-        _plain_ticks(ax.xaxis)
-    b.legend(fontsize=7)
+        plain_ticks(ax.yaxis)
+        plain_ticks(ax.xaxis)
+    legend_outside(b)
     fig.suptitle(f"chosen on the tuning seeds: lr = {choice['chosen_lr']:g} (dotted)", fontsize=9)
     fig.tight_layout()
     save_figure(fig, path, dpi=110)
@@ -164,7 +178,7 @@ def plot_sequence_accuracy(per_scene: Mapping[str, Mapping[str, Any]], path: str
             ax.axhline(base["metrics"][metric]["estimate"], color="k", ls="--", lw=0.8, label="initial poses")
             ax.set_xticks(range(len(ticks)), [f"{m.upper()}\n{names.get(o, o)}" for m, o in ticks], fontsize=7)
             ax.set(ylabel=label, yscale="log")
-            _plain_ticks(ax.yaxis)
+            plain_ticks(ax.yaxis)
             ax.set_title(f"{scene}, {noise} ({len(per_scene[scene]['cells'])} seeds)", fontsize=9)
             ax.grid(alpha=0.3, axis="y")
     axes[0][-1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
@@ -245,16 +259,3 @@ def _interval_bounds(intervals: Sequence[Mapping[str, Any] | None], estimate: np
     lo = np.array([e if d is None or d.get("low") is None else d["low"] for d, e in zip(intervals, estimate)], float)
     hi = np.array([e if d is None or d.get("high") is None else d["high"] for d, e in zip(intervals, estimate)], float)
     return lo, hi
-
-
-def _plain_ticks(axis: Any) -> None:
-    """Major and minor tick labels of ``axis`` as plain numbers (``4``, ``0.02``), not ``4x10^0``."""
-    from matplotlib.ticker import FuncFormatter
-
-    def minor(v: float, _: Any) -> str:
-        lo, hi = sorted(axis.get_view_interval())
-        # label minor ticks only where a log axis spans at most a decade (else they crowd)
-        return f"{v:g}" if lo > 0 and hi / lo <= 10 else ""
-
-    axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
-    axis.set_minor_formatter(FuncFormatter(minor))

@@ -51,7 +51,7 @@ def test_error_per_iteration_against_time_spreads_iterations_over_the_seconds(dr
 
 def test_final_errors_has_a_box_per_configuration(drawn):
     study_plots.plot_final_errors({"A": (np.array([0.1, 0.0]), np.array([0.01, 0.0])), "B": (np.ones(3), np.ones(3))}, "unused.png")
-    assert [t.get_text() for t in drawn[0].axes[0].get_xticklabels()] == ["A", "B"]
+    assert [t.get_text() for t in drawn[0].axes[0].get_yticklabels()] == ["A (1 at 0 deg)", "B"]
 
 
 def interval(estimate, half=0.1):
