@@ -114,10 +114,12 @@ def _prepare(scene: str | Scene, frames: int, size: str | tuple[int, int], seed:
 
 
 def iter_frames(scene: Scene, camera: PinholeCamera, poses: np.ndarray, seed: int,
-                options: SequenceOptions, fps: float, gl_info: dict[str, Any] | None = None
-                ) -> Iterator[FrameRecord]:
-    """Render frames one by one (constant memory). ``gl_info``, if given, is filled with the
-    GL renderer strings once the context exists."""
+                options: SequenceOptions, fps: float, gl_info: dict[str, Any] | None = None,
+                first: int = 0) -> Iterator[FrameRecord]:
+    """Render frames one by one (constant memory), from frame ``first`` of ``poses`` on: the
+    records are numbered from 0, their times, object motion and nuisances are those of the frames'
+    places in the whole sequence (frame ``first`` has no previous frame, so no occlusion or flow).
+    ``gl_info``, if given, is filled with the GL renderer strings once the context exists."""
     from tqdm import tqdm
 
     from sim.render import Renderer
@@ -135,7 +137,7 @@ def iter_frames(scene: Scene, camera: PinholeCamera, poses: np.ndarray, seed: in
         dyn_objects = {k + 1: scene.objects[[o.name for o in scene.objects].index(lab.objects[0])]
                        for k, lab in enumerate(renderer.labels) if lab.dynamic}
         prev = None
-        for i in tqdm(range(len(poses)), desc=f"render {scene.name}", disable=None if options.progress else True):
+        for i in tqdm(range(first, len(poses)), desc=f"render {scene.name}", disable=None if options.progress else True):
             t = i / fps
             lights = (options.nuisance.lights(scene.lights, seed, i)
                       if options.nuisance.changes_lighting else None)
@@ -158,7 +160,7 @@ def iter_frames(scene: Scene, camera: PinholeCamera, poses: np.ndarray, seed: in
                 gt = pair_ground_truth(view.depth, prev[0], camera.K, poses[i], prev[1],
                                        view.labels, motions, options.occlusion_rel_tol)
                 occ, flow = gt.occlusion, gt.flow
-            yield FrameRecord(i, t, poses[i], options.nuisance.apply(view.rgb, seed, i, camera=0),
+            yield FrameRecord(i - first, t, poses[i], options.nuisance.apply(view.rgb, seed, i, camera=0),
                               right, view.depth, dynamic, explainable, occ, flow)
             prev = (view.depth, poses[i], t)
 
@@ -224,22 +226,37 @@ def generate_sequence(scene: str | Scene, frames: int, size: str | tuple[int, in
 
 def render_to_directory(scene: str | Scene, frames: int, size: str | tuple[int, int], seed: int,
                         out: str | Path, scene_params: dict[str, Any] | None = None,
-                        trajectory: np.ndarray | None = None, **options: Any) -> Path:
+                        trajectory: np.ndarray | None = None, first: int = 0,
+                        channels: Any = None, depth_format: str = "npy", **options: Any) -> Path:
     """Render a sequence straight to ``out`` in the KITTI odometry layout (``sim.writer``), one frame
-    at a time. Arguments as for ``generate_sequence``. Returns the directory.
+    at a time. Arguments as for ``generate_sequence``, and:
+
+    * ``first``: render frames ``first .. first + frames - 1`` of the scene's ``first + frames``-frame
+      sequence (the same images, depths and masks as in that sequence; poses re-based to the first
+      rendered frame, times kept; ``meta.json`` records ``first_frame``);
+    * ``channels``: which of ``sim.writer.CHANNELS`` to write (default all; ``rgb`` always);
+    * ``depth_format``: ``npy`` (float32 metres) or ``png16`` (KITTI's uint16, 1/256 m).
 
     This is what ``docvo render --scene street --frames 200 --size 416x128 --seed 0 --out DIR``
     calls.
     """
-    from sim.writer import SequenceWriter
+    from sim.writer import CHANNELS, DEPTH_FORMATS, SequenceWriter, check_channels
 
+    if isinstance(first, bool) or not isinstance(first, int) or first < 0:
+        raise ValueError(f"first must be an integer frame index >= 0, got {first!r}")
+    if frames < 1:
+        raise ValueError(f"frames must be >= 1, got {frames}")
+    channels = check_channels(CHANNELS if channels is None else channels)
+    if depth_format not in DEPTH_FORMATS:
+        raise ValueError(f"unknown depth format {depth_format!r}; choose from {', '.join(DEPTH_FORMATS)}")
     scene, scene_params, options, variant = _resolve(scene, scene_params, options)
     opts = make_options(**options)
-    scene_obj, camera, poses, fps = _prepare(scene, frames, size, seed, scene_params, trajectory, opts)
+    scene_obj, camera, poses, fps = _prepare(scene, first + frames, size, seed, scene_params, trajectory, opts)
+    writer = SequenceWriter(out, channels, depth_format)
     gl_info: dict[str, Any] = {}
-    writer = SequenceWriter(out)
-    for rec in iter_frames(scene_obj, camera, poses, seed, opts, fps, gl_info):
+    for rec in iter_frames(scene_obj, camera, poses, seed, opts, fps, gl_info, first=first):
         writer.write_frame(rec)
-    writer.finish(camera.K, opts.baseline, rebase(poses), np.arange(frames) / fps,
-                  _meta(scene_obj, camera, poses, seed, opts, fps, gl_info, variant))
+    meta = _meta(scene_obj, camera, poses[first:], seed, opts, fps, gl_info, variant)
+    writer.finish(camera.K, opts.baseline, rebase(poses[first:]), np.arange(first, first + frames) / fps,
+                  meta | ({"first_frame": first} if first else {}))
     return Path(out)

@@ -3,7 +3,8 @@
 ``SequenceWriter`` (used by ``sim.sequence.render_to_directory``) writes::
 
     DIR/image_2/000000.png   left RGB        DIR/image_3/000000.png   right RGB (stereo only)
-    DIR/depth/000000.npy     float32 (H, W) planar depth in metres, 0 = no geometry
+    DIR/depth/000000.npy     float32 (H, W) planar depth in metres, 0 = no geometry (or, with
+                             depth_format="png16", 000000.png: uint16 = round(256 * metres), KITTI's)
     DIR/dynamic/000000.png   0/255 moving-object mask
     DIR/explainable/000000.png  0/255 static Lambertian pixels with geometry
     DIR/occlusion/000001.png 0/255, frames i >= 1, relative to frame i-1
@@ -12,7 +13,11 @@
                              and Tr (velodyne-to-camera-0; identity: a rendered rig has no lidar)
     DIR/poses.txt            KITTI poses: 12 floats per line, row-major 3x4 T_w_c, first = identity
     DIR/times.txt            seconds, one per line
-    DIR/meta.json            seed, every parameter, library versions, GL renderer
+    DIR/meta.json            seed, every parameter, library versions, GL renderer, the channels
+                             written and the depth format
+
+Only the ``channels`` asked for are written (all by default; ``rgb`` always): a 200-frame render's
+flow alone is half of its bytes.
 
 Every file is written atomically (temporary file in the same directory, fsync, then ``os.replace``)
 with the mode a plain ``open`` gives (``0o666`` less the umask), exactly as ``docvo.data.atomic``
@@ -98,10 +103,37 @@ def format_calib(K: np.ndarray, baseline: float | None) -> str:
     return "".join(f"{k}: " + " ".join(f"{x:.12e}" for x in P.reshape(-1)) + "\n" for k, P in rows.items())
 
 
-class SequenceWriter:
-    """Writes rendered frames (``sim.sequence.FrameRecord``) to a directory, one at a time."""
+#: Every channel a render can write (``rgb``, the left and right images, is always written).
+CHANNELS: tuple[str, ...] = ("rgb", "depth", "dynamic", "explainable", "occlusion", "flow")
+#: ``npy``: float32 metres; ``png16``: KITTI's depth-benchmark PNG, uint16 = round(256 * metres), 0 = none.
+DEPTH_FORMATS: tuple[str, ...] = ("npy", "png16")
+#: The largest depth a 16-bit PNG holds (65535 / 256 m); farther geometry is clipped to it.
+PNG16_MAX_M = 65535 / 256
 
-    def __init__(self, out: str | Path) -> None:
+
+def check_channels(channels: Any) -> tuple[str, ...]:
+    """``channels`` as a tuple in ``CHANNELS`` order, ``rgb`` included; a clear error for unknown names."""
+    names = tuple(channels)
+    unknown = [c for c in names if c not in CHANNELS]
+    if unknown:
+        raise ValueError(f"unknown channel(s) {', '.join(map(repr, unknown))}; choose from {', '.join(CHANNELS)}")
+    return tuple(c for c in CHANNELS if c in names or c == "rgb")
+
+
+def depth_png16(depth: np.ndarray) -> np.ndarray:
+    """float32 metres -> KITTI's uint16 depth PNG values (``round(256 d)``, clipped at ``PNG16_MAX_M``)."""
+    return np.round(np.clip(depth, 0.0, PNG16_MAX_M) * 256.0).astype(np.uint16)
+
+
+class SequenceWriter:
+    """Writes rendered frames (``sim.sequence.FrameRecord``) to a directory, one at a time: the
+    ``channels`` asked for (all by default), depth as ``depth_format``."""
+
+    def __init__(self, out: str | Path, channels: Any = CHANNELS, depth_format: str = "npy") -> None:
+        self.channels = check_channels(channels)
+        if depth_format not in DEPTH_FORMATS:
+            raise ValueError(f"unknown depth format {depth_format!r}; choose from {', '.join(DEPTH_FORMATS)}")
+        self.depth_format = depth_format
         self.out = Path(out)
         self.out.mkdir(parents=True, exist_ok=True)
         self.count = 0
@@ -110,16 +142,24 @@ class SequenceWriter:
         if rec.index != self.count:
             raise ValueError(f"frames must be written in order: expected {self.count}, got {rec.index}")
         name = _FRAME.format(rec.index)
-        o = self.out
+        o, ch = self.out, self.channels
         atomic_write_bytes(o / "image_2" / f"{name}.png", _png(rec.image[..., ::-1]))
         if rec.image_right is not None:
             atomic_write_bytes(o / "image_3" / f"{name}.png", _png(rec.image_right[..., ::-1]))
-        atomic_write_bytes(o / "depth" / f"{name}.npy", _npy(rec.depth.astype(np.float32)))
-        atomic_write_bytes(o / "dynamic" / f"{name}.png", _png(rec.dynamic.astype(np.uint8) * 255))
-        atomic_write_bytes(o / "explainable" / f"{name}.png", _png(rec.explainable.astype(np.uint8) * 255))
+        if "depth" in ch:
+            if self.depth_format == "png16":
+                atomic_write_bytes(o / "depth" / f"{name}.png", _png(depth_png16(rec.depth)))
+            else:
+                atomic_write_bytes(o / "depth" / f"{name}.npy", _npy(rec.depth.astype(np.float32)))
+        if "dynamic" in ch:
+            atomic_write_bytes(o / "dynamic" / f"{name}.png", _png(rec.dynamic.astype(np.uint8) * 255))
+        if "explainable" in ch:
+            atomic_write_bytes(o / "explainable" / f"{name}.png", _png(rec.explainable.astype(np.uint8) * 255))
         if rec.occlusion is not None:
-            atomic_write_bytes(o / "occlusion" / f"{name}.png", _png(rec.occlusion.astype(np.uint8) * 255))
-            atomic_write_bytes(o / "flow" / f"{name}.npy", _npy(rec.flow.astype(np.float32)))
+            if "occlusion" in ch:
+                atomic_write_bytes(o / "occlusion" / f"{name}.png", _png(rec.occlusion.astype(np.uint8) * 255))
+            if "flow" in ch:
+                atomic_write_bytes(o / "flow" / f"{name}.npy", _npy(rec.flow.astype(np.float32)))
         self.count += 1
 
     def finish(self, K: np.ndarray, baseline: float | None, poses: np.ndarray, times: np.ndarray,
@@ -130,6 +170,7 @@ class SequenceWriter:
         atomic_write_bytes(self.out / "calib.txt", format_calib(K, baseline).encode())
         atomic_write_bytes(self.out / "poses.txt", format_kitti_poses(poses).encode())
         atomic_write_bytes(self.out / "times.txt", "".join(f"{t:.6e}\n" for t in times).encode())
+        meta = {**meta, "channels": list(self.channels), "depth_format": self.depth_format}
         atomic_write_bytes(self.out / "meta.json", json.dumps(meta, indent=1, default=str).encode())
 
 

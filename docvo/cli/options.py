@@ -26,6 +26,9 @@ GL_PLATFORMS = ("egl", "osmesa")
 SCENES = ("boxes", "plane", "room", "street")
 SCENE_VARIANTS = ("street-busy", "street-exposure", "street-glossy", "street-occluders", "street-traffic")
 STEREO_BASELINE = 0.54
+#: sim.writer.CHANNELS and DEPTH_FORMATS, spelled out so that parsing imports no part of sim (pinned by a test).
+CHANNELS = ("rgb", "depth", "dynamic", "explainable", "occlusion", "flow")
+DEPTH_FORMATS = ("npy", "png16")
 
 #: Image size of ``docvo demo`` and the default of ``docvo render``.
 DEMO_SIZE = "416x128"
@@ -98,6 +101,15 @@ def add_render_options(p: argparse.ArgumentParser, frames: int = 200, size: str 
                    help="off-screen GL platform (None = SIM_GL_PLATFORM / PYOPENGL_PLATFORM / egl)")
     p.add_argument("--param", type=key_value, action="append", default=[], metavar="KEY=VALUE",
                    help="scene parameter override (repeatable; see the scene's parameter dataclass)")
+
+
+def channel_list(text: str) -> tuple[str, ...]:
+    """``rgb,depth`` -> ``("rgb", "depth")``, every name one of ``CHANNELS``."""
+    names = tuple(c.strip() for c in text.split(",") if c.strip())
+    unknown = [c for c in names if c not in CHANNELS]
+    if not names or unknown:
+        raise argparse.ArgumentTypeError(f"unknown channel(s) {', '.join(unknown) or repr(text)}; choose from {', '.join(CHANNELS)}")
+    return names
 
 
 def add_correction_options(p: argparse.ArgumentParser) -> None:

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from docvo.cli.options import add_render_options
+from docvo.cli.options import CHANNELS, DEPTH_FORMATS, add_render_options, channel_list
 
 HELP = "render a sequence to a directory"
 DESCRIPTION = "Render a sequence (images, depth, poses, masks, flow) in the KITTI odometry layout."
@@ -14,6 +14,13 @@ DESCRIPTION = "Render a sequence (images, depth, poses, masks, flow) in the KITT
 
 def configure(p: argparse.ArgumentParser) -> None:
     add_render_options(p)
+    p.add_argument("--first", type=int, default=0,
+                   help="first frame of a range: render frames FIRST..FIRST+FRAMES-1 of the scene's sequence")
+    p.add_argument("--channels", type=channel_list, default=CHANNELS, metavar="LIST",
+                   help=f"comma-separated channels to write (default: all: {','.join(CHANNELS)}; rgb always; "
+                        f"flow is about half of a render's bytes)")
+    p.add_argument("--depth-format", choices=DEPTH_FORMATS, default="npy",
+                   help="depth files: npy (float32 metres) or png16 (KITTI's 16-bit PNG, 1/256 m, up to 256 m)")
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
@@ -26,8 +33,12 @@ def render_sequence(args: argparse.Namespace, out: Path, progress: bool = True) 
         raise ValueError(f"--baseline must be a positive number of metres (or use --mono), got {args.baseline}")
     options = dict(baseline=None if args.mono else args.baseline, shading=args.shading, fps=args.fps,
                    exposure_std=args.exposure_std, brightness_std=args.brightness_std, noise_std=args.noise_std)
+    extra = {k: getattr(args, a) for k, a in (("first", "first"), ("channels", "channels"), ("depth_format", "depth_format"))
+             if hasattr(args, a)}   # docvo demo renders with the defaults
+    if extra.get("first", 0) < 0:
+        raise ValueError(f"--first must be a frame index >= 0, got {extra['first']}")
     return render_to_directory(args.scene, args.frames, args.size, args.seed, out, scene_params=dict(args.param) or None,
-                               gl_platform=args.gl_platform, progress=progress, **variant_options(args.scene, options))
+                               gl_platform=args.gl_platform, progress=progress, **extra, **variant_options(args.scene, options))
 
 
 def variant_options(scene: str, options: dict[str, Any]) -> dict[str, Any]:
@@ -45,5 +56,6 @@ def variant_options(scene: str, options: dict[str, Any]) -> dict[str, Any]:
 
 def run(args: argparse.Namespace) -> int:
     out = render_sequence(args, Path(args.out), progress=not args.no_progress)
-    print(f"rendered {args.frames} frames of {args.scene!r} into {out}")
+    span = f"frames {args.first}..{args.first + args.frames - 1}" if args.first else f"{args.frames} frames"
+    print(f"rendered {span} of {args.scene!r} into {out} ({', '.join(args.channels)}; depth as {args.depth_format})")
     return 0

@@ -22,10 +22,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from docvo.data.images import image_size, read_mask, read_rgb
+from docvo.data.images import image_size, read_depth_png, read_mask, read_rgb
 from docvo.data.sequence import check_frame_index, rebase_to_first
 from docvo.data.trajectory_files import read_kitti
 from docvo.errors import DataFormatError
+
+#: The ground-truth folders of a render that wrote every channel (renders before ``channels``).
+_ALL_CHANNELS = ("depth", "dynamic", "explainable", "occlusion", "flow")
 
 
 def is_kitti(path: str | Path) -> bool:
@@ -156,8 +159,9 @@ class KittiSequence:
         return read_rgb(self._file(folder, i, ".png"), self.size)
 
     def _ground_truth_file(self, folder: str, i: int, ext: str) -> Path | None:
-        """The file of a rendered sequence's ground truth for frame ``i``; None for real data."""
-        if not self.rendered:
+        """The file of a rendered sequence's ground truth for frame ``i``; None for real data and for
+        a channel the render left out (``meta.json``'s ``channels``; older renders wrote them all)."""
+        if not self.rendered or folder not in self.meta.get("channels", _ALL_CHANNELS):
             return None
         path = self._file(folder, i, ext)
         if not path.is_file():
@@ -186,11 +190,13 @@ class KittiSequence:
         return self._rgb("image_3", i) if self.baseline is not None else None
 
     def depth(self, i: int) -> np.ndarray | None:
-        """``(H, W)`` float32 planar depth in metres (0 = no geometry); None for real data."""
-        path = self._ground_truth_file("depth", check_frame_index(i, len(self)), ".npy")
+        """``(H, W)`` float32 planar depth in metres (0 = no geometry); None for real data and for a
+        render without depth.  A ``png16`` render's KITTI-style PNG is read as ``value / 256`` m."""
+        png = self.meta.get("depth_format", "npy") == "png16"
+        path = self._ground_truth_file("depth", check_frame_index(i, len(self)), ".png" if png else ".npy")
         if path is None:
             return None
-        d = self._npy(path, (self.size[1], self.size[0]))
+        d = read_depth_png(path, 256.0, self.size) if png else self._npy(path, (self.size[1], self.size[0]))
         if not np.isfinite(d).all() or (d < 0).any():
             raise DataFormatError(f"{path}: depth must be finite and >= 0 (0 = no geometry)")
         return d

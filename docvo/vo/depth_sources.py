@@ -10,12 +10,14 @@ resizes a map of another resolution to the image's by nearest pixel centre
   ``n ~ N(0, 1)`` i.i.d. per pixel (log-normal, so depth stays positive and 0 stays 0), drawn from
   ``numpy.random.default_rng([seed, i])``: the same frame always gets the same noise, in any order.
 * :class:`DirectoryDepth`: one file a frame, in sorted name order: ``.npy`` float32 metres or
-  16-bit ``.png`` millimetres (0 = invalid, as KITTI's depth maps).
+  16-bit ``.png`` millimetres (0 = invalid); the ``depth/`` folder of a render written with
+  ``--depth-format png16`` is read in its own units, KITTI's 1/256 m (its ``meta.json`` says so).
 * :class:`NetworkDepth`: a hook for a depth network ``image -> depth`` or ``(depth, explainability)``.
 """
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any, Callable, Protocol
 
@@ -100,12 +102,15 @@ class NoisyGroundTruthDepth(GroundTruthDepth):
 
 
 class DirectoryDepth:
-    """Depth maps from ``directory``: ``.npy`` (float32 m) or 16-bit ``.png`` (mm), sorted by name."""
+    """Depth maps from ``directory``: ``.npy`` (float32 m) or 16-bit ``.png``, sorted by name; PNG
+    values are ``png_units_per_metre`` a metre (default: millimetres, or 256 for the ``depth/``
+    folder of a ``png16`` render, read off its ``meta.json``)."""
 
-    def __init__(self, directory: str | Path, n_frames: int | None = None) -> None:
+    def __init__(self, directory: str | Path, n_frames: int | None = None, png_units_per_metre: float | None = None) -> None:
         self.directory = Path(directory)
         if not self.directory.is_dir():
             raise FileNotFoundError(f"{self.directory}: no such depth directory")
+        self.png_units_per_metre = png_units_per_metre or _render_png_units(self.directory) or 1000.0
         self.files = sorted(p for p in self.directory.iterdir() if p.suffix.lower() in (".npy", ".png"))
         if not self.files:
             raise DepthSourceError(f"{self.directory}: no .npy or .png depth maps")
@@ -121,9 +126,9 @@ class DirectoryDepth:
                 raise DepthSourceError(f"{path}: cannot read depth map: {e}") from e
         else:
             try:
-                d = read_depth_png(path, units_per_metre=1000.0)
+                d = read_depth_png(path, units_per_metre=self.png_units_per_metre)
             except ImageFileError as e:
-                raise DepthSourceError(f"{e} (depth PNGs here are millimetres)") from None
+                raise DepthSourceError(f"{e} (depth PNGs here are {self.png_units_per_metre:g} units a metre)") from None
         return _check_depth(d, str(path))
 
     def explainability(self, i: int, image: Tensor | None = None) -> None:
@@ -131,6 +136,19 @@ class DirectoryDepth:
 
     def describe(self) -> dict[str, Any]:
         return {"source": "dir", "path": str(self.directory)}
+
+
+def _render_png_units(directory: Path) -> float | None:
+    """256 where ``directory`` is the ``depth/`` folder of a render whose ``meta.json`` records
+    ``depth_format: png16`` (KITTI's 1/256 m), else None."""
+    meta = directory.parent / "meta.json"
+    if directory.name != "depth" or not meta.is_file():
+        return None
+    try:
+        fmt = json.loads(meta.read_text()).get("depth_format")
+    except (OSError, ValueError, AttributeError):
+        return None
+    return 256.0 if fmt == "png16" else None
 
 
 class NetworkDepth:

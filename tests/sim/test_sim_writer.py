@@ -21,7 +21,7 @@ from docvo.data.atomic import write_bytes_atomic
 from docvo.data.kitti import KittiSequence
 from docvo.data.trajectory_files import write_kitti
 from sim.sequence import rebase
-from sim.writer import SequenceWriter, atomic_write_bytes, format_kitti_poses
+from sim.writer import CHANNELS, SequenceWriter, atomic_write_bytes, format_kitti_poses
 
 
 def random_poses(n: int, seed: int) -> np.ndarray:
@@ -58,7 +58,8 @@ def test_docvo_reads_back_exactly_what_the_writer_wrote(tmp_path):
     bit; K and baseline to the calibration's 13 digits; times to the 7 digits of times.txt."""
     made = write_records(tmp_path / "seq")
     seq = KittiSequence(tmp_path / "seq")
-    assert seq.rendered and len(seq) == 3 and seq.size == (24, 16) and seq.meta == {"seed": 0, "frames": 3}
+    assert seq.rendered and len(seq) == 3 and seq.size == (24, 16)
+    assert seq.meta == {"seed": 0, "frames": 3, "channels": list(CHANNELS), "depth_format": "npy"}
     assert np.array_equal(seq.poses, made["poses"]), "poses.txt round-trips float64 exactly"
     assert np.allclose(seq.K, made["K"], rtol=1e-12, atol=0) and abs(seq.baseline - 0.54) < 1e-12
     assert np.allclose(seq.times, made["times"], rtol=1e-6)
