@@ -13,6 +13,7 @@ import os
 from typing import TYPE_CHECKING, Mapping
 
 import numpy as np
+from matplotlib import patheffects
 from matplotlib.ticker import MaxNLocator
 from numpy.typing import NDArray
 
@@ -38,7 +39,7 @@ def plot_top_view(path: str | os.PathLike[str], gt_w_c: Poses | None, estimates:
     if gt_w_c is not None:
         gt = rebase_to_first(gt_w_c)
         st = styles["ground truth"]
-        ax.plot(gt[:, 0, 3], gt[:, 2, 3], lw=st["lw"], label="ground truth", color=st["color"], alpha=0.5)
+        ax.plot(gt[:, 0, 3], gt[:, 2, 3], lw=st["lw"], label="ground truth", color=st["color"])
     for name, est in estimates.items():
         st = styles[name]
         ax.plot(est[:, 0, 3], est[:, 2, 3], label=name, ms=4, markevery=[len(est) - 1], **st)
@@ -128,12 +129,14 @@ def plot_point_cloud_map(
     ax.scatter(p[:, 0], p[:, 2], c=c, s=0.5, linewidths=0)
     if gt is not None:
         ax.plot(gt[:, 0, 3], gt[:, 2, 3], "k-", lw=1.5, label="ground truth")
-    ax.plot(est_e_c[:, 0, 3], est_e_c[:, 2, 3], "--", color=colour, lw=1.5, label=method)
+    # a white halo keeps the estimate readable over points of any colour (grey for the start)
+    halo = [patheffects.Stroke(linewidth=3.5, foreground="white"), patheffects.Normal()]
+    ax.plot(est_e_c[:, 0, 3], est_e_c[:, 2, 3], "--", color=colour, lw=1.8, label=method, path_effects=halo)
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("z (m)")
     ax.xaxis.set_major_locator(MaxNLocator(5))   # a long thin map otherwise crowds its x ticks
-    ax.set_title(f"Map from the poses of {method}: top view", fontsize=10)
+    ax.set_title(f"Map: {method}, top view", fontsize=10)
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(0.0, -0.12), ncol=2, frameon=False)
     ax3 = fig.add_subplot(1, 2, 2, projection="3d")
     ax3.set_proj_type("persp")
@@ -141,17 +144,21 @@ def plot_point_cloud_map(
     ax3.scatter(p[:, 0], p[:, 2], -p[:, 1], c=c, s=0.5, linewidths=0, depthshade=False)
     if gt is not None:
         ax3.plot(gt[:, 0, 3], gt[:, 2, 3], -gt[:, 1, 3], "k-", lw=1.5)
-    ax3.plot(est_e_c[:, 0, 3], est_e_c[:, 2, 3], -est_e_c[:, 1, 3], "--", color=colour, lw=1.5)
+    ax3.plot(est_e_c[:, 0, 3], est_e_c[:, 2, 3], -est_e_c[:, 1, 3], "--", color=colour, lw=1.8, path_effects=halo)
     ax3.view_init(elev=25, azim=-120)
     xyz = np.column_stack([p[:, 0], p[:, 2], -p[:, 1]]) if len(p) else est_e_c[:, :3, 3][:, [0, 2, 1]]
-    ax3.set_box_aspect(np.maximum(np.ptp(xyz, axis=0), 1.0))
-    for axis in (ax3.xaxis, ax3.yaxis, ax3.zaxis):
-        axis.set_major_locator(MaxNLocator(4))   # few ticks: a 3-D axis seen end-on overprints its labels
+    extent = np.maximum(np.ptp(xyz, axis=0), 1.0)
+    # a street is long and flat: true proportions squash the height into overprinted ticks, so the
+    # height is drawn at least an eighth of the longest extent and the title says it is stretched
+    stretch = max(1.0, extent.max() / 8 / extent[2])
+    ax3.set_box_aspect(extent * [1, 1, stretch])
+    for axis, n in ((ax3.xaxis, 4), (ax3.yaxis, 4), (ax3.zaxis, 3)):
+        axis.set_major_locator(MaxNLocator(n))   # few ticks: a 3-D axis seen end-on overprints its labels
     ax3.tick_params(labelsize=7)
     ax3.set_xlabel("x (m)", fontsize=8)
     ax3.set_ylabel("z (m)", fontsize=8)
     ax3.zaxis.set_rotate_label(False)           # read bottom to top, not upside down
     ax3.set_zlabel("up (m)", rotation=90, fontsize=8)
-    ax3.set_title("perspective view", fontsize=10)
+    ax3.set_title("perspective view" + (f" (height x{stretch:.0f})" if stretch >= 1.5 else ""), fontsize=10)
     fig.tight_layout()
     save_figure(fig, path)

@@ -106,12 +106,13 @@ def test_point_cloud_map(drawn, method):
     from docvo.vo.point_cloud import PointCloud
 
     rng = np.random.default_rng(0)
+    # a street's proportions: 150 m long, 16 m wide, 3 m high (the height is what overprinted)
     pts = np.column_stack([rng.uniform(-8, 8, 3000), rng.uniform(-2, 1, 3000), rng.uniform(0, 150, 3000)]).astype(np.float32)
     cloud = PointCloud(pts, rng.integers(0, 255, (3000, 3)).astype(np.uint8))
     run_plots.plot_point_cloud_map("unused.png", cloud, _poses(150), _poses(150, 0.001), method)
     fig = drawn[0]
     readable(fig)
-    assert fig.axes[0].get_title() == f"Map from the poses of {method}: top view"
+    assert fig.axes[0].get_title() == f"Map: {method}, top view"
     z = fig.axes[1].zaxis.label
     assert z.get_text() == "up (m)" and z.get_rotation() == 90
 
