@@ -146,3 +146,29 @@ def test_study_writes_each_preset_to_its_own_default_folder(tmp_path, monkeypatc
         assert main(["study", "--preset", preset, *toy]) == 0
         assert (tmp_path / "out" / "study" / preset / "summary.json").is_file()
     assert "outputs in out/study/masks/" in capsys.readouterr().out
+
+
+def test_quiet_prints_nothing_and_writes_everything(capsys, tmp_path):
+    """-q before or after the command: no stdout (no progress bars), the outputs all written."""
+    for argv in (["-q", "run"], ["run", "-q"]):
+        out = tmp_path / argv[0].strip("-")
+        assert main([*argv, "analytic", "--frames", "3", "--working-size", "32x16", "--method", "none", "--lengths", "1",
+                     "--out", str(out)]) == 0
+        captured = capsys.readouterr()
+        assert captured.out == "" and "\r" not in captured.err
+        assert (out / "metrics.json").is_file()
+
+
+def test_verbose_shows_a_user_errors_traceback(capsys, tmp_path):
+    argv = ["run", "analytic", "--frames", "3", "--working-size", "32x16", "--lr", "0", "--out", str(tmp_path)]
+    assert main(argv) == 1
+    assert "Traceback" not in capsys.readouterr().err
+    assert main(["-v", *argv]) == 1
+    err = capsys.readouterr().err
+    assert "Traceback" in err and err.strip().splitlines()[-1].startswith("docvo run: error: ")
+
+
+def test_quiet_and_verbose_exclude_each_other(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["-q", "eval", "a", "b", "-v"])
+    assert e.value.code == 2
