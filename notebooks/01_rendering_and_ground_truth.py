@@ -300,3 +300,10 @@ assert err < 1e-3
 # the origin), intrinsics, dynamic / explainable / occlusion masks and flow.  All later lessons use
 # these as exact ground truth: lesson 2 warps images with them, lesson 3 measures DOC's masks
 # against them.
+
+# %% [markdown]
+# **Try it.** Set `N_MOVING_CARS = 0` in the first cell and rerun the notebook.  Expected: the
+# dynamic mask is empty on every frame, and the explainable mask is exactly `depth > 0` (with flat
+# shading only moving and glossy surfaces are unexplainable, and there are none left).  Then set
+# `SEED = 1`: another street and another drive, while running the same seed twice gives the same
+# images byte for byte (rendering is deterministic; `tests/sim` checks it).

@@ -241,3 +241,11 @@ show(fig)
 # truncated L1 difference in both directions is the DOC energy.  $M_{std}$ keeps the pixels with
 # errors below mean + std, so the unexplainable tail (moving objects, occlusions) does not steer
 # the pose.
+
+# %% [markdown]
+# **Try it.** Set `ROT_DEG = 0` and `TRANS_M = 0`: the correction now starts at the true pose.
+# Expected: the "before" error map already looks like the "after" one (what is left is what no
+# rigid warp explains: the moving cars, the pixels that leave the image, disocclusions), and the
+# correction stays at the truth (within 0.1 deg and 2 cm, the packaged property suite's
+# fixed-point property).  Then try `ROT_DEG = 3`: outside DOC's 20-step basin, the "after" map
+# keeps most of its structure.

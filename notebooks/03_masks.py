@@ -380,3 +380,9 @@ for name, s in summary.items():
 # different cameras and, under forward motion, masks visible pixels in the backward warp.  The
 # paper's $d_m = 5$ m switches the occlusion mask off for nearly the whole of a street scene.  The
 # explainability mask is what removes moving objects; the truncation only removes their outlines.
+
+# %% [markdown]
+# **Try it.** Set `VARIANT = "street-traffic"`: cars overtake and pedestrians cross, but there are
+# no near posts.  Expected: the exact occlusion within 5 m is almost empty, so `M_o` with
+# `d_m = 5 m` has nearly nothing to find, while the dynamic pixels (about 12 % of the image in the
+# mask-quality study) are what `M_std` and the network's `M_e` have to catch.

@@ -227,3 +227,9 @@ show(fig)
 # $N \cdot \text{lr}$ bounds how far a correction can travel; 20 iterations at 5e-3 cover a few
 # tenths of a degree and about a centimetre reliably.  Wider basins need more iterations, a larger
 # (translation) rate at some cost in final accuracy, or a better initial pose.
+
+# %% [markdown]
+# **Try it.** Set `TRIALS = 2` in the first cell and rerun.  Expected: the curves keep their
+# shape but the error bars (95 % Wilson intervals on the success rate of each size) grow roughly
+# 1.5-2 times wider, since an interval's width falls about like one over the square root of the trials:
+# this is why the presets draw 8 trials per size on each of many seeds before a verdict.

@@ -157,3 +157,9 @@ for m, e in evaluations.items():
 # relative poses into a trajectory; `evaluate` computes RTE/RRE on segment lengths it reports, ATE
 # and RPE.  `docvo run` / `docvo.vo.experiment.run_experiment` do the same and also write
 # trajectories, metrics and figures to a directory.
+
+# %% [markdown]
+# **Try it.** Set `SCALE_BIAS = 0`, `ROT_NOISE_DEG = 0` and `TRANS_NOISE_M = 0`: the initial poses
+# are now the true relative poses.  Expected: `none` scores RTE 0 and ATE 0 (it chains exact
+# poses), and DOC and DOC+ stay close to that but not at 0: they stop at the energy's own minimum,
+# which lies a few hundredths of a degree and a few millimetres from the truth on the street.

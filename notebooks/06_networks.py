@@ -248,3 +248,9 @@ else:
 # %%
 if not KEEP_OUTPUTS:
     shutil.rmtree(out_dir, ignore_errors=True)
+
+# %% [markdown]
+# **Try it.** Set `STEPS = 120` (three times as many).  Expected: the training loss in the
+# history ends lower than after 40 steps, and the Depth-CNN's maps show more structure, but they
+# stay far from the shipped networks' (1000 steps on 600 frames): a few minutes of CPU training
+# teaches the method, not a usable network.

@@ -191,3 +191,9 @@ for m in ("none", "doc"):
 # **On a real download**: `docvo run rgbd_dataset_freiburg1_xyz --method none doc doc+ --depth gt
 # --init gt-noisy --out out/fr1_xyz`, then `docvo eval rgbd_dataset_freiburg1_xyz/groundtruth.txt
 # out/fr1_xyz/trajectory_doc.tum.txt`.
+
+# %% [markdown]
+# **Try it.** Write the TUM sequence with `without_depth=(3, 5, 9)` instead of `(5,)`.  Expected:
+# the loader keeps three colour frames fewer (a colour frame without a depth image within 0.02 s
+# is dropped, as TUM's `associate.py` drops it), and the kept frames' poses still match the
+# corridor's exactly (the cell's assertion holds): the decoy poses 15 ms away are never taken.

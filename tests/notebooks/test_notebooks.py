@@ -48,6 +48,14 @@ def test_notebooks_found() -> None:
     assert len(NOTEBOOKS) == 8, [p.name for p in NOTEBOOKS]
 
 
+def test_every_lesson_ends_with_a_try_it_and_its_expected_outcome() -> None:
+    jupytext = pytest.importorskip("jupytext")
+    for path in NOTEBOOKS:
+        cells = [c.source for c in jupytext.read(path).cells if c.cell_type == "markdown"]
+        tries = [c for c in cells if "**Try it.**" in c]
+        assert tries and "Expected" in tries[-1], f"{path.name} has no 'Try it' with its expected outcome"
+
+
 def nb_source(nb) -> str:
     return "\n".join(c.source for c in nb.cells if c.cell_type == "code")
 
