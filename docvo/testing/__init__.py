@@ -5,5 +5,6 @@
 ``rendered``: rendered problems with exact ground truth, cached on disk (``rendered_pairs``; needs
 off-screen GL); ``method_properties``: properties any pair method should have on them;
 ``method_suite``: those properties as a pytest suite for any method (``--docvo-method``);
-``pytest_plugin``: the ``docvo`` pytest plugin (the option and fixtures).
+``pytest_plugin``: the ``docvo`` pytest plugin (the option and fixtures);
+``figures``: readability checks of a drawn figure (hidden series, overlapping text, legends on data).
 """

@@ -1,5 +1,5 @@
 """Every figure kind, drawn on small data made to be hard to read (series that coincide exactly,
-several variants of one method), passes the readability checks of ``tests/viz/visibility.py``:
+several variants of one method), passes the readability checks of :mod:`docvo.testing.figures`:
 every series visible, no text on text, legends outside the data, plain numbers on log axes; and
 a method keeps its colour from one figure to the next."""
 
@@ -11,8 +11,7 @@ import pytest
 import docvo.viz.run_plots as run_plots
 import docvo.viz.study_plots as study_plots
 from docvo.viz.style import family, series_styles
-from tests.viz.test_study_plots import interval, summary
-from tests.viz.visibility import problems
+from docvo.testing.figures import problems
 
 
 @pytest.fixture
@@ -32,13 +31,15 @@ def readable(fig) -> None:
 ROWS = ("DOC lr=0.005", "DOC lr=0.005, lr_t=0.02", "DOC lr=0.005, 60 it", "DOC+ lr=0.005", "LBFGS (kornia warp)")
 
 
-def test_convergence_frequency(drawn):
+def test_convergence_frequency(drawn, make_summary):
+    summary = make_summary
     study_plots.plot_convergence_frequency(summary(labels=ROWS), "unused.png", 0.1, 0.02)
     readable(drawn[0])
 
 
 @pytest.mark.parametrize("against", ["iteration", "time"])
-def test_error_per_iteration_with_identical_curves(drawn, against):
+def test_error_per_iteration_with_identical_curves(drawn, against, make_summary):
+    summary = make_summary
     s = summary(labels=ROWS, iterations=21)   # every row has the same curve: each must still show
     study_plots.plot_error_per_iteration(s, "unused.png", against=against)
     readable(drawn[0])
@@ -55,7 +56,8 @@ def test_final_errors_without_a_floor(drawn):
     assert fig.axes[0].get_yticklabels()[0].get_text() == "DOC lr=0.005 (2 at 0 deg)"
 
 
-def test_learning_rate_choice(drawn):
+def test_learning_rate_choice(drawn, make_interval):
+    interval = make_interval
     per_rate = {str(lr): {"success_rate": 0.5, "success_interval": interval(0.5), "median_final_rot_deg": 0.1 + lr,
                           "held_out": {"success_rate": 0.5, "success_interval": interval(0.5), "median_final_rot_deg": 0.1 + lr}}
                 for lr in (1e-4, 1e-3, 5e-3, 1e-2)}
@@ -63,7 +65,8 @@ def test_learning_rate_choice(drawn):
     readable(drawn[0])
 
 
-def test_sequence_accuracy(drawn):
+def test_sequence_accuracy(drawn, make_interval):
+    interval = make_interval
     metrics = lambda rte, ate: {"rte_percent": interval(rte, 0.3), "ate_rmse_m": interval(ate, 0.01)}  # noqa: E731
     rows = {"initial": {"metrics": metrics(4.0, 0.4), "noise": "demo", "method": "none", "optimizer": None, "levels": None}}
     for m in ("doc", "doc+"):
@@ -74,7 +77,8 @@ def test_sequence_accuracy(drawn):
     readable(drawn[0])
 
 
-def test_paired_differences(drawn):
+def test_paired_differences(drawn, make_interval):
+    interval = make_interval
     comps = [{"treatment": r, "difference": interval(0.1 * i)} for i, r in enumerate(ROWS[1:])]
     study_plots.plot_paired_differences({"street": comps, "street-occluders": comps}, "unused.png", "difference")
     readable(drawn[0])
@@ -152,7 +156,8 @@ def test_the_checks_catch_what_they_claim_to():
     assert found["legends over data"] and found["scientific log ticks"]
 
 
-def test_mask_quality(drawn):
+def test_mask_quality(drawn, make_interval):
+    interval = make_interval
     labels = {"occ": "M_o, d_m = 5 m", "std": "M_std", "net": "Depth-CNN M_e < 0.5"}
     iv = {"precision": interval(0.8, 0.05), "recall": interval(0.2, 0.05)}   # every variant the same
     s = {v: {"masks": {k: iv for k in labels}} for v in ("street", "street-occluders", "street-traffic")}

@@ -9,18 +9,6 @@ import docvo.viz.study_plots as study_plots
 PNG = b"\x89PNG\r\n\x1a\n"
 
 
-def summary(kinds=("rotation", "translation", "combined"), labels=("A", "B"), iterations=4):
-    """A summary shaped like ``docvo.study.report.summarise``'s, rows kind by kind."""
-    rows = []
-    for k in kinds:
-        for m, (r, t) in enumerate([(0.5, 0.05), (1.0, 0.1)], start=1):
-            rows.append({"kind": k, "magnitude": float(m), "unit": "deg" if k == "rotation" else "m", "trials": 2,
-                         "rot_deg": r, "trans_m": t, "success_rate": 0.5, "median_final_rot_deg": 0.1, "median_final_trans_m": 0.01,
-                         "success_interval": {"estimate": 0.5, "low": 0.1, "high": 0.9}})
-    return {label: {"by_magnitude": rows, "seconds": 1.0 + j, "mean_rot_err_deg_per_iteration": list(np.geomspace(1, 0.1, iterations)),
-                    "mean_trans_err_m_per_iteration": list(np.geomspace(0.1, 0.01, iterations))} for j, label in enumerate(labels)}
-
-
 @pytest.fixture
 def drawn(monkeypatch):
     """The figures the plot functions save, instead of files."""
@@ -30,7 +18,8 @@ def drawn(monkeypatch):
 
 
 @pytest.mark.parametrize("kinds", [("rotation", "translation", "combined"), ("translation",)])
-def test_convergence_frequency_has_a_panel_per_kind_and_a_line_per_configuration(drawn, kinds):
+def test_convergence_frequency_has_a_panel_per_kind_and_a_line_per_configuration(drawn, kinds, make_summary):
+    summary = make_summary
     study_plots.plot_convergence_frequency(summary(kinds), "unused.png", 0.1, 0.02)
     (fig,) = drawn
     assert [ax.get_title() for ax in fig.axes] == list(kinds)
@@ -41,7 +30,8 @@ def test_convergence_frequency_has_a_panel_per_kind_and_a_line_per_configuration
     assert "rotation < 0.1 deg and translation < 0.02 m" in fig.get_suptitle()
 
 
-def test_error_per_iteration_against_time_spreads_iterations_over_the_seconds(drawn):
+def test_error_per_iteration_against_time_spreads_iterations_over_the_seconds(drawn, make_summary):
+    summary = make_summary
     study_plots.plot_error_per_iteration(summary(), "unused.png", against="time")
     rot = drawn[0].axes[0]
     assert [line.get_xdata()[-1] for line in rot.get_lines()] == [1.0, 2.0]
@@ -54,12 +44,9 @@ def test_final_errors_has_a_box_per_configuration(drawn):
     assert [t.get_text() for t in drawn[0].axes[0].get_yticklabels()] == ["A (1 at 0 deg)", "B"]
 
 
-def interval(estimate, half=0.1):
-    return {"estimate": estimate, "low": estimate - half, "high": estimate + half}
-
-
-def test_learning_rate_plot_shows_tuning_and_held_out_seeds(drawn):
+def test_learning_rate_plot_shows_tuning_and_held_out_seeds(drawn, make_interval):
     """Two series (tuning, held-out) in each panel when the choice has held-out figures."""
+    interval = make_interval
     per_rate = {str(lr): {"success_rate": 0.5, "success_interval": interval(0.5), "median_final_rot_deg": 0.1,
                           "held_out": {"success_rate": 0.4, "success_interval": interval(0.4), "median_final_rot_deg": 0.12}}
                 for lr in (1e-3, 1e-2)}
@@ -69,7 +56,9 @@ def test_learning_rate_plot_shows_tuning_and_held_out_seeds(drawn):
     assert [t.get_text() for t in error.get_legend().get_texts()] == ["tuning seeds", "held-out seeds"]
 
 
-def test_every_study_plot_writes_a_png(tmp_path):
+def test_every_study_plot_writes_a_png(tmp_path, make_summary, make_interval):
+    summary = make_summary
+    interval = make_interval
     choice = {"chosen_lr": 1e-3, "per_rate": {"0.0001": {"success_rate": 0.2, "median_final_rot_deg": 0.5},
                                               "0.001": {"success_rate": 0.9, "median_final_rot_deg": 0.05}}}
     metrics = lambda rte, ate: {"rte_percent": interval(rte), "ate_rmse_m": interval(ate, 0.01)}

@@ -1,5 +1,7 @@
-"""Checks of a drawn figure, for the figure tests: every series can be seen, no text lies on other
-text, legends sit outside the data, log axes read as plain numbers.
+"""Readability checks of a drawn matplotlib figure: every series can be seen, no text lies on other
+text, legends sit outside the data, log axes read as plain numbers.  docvo's figure tests apply
+them to every figure kind (``tests/viz/test_figure_readability.py``); ``problems(fig)`` checks a
+figure of your own.
 
 A series is *visible* when hiding it changes the rendered image, drawn without antialiasing (so a
 line fully covered by another, or drawn outside the view, is not); text overlap is measured on matplotlib's own text
