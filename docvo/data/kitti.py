@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from docvo.data.frame_files import frame_files
 from docvo.data.images import image_size, read_depth_png, read_mask, read_rgb
 from docvo.data.sequence import check_frame_index, rebase_to_first
 from docvo.data.trajectory_files import read_kitti
@@ -117,7 +118,7 @@ class KittiSequence:
         left = self.path / "image_2"
         if not left.is_dir():
             raise DataFormatError(f"missing image directory {left}")
-        self._frames = sorted(left.glob("*.png"))
+        self._frames = frame_files(left, (".png",))
         if not self._frames:
             raise DataFormatError(f"no PNG images in {left}")
         calib = read_calib(self.path / "calib.txt")

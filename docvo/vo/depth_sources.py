@@ -9,7 +9,7 @@ resizes a map of another resolution to the image's by nearest pixel centre
 * :class:`NoisyGroundTruthDepth`: ground truth times ``(1 + scale_bias) * exp(sigma * n)`` with
   ``n ~ N(0, 1)`` i.i.d. per pixel (log-normal, so depth stays positive and 0 stays 0), drawn from
   ``numpy.random.default_rng([seed, i])``: the same frame always gets the same noise, in any order.
-* :class:`DirectoryDepth`: one file a frame, in sorted name order: ``.npy`` float32 metres or
+* :class:`DirectoryDepth`: one file a frame, in frame-number order: ``.npy`` float32 metres or
   16-bit ``.png`` millimetres (0 = invalid); the ``depth/`` folder of a render written with
   ``--depth-format png16`` is read in its own units, KITTI's 1/256 m (its ``meta.json`` says so).
 * :class:`NetworkDepth`: a hook for a depth network ``image -> depth`` or ``(depth, explainability)``.
@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 from torch import Tensor
 
+from docvo.data.frame_files import frame_files
 from docvo.data.images import ImageFileError, read_depth_png
 from docvo.data.sequence import Sequence
 from docvo.errors import DataFormatError
@@ -102,7 +103,7 @@ class NoisyGroundTruthDepth(GroundTruthDepth):
 
 
 class DirectoryDepth:
-    """Depth maps from ``directory``: ``.npy`` (float32 m) or 16-bit ``.png``, sorted by name; PNG
+    """Depth maps from ``directory``: ``.npy`` (float32 m) or 16-bit ``.png``, in frame-number order; PNG
     values are ``png_units_per_metre`` a metre (default: millimetres, or 256 for the ``depth/``
     folder of a ``png16`` render, read off its ``meta.json``)."""
 
@@ -111,7 +112,7 @@ class DirectoryDepth:
         if not self.directory.is_dir():
             raise FileNotFoundError(f"{self.directory}: no such depth directory")
         self.png_units_per_metre = png_units_per_metre or _render_png_units(self.directory) or 1000.0
-        self.files = sorted(p for p in self.directory.iterdir() if p.suffix.lower() in (".npy", ".png"))
+        self.files = frame_files(self.directory, (".npy", ".png"))   # by frame number, not as strings
         if not self.files:
             raise DepthSourceError(f"{self.directory}: no .npy or .png depth maps")
         if n_frames is not None and len(self.files) < n_frames:
