@@ -80,14 +80,27 @@ def read_kitti(path: PathLike) -> NDArray[np.float64]:
     return poses
 
 
+def check_increasing_stamps(path: PathLike, stamps: list[float], lines: list[int], what: str) -> None:
+    """Refuse timestamps that repeat or go back, naming the file and both lines: a repeated stamp
+    would give two frames one pose (or score one pose twice), and nearest-stamp association
+    assumes time order."""
+    for k in range(1, len(stamps)):
+        if not stamps[k] > stamps[k - 1]:
+            how = "repeats" if stamps[k] == stamps[k - 1] else "comes before"
+            raise TrajectoryFileError(f"{path}:{lines[k]}: {what} timestamp {float(stamps[k])!r} {how} line {lines[k - 1]}'s "
+                                      f"({float(stamps[k - 1])!r}); timestamps must increase")
+
+
 def read_tum(path: PathLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Read a TUM trajectory file: timestamps ``(N,)`` (s) and ``T_w_c`` ``(N, 4, 4)``, float64.
+    """Read a TUM trajectory file: timestamps ``(N,)`` (s, strictly increasing) and ``T_w_c``
+    ``(N, 4, 4)``, float64.
 
     Quaternions are normalised, as evo does; one with norm below 1e-12 is an error (evo would
     silently turn it into the identity).
     """
-    stamps, poses = [], []
+    stamps, poses, lines = [], [], []
     for number, values in _rows(path, TUM_COLUMNS, "TUM"):
+        lines.append(number)
         quat_xyzw = values[4:]
         norm = np.linalg.norm(quat_xyzw)
         if norm < 1e-12:
@@ -99,6 +112,7 @@ def read_tum(path: PathLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         poses.append(pose)
     if not poses:
         raise TrajectoryFileError(f"{path}: TUM trajectory file has no poses")
+    check_increasing_stamps(path, stamps, lines, "TUM trajectory")
     return np.array(stamps), np.stack(poses)
 
 

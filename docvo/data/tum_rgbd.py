@@ -31,7 +31,7 @@ from numpy.typing import NDArray
 
 from docvo.data.images import image_size, read_depth_png, read_rgb
 from docvo.data.sequence import check_frame_index, rebase_to_first
-from docvo.data.trajectory_files import read_tum
+from docvo.data.trajectory_files import check_increasing_stamps, read_tum
 from docvo.data.undistortion import Undistorter
 from docvo.errors import DataFormatError
 from docvo.metrics.association import nearest_within
@@ -57,7 +57,7 @@ def read_file_list(path: Path) -> tuple[NDArray[np.float64], list[str]]:
         lines = path.read_text(encoding="utf-8-sig").splitlines()
     except (OSError, UnicodeDecodeError) as e:
         raise DataFormatError(f"{path}: cannot read ({e})") from None
-    stamps, names = [], []
+    stamps, names, numbers = [], [], []
     for number, line in enumerate(lines, start=1):
         if line.startswith("#") or not line.strip():
             continue
@@ -72,8 +72,10 @@ def read_file_list(path: Path) -> tuple[NDArray[np.float64], list[str]]:
             raise DataFormatError(f"{path}:{number}: non-finite timestamp")
         stamps.append(t)
         names.append(fields[1])
+        numbers.append(number)
     if not stamps:
         raise DataFormatError(f"{path}: lists no files")
+    check_increasing_stamps(path, stamps, numbers, "file list")
     return np.asarray(stamps), names
 
 

@@ -52,3 +52,20 @@ def test_a_kitti_folder_and_a_depth_folder_with_unpadded_names(tmp_path):
         np.save(depth / f"{i}.npy", np.full((4, 6), float(i + 1), np.float32))
     d = DirectoryDepth(depth, 12)
     assert [float(d.depth(i)[0, 0]) for i in range(12)] == [float(i + 1) for i in range(12)]
+
+
+@pytest.mark.parametrize("second,how", [("1.0", "repeats"), ("0.5", "comes before")])
+def test_tum_timestamps_must_increase(tmp_path, second, how):
+    """A repeated or backward stamp in a TUM trajectory or file list is refused with both lines
+    (a repeat gave a second image another frame's pose, or scored one estimate pose twice)."""
+    from docvo.data.trajectory_files import read_tum
+    from docvo.data.tum_rgbd import read_file_list
+
+    traj = tmp_path / "est.txt"
+    traj.write_text(f"# t x y z qx qy qz qw\n1.0 0 0 0 0 0 0 1\n{second} 0 0 1 0 0 0 1\n")
+    with pytest.raises(DataFormatError, match=rf"est.txt:3: TUM trajectory timestamp {second} {how} line 2's \(1.0\)"):
+        read_tum(traj)
+    rgb = tmp_path / "rgb.txt"
+    rgb.write_text(f"1.0 rgb/1.0.png\n{second} rgb/{second}.png\n")
+    with pytest.raises(DataFormatError, match=rf"rgb.txt:2: file list timestamp {second} {how} line 1's"):
+        read_file_list(rgb)
