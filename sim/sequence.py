@@ -240,15 +240,15 @@ def render_to_directory(scene: str | Scene, frames: int, size: str | tuple[int, 
     This is what ``docvo render --scene street --frames 200 --size 416x128 --seed 0 --out DIR``
     calls.
     """
-    from sim.writer import CHANNELS, DEPTH_FORMATS, SequenceWriter, check_channels
+    from sim.writer import CHANNELS, SequenceWriter, check_channels, check_depth_format
 
     if isinstance(first, bool) or not isinstance(first, int) or first < 0:
         raise ValueError(f"first must be an integer frame index >= 0, got {first!r}")
     if frames < 1:
         raise ValueError(f"frames must be >= 1, got {frames}")
+    # checked before the scene is built, so that a typo costs nothing
     channels = check_channels(CHANNELS if channels is None else channels)
-    if depth_format not in DEPTH_FORMATS:
-        raise ValueError(f"unknown depth format {depth_format!r}; choose from {', '.join(DEPTH_FORMATS)}")
+    check_depth_format(depth_format)
     scene, scene_params, options, variant = _resolve(scene, scene_params, options)
     opts = make_options(**options)
     scene_obj, camera, poses, fps = _prepare(scene, first + frames, size, seed, scene_params, trajectory, opts)

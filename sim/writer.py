@@ -120,6 +120,13 @@ def check_channels(channels: Any) -> tuple[str, ...]:
     return tuple(c for c in CHANNELS if c in names or c == "rgb")
 
 
+def check_depth_format(depth_format: str) -> str:
+    """``depth_format`` if it is one of ``DEPTH_FORMATS``; a clear error otherwise."""
+    if depth_format not in DEPTH_FORMATS:
+        raise ValueError(f"unknown depth format {depth_format!r}; choose from {', '.join(DEPTH_FORMATS)}")
+    return depth_format
+
+
 def depth_png16(depth: np.ndarray) -> np.ndarray:
     """float32 metres -> KITTI's uint16 depth PNG values (``round(256 d)``, clipped at ``PNG16_MAX_M``)."""
     return np.round(np.clip(depth, 0.0, PNG16_MAX_M) * 256.0).astype(np.uint16)
@@ -131,9 +138,7 @@ class SequenceWriter:
 
     def __init__(self, out: str | Path, channels: Any = CHANNELS, depth_format: str = "npy") -> None:
         self.channels = check_channels(channels)
-        if depth_format not in DEPTH_FORMATS:
-            raise ValueError(f"unknown depth format {depth_format!r}; choose from {', '.join(DEPTH_FORMATS)}")
-        self.depth_format = depth_format
+        self.depth_format = check_depth_format(depth_format)
         self.out = Path(out)
         self.out.mkdir(parents=True, exist_ok=True)
         self.count = 0

@@ -33,8 +33,7 @@ def render_sequence(args: argparse.Namespace, out: Path, progress: bool = True) 
         raise ValueError(f"--baseline must be a positive number of metres (or use --mono), got {args.baseline}")
     options = dict(baseline=None if args.mono else args.baseline, shading=args.shading, fps=args.fps,
                    exposure_std=args.exposure_std, brightness_std=args.brightness_std, noise_std=args.noise_std)
-    extra = {k: getattr(args, a) for k, a in (("first", "first"), ("channels", "channels"), ("depth_format", "depth_format"))
-             if hasattr(args, a)}   # docvo demo renders with the defaults
+    extra = {k: getattr(args, k) for k in ("first", "channels", "depth_format") if hasattr(args, k)}  # demo: the defaults
     if extra.get("first", 0) < 0:
         raise ValueError(f"--first must be a frame index >= 0, got {extra['first']}")
     return render_to_directory(args.scene, args.frames, args.size, args.seed, out, scene_params=dict(args.param) or None,

@@ -15,7 +15,7 @@ import torch
 from torch import Tensor
 
 from docvo.correction.method import PairInput, TripletInput
-from docvo.vo.depth_sources import DepthSource, GroundTruthDepth
+from docvo.vo.depth_sources import DepthSource, GroundTruthDepth, image_batch
 
 ExplainSource = Literal["none", "gt", "network"]
 
@@ -62,7 +62,7 @@ class TripletProblem:
 
 
 def _frame(seq: Any, depth: DepthSource, explain: ExplainSource, i: int) -> tuple[Tensor, Tensor, Tensor | None]:
-    img = torch.from_numpy(np.ascontiguousarray(seq.image(i), dtype=np.float32)).permute(2, 0, 1)[None]
+    img = image_batch(seq.image(i))
     d = torch.from_numpy(np.ascontiguousarray(depth.depth(i, img), dtype=np.float32))[None, None]
     if explain == "none":
         m = None

@@ -13,6 +13,7 @@ import torch
 from docvo.data.sequence import Sequence
 from docvo.metrics.depth import depth_errors
 from docvo.networks.depth_net import DepthNet
+from docvo.vo.depth_sources import image_batch
 
 
 @torch.no_grad()
@@ -26,7 +27,7 @@ def sequence_depth_metrics(depth_net: DepthNet, sequence: Sequence) -> dict[str,
         gt = sequence.depth(i)
         if gt is None:
             continue
-        image = torch.from_numpy(np.ascontiguousarray(sequence.image(i), dtype=np.float32)).permute(2, 0, 1)[None]
+        image = image_batch(sequence.image(i))
         depth, _ = depth_net.predict(image)
         a, am, n = depth_errors(depth, torch.from_numpy(np.asarray(gt, np.float32))[None, None], c.min_depth, c.max_depth)
         abs_rel, abs_rel_med, count = abs_rel + float(a), abs_rel_med + float(am), count + float(n)

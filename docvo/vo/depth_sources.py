@@ -193,6 +193,14 @@ class NetworkDepth:
 DEPTH_SPECS = "gt | noisy | dir:PATH"
 
 
+def image_batch(image: NDArray) -> Tensor:
+    """A sequence's ``(H, W, 3)`` image as the ``(1, 3, H, W)`` float32 tensor a depth source (and
+    the correction) is given."""
+    import torch
+
+    return torch.from_numpy(np.ascontiguousarray(image, dtype=np.float32)).permute(2, 0, 1)[None]
+
+
 def depth_source_from_spec(spec: str, seq: Sequence, sigma: float = 0.05, scale_bias: float = 0.0, seed: int = 0) -> DepthSource:
     """Build a source from its spec (``ExperimentSettings.depth``): ``gt``, ``noisy`` or ``dir:PATH``."""
     if spec == "gt":

@@ -15,7 +15,6 @@ from pathlib import Path
 from typing import Callable, Mapping
 
 import numpy as np
-import torch
 
 from docvo.correction.config import DOCConfig
 from docvo.correction.pyramid import check_pyramid_size
@@ -25,7 +24,7 @@ from docvo.data.resize import at_resolution, resize_nearest
 from docvo.data.sequence import Sequence
 from docvo.metrics.trajectory import EvaluationResult, default_segment_lengths, evaluate
 from docvo.viz.run_plots import plot_error_maps, plot_frame_errors, plot_point_cloud_map, plot_top_view
-from docvo.vo.depth_sources import DepthSource, DepthSourceError, NetworkDepth, depth_source_from_spec
+from docvo.vo.depth_sources import DepthSource, DepthSourceError, NetworkDepth, depth_source_from_spec, image_batch
 from docvo.vo.method_registry import make_method
 from docvo.vo.methods import METHOD_LABELS
 from docvo.vo.outputs import TrajectoryCheckpoint, method_slug, write_ground_truth, write_metrics
@@ -110,7 +109,7 @@ SHIPPED_CHECKPOINT = "checkpoints/tiny_street/networks.pt"
 def _check_depth_source(seq: Sequence, depth: DepthSource, settings: ExperimentSettings) -> None:
     """The depth of frame 0, so that a sequence without depth fails before the first method runs,
     with the options that give it depth."""
-    image = torch.from_numpy(np.ascontiguousarray(seq.image(0), dtype=np.float32)).permute(2, 0, 1)[None]
+    image = image_batch(seq.image(0))
     try:
         depth.depth(0, image)
     except DepthSourceError as e:
@@ -194,7 +193,7 @@ def _camera_points(seq: Sequence, depth: DepthSource, n: int, settings: Experime
     points = []
     for i in range(n):
         image = work.image(i)
-        image_t = torch.from_numpy(np.ascontiguousarray(image, dtype=np.float32)).permute(2, 0, 1)[None]
+        image_t = image_batch(image)
         d = resize_nearest(depth.depth(i, image_t), tuple(work.size))
         points.append(frame_points(image, d, work.K, settings.map_stride, settings.map_max_depth))
     return points

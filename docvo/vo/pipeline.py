@@ -37,7 +37,7 @@ from docvo.data.resize import at_resolution, resize_nearest
 from docvo.data.sequence import Sequence, check_frame_image
 from docvo.geometry.validation import check_intrinsics
 from docvo.metrics.alignment import check_poses
-from docvo.vo.depth_sources import DepthSource
+from docvo.vo.depth_sources import DepthSource, image_batch
 from docvo.vo.error_maps import ErrorMaps, error_maps
 from docvo.vo.method_registry import make_method
 from docvo.vo.pose_sources import PoseSource
@@ -102,7 +102,7 @@ class _FrameCache:
             # such instead of surfacing as "image_cur" / "depth_prev" from the correction.
             size = tuple(self.seq.size)
             img = check_frame_image(self.seq.image(i), size, f"image of frame {i}")
-            image = torch.from_numpy(np.ascontiguousarray(img, dtype=np.float32)).permute(2, 0, 1)[None]
+            image = image_batch(img)
             depth = explain = None
             if self.depth_source is not None:
                 d = np.asarray(self.depth_source.depth(i, image), dtype=np.float32)
