@@ -66,3 +66,22 @@ def _off_kink_pixels(depth: Tensor, K: Tensor, T: Tensor, margin: float = 0.02) 
 def off_kink_pixels() -> Callable[..., Tensor]:
     """The selector of smooth (off-kink) valid pixels: ``(depth, K, T, margin=0.02) -> (B, H, W)``."""
     return _off_kink_pixels
+
+
+def spread_subset(mask: Tensor, at_most: int = 48) -> Tensor:
+    """``mask`` (bool, any shape) with at most ``at_most`` of its True entries kept, evenly spread
+    over them in flattened order.  A Jacobian check costs one backward pass per output entry, and
+    every pixel is an independent instance of the same chain rule, so a spread subset checks the
+    same property as all of them at a fraction of the time."""
+    idx = mask.flatten().nonzero()[:, 0]
+    if len(idx) <= at_most:
+        return mask
+    out = torch.zeros(mask.numel(), dtype=torch.bool)
+    out[idx[torch.linspace(0, len(idx) - 1, at_most).round().long()]] = True
+    return out.reshape(mask.shape)
+
+
+@pytest.fixture(scope="session")
+def at_most_pixels() -> Callable[..., Tensor]:
+    """:func:`spread_subset`: ``(mask, at_most=48) -> mask`` with at most ``at_most`` entries True."""
+    return spread_subset

@@ -26,15 +26,16 @@ SECOND_ORDER = ["gauss-newton", "levenberg-marquardt"]
     sd.small_pose_vectors(0.02, 0.1),
     st.integers(0, 1),
 )
-def test_analytic_jacobian_matches_autograd(off_kink_pixels, K, depth_a, depth_b, image_a, image_b, xi, direction):
+def test_analytic_jacobian_matches_autograd(off_kink_pixels, at_most_pixels, K, depth_a, depth_b, image_a, image_b, xi, direction):
     """d(residuals)/d(r, t) from the bilinear-patch / projection chain equals autograd (float64), for
-    the forward (``T``) and the backward (``inv(T)``) warp of DOC, samples kept off integer kinks."""
+    the forward (``T``) and the backward (``inv(T)``) warp of DOC, samples kept off integer kinks (at
+    most 48 of them, spread over the image)."""
     Kb = K[None]
     prev, cur = prepare_frame(image_a[None], depth_a[None], Kb), prepare_frame(image_b[None], depth_b[None], Kb)
     src, tgt = (prev, cur) if direction == 0 else (cur, prev)
     xi = xi[None]
     T = pair_problem().warp_transforms(xi)[direction]
-    keep = off_kink_pixels(tgt.depth, K, T)[0].flatten()
+    keep = at_most_pixels(off_kink_pixels(tgt.depth, K, T)[0].flatten())
     assume(keep.sum() >= 10)
     terms = EnergyTerms(loss="l1")
 

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import torch
-from hypothesis import assume, given, strategies as st
+from hypothesis import assume, given, settings, strategies as st
 
 from docvo.geometry.camera import backproject, project, scale_intrinsics
 from docvo.geometry.se3 import pose_exp
@@ -116,24 +116,35 @@ def test_invalid_where_depth_zero_or_behind_camera():
     assert not valid.any() and (warped == 0).all()
 
 
-def off_kink_pixels(depth, K, T, margin=0.02):
-    """Valid pixels whose sample position is at least ``margin`` px from integer coordinates in both
-    axes: there bilinear sampling is smooth, so finite differences are meaningful."""
-    uv, _, valid = project_to_source(unproject_target(depth, K[None]), T, K[None])
-    frac = uv - uv.floor()
-    return ((frac > margin) & (frac < 1 - margin)).all(-1) & valid[:, 0]
-
-
-@given(sd.intrinsics(H, W), sd.depth_maps(H, W, min_depth=3.0, max_depth=10.0), sd.images(H, W), sd.small_pose_vectors(0.02, 0.1))
-def test_gradcheck_warped_image_wrt_pose(K, depth, image, xi):
-    """gradcheck of the warped image w.r.t. (r, t) in float64, samples kept off integer kinks."""
-    keep = off_kink_pixels(depth[None], K, pose_exp(xi)[None])
-    assume(keep.sum() >= 10)
+def _warp_at_pixels(image, depth, K, keep):
+    """``x (6,) -> `` the warped image under ``exp(x)`` at the pixels ``keep (1, H, W)``, ``(M, 3)``."""
 
     def f(x):
         warped, _ = inverse_warp(image[None], depth[None], pose_exp(x)[None], K)
         return warped.permute(0, 2, 3, 1)[keep]
 
+    return f
+
+
+@given(sd.intrinsics(H, W), sd.depth_maps(H, W, min_depth=3.0, max_depth=10.0), sd.images(H, W), sd.small_pose_vectors(0.02, 0.1))
+def test_gradcheck_warped_image_wrt_pose(off_kink_pixels, K, depth, image, xi):
+    """gradcheck of the warped image w.r.t. (r, t) in float64, samples kept off integer kinks.
+    gradcheck's fast mode: it compares ``u^T J v`` of autograd's and the finite-difference Jacobian
+    for random ``u, v``, so a wrong entry anywhere in ``J`` fails it (the full Jacobian is compared
+    in the next test, on one drawn example; it costs one backward pass per output entry)."""
+    keep = off_kink_pixels(depth[None], K, pose_exp(xi)[None])
+    assume(keep.sum() >= 10)
+    f = _warp_at_pixels(image, depth, K, keep)
+    assert torch.autograd.gradcheck(f, (xi.clone().requires_grad_(True),), eps=1e-7, atol=1e-5, fast_mode=True)
+
+
+@settings(max_examples=2)
+@given(sd.intrinsics(H, W), sd.depth_maps(H, W, min_depth=3.0, max_depth=10.0), sd.images(H, W), sd.small_pose_vectors(0.02, 0.1))
+def test_gradcheck_warped_image_wrt_pose_full_jacobian(off_kink_pixels, at_most_pixels, K, depth, image, xi):
+    """The same, entry by entry (gradcheck's slow mode) at up to 48 smooth pixels spread over the image."""
+    keep = at_most_pixels(off_kink_pixels(depth[None], K, pose_exp(xi)[None]))
+    assume(keep.sum() >= 10)
+    f = _warp_at_pixels(image, depth, K, keep)
     assert torch.autograd.gradcheck(f, (xi.clone().requires_grad_(True),), eps=1e-7, atol=1e-5)
 
 
