@@ -27,8 +27,13 @@ $(VENV)/.dev: pyproject.toml $(VENV)/.runtime
 demo: $(VENV)/.runtime
 	$(VENV)/bin/docvo demo
 
+# One test process per core (pytest-xdist; tests are handed out one by one, except that modules
+# marked xdist_group, whose module-scoped fixtures are costly, stay on one process), each with one
+# thread for torch, numba and BLAS: pools that each start a thread per core on every process would
+# oversubscribe the machine many times over.
+TEST_THREADS := OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 NUMBA_NUM_THREADS=1
 test: $(VENV)/.dev
-	$(PY) -m pytest -q
+	$(TEST_THREADS) $(PY) -m pytest -q -n auto --dist loadgroup
 
 # The lessons in JupyterLab: right-click a notebooks/NN_*.py file, Open With > Jupytext Notebook.
 $(VENV)/.notebooks: pyproject.toml $(VENV)/.runtime

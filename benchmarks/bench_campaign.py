@@ -1,11 +1,11 @@
-"""Campaign throughput with 1 and 2 local Dask workers, measured side by side in one run, and what a
-campaign ships to and from its workers.
+"""Campaign throughput with 1 and 2 local Dask workers (or ``0``: in this process, no cluster),
+measured side by side in one run, and what a campaign ships to and from its workers.
 
 The workload is the ``basin`` preset (four configurations, DOC and DOC+) over ``--cells`` street
 cells (seeds 0, 1, ...) at ``--size``: each cell renders its scene on the worker and runs its
 trials.  Reported per worker count: the wall time of the whole campaign (cluster start and
 shutdown included, in a fresh output directory), trial-iterations per second (every trial's
-iterations, all configurations, over that wall time) and the speed-up over one worker.  The
+iterations, all configurations, over that wall time) and the speed-up over the first count given.  The
 outputs of the runs are compared byte for byte (they must be identical).  Then the sizes that
 bound a large campaign: the pickled task (what the scheduler ships to a worker) and the pickled
 cell result (what comes back and is stored in ``OUT/cells/``).
@@ -46,7 +46,8 @@ def main() -> int:
     p.add_argument("--cells", type=int, default=4, help="street cells (seeds 0..N-1)")
     p.add_argument("--size", default="208x64", help="image size WIDTHxHEIGHT")
     p.add_argument("--trials", type=int, default=4, help="perturbations per magnitude and cell")
-    p.add_argument("--workers", type=int, nargs="+", default=[1, 2], help="worker counts, measured in this order")
+    p.add_argument("--workers", type=int, nargs="+", default=[1, 2],
+                   help="worker counts, measured in this order (0: the cells in this process)")
     p.add_argument("--quick", action="store_true", help="2 cells at 64x24, 1 trial: a smoke run")
     args = p.parse_args()
     if args.quick:
@@ -55,8 +56,8 @@ def main() -> int:
         W, H = (int(v) for v in args.size.lower().split("x"))
     except ValueError:
         p.error(f"--size must look like 208x64, got {args.size!r}")
-    if args.cells < 1 or args.trials < 1 or min(args.workers) < 1:
-        p.error("--cells, --trials and --workers must be >= 1")
+    if args.cells < 1 or args.trials < 1 or min(args.workers) < 0:
+        p.error("--cells and --trials must be >= 1, --workers >= 0")
     settings = PresetSettings(scene=StudyScene(size=(W, H)), seeds=tuple(range(args.cells)), trials=args.trials, progress=False)
     print(f"basin preset, {args.cells} street cells at {W}x{H}, {args.trials} trials per magnitude; "
           f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}")

@@ -41,6 +41,7 @@ torch.set_num_threads(1)
 SIZE = (208, 64)          # (W, H) of the rendered problems
 SEEDS = (5, 6)            # study seeds (held out from the demo's 0 and the networks' 1-4)
 TRIALS = 1                # perturbations per magnitude, pair and cell (the preset's default is 8)
+PAIRS = (2, 3)            # the frame pairs (i - 1, i) of each cell the basin study corrects
 SUITE_EXAMPLES = 3        # hypothesis examples per property (the suite's default is 6)
 # Rendered problems are cached on disk; this lesson keeps its cache beside it.
 os.environ.setdefault("DOCVO_RENDER_CACHE", os.path.abspath("render-cache"))
@@ -237,7 +238,7 @@ from docvo import run_preset
 from docvo.study.execution import Execution
 from docvo.study.presets.settings import PresetSettings, StudyScene
 
-settings = PresetSettings(scene=StudyScene(frames=4, size=SIZE, pair_frames=(2, 3)), seeds=SEEDS, trials=TRIALS,
+settings = PresetSettings(scene=StudyScene(frames=4, size=SIZE, pair_frames=PAIRS), seeds=SEEDS, trials=TRIALS,
                           methods=("my_method.py:DoNothing", "my_method.py:RpropDOC"), progress=False)
 run_preset("basin", "basin", settings, Execution(workers=0, progress=False))
 summary = json.loads(Path("basin/summary.json").read_text())

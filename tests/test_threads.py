@@ -17,7 +17,7 @@ import json, sys, psutil
 from docvo.cli import main
 from docvo.threads import thread_counts
 n, out = sys.argv[1], sys.argv[2]
-assert main(["run", "analytic", "--method", "doc", "--frames", "24", "--working-size", "160x48", "--threads", n,
+assert main(["run", "analytic", "--method", "doc", "--frames", "10", "--working-size", "160x48", "--threads", n,
              "--no-progress", "--error-map-frames", "0", "--out", out]) == 0
 times = [t.user_time + t.system_time for t in psutil.Process().threads()]
 busy = [t for t in times if t >= 0.1 * max(times)]

@@ -64,11 +64,12 @@ def test_correction_benchmark_times_every_method_checks_agreement_and_fails_on_d
     assert "methods of the same energy disagree" in out.stderr and "--tolerance 0" in out.stderr
 
 
-def test_campaign_benchmark_measures_one_and_two_workers_with_identical_outputs(gl_context):
-    """bench_campaign.py --quick: a positive throughput for 1 and 2 workers, the same outputs from
-    both, and the sizes shipped per task and returned per cell."""
-    out = _run(str(BENCH / "bench_campaign.py"), "--quick").stdout
-    rows = {int(line.split()[0]): float(line.split()[2]) for line in out.splitlines() if line.split() and line.split()[0] in ("1", "2")}
-    assert set(rows) == {1, 2} and all(v > 0 for v in rows.values()), out
+def test_campaign_benchmark_measures_in_process_and_two_workers_with_identical_outputs(gl_context):
+    """bench_campaign.py --quick --workers 0 2: a positive throughput in this process and on 2 Dask
+    workers, the same outputs from both, and the sizes shipped per task and returned per cell
+    (0 instead of the default 1: one cluster start fewer for the suite)."""
+    out = _run(str(BENCH / "bench_campaign.py"), "--quick", "--workers", "0", "2").stdout
+    rows = {int(line.split()[0]): float(line.split()[2]) for line in out.splitlines() if line.split() and line.split()[0] in ("0", "2")}
+    assert set(rows) == {0, 2} and all(v > 0 for v in rows.values()), out
     assert "outputs byte-identical across worker counts: True" in out, out
     assert re.search(r"shipped per task: \d+ bytes", out) and "returned per cell" in out, out

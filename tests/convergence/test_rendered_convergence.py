@@ -24,7 +24,8 @@ from docvo.study.success import SuccessCriterion
 from docvo.study.trials import run_trials
 from docvo.testing import strategies as sd
 
-pytestmark = pytest.mark.gl
+# Its module-scoped fixture is built once per test process: keep the module's tests on one (make test's --dist loadgroup).
+pytestmark = [pytest.mark.gl, pytest.mark.xdist_group("rendered_convergence")]
 
 BASIN_ROT_DEG = 0.5
 BASIN_TRANS_M = 0.01

@@ -12,6 +12,9 @@ import pytest
 from sim.scenes import build_scene, scene_params
 from sim.variants import VARIANTS, list_variants, resolve
 
+# Its module-scoped fixture is built once per test process: keep the module's tests on one (make test's --dist loadgroup).
+pytestmark = pytest.mark.xdist_group("sim_variants")
+
 NEW_OBJECTS = ("near_", "overtaking", "pedestrian", "cyclist")
 
 

@@ -1,17 +1,23 @@
-"""``docvo study`` campaigns end to end at toy size on real Dask workers (rendered scenes: needs GL):
-outputs byte-identical for 1 and 2 workers and after a worker is killed mid-campaign, reruns
-compute only missing cells, pooled figures printed with their intervals, and one clear line when
-the scheduler cannot be reached."""
+"""``docvo study`` campaigns end to end at toy size (rendered scenes: needs GL): outputs
+byte-identical whether the cells ran in this process or on two real Dask workers one of which is
+killed mid-campaign, reruns compute only missing cells, pooled figures printed with their
+intervals, and one clear line when the scheduler cannot be reached."""
 
+import contextlib
+import io
 import json
 import os
 import socket
 import subprocess
 import sys
+from types import SimpleNamespace
 
 import pytest
 
 from docvo.cli import main
+
+# Its module-scoped fixture is built once per test process: keep the module's tests on one (make test's --dist loadgroup).
+pytestmark = pytest.mark.xdist_group("campaign_cli")
 
 TOY = ["--preset", "basin", "--scene", "street", "room", "--seeds", "0-1", "--size", "64x24", "--frames", "4",
        "--pairs", "2", "3", "--trials", "1", "--no-progress"]
@@ -27,23 +33,32 @@ def study(out, *extra, env=ENV):
                           capture_output=True, text=True, timeout=400, env=env)
 
 
+def study_here(out):
+    """``docvo study --workers 0`` in this process (no interpreter or cluster to start): the
+    ``returncode``, ``stdout`` and ``stderr`` of the call."""
+    stdout, stderr = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
+        code = main(["study", *TOY, "--workers", "0", "--out", str(out)])
+    return SimpleNamespace(returncode=code, stdout=stdout.getvalue(), stderr=stderr.getvalue())
+
+
 def outputs(out):
     return {name: (out / name).read_bytes() for name in OUTPUTS}
 
 
 @pytest.fixture(scope="module")
-def one_worker(tmp_path_factory, gl_context):
-    """The reference campaign: 4 cells (street and room, seeds 0 and 1) on one worker."""
-    out = tmp_path_factory.mktemp("one_worker")
-    run = study(out, "--workers", "1")
+def in_process(tmp_path_factory, gl_context):
+    """The reference campaign: 4 cells (street and room, seeds 0 and 1) computed in this process."""
+    out = tmp_path_factory.mktemp("in_process")
+    run = study_here(out)
     assert run.returncode == 0, run.stderr[-3000:]
     return out, run
 
 
-def test_campaign_prints_pooled_success_with_wilson_intervals(one_worker):
+def test_campaign_prints_pooled_success_with_wilson_intervals(in_process):
     """Every configuration is printed pooled over the 4 cells with its interval, and the CSV has the
     scene and seed of every trial."""
-    out, run = one_worker
+    out, run = in_process
     assert "pooled over 4 cells (street-seed0, street-seed1, room-seed0, room-seed1)" in run.stdout
     assert run.stdout.count("%  [") + run.stdout.count(" % [") >= 4, run.stdout
     doc = json.loads((out / "summary.json").read_text())
@@ -52,36 +67,30 @@ def test_campaign_prints_pooled_success_with_wilson_intervals(one_worker):
     assert {tuple(r.split(",")[:2]) for r in rows} == {("street", "0"), ("street", "1"), ("room", "0"), ("room", "1")}
 
 
-def test_two_workers_give_byte_identical_outputs(one_worker, tmp_path):
-    """Cells finish in another order on two workers; every output is still byte-identical."""
-    run = study(tmp_path, "--workers", "2")
-    assert run.returncode == 0, run.stderr[-3000:]
-    assert outputs(tmp_path) == outputs(one_worker[0])
-
-
-def test_a_killed_worker_is_retried_and_the_outputs_are_unchanged(one_worker, tmp_path):
-    """The first cell to start SIGKILLs its worker (DOCVO_KILL_WORKER_ONCE); Dask restarts the worker,
-    reruns the cell, and the campaign's outputs equal the undisturbed run's."""
+def test_two_workers_one_killed_give_the_outputs_of_one_process(in_process, tmp_path):
+    """On two Dask workers the cells finish in another order, and the first cell to start SIGKILLs
+    its worker (DOCVO_KILL_WORKER_ONCE); Dask restarts the worker and reruns the cell. Every output
+    is still byte-identical to the in-process run's."""
     marker = tmp_path / "killed"
     run = study(tmp_path / "out", "--workers", "2", env={**ENV, "DOCVO_KILL_WORKER_ONCE": str(marker)})
     assert run.returncode == 0, run.stderr[-3000:]
     assert marker.exists()  # a worker really died
-    assert outputs(tmp_path / "out") == outputs(one_worker[0])
+    assert outputs(tmp_path / "out") == outputs(in_process[0])
 
 
-def test_a_rerun_computes_only_the_missing_cells(one_worker, tmp_path):
+def test_a_rerun_computes_only_the_missing_cells(in_process, tmp_path):
     """With two of the four cells already stored, a rerun reuses them and computes the other two;
     a complete rerun computes nothing; the outputs stay identical."""
     out = tmp_path / "out"
     (out / "cells").mkdir(parents=True)
-    for f in sorted((one_worker[0] / "cells").glob("street-*")):
+    for f in sorted((in_process[0] / "cells").glob("street-*")):
         (out / "cells" / f.name).write_bytes(f.read_bytes())
-    run = study(out, "--workers", "0")
+    run = study_here(out)
     assert run.returncode == 0, run.stderr[-3000:]
     assert "2 of 4 reused" in run.stderr
-    assert outputs(out) == outputs(one_worker[0])
-    again = study(out, "--workers", "0")
-    assert "4 of 4 reused" in again.stderr and outputs(out) == outputs(one_worker[0])
+    assert outputs(out) == outputs(in_process[0])
+    again = study_here(out)
+    assert "4 of 4 reused" in again.stderr and outputs(out) == outputs(in_process[0])
 
 
 def test_an_unreachable_scheduler_is_one_clear_line(tmp_path, capsys):

@@ -9,6 +9,9 @@ from docvo.data.trajectory_files import read_kitti, read_tum
 from docvo.vo.experiment import format_table, run_experiment
 from docvo.vo.settings import ExperimentSettings
 
+# Its module-scoped fixture is built once per test process: keep the module's tests on one (make test's --dist loadgroup).
+pytestmark = pytest.mark.xdist_group("vo_outputs")
+
 
 @pytest.fixture(scope="module")
 def experiment(corridor, tmp_path_factory):
