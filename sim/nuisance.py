@@ -11,6 +11,17 @@ from sim.scenes.base import DirectionalLight
 from sim.trajectories import rotation_xyz
 
 
+#: Largest accepted value of each nuisance: past it most frames are saturated or drowned (every
+#: image black, white or noise), which no study of the correction can use.
+NUISANCE_MAX = {"exposure_std": 1.0, "brightness_std": 0.5, "noise_std": 0.5, "light_intensity_std": 1.0}
+NUISANCE_WHY = {
+    "exposure_std": "a log-gain std of 1 already scales a frame by e in either direction at one sigma",
+    "brightness_std": "the image spans [0, 1]: a bias of 0.5 at one sigma saturates half the frames",
+    "noise_std": "per-pixel noise of 0.5 on a [0, 1] image leaves no texture",
+    "light_intensity_std": "a relative std of 1 switches the lights off at one sigma",
+}
+
+
 @dataclass(frozen=True)
 class Nuisance:
     """Per-frame photometric nuisance settings (all 0 = none).
@@ -31,9 +42,13 @@ class Nuisance:
     light_azimuth_deg_per_frame: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("exposure_std", "brightness_std", "noise_std", "light_intensity_std"):
-            if getattr(self, name) < 0:
-                raise ValueError(f"{name} must be >= 0")
+        for name, top in NUISANCE_MAX.items():
+            v = getattr(self, name)
+            if not 0 <= v <= top:  # also refuses NaN
+                raise ValueError(f"{name} must be a number in [0, {top:g}], got {v!r} ({NUISANCE_WHY[name]})")
+        v = self.light_azimuth_deg_per_frame
+        if not abs(v) <= 180:
+            raise ValueError(f"light_azimuth_deg_per_frame must be a number in [-180, 180], got {v!r}")
 
     @property
     def changes_lighting(self) -> bool:

@@ -15,6 +15,8 @@ scene-world pose of the first camera is kept in ``meta["T_scene_first"]``.
 from __future__ import annotations
 
 import dataclasses
+import math
+import numbers
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterator
@@ -76,6 +78,17 @@ class SequenceOptions:
     occlusion_rel_tol: float = 0.005
     progress: bool = True
 
+    def __post_init__(self) -> None:
+        # NaN fails every comparison, so "not 0 < v < inf" refuses it too
+        for name in ("baseline", "fps"):
+            v = getattr(self, name)
+            if v is not None and not (isinstance(v, numbers.Real) and 0 < v < math.inf):
+                raise ValueError(f"{name} must be a positive finite number or None, got {v!r}")
+        if not (isinstance(self.focal_per_width, numbers.Real) and 0 < self.focal_per_width < math.inf):
+            raise ValueError(f"focal_per_width must be a positive finite number, got {self.focal_per_width!r}")
+        if not (isinstance(self.occlusion_rel_tol, numbers.Real) and 0 <= self.occlusion_rel_tol < 1):
+            raise ValueError(f"occlusion_rel_tol must be a number in [0, 1), got {self.occlusion_rel_tol!r}")
+
 
 def make_options(**options: Any) -> SequenceOptions:
     """SequenceOptions from keyword arguments; nuisance fields may be given flat
@@ -96,8 +109,6 @@ def _prepare(scene: str | Scene, frames: int, size: str | tuple[int, int], seed:
              options: SequenceOptions) -> tuple[Scene, PinholeCamera, np.ndarray, float]:
     if frames < 1:
         raise ValueError(f"frames must be >= 1, got {frames}")
-    if options.baseline is not None and options.baseline <= 0:
-        raise ValueError("baseline must be positive (or None for a monocular sequence)")
     if isinstance(scene, str):
         scene = build_scene(scene, seed, **(scene_params or {}))
     elif scene_params:
@@ -107,7 +118,7 @@ def _prepare(scene: str | Scene, frames: int, size: str | tuple[int, int], seed:
     poses = scene.default_trajectory(frames) if trajectory is None else from_poses(trajectory)
     if len(poses) != frames:
         raise ValueError(f"trajectory has {len(poses)} poses for {frames} frames")
-    fps = options.fps or scene.fps
+    fps = scene.fps if options.fps is None else options.fps
     if options.nuisance.changes_lighting and options.shading == "flat":
         raise ValueError("lighting changes need shading='lambertian' or 'specular'")
     return scene, camera, poses, fps

@@ -71,6 +71,36 @@ def image_size(text: str) -> tuple[int, int]:
         raise argparse.ArgumentTypeError(str(e)) from None
 
 
+def _number(text: str, cast: type, low: float, closed: bool, what: str) -> Any:
+    try:
+        v = cast(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+    if not (v >= low if closed else v > low) or v == float("inf"):  # NaN fails both comparisons
+        raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
+    return v
+
+
+def positive_number(text: str) -> float:
+    """A finite number > 0 (NaN, inf, 0 and negatives refused; argparse names the option)."""
+    return _number(text, float, 0.0, False, "a positive finite number")
+
+
+def non_negative_number(text: str) -> float:
+    """A finite number >= 0."""
+    return _number(text, float, 0.0, True, "a finite number >= 0")
+
+
+def positive_int(text: str) -> int:
+    """An integer >= 1."""
+    return _number(text, int, 1, True, "an integer >= 1")
+
+
+def non_negative_int(text: str) -> int:
+    """An integer >= 0 (seeds)."""
+    return _number(text, int, 0, True, "an integer >= 0")
+
+
 def key_value(text: str) -> tuple[str, Any]:
     """``KEY=VALUE`` with VALUE parsed as JSON when it is JSON (numbers, true/false, lists), else a string."""
     key, sep, value = text.partition("=")
@@ -86,17 +116,17 @@ def add_render_options(p: argparse.ArgumentParser, frames: int = 200, size: str 
     """What ``docvo render`` and ``docvo demo`` render: scene, frames, size, seed, shading, nuisances."""
     p.add_argument("--scene", default="street", help=f"scene name (sim.scenes.list_scenes(): {', '.join(SCENES)}) "
                                                        f"or variant (sim.variants.list_variants(): {', '.join(SCENE_VARIANTS)})")
-    p.add_argument("--frames", type=int, default=frames, help="number of frames to render")
+    p.add_argument("--frames", type=positive_int, default=frames, help="number of frames to render")
     p.add_argument("--size", type=image_size, default=size, help="image size WIDTHxHEIGHT in pixels")
-    p.add_argument("--seed", type=int, default=0, help="seed of the scene, its trajectory and every noise model")
+    p.add_argument("--seed", type=non_negative_int, default=0, help="seed of the scene, its trajectory and every noise model")
     p.add_argument("--shading", choices=SHADINGS, default=SHADINGS[0],
                    help="flat = unlit, exact brightness constancy; lambertian = lit diffuse; specular = lit, glossy objects")
-    p.add_argument("--baseline", type=float, default=STEREO_BASELINE, help="stereo baseline in metres (right images)")
+    p.add_argument("--baseline", type=positive_number, default=STEREO_BASELINE, help="stereo baseline in metres (right images)")
     p.add_argument("--mono", action="store_true", help="render no right images")
-    p.add_argument("--fps", type=float, default=None, help="frame rate (None = the scene's)")
-    p.add_argument("--exposure-std", type=float, default=0.0, help="std of the per-frame log gain")
-    p.add_argument("--brightness-std", type=float, default=0.0, help="std of the per-frame additive brightness")
-    p.add_argument("--noise-std", type=float, default=0.0, help="std of per-pixel Gaussian sensor noise")
+    p.add_argument("--fps", type=positive_number, default=None, help="frame rate (None = the scene's)")
+    p.add_argument("--exposure-std", type=non_negative_number, default=0.0, help="std of the per-frame log gain")
+    p.add_argument("--brightness-std", type=non_negative_number, default=0.0, help="std of the per-frame additive brightness")
+    p.add_argument("--noise-std", type=non_negative_number, default=0.0, help="std of per-pixel Gaussian sensor noise")
     p.add_argument("--gl-platform", choices=GL_PLATFORMS, default=None,
                    help="off-screen GL platform (None = SIM_GL_PLATFORM / PYOPENGL_PLATFORM / egl)")
     p.add_argument("--param", type=key_value, action="append", default=[], metavar="KEY=VALUE",

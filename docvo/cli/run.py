@@ -7,7 +7,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from docvo.cli.options import add_correction_options, add_output_options, add_source_options, experiment_settings, print_result, set_threads
+from docvo.cli.options import (add_correction_options, add_output_options, add_source_options, experiment_settings,
+                               non_negative_int, positive_int, print_result, set_threads)
 from docvo.vo.methods import METHODS
 
 HELP = "run none / DOC / DOC+ over a sequence"
@@ -26,8 +27,8 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--method", nargs="+", default=list(METHODS), metavar="METHOD",
                    help=f"methods to run, in order: {', '.join(METHODS)} or a method's import path package.module:Name or "
                         "path/to/file.py:Name (docvo.correction.method)")
-    p.add_argument("--frames", type=int, default=None, help="use the first N frames (None = all)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the noise models")
+    p.add_argument("--frames", type=positive_int, default=None, help="use the first N frames (None = all)")
+    p.add_argument("--seed", type=non_negative_int, default=0, help="seed of the noise models")
     add_source_options(p)
     add_correction_options(p)
     add_output_options(p, "out/run")

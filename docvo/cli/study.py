@@ -7,7 +7,7 @@ import argparse
 import sys
 import time
 
-from docvo.cli.options import add_threads, defaults, image_size, key_value, set_threads
+from docvo.cli.options import add_threads, defaults, image_size, key_value, positive_int, set_threads
 from docvo.study.execution import Execution, default_workers
 from docvo.study.intervals import Interval
 from docvo.study.presets.settings import PresetSettings, StudyScene
@@ -32,12 +32,12 @@ def configure(p: argparse.ArgumentParser) -> None:
                    help="seeds of the evaluation cells: 0-15, 0,3,5 or 7 (each seeds its scene, perturbations and noise)")
     p.add_argument("--tuning-seeds", nargs="+", default=[f"{TUNING_SEEDS[0]}-{TUNING_SEEDS[-1]}"], metavar="SEEDS",
                    help="seeds on which a preset that chooses a value (lr) chooses it; never the demo's (0) or the networks' (1-4)")
-    p.add_argument("--frames", type=int, default=scene["frames"], help="frames rendered for the pair/triplet presets")
+    p.add_argument("--frames", type=positive_int, default=scene["frames"], help="frames rendered for the pair/triplet presets")
     p.add_argument("--sequence-frames", type=int, default=settings["sequence_frames"], help="frames of the whole-sequence presets' runs")
     p.add_argument("--size", type=image_size, default="{}x{}".format(*scene["size"]), help="image size WIDTHxHEIGHT")
     p.add_argument("--pairs", type=int, nargs="+", default=list(scene["pair_frames"]),
                    help="frames i whose pairs (i-1, i) / triplets are studied")
-    p.add_argument("--trials", type=int, default=settings["trials"], help="perturbations per magnitude and cell")
+    p.add_argument("--trials", type=positive_int, default=settings["trials"], help="perturbations per magnitude and cell")
     p.add_argument("--method", action="append", default=[], metavar="SPEC",
                    help="an extra method run beside the preset's rows (basin, masks, optimizers; repeatable): a built-in name "
                         "(doc, doc+, gauss-newton, levenberg-marquardt, doc+gauss-newton) or an import path package.module:Name "

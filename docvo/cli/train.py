@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 
+from docvo.cli.options import non_negative_int, positive_int
 from docvo.training.config import DEVICES, PRESETS, SUPERVISIONS
 
 HELP = "train the Depth-CNN and Pose-CNN on rendered sequences"
@@ -22,9 +23,9 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--resume", action="store_true", help="continue from OUT/checkpoint.pt")
     p.add_argument("--val", nargs="+", help="held-out validation sequence directories")
     p.add_argument("--steps", type=int, help="override the preset's number of steps")
-    p.add_argument("--seed", type=int, help="override the preset's seed")
+    p.add_argument("--seed", type=non_negative_int, help="override the preset's seed")
     p.add_argument("--supervision", choices=SUPERVISIONS, help="override the loss (default: self)")
-    p.add_argument("--batch-size", type=int, help="override the preset's batch size")
+    p.add_argument("--batch-size", type=positive_int, help="override the preset's batch size")
     p.add_argument("--threads", type=int, help="threads per process for torch, numba and BLAS together "
                    "(default: the preset's)")
     p.add_argument("--device", choices=DEVICES, default="cpu",

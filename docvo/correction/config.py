@@ -137,6 +137,13 @@ class DOCConfig:
             v = getattr(self, name)
             if not (v > 0 and v < float("inf")):
                 raise ValueError(f"DOCConfig.{name} must be a positive finite number, got {v}")
+        if isinstance(self.betas, list) and len(self.betas) == 2:  # as read back from a config.json
+            object.__setattr__(self, "betas", tuple(self.betas))
+        b1, b2 = self.betas if isinstance(self.betas, tuple) and len(self.betas) == 2 else (None, None)
+        if not all(isinstance(b, numbers.Real) and 0 <= b < 1 for b in (b1, b2)):
+            raise ValueError(f"DOCConfig.betas must be two numbers in [0, 1) (Adam's decay rates), got {self.betas!r}")
+        if not (isinstance(self.eps, numbers.Real) and 0 < self.eps < 1):
+            raise ValueError(f"DOCConfig.eps must be a number in (0, 1) (Adam's denominator guard), got {self.eps!r}")
         if not self.d_max > 0:  # inf is allowed: no d_m, every pixel goes through the depth test
             raise ValueError(f"DOCConfig.d_max must be positive (inf disables d_m), got {self.d_max}")
         if self.lr_translation is not None and not (0 < self.lr_translation < float("inf")):

@@ -31,6 +31,7 @@ from docvo.data.images import image_size, read_rgb
 from docvo.data.sequence import check_frame_index, rebase_to_first
 from docvo.data.undistortion import Undistorter
 from docvo.errors import DataFormatError
+from docvo.geometry.rigidity import find_invalid_pose
 from docvo.metrics.association import nearest_within
 
 MAX_GAP_S = 0.02  # ground truth runs at 200 Hz: 4 samples missing
@@ -117,8 +118,12 @@ def read_camera_yaml(path: Path) -> dict[str, Any]:
     if model != "pinhole" or dist_model not in ("radial-tangential", "radtan"):
         raise DataFormatError(f"{path}: only pinhole cameras with radial-tangential distortion are supported, "
                               f"got {model!r} / {dist_model!r}")
-    if len(dist) != 4 or len(size) != 2 or not np.isfinite(T).all() or not np.allclose(T[3], [0, 0, 0, 1]):
-        raise DataFormatError(f"{path}: expected 4 distortion coefficients, a 2-value resolution and a rigid T_BS")
+    if len(dist) != 4 or len(size) != 2:
+        raise DataFormatError(f"{path}: expected 4 distortion_coefficients and a 2-value resolution, "
+                              f"got {len(dist)} and {len(size)}")
+    invalid = find_invalid_pose(T[None])
+    if invalid is not None:  # a scaled T_BS would rescale the whole ground truth
+        raise DataFormatError(f"{path}: T_BS {invalid[1]}; it must be a rigid camera-to-body transform")
     K = np.array([[fu, 0.0, cu], [0.0, fv, cv], [0.0, 0.0, 1.0]])
     return {"K": K, "distortion": np.array(dist), "T_b_c": T, "size": size, "rate_hz": rate}
 

@@ -31,7 +31,8 @@ from scipy.spatial.transform import Rotation
 
 from docvo.data.atomic import atomic_file
 from docvo.errors import DataFormatError
-from docvo.metrics.alignment import check_poses, find_invalid_pose
+from docvo.geometry.rigidity import find_invalid_pose
+from docvo.metrics.alignment import check_poses
 
 PathLike = Union[str, "os.PathLike[str]"]
 

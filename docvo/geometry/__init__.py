@@ -5,4 +5,5 @@ se3 -- the paper's pose vector ``(r, t)``, transforms ``T_a_b``, inverse and com
 camera -- pixel grids, back-projection, the projection, intrinsics scaling.
 warp -- inverse warping: back-project the target, move into the source, project, sample bilinearly.
 validation -- checks of images, depths, poses and intrinsics with messages naming the argument.
+rigidity -- the one tolerance of a rigid transform, and its numpy check (no torch).
 """

@@ -5,6 +5,8 @@ from __future__ import annotations
 import torch
 from torch import Tensor
 
+from docvo.geometry.rigidity import RIGID_TOLERANCE
+
 
 #: Floating-point types the core computes in.  Half precision is refused up front: ``torch.linalg``
 #: (rotation checks, ``inv(K)``) has no CPU kernels for it and the energies lose the sub-pixel
@@ -57,11 +59,13 @@ def check_pose(name: str, x: object) -> Tensor:
     last = torch.tensor([0.0, 0.0, 0.0, 1.0], dtype=x.dtype, device=x.device)
     if not torch.allclose(x[:, 3, :], last.expand_as(x[:, 3, :])):
         raise ValueError(f"{name}: last row of each transform must be [0, 0, 0, 1]")
-    R = x[:, :3, :3]
+    R = x[:, :3, :3].detach()
     eye = torch.eye(3, dtype=x.dtype, device=x.device)
-    tol = 1e-4 if x.dtype == torch.float32 else 1e-8
-    if (R @ R.transpose(-1, -2) - eye).abs().max() > tol or (torch.linalg.det(R) < 0).any():
-        raise ValueError(f"{name}: rotation block is not a proper rotation (R R^T != I or det(R) < 0)")
+    ortho = float((R @ R.transpose(-1, -2) - eye).abs().max())
+    det = float((torch.linalg.det(R) - 1).abs().max())
+    if ortho > RIGID_TOLERANCE or det > RIGID_TOLERANCE:
+        raise ValueError(f"{name}: rotation block is not a proper rotation (max |R R^T - I| = {ortho:.3g}, "
+                         f"|det R - 1| = {det:.3g}; tolerance {RIGID_TOLERANCE:g})")
     return x
 
 

@@ -18,38 +18,10 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from docvo.geometry.rigidity import RIGID_TOLERANCE, find_invalid_pose
+
 AlignMethod = Literal["none", "se3", "sim3"]
 ALIGN_METHODS: tuple[AlignMethod, ...] = ("none", "se3", "sim3")
-
-# Tolerance on |R^T R - I| and |det R - 1|. Loose enough for KITTI ground-truth files, which are
-# printed with 7 significant digits; tight enough to reject any scaled or sheared block.
-RIGID_TOLERANCE = 1e-4
-
-
-def find_invalid_pose(poses: NDArray[np.float64], tol: float = RIGID_TOLERANCE) -> tuple[int, str] | None:
-    """First pose of a float64 ``(N, 4, 4)`` stack that is not a finite rigid transform, with the reason.
-
-    Returns ``(index, reason)`` or ``None`` when all are valid: entries finite, last row
-    ``[0, 0, 0, 1]``, rotation block orthonormal with determinant +1 (each to ``tol``).
-    """
-    finite = np.isfinite(poses).all(axis=(1, 2))
-    safe = np.where(finite[:, None, None], poses, np.eye(4))
-    bottom = np.abs(safe[:, 3, :] - np.array([0.0, 0.0, 0.0, 1.0])).max(axis=1)
-    R = safe[:, :3, :3]
-    ortho = np.abs(np.swapaxes(R, 1, 2) @ R - np.eye(3)).max(axis=(1, 2))
-    det = np.abs(np.linalg.det(R) - 1.0)
-    bad = ~finite | (bottom > tol) | (ortho > tol) | (det > tol)
-    if not bad.any():
-        return None
-    i = int(np.argmax(bad))
-    if not finite[i]:
-        return i, "has non-finite entries"
-    if bottom[i] > tol:
-        return i, "has a last row other than [0, 0, 0, 1]"
-    return i, (
-        f"has a non-rigid rotation block (|R^T R - I| = {ortho[i]:.3g}, |det R - 1| = {det[i]:.3g}, "
-        f"tolerance {tol:g})"
-    )
 
 
 def check_poses(poses: ArrayLike, name: str = "poses", tol: float = RIGID_TOLERANCE) -> NDArray[np.float64]:

@@ -115,8 +115,10 @@ class DirectoryDepth:
         self.files = frame_files(self.directory, (".npy", ".png"))   # by frame number, not as strings
         if not self.files:
             raise DepthSourceError(f"{self.directory}: no .npy or .png depth maps")
-        if n_frames is not None and len(self.files) < n_frames:
-            raise DepthSourceError(f"{self.directory}: {len(self.files)} depth maps for {n_frames} frames")
+        if n_frames is not None and len(self.files) != n_frames:
+            # maps pair with frames by position: one too many and every pair is off by one
+            raise DepthSourceError(f"{self.directory}: {len(self.files)} depth maps for {n_frames} frames; "
+                                   f"the folder must hold exactly one map per frame, named by frame number")
 
     def depth(self, i: int, image: Tensor | None = None) -> NDArray[np.float32]:
         path = self.files[i]

@@ -95,6 +95,29 @@ def test_errors_name_the_file(tmp_path):
         load_euroc(tmp_path)
 
 
+@pytest.mark.parametrize("defect", ["scaled", "sheared", "reflected", "last row"])
+def test_a_non_rigid_T_BS_is_refused_naming_sensor_yaml(tmp_path, defect):
+    """A T_BS that is not rigid (a scaled one halved the ground truth's scale, silently) is refused
+    with the file and the measured deviation; one printed with 7 digits is accepted."""
+    root = tmp_path / "s"
+    made = write_euroc(root)
+    T = _T_b_c()
+    if defect == "scaled":
+        T[:3, :3] *= 0.5
+    elif defect == "sheared":
+        T[0, 1] += 0.01
+    elif defect == "reflected":
+        T[:3, 0] *= -1
+    else:
+        T[3] = [0.0, 0.0, 0.1, 1.0]
+    cam = root / "mav0/cam0"
+    (cam / "sensor.yaml").write_text(euroc_sensor_yaml(made["seq"].K, T, SIZE))
+    with pytest.raises(DataFormatError, match=r"sensor.yaml: T_BS has .*it must be a rigid camera-to-body transform"):
+        load_euroc(root)
+    (cam / "sensor.yaml").write_text(euroc_sensor_yaml(made["seq"].K, np.round(_T_b_c(), 7), SIZE))
+    assert len(load_euroc(root)) == N - 1
+
+
 def test_docvo_run_on_a_euroc_directory(tmp_path, capsys):
     """EuRoC has no depth: `--depth gt` is refused in one line; a depth directory runs end to end and the
     TUM output carries the camera's timestamps."""

@@ -56,6 +56,9 @@ def _files(tmp: Path) -> dict[str, str]:
                                   ("bad_meta", "meta.json", b"[1, 2]")):
         shutil.copytree(seq, tmp / name)
         (tmp / name / member).write_bytes(content)
+    (tmp / "depth4").mkdir()
+    for i in range(4):
+        np.save(tmp / "depth4" / f"{i}.npy", np.ones((16, 32), np.float32))
     return {"tmp": str(tmp), "unwritable": str(tmp / "a_file" / "out"), "proc": "/proc/docvo-cannot-write"}
 
 
@@ -72,7 +75,7 @@ ROWS: list[tuple[str, list[str], int, str]] = [
     ("run/unknown method", ["run", "analytic", "--method", "dso"], 1, "unknown method(s) ['dso']"),
     ("run/size not WxH", ["run", "analytic", "--working-size", "big"], 2, "WIDTHxHEIGHT"),
     ("run/size zero", ["run", "analytic", "--working-size", "0x10"], 2, "positive"),
-    ("run/frames not int", ["run", "analytic", "--frames", "three"], 2, "invalid int value"),
+    ("run/frames not int", ["run", "analytic", "--frames", "three"], 2, "argument --frames: expected an integer >= 1, got 'three'"),
     ("run/lr not a number", ["run", "analytic", "--lr", "fast"], 2, "invalid float value"),
     ("run/unknown loss", ["run", "analytic", "--loss", "l2"], 2, "invalid choice: 'l2'"),
     ("run/unknown align", ["run", "analytic", "--align", "affine"], 2, "invalid choice: 'affine'"),
@@ -90,8 +93,8 @@ ROWS: list[tuple[str, list[str], int, str]] = [
     ("run/empty data dir", ["run", "{tmp}/empty_dir"], 1, "not a sequence directory of a supported layout"),
     ("run/no images", ["run", "{tmp}/not_a_sequence"], 1, "no PNG images"),
     ("run/frames 1", [*RUN, "--frames", "1"], 1, "frames"),
-    ("run/frames 0", [*RUN, "--frames", "0"], 1, "frames"),
-    ("run/frames -3", [*RUN, "--frames", "-3"], 1, "n_frames must be >= 1, got -3 (--frames)"),
+    ("run/frames 0", [*RUN, "--frames", "0"], 2, "argument --frames: expected an integer >= 1"),
+    ("run/frames -3", [*RUN, "--frames", "-3"], 2, "argument --frames: expected an integer >= 1, got '-3'"),
     ("run/pyramid-levels too many", [*RUN, "--pyramid-levels", "9"], 1, "pyramid_levels=9"),
     ("run/pyramid-levels 0", [*RUN, "--pyramid-levels", "0"], 1, "pyramid_levels must be an integer >= 1"),
     ("run/unknown optimizer", [*RUN, "--optimizer", "sgd"], 2, "invalid choice: 'sgd'"),
@@ -155,26 +158,42 @@ ROWS: list[tuple[str, list[str], int, str]] = [
     ("eval/lengths negative", ["eval", "{tmp}/gt.txt", "{tmp}/gt.txt", "--lengths", "-5"], 1, "segment lengths"),
     # --- render / demo ----------------------------------------------------------------------
     ("render/unknown scene", ["render", "--scene", "moon", "--frames", "2", "--out", "{tmp}/r"], 1, "unknown scene 'moon'"),
-    ("render/frames 0", ["render", "--scene", "plane", "--frames", "0", "--size", "16x8", "--out", "{tmp}/r"], 1, "frames"),
-    ("render/frames -2", ["render", "--scene", "plane", "--frames", "-2", "--size", "16x8", "--out", "{tmp}/r"], 1, "frames"),
+    ("render/frames 0", ["render", "--scene", "plane", "--frames", "0", "--size", "16x8", "--out", "{tmp}/r"], 2, "argument --frames"),
+    ("render/frames -2", ["render", "--scene", "plane", "--frames", "-2", "--size", "16x8", "--out", "{tmp}/r"], 2, "argument --frames"),
+    ("render/fps nan (NaN times, non-strict JSON)", ["render", "--scene", "plane", "--frames", "2", "--size", "16x8", "--fps", "nan",
+                                                   "--out", "{tmp}/r"], 2, "argument --fps: expected a positive finite number, got 'nan'"),
+    ("render/fps 0 (was ignored)", ["render", "--scene", "plane", "--frames", "2", "--size", "16x8", "--fps", "0", "--out", "{tmp}/r"], 2,
+     "argument --fps: expected a positive finite number, got '0'"),
+    ("render/fps inf", ["render", "--scene", "plane", "--frames", "2", "--size", "16x8", "--fps", "inf", "--out", "{tmp}/r"], 2, "argument --fps"),
+    ("render/seed -1", ["render", "--scene", "plane", "--frames", "2", "--size", "16x8", "--seed", "-1", "--out", "{tmp}/r"], 2,
+     "argument --seed: expected an integer >= 0, got '-1'"),
+    ("render/exposure-std 50 (every frame saturated)", ["render", "--scene", "plane", "--frames", "2", "--size", "16x8", "--exposure-std", "50",
+                                                      "--out", "{tmp}/r"], 1, "exposure_std must be a number in [0, 1], got 50.0"),
+    ("render/brightness-std 2 (black or white)", ["render", "--scene", "plane", "--frames", "2", "--size", "16x8", "--brightness-std", "2",
+                                                "--out", "{tmp}/r"], 1, "brightness_std must be a number in [0, 0.5]"),
+    ("render/noise-std inf", ["render", "--scene", "plane", "--frames", "2", "--size", "16x8", "--noise-std", "inf", "--out", "{tmp}/r"], 2,
+     "argument --noise-std"),
+    ("run/seed -1", [*RUN, "--seed", "-1"], 2, "argument --seed: expected an integer >= 0"),
+    ("train/seed -1", ["train", "--data", "{tmp}/missing", "--out", "{tmp}/t", "--seed", "-1"], 2, "argument --seed: expected an integer >= 0"),
+    ("run/depth folder with a map more than frames", [*RUN, "--depth", "dir:{tmp}/depth4"], 1, "4 depth maps for 3 frames"),
     ("render/unknown param", ["render", "--scene", "plane", "--frames", "2", "--size", "16x8", "--param", "warp_drive=1",
                               "--out", "{tmp}/r"], 1, "warp_drive"),
     ("render/noise-std -1", ["render", "--scene", "plane", "--frames", "2", "--size", "16x8", "--noise-std", "-1",
-                             "--out", "{tmp}/r"], 1, "noise"),
+                             "--out", "{tmp}/r"], 2, "argument --noise-std: expected a finite number >= 0"),
     ("render/baseline nan", ["render", "--scene", "plane", "--frames", "2", "--size", "16x8", "--baseline", "nan",
-                             "--out", "{tmp}/r"], 1, "baseline"),
+                             "--out", "{tmp}/r"], 2, "argument --baseline: expected a positive finite number, got 'nan'"),
     ("render/out under a file", ["render", "--scene", "plane", "--frames", "2", "--size", "16x8", "--out", "{unwritable}"], 1,
      "a_file"),
     ("demo/unknown scene", ["demo", "--scene", "moon", "--frames", "3", "--size", "16x8", "--data", "{tmp}/d2", "--out", "{tmp}/o2",
                             "--no-progress"], 1, "unknown scene 'moon'"),
     ("demo/frames 0", ["demo", "--scene", "plane", "--frames", "0", "--size", "16x8", "--data", "{tmp}/d", "--out", "{tmp}/o",
-                       "--no-progress"], 1, "frames"),
+                       "--no-progress"], 2, "argument --frames"),
     ("demo/frames 2", ["demo", "--scene", "plane", "--frames", "2", "--size", "16x8", "--data",
                             "{tmp}/d3", "--out", "{tmp}/o3", "--no-progress"], 1, "DOC+ uses three frames"),
     # --- study ------------------------------------------------------------------------------
     ("study/pairs out of range", [*STUDY, "--pairs", "9", "--out", "{tmp}/s"], 1, "--pairs"),
     ("study/pairs 1", [*STUDY, "--pairs", "1", "--out", "{tmp}/s"], 1, "--pairs"),
-    ("study/trials 0", [*STUDY, "--trials", "0", "--out", "{tmp}/s"], 1, "trials"),
+    ("study/trials 0", [*STUDY, "--trials", "0", "--out", "{tmp}/s"], 2, "argument --trials: expected an integer >= 1"),
     ("study/frames 1", [*STUDY, "--frames", "1", "--out", "{tmp}/s"], 1, "--pairs"),
     ("study/unknown scene", [*STUDY, "--scene", "moon", "--out", "{tmp}/s"], 1, "unknown scene 'moon'"),
     ("study/threads 0", [*STUDY, "--threads", "0", "--out", "{tmp}/s"], 1, "--threads must be >= 1"),
@@ -188,7 +207,7 @@ ROWS: list[tuple[str, list[str], int, str]] = [
     ("train/data not a sequence", ["train", "--data", "{tmp}/empty_dir", "--out", "{tmp}/t", "--no-progress"], 1,
      "not a sequence directory of a supported layout"),
     ("train/steps 0", ["train", "--data", "{tmp}/missing", "--out", "{tmp}/t", "--steps", "0"], 1, "steps"),
-    ("train/batch-size 0", ["train", "--data", "{tmp}/missing", "--out", "{tmp}/t", "--batch-size", "0"], 1, "batch"),
+    ("train/batch-size 0", ["train", "--data", "{tmp}/missing", "--out", "{tmp}/t", "--batch-size", "0"], 2, "argument --batch-size: expected an integer >= 1"),
     ("train/threads -1", ["train", "--data", "{tmp}/missing", "--out", "{tmp}/t", "--threads", "-1"], 1, "num_threads must be >= 0 (0 = the libraries' defaults), got -1 (--threads)"),
     ("train/resume without checkpoint", ["train", "--data", "{tmp}/missing", "--out", "{tmp}/t", "--resume"], 1, "missing"),
 ]

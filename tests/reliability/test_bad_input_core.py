@@ -32,6 +32,8 @@ from docvo.vo.pose_sources import NetworkPoses, NoisyGroundTruthPoses, Trajector
 from docvo.vo.settings import ExperimentSettings, PoseNoise
 from docvo.data.resize import ResizedSequence
 from sim.camera import parse_size
+from sim.nuisance import Nuisance
+from sim.sequence import SequenceOptions
 from docvo.study.registry import run_preset
 from docvo.synthetic.planes import sliding_plane_frames
 from docvo.synthetic.stereo_corridor import StereoCorridor
@@ -188,6 +190,14 @@ def _tmpdir() -> str:
     return tempfile.mkdtemp(prefix="docvo-rel-")
 
 
+def _depth_dir(n: int) -> str:
+    """A directory of ``n`` depth maps ``0.npy .. n-1.npy``."""
+    d = _tmpdir()
+    for i in range(n):
+        np.save(f"{d}/{i}.npy", np.ones((H, W), np.float32))
+    return d
+
+
 def _short_trajectory() -> str:
     """A KITTI file of 2 poses (for a 4-frame sequence)."""
     path = _tmpdir() + "/short.kitti.txt"
@@ -286,6 +296,24 @@ CASES: list[Bad] = [
     Bad("config/lm_up 1", lambda: DOCConfig(lm_up=1.0), ValueError, "DOCConfig.lm_up"),
     Bad("config/lm_down 1", lambda: DOCConfig(lm_down=1.0), ValueError, "DOCConfig.lm_down"),
     Bad("config/huber_delta 0", lambda: DOCConfig(huber_delta=0.0), ValueError, "DOCConfig.huber_delta"),
+    Bad("config/betas 1", lambda: DOCConfig(betas=(1.0, 0.999)), ValueError, r"DOCConfig.betas must be two numbers in \[0, 1\)"),
+    Bad("config/betas NaN", lambda: DOCConfig(betas=(0.9, NAN)), ValueError, "DOCConfig.betas"),
+    Bad("config/betas one value", lambda: DOCConfig(betas=(0.9,)), ValueError, "DOCConfig.betas"),
+    Bad("config/betas negative", lambda: DOCConfig(betas=(-0.1, 0.999)), ValueError, "DOCConfig.betas"),
+    Bad("config/eps 0", lambda: DOCConfig(eps=0.0), ValueError, r"DOCConfig.eps must be a number in \(0, 1\)"),
+    Bad("config/eps NaN", lambda: DOCConfig(eps=NAN), ValueError, "DOCConfig.eps"),
+    Bad("config/eps inf", lambda: DOCConfig(eps=math.inf), ValueError, "DOCConfig.eps"),
+    Bad("render options/fps NaN", lambda: SequenceOptions(fps=NAN), ValueError, "fps must be a positive finite number"),
+    Bad("render options/fps 0", lambda: SequenceOptions(fps=0.0), ValueError, "fps must be a positive finite number"),
+    Bad("render options/fps inf", lambda: SequenceOptions(fps=math.inf), ValueError, "fps must be a positive finite number"),
+    Bad("render options/baseline NaN", lambda: SequenceOptions(baseline=NAN), ValueError, "baseline must be a positive finite"),
+    Bad("render options/focal 0", lambda: SequenceOptions(focal_per_width=0.0), ValueError, "focal_per_width"),
+    Bad("render options/occlusion tol 1", lambda: SequenceOptions(occlusion_rel_tol=1.0), ValueError, "occlusion_rel_tol"),
+    Bad("nuisance/exposure std 50 (every frame saturated)", lambda: Nuisance(exposure_std=50.0), ValueError, r"exposure_std must be a number in \[0, 1\]"),
+    Bad("nuisance/brightness std 1 (black or white)", lambda: Nuisance(brightness_std=1.0), ValueError, "brightness_std"),
+    Bad("nuisance/noise std NaN", lambda: Nuisance(noise_std=NAN), ValueError, "noise_std"),
+    Bad("nuisance/light intensity std 3", lambda: Nuisance(light_intensity_std=3.0), ValueError, "light_intensity_std"),
+    Bad("nuisance/light azimuth NaN", lambda: Nuisance(light_azimuth_deg_per_frame=NAN), ValueError, "light_azimuth_deg_per_frame"),
     Bad("config/unknown robust", lambda: DOCConfig(robust="cauchy"), ValueError, "DOCConfig.robust"),
     Bad("config/fused with ssim", pair(config=DOCConfig(iterations=1, loss="ssim", backend="fused")), ValueError, "backend='fused'"),
     # --- refine_triplet ---------------------------------------------------------------------
@@ -365,6 +393,9 @@ CASES: list[Bad] = [
     Bad("depth spec/unknown", lambda: depth_source_from_spec("lidar", FakeSeq()), ValueError, "unknown depth source 'lidar'"),
     Bad("depth spec/missing dir", lambda: depth_source_from_spec("dir:/nonexistent", FakeSeq()), FileNotFoundError, "no such depth directory"),
     Bad("DirectoryDepth/empty dir", lambda: DirectoryDepth(_tmpdir()), ValueError, "no .npy or .png"),
+    Bad("DirectoryDepth/one map more than frames (paired off by one)", lambda: DirectoryDepth(_depth_dir(4), 3), ValueError,
+        "4 depth maps for 3 frames; the folder must hold exactly one map per frame"),
+    Bad("DirectoryDepth/one map fewer than frames", lambda: DirectoryDepth(_depth_dir(2), 3), ValueError, "2 depth maps for 3 frames"),
     Bad("NetworkDepth/NaN", lambda: NetworkDepth(lambda im: torch.full((1, 1, H, W), NAN)).depth(0, I0), ValueError, "depth of frame 0"),
     Bad("NetworkDepth/negative", lambda: NetworkDepth(lambda im: -torch.ones(H, W)).depth(0, I0), ValueError, "depth of frame 0"),
     Bad("NetworkDepth/explain NaN", lambda: NetworkDepth(lambda im: (torch.ones(H, W), torch.full((H, W), NAN))).explainability(0, I0),

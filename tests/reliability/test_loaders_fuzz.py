@@ -25,7 +25,7 @@ from hypothesis import strategies as st
 from docvo.data.layouts import open_sequence
 from docvo.data.trajectory_files import read_kitti, read_trajectory_stamped, read_tum, write_kitti, write_tum
 from docvo.errors import DataFormatError
-from docvo.metrics.alignment import find_invalid_pose
+from docvo.geometry.rigidity import find_invalid_pose
 from docvo.synthetic.corridor import corridor_sequence
 from docvo.testing.dataset_layouts import write_kitti_odometry
 from docvo.vo.depth_sources import DirectoryDepth
