@@ -11,7 +11,8 @@ warnings, and a user error's traceback above its one line), before or after the 
 
 Exit status: 0 done; 1 a user error (one line on stderr, ``docvo COMMAND: error: ...``, see
 :mod:`docvo.cli.errors`); 2 an argument the parser refuses; 130 interrupted (Ctrl-C), keeping the
-trajectory written so far.  A bug is not a user error: it ends with its traceback.
+trajectory written so far.  A bug is not a user error: it prints its traceback and a request to
+report it, and exits with status 70.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ import traceback
 from typing import Sequence
 
 from docvo.cli import demo, eval as evaluate, eval_depth, render, run, study, train
-from docvo.cli.errors import error_line, is_user_error, option_names
+from docvo.cli.errors import BUG_STATUS, bug_line, error_line, is_user_error, option_names
 from docvo.cli.options import Formatter, Parser
 
 #: Command name -> its module (``HELP``, ``DESCRIPTION``, ``configure(parser)``, ``run(args) -> int``).
@@ -68,7 +69,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point; returns the exit status (0 ok, 1 user error, 130 interrupted; the parser exits with 2)."""
+    """Entry point; returns the exit status (0 ok, 1 user error, 70 a bug, 130 interrupted; the parser
+    exits with 2)."""
     parser = build_parser()
     args = parser.parse_args(argv)
     quiet, verbose = args.quiet or args.quiet_top, args.verbose or args.verbose_top
@@ -90,7 +92,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     except Exception as e:
         if not is_user_error(e):
-            raise
+            traceback.print_exc()
+            print(bug_line(args.command, e), file=sys.stderr)
+            return BUG_STATUS
         if verbose:
             traceback.print_exc()
         print(error_line(args.command, e, args.options), file=sys.stderr)

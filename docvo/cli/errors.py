@@ -6,8 +6,10 @@ every other ``ValueError`` (validation of an argument), ``OSError`` (a missing o
 :class:`sim.gl.GLUnavailableError` (no off-screen OpenGL here), an ``ImportError`` for a missing
 optional package, a :class:`docvo.correction.method.MethodError` (a plug-in method that breaks
 the method interface: the message names it), and a campaign cell's :class:`docvo.study.execution.TaskFailed` caused by one of
-these (the message names the cell).  Anything else (``TypeError``, ``KeyError``, ``AttributeError``, an ``ImportError``
-inside docvo or sim, ...) is a bug and escapes with its traceback.
+these (the message names the cell), and a ``MemoryError`` (the work did not fit this machine: the
+line says so and what to reduce).  Anything else (``TypeError``, ``KeyError``, ``AttributeError``,
+``RuntimeError``, an ``ImportError`` inside docvo or sim, ...) is a bug: the command prints its
+traceback, then :func:`bug_line` (a request to report it), and exits with status 70.
 
 Library messages name the library's own arguments (``map_stride must be >= 1``,
 ``init='gt-noisy' needs ...``); :func:`error_line` appends the command's option for that argument
@@ -69,7 +71,7 @@ def named_option(message: str, options: dict[str, str]) -> str | None:
 
 def is_user_error(error: BaseException) -> bool:
     """True for the documented user errors of the module docstring."""
-    if isinstance(error, (ValueError, OSError)):  # DataFormatError is a ValueError
+    if isinstance(error, (ValueError, OSError, MemoryError)):  # DataFormatError is a ValueError
         return True
     execution = sys.modules.get("docvo.study.execution")  # a campaign's cell that failed on bad input
     if execution is not None and isinstance(error, execution.TaskFailed) and error.__cause__ is not None:
@@ -83,8 +85,21 @@ def is_user_error(error: BaseException) -> bool:
     return gl is not None and isinstance(error, gl.GLUnavailableError)
 
 
+#: Exit status of a bug (``EX_SOFTWARE`` of BSD's sysexits.h: an internal software error).
+BUG_STATUS = 70
+
+
+def bug_line(command: str, error: BaseException) -> str:
+    """The line printed after a bug's traceback: it is docvo's fault, and how to report it."""
+    return (f"docvo {command}: internal error ({type(error).__name__}): this is a bug in docvo, not a problem "
+            "with your input or files. Please report it with the command line and the traceback above.")
+
+
 def error_line(command: str, error: BaseException, options: dict[str, str]) -> str:
     """``docvo COMMAND: error: MESSAGE`` on one line, with the option the message names appended."""
+    if isinstance(error, MemoryError):
+        return (f"docvo {command}: error: out of memory ({str(error) or 'MemoryError'}): the work does not fit this "
+                "machine; reduce the image size, batch size, trials or frames")
     message = " ".join(str(error).split()) or type(error).__name__
     option = named_option(message, options)
     if option is not None and option not in message:

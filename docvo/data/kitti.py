@@ -96,6 +96,33 @@ def _camera_offset(P: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.linalg.solve(P[:, :3], P[:, 3])
 
 
+#: ``meta.json`` fields docvo reads, each with what it must be (others are kept as written).
+_META_DEPTH_FORMATS = ("npy", "png16")
+
+
+def read_render_meta(path: Path) -> dict[str, Any]:
+    """A render's ``meta.json``: a JSON object whose fields that docvo reads are well-formed
+    (``channels`` a list of channel names, ``depth_format`` one of ``npy``/``png16``, ``fps`` a
+    positive finite number); a DataFormatError naming the file and the field otherwise."""
+    try:
+        meta = json.loads(_read_text(path, "metadata"))
+    except json.JSONDecodeError as exc:
+        raise DataFormatError(f"{path}: not valid JSON ({exc})") from None
+    except RecursionError:
+        raise DataFormatError(f"{path}: not a render's metadata (JSON nested too deeply to read)") from None
+    if not isinstance(meta, dict):
+        raise DataFormatError(f"{path}: expected a JSON object, got {type(meta).__name__}")
+    channels = meta.get("channels", list(_ALL_CHANNELS))
+    if not isinstance(channels, list) or not all(isinstance(c, str) for c in channels):
+        raise DataFormatError(f"{path}: 'channels' must be a list of channel names, got {channels!r:.80}")
+    if meta.get("depth_format", "npy") not in _META_DEPTH_FORMATS:
+        raise DataFormatError(f"{path}: 'depth_format' must be one of {_META_DEPTH_FORMATS}, got {meta['depth_format']!r:.80}")
+    fps = meta.get("fps")
+    if fps is not None and not (isinstance(fps, (int, float)) and not isinstance(fps, bool) and 0 < fps < float("inf")):
+        raise DataFormatError(f"{path}: 'fps' must be a positive finite number, got {fps!r:.80}")
+    return meta
+
+
 class KittiSequence:
     """A rendered or real KITTI-odometry sequence read lazily from a directory: a
     :class:`docvo.data.sequence.GroundTruthSequence` (the ground truth is None for real data)."""
@@ -107,12 +134,7 @@ class KittiSequence:
         meta_path = self.path / "meta.json"
         self.rendered = meta_path.is_file()
         if self.rendered:
-            try:
-                self.meta: dict[str, Any] = json.loads(_read_text(meta_path, "metadata"))
-            except json.JSONDecodeError as exc:
-                raise DataFormatError(f"{meta_path}: not valid JSON ({exc})") from None
-            if not isinstance(self.meta, dict):
-                raise DataFormatError(f"{meta_path}: expected a JSON object, got {type(self.meta).__name__}")
+            self.meta: dict[str, Any] = read_render_meta(meta_path)
         else:
             self.meta = {"source": "kitti-odometry", "path": str(self.path)}
         left = self.path / "image_2"

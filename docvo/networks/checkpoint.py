@@ -24,6 +24,7 @@ from typing import Any
 import torch
 
 from docvo.data.atomic import atomic_file
+from docvo.errors import DataFormatError
 from docvo.networks.config import DepthNetConfig, PoseNetConfig
 from docvo.networks.depth_net import DepthNet
 from docvo.networks.pose_net import PoseNet
@@ -71,16 +72,35 @@ def load_checkpoint(path: str | os.PathLike, map_location: str | torch.device = 
     if not isinstance(ckpt, dict) or ckpt.get("format") != FORMAT:
         found = ckpt.get("format") if isinstance(ckpt, dict) else type(ckpt).__name__
         raise ValueError(f"{path}: not a docvo network checkpoint (format {found!r}, expected {FORMAT!r})")
+    for key in NETWORK_ENTRIES:
+        if not isinstance(ckpt.get(key), dict):
+            got = "missing" if key not in ckpt else f"a {type(ckpt[key]).__name__}, not a dict"
+            raise DataFormatError(f"{path}: checkpoint entry {key!r} is {got}")
     return ckpt
 
 
-def networks_from_checkpoint(ckpt: dict[str, Any]) -> tuple[DepthNet, PoseNet]:
-    """Rebuild ``(DepthNet, PoseNet)`` from a checkpoint dict (configs + weights), in train mode."""
-    depth_net = DepthNet(DepthNetConfig(**ckpt["depth_config"]))
-    depth_net.load_state_dict(ckpt["depth_state"])
-    pose_net = PoseNet(PoseNetConfig(**ckpt["pose_config"]))
-    pose_net.load_state_dict(ckpt["pose_state"])
-    return depth_net, pose_net
+#: The entries every checkpoint needs to rebuild its networks.
+NETWORK_ENTRIES = ("depth_config", "depth_state", "pose_config", "pose_state")
+
+
+def networks_from_checkpoint(ckpt: dict[str, Any], source: str | os.PathLike = "checkpoint") -> tuple[DepthNet, PoseNet]:
+    """Rebuild ``(DepthNet, PoseNet)`` from a checkpoint dict (configs + weights), in train mode.
+    An entry that does not fit (an unknown config field, a weight of the wrong shape or name) is a
+    :class:`~docvo.errors.DataFormatError` naming ``source`` (the file) and the entry."""
+    nets = []
+    for name, net_cls, cfg_cls in (("depth", DepthNet, DepthNetConfig), ("pose", PoseNet, PoseNetConfig)):
+        try:
+            net = net_cls(cfg_cls(**ckpt[f"{name}_config"]))
+        except (TypeError, ValueError) as e:
+            raise DataFormatError(f"{source}: checkpoint entry '{name}_config' does not describe a network: {e}") from None
+        try:
+            net.load_state_dict(ckpt[f"{name}_state"])
+        except (RuntimeError, KeyError, TypeError) as e:  # torch reports missing, unexpected and misshapen weights so
+            first = str(e).strip().splitlines()
+            raise DataFormatError(f"{source}: checkpoint entry '{name}_state' does not fit the network its "
+                                  f"'{name}_config' describes: {' '.join(first[:3])[:400]}") from None
+        nets.append(net)
+    return nets[0], nets[1]
 
 
 def load_networks(path: str | os.PathLike, map_location: str | torch.device = "cpu") -> tuple[DepthNet, PoseNet]:
@@ -89,5 +109,5 @@ def load_networks(path: str | os.PathLike, map_location: str | torch.device = "c
     Use ``depth_net.predict(image) -> (depth, explainability)`` and
     ``pose_net.predict(image_prev, image_cur) -> T_prev_cur``.
     """
-    depth_net, pose_net = networks_from_checkpoint(load_checkpoint(path, map_location))
+    depth_net, pose_net = networks_from_checkpoint(load_checkpoint(path, map_location), path)
     return depth_net.eval(), pose_net.eval()

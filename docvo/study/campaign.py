@@ -27,6 +27,7 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
+from docvo.memory import BYTES_PER_PIXEL_CORRECTION, BYTES_PER_TRIAL, check_memory
 from docvo.study.execution import Execution, Task, run_tasks, task_digest
 from docvo.study.presets.settings import PresetSettings, StudyScene, settings_record
 from docvo.study.seeds import TUNING_SEEDS
@@ -120,6 +121,9 @@ def check_methods(mod: ModuleType, module: str, specs: tuple[str, ...]) -> str:
 def run_campaign(module: str, out: str | Path, s: PresetSettings, execution: Execution = Execution()) -> dict[str, Any]:
     """Every cell of preset ``module`` for ``s`` (computed, or loaded from ``out/cells/``), then the
     preset's report into ``out``; returns the document the report wrote."""
+    W, H = s.scene.size  # refused before any cell starts: at least one trial per magnitude and one hypothesis
+    check_memory(f"size={W}x{H}", W * H * BYTES_PER_PIXEL_CORRECTION)
+    check_memory(f"trials={s.trials}", s.trials * BYTES_PER_TRIAL)
     mod = preset_module(module)
     cells = campaign_cells(mod, s)
     methods = check_methods(mod, module, s.methods)

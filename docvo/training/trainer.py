@@ -33,6 +33,8 @@ from torch.utils.data import default_collate
 from tqdm import tqdm
 
 from docvo.data.atomic import prepare_output_dir, write_json_atomic
+from docvo.errors import DataFormatError
+from docvo.memory import BYTES_PER_PIXEL_TRAINING, check_memory
 from docvo.networks.checkpoint import load_checkpoint, save_checkpoint
 from docvo.networks.depth_net import DepthNet
 from docvo.networks.pose_net import PoseNet
@@ -106,6 +108,8 @@ def train(
         device: ``"cpu"``, ``"cuda"`` or ``"auto"``.
         metadata: extra facts written into ``config.json`` and the checkpoints (data paths, ...).
     """
+    check_memory(f"batch_size={config.batch_size} at {config.width}x{config.height}",
+                  config.batch_size * config.width * config.height * BYTES_PER_PIXEL_TRAINING)
     info = init_distributed(device)
     try:
         return _train(config, train_sequences, Path(out_dir), val_sequences, resume, progress, stop_at, info, metadata or {})
@@ -149,15 +153,19 @@ def _train(
         diff = config_differences(ckpt["train_config"], config.to_dict())
         if diff:
             raise ValueError(f"resume=True with a different configuration than {ckpt_path} (fields {diff})")
-        model.depth_net.load_state_dict(ckpt["depth_state"])
-        model.pose_net.load_state_dict(ckpt["pose_state"])
-        state = ckpt["training_state"]
-        optimizer.load_state_dict(state["optimizer"])
-        scheduler.load_state_dict(state["scheduler"])
-        torch.set_rng_state(state["torch_rng"].cpu())
-        step = int(ckpt["step"])
-        history = list(ckpt["metadata"].get("history", []))
-        val_history = list(ckpt["metadata"].get("val_history", []))
+        try:  # a checkpoint with the right format tag can still lack or misshape an entry
+            model.depth_net.load_state_dict(ckpt["depth_state"])
+            model.pose_net.load_state_dict(ckpt["pose_state"])
+            state = ckpt["training_state"]
+            optimizer.load_state_dict(state["optimizer"])
+            scheduler.load_state_dict(state["scheduler"])
+            torch.set_rng_state(state["torch_rng"].cpu())
+            step = int(ckpt["step"])
+            history = list(ckpt["metadata"].get("history", []))
+            val_history = list(ckpt["metadata"].get("val_history", []))
+        except (KeyError, RuntimeError, TypeError, ValueError, AttributeError, IndexError) as e:
+            what = f"entry {e.args[0]!r} is missing" if isinstance(e, KeyError) else f"{type(e).__name__}: {str(e).splitlines()[0][:300]}"
+            raise DataFormatError(f"{ckpt_path}: cannot resume training from this checkpoint ({what})") from None
 
     train_set = FrameTriplets(train_sequences, config.height, config.width)
     val_set = FrameTriplets(val_sequences, config.height, config.width) if val_sequences else None

@@ -22,6 +22,7 @@ from docvo.data.atomic import prepare_output_dir
 from docvo.data.ply import write_ply
 from docvo.data.resize import at_resolution, resize_nearest
 from docvo.data.sequence import Sequence
+from docvo.memory import BYTES_PER_PIXEL_CORRECTION, check_memory
 from docvo.metrics.trajectory import EvaluationResult, default_segment_lengths, evaluate
 from docvo.viz.run_plots import plot_error_maps, plot_frame_errors, plot_point_cloud_map, plot_top_view
 from docvo.vo.depth_sources import DepthSource, DepthSourceError, NetworkDepth, depth_source_from_spec, image_batch
@@ -139,8 +140,9 @@ def run_experiment(
         raise ValueError(f"frames must be between 2 and {len(seq)} (the sequence length), got {n}")
     gt = None if seq.poses is None else np.asarray(seq.poses[:n], dtype=np.float64)
     lengths = settings.segment_lengths or (default_segment_lengths(gt) if gt is not None else ())
+    W, H = settings.working_size or seq.size
+    check_memory(f"working_size={W}x{H}", W * H * BYTES_PER_PIXEL_CORRECTION)
     if settings.config.pyramid_levels > 1:  # refused now rather than after the first method's run
-        W, H = settings.working_size or seq.size
         check_pyramid_size(settings.config.pyramid_levels, H, W)
     depth, init = _sources(seq, n, settings)
     if any(m != "none" for m in settings.methods):

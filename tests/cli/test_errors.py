@@ -1,5 +1,6 @@
 """Error reporting: documented user errors are one line and exit 1; a bug (TypeError, KeyError,
-an ImportError inside docvo) escapes with its traceback; messages get the option they name."""
+RuntimeError, an ImportError inside docvo) prints its traceback and a request to report it and exits
+70; running out of memory is one line that says what to reduce; messages get the option they name."""
 
 import pytest
 
@@ -13,7 +14,7 @@ RUN = ["run", "analytic", "--frames", "3", "--working-size", "32x16", "--no-prog
 
 
 @pytest.mark.parametrize("error", [DataFormatError("a.txt:1: bad"), ValueError("x must be > 0"), FileNotFoundError("a.txt"),
-                                   PermissionError("out"), GLUnavailableError("no EGL"),
+                                   PermissionError("out"), GLUnavailableError("no EGL"), MemoryError(),
                                    ModuleNotFoundError("No module named 'pyrender'", name="pyrender")])
 def test_user_errors(error):
     assert is_user_error(error)
@@ -27,16 +28,30 @@ def test_bugs_are_not_user_errors(error):
     assert not is_user_error(error)
 
 
-@pytest.mark.parametrize("error", [TypeError("a bug"), KeyError("a bug")])
-def test_a_bug_escapes_with_its_traceback(error, monkeypatch, tmp_path, capsys):
-    """A TypeError raised while a command runs is not reported as bad input: it propagates."""
+@pytest.mark.parametrize("error", [TypeError("a bug"), KeyError("a bug"), RuntimeError("a bug"), RecursionError("a bug")])
+def test_a_bug_prints_its_traceback_and_a_request_to_report_it(error, monkeypatch, tmp_path, capsys):
+    """An exception that is not a documented user error is not dressed up as bad input: its
+    traceback, then one line saying it is a bug and to report it, exit status 70."""
     def broken(*args, **kwargs):
         raise error
 
     monkeypatch.setattr(docvo.vo.experiment, "run_experiment", broken)
-    with pytest.raises(type(error)):
-        main([*RUN, "--out", str(tmp_path)])
-    assert "error:" not in capsys.readouterr().err
+    assert main([*RUN, "--out", str(tmp_path)]) == 70
+    err = capsys.readouterr().err
+    assert "Traceback (most recent call last)" in err and f"{type(error).__name__}: " in err
+    last = err.strip().splitlines()[-1]
+    assert last.startswith(f"docvo run: internal error ({type(error).__name__}): this is a bug in docvo") and "report" in last
+    assert "error:" not in err
+
+
+def test_running_out_of_memory_is_one_line_saying_what_to_reduce(monkeypatch, tmp_path, capsys):
+    def too_big(*args, **kwargs):
+        raise MemoryError
+
+    monkeypatch.setattr(docvo.vo.experiment, "run_experiment", too_big)
+    assert main([*RUN, "--out", str(tmp_path)]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("docvo run: error: out of memory") and "reduce" in err[0], err
 
 
 OPTIONS = {"map_stride": "--map-stride", "lengths": "--lengths", "resume": "--resume", "lr": "--lr", "threads": "--threads"}

@@ -41,3 +41,28 @@ def test_a_second_train_without_resume_is_one_line(directory, tmp_path, capsys, 
     assert main(argv) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("docvo train: error: ") and err[0].endswith("(--resume)")
+
+
+@pytest.mark.parametrize("damage", ["training_state missing", "optimizer state of another model", "depth weight misshapen"])
+def test_resume_from_a_damaged_checkpoint_is_one_line_naming_it(directory, tmp_path, capsys, one_torch_thread, damage):
+    """``--resume`` from a checkpoint with the right format tag but a missing or misshapen entry:
+    exit 1 and one line naming the checkpoint (before: a KeyError or RuntimeError traceback)."""
+    import torch
+
+    argv = ["train", "--data", str(directory), "--out", str(tmp_path), "--steps", "1", "--batch-size", "2", "--no-progress"]
+    assert main(argv) == 0
+    path = tmp_path / "checkpoint.pt"
+    ckpt = torch.load(path, weights_only=True)
+    if damage == "training_state missing":
+        del ckpt["training_state"]
+    elif damage == "optimizer state of another model":
+        ckpt["training_state"]["optimizer"]["param_groups"][0]["params"] = [0]
+    else:
+        key = next(k for k, v in ckpt["depth_state"].items() if v.ndim == 4)
+        ckpt["depth_state"][key] = torch.zeros(1)
+    torch.save(ckpt, path)
+    capsys.readouterr()
+    assert main([*argv, "--resume"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("docvo train: error:") and str(path) in err[0], err
+    assert "cannot resume training from this checkpoint" in err[0] or "does not fit" in err[0], err

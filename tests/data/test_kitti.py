@@ -3,6 +3,8 @@ comment lines in poses, and errors that name the file (rendered sequences: tests
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -88,3 +90,25 @@ def test_frame_and_pair_indices_are_checked(kitti_odometry, i, first):
 def test_read_calib_keeps_every_twelve_number_line(kitti_odometry):
     calib = read_calib(kitti_odometry() / "calib.txt")
     assert set(calib) == {"P0", "P1", "P2", "P3", "Tr"} and calib["P2"].shape == (3, 4)
+
+
+@pytest.mark.parametrize("meta,message", [
+    ('{"channels": 5}', "'channels' must be a list of channel names"),
+    ('{"channels": [1, 2]}', "'channels' must be a list of channel names"),
+    ('{"depth_format": "tiff"}', "'depth_format' must be one of"),
+    ('{"fps": -1}', "'fps' must be a positive finite number, got -1"),
+    ('{"fps": NaN}', "'fps' must be a positive finite number, got nan"),
+    ('{"fps": "fast"}', "'fps' must be a positive finite number"),
+    ("[" * 100000 + "]" * 100000, "nested too deeply"),
+    ('"just a string"', "expected a JSON object, got str"),
+])
+def test_a_pathological_meta_json_is_refused_naming_the_field(tmp_path, meta, message):
+    """The fields of a render's meta.json that docvo reads are checked on opening (before: a
+    RecursionError or a TypeError deep inside, or a NaN frame rate carried into the outputs)."""
+    from docvo.synthetic.corridor import corridor_sequence
+    from docvo.testing.dataset_layouts import write_kitti_odometry
+
+    root = write_kitti_odometry(corridor_sequence(3, (24, 16), seed=0), tmp_path / "seq", meta={"seed": 0})
+    (root / "meta.json").write_text(meta)
+    with pytest.raises(DataFormatError, match="meta.json: .*" + re.escape(message)):
+        KittiSequence(root)

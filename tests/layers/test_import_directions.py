@@ -17,6 +17,7 @@ ROOT = Path(__file__).resolve().parents[2]
 ALLOWED: dict[str, set[str]] = {
     "errors": set(),
     "threads": set(),
+    "memory": set(),
     "geometry": {"errors"},
     "correction": {"geometry", "errors"},
     "metrics": {"geometry", "errors"},
@@ -24,11 +25,11 @@ ALLOWED: dict[str, set[str]] = {
     "networks": {"geometry", "data", "errors"},
     "data": {"geometry", "metrics", "errors"},
     "viz": {"geometry", "metrics", "data", "errors"},
-    "vo": {"geometry", "correction", "metrics", "synthetic", "networks", "data", "viz", "errors", "threads"},
-    "training": {"geometry", "correction", "metrics", "synthetic", "networks", "data", "errors", "threads"},
-    "study": {"geometry", "correction", "metrics", "synthetic", "networks", "data", "viz", "vo", "errors", "threads"},
-    "testing": {"geometry", "correction", "metrics", "synthetic", "networks", "data", "viz", "vo", "study", "training", "errors", "threads"},
-    "cli": {"geometry", "correction", "metrics", "synthetic", "networks", "data", "viz", "vo", "study", "training", "testing", "errors", "threads"},
+    "vo": {"geometry", "correction", "metrics", "synthetic", "networks", "data", "viz", "errors", "threads", "memory"},
+    "training": {"geometry", "correction", "metrics", "synthetic", "networks", "data", "errors", "threads", "memory"},
+    "study": {"geometry", "correction", "metrics", "synthetic", "networks", "data", "viz", "vo", "errors", "threads", "memory"},
+    "testing": {"geometry", "correction", "metrics", "synthetic", "networks", "data", "viz", "vo", "study", "training", "errors", "threads", "memory"},
+    "cli": {"geometry", "correction", "metrics", "synthetic", "networks", "data", "viz", "vo", "study", "training", "testing", "errors", "threads", "memory"},
 }
 CORE = {"geometry", "correction", "metrics"}
 #: Third-party packages of files, images and plots that the numerical core must not import.

@@ -57,3 +57,35 @@ def test_rejects_foreign_file(tmp_path: Path) -> None:
     torch.save({"state_dict": {}}, tmp_path / "other.pt")
     with pytest.raises(ValueError, match="not a docvo network checkpoint"):
         load_networks(tmp_path / "other.pt")
+
+
+def _edited(tmp_path: Path, edit) -> Path:
+    """A valid checkpoint (right format tag) with ``edit(ckpt)`` applied to its dict."""
+    d, p = make_nets()
+    path = save_checkpoint(tmp_path / "nets.pt", d, p, step=1)
+    ckpt = torch.load(path, weights_only=True)
+    edit(ckpt)
+    torch.save(ckpt, path)
+    return path
+
+
+def _first_weight(state: dict) -> str:
+    return next(k for k, v in state.items() if v.ndim == 4)
+
+
+@pytest.mark.parametrize("case,edit,message", [
+    ("missing entry", lambda c: c.pop("depth_state"), r"nets.pt: checkpoint entry 'depth_state' is missing"),
+    ("entry not a dict", lambda c: c.__setitem__("pose_config", [1, 2]), r"entry 'pose_config' is a list, not a dict"),
+    ("unknown config field", lambda c: c["depth_config"].__setitem__("wings", 2), r"entry 'depth_config' does not describe a network"),
+    ("misshapen weight", lambda c: c["pose_state"].__setitem__(_first_weight(c["pose_state"]), torch.zeros(1, 1, 1, 1)),
+     r"entry 'pose_state' does not fit the network its 'pose_config' describes: .*size mismatch"),
+    ("missing weight", lambda c: c["depth_state"].pop(_first_weight(c["depth_state"])), r"entry 'depth_state' does not fit.*Missing key"),
+])
+def test_a_checkpoint_with_a_missing_or_misshapen_entry_is_a_data_format_error(tmp_path, case, edit, message):
+    """The format tag is right but an entry is not: a DataFormatError naming the file and the entry
+    (before: KeyError or torch's RuntimeError, a traceback from the command line)."""
+    from docvo.errors import DataFormatError
+
+    path = _edited(tmp_path, edit)
+    with pytest.raises(DataFormatError, match=message):
+        load_networks(path)
