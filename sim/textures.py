@@ -132,7 +132,11 @@ def image_texture(path: str | Path, size: int | None = None) -> np.ndarray:
     import cv2
 
     path = Path(path)
-    bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    try:  # read by Python, decoded by OpenCV: cv2.imread crashed on a path that is not UTF-8
+        data = np.fromfile(path, dtype=np.uint8)
+    except OSError:
+        data = np.zeros(0, np.uint8)
+    bgr = cv2.imdecode(data, cv2.IMREAD_COLOR) if data.size else None
     if bgr is None:
         raise FileNotFoundError(f"texture image {path} is missing or not a readable image")
     if size is not None:

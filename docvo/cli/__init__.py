@@ -87,8 +87,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         with open(os.devnull, "w") as sink, contextlib.redirect_stdout(sink) if quiet else contextlib.nullcontext():
             return args.run(args)
-    except KeyboardInterrupt:
-        print("docvo: interrupted (trajectories written so far are kept)", file=sys.stderr)
+    except KeyboardInterrupt as e:
+        where = "".join(f"; {note}" for note in getattr(e, "__notes__", ()))  # a rerun: where its partial output is
+        print(f"docvo: interrupted (trajectories written so far are kept{where})", file=sys.stderr)
         return 130
     except Exception as e:
         if not is_user_error(e):

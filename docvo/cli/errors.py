@@ -104,4 +104,5 @@ def error_line(command: str, error: BaseException, options: dict[str, str]) -> s
     option = named_option(message, options)
     if option is not None and option not in message:
         message = f"{message} ({option})"
+    message += "".join(f"; {note}" for note in getattr(error, "__notes__", ()))  # e.g. where a rerun's partial output is
     return f"docvo {command}: error: {message}"

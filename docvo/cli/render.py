@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from docvo.cli.options import CHANNELS, DEPTH_FORMATS, add_render_options, channel_list
+from docvo.data.run_directory import owned_output
 
 HELP = "render a sequence to a directory"
 DESCRIPTION = "Render a sequence (images, depth, poses, masks, flow) in the KITTI odometry layout."
@@ -25,6 +26,10 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
+#: Files that mark a folder as a render, for renders written before run manifests.
+RENDER_SIGNATURE = ("meta.json", "poses.txt")
+
+
 def render_sequence(args: argparse.Namespace, out: Path, progress: bool = True) -> Path:
     """Render the sequence that :func:`~docvo.cli.options.add_render_options`' options describe into ``out``."""
     from sim.sequence import render_to_directory
@@ -36,8 +41,11 @@ def render_sequence(args: argparse.Namespace, out: Path, progress: bool = True) 
     extra = {k: getattr(args, k) for k in ("first", "channels", "depth_format") if hasattr(args, k)}  # demo: the defaults
     if extra.get("first", 0) < 0:
         raise ValueError(f"--first must be a frame index >= 0, got {extra['first']}")
-    return render_to_directory(args.scene, args.frames, args.size, args.seed, out, scene_params=dict(args.param) or None,
-                               gl_platform=args.gl_platform, progress=progress, **extra, **variant_options(args.scene, options))
+    # the render owns ``out``: a re-render replaces an earlier one whole, once complete (docvo.data.run_directory)
+    with owned_output(out, "render", RENDER_SIGNATURE) as target:
+        render_to_directory(args.scene, args.frames, args.size, args.seed, target, scene_params=dict(args.param) or None,
+                            gl_platform=args.gl_platform, progress=progress, **extra, **variant_options(args.scene, options))
+    return Path(out)
 
 
 def variant_options(scene: str, options: dict[str, Any]) -> dict[str, Any]:

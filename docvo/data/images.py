@@ -17,7 +17,13 @@ class ImageFileError(DataFormatError):
 def _read(path: Path, flags: int, size: tuple[int, int] | None) -> np.ndarray:
     if not path.is_file():
         raise ImageFileError(f"missing image {path}")
-    img = cv2.imread(str(path), flags)
+    # bytes read by Python, decoded by OpenCV: cv2.imread takes the path as UTF-8 text and crashed
+    # (segfault) on a name the OS accepts but that is not UTF-8
+    try:
+        data = np.fromfile(path, dtype=np.uint8)
+    except OSError as e:
+        raise ImageFileError(f"cannot read image {path}: {e.strerror or e}") from None
+    img = cv2.imdecode(data, flags) if data.size else None
     if img is None:
         raise ImageFileError(f"unreadable image {path}")
     if size is not None and (img.shape[1], img.shape[0]) != tuple(size):

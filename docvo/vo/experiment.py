@@ -5,7 +5,8 @@ build the depth and initial-pose sources from their specs, run each method
 (:func:`docvo.vo.pipeline.run_sequence`) with its trajectory checkpointed into the output directory,
 evaluate it against ground truth (:func:`docvo.metrics.trajectory.evaluate`), write ``metrics.json`` and the
 figures (:mod:`docvo.vo.outputs`, :mod:`docvo.viz.run_plots`) and format a table shaped like the paper's
-Table II.
+Table II.  The run owns its output folder (:mod:`docvo.data.run_directory`): a rerun replaces the
+earlier run whole, once it is complete.
 """
 
 from __future__ import annotations
@@ -18,9 +19,9 @@ import numpy as np
 
 from docvo.correction.config import DOCConfig
 from docvo.correction.pyramid import check_pyramid_size
-from docvo.data.atomic import prepare_output_dir
 from docvo.data.ply import write_ply
 from docvo.data.resize import at_resolution, resize_nearest
+from docvo.data.run_directory import owned_output
 from docvo.data.sequence import Sequence
 from docvo.memory import BYTES_PER_PIXEL_CORRECTION, check_memory
 from docvo.metrics.trajectory import EvaluationResult, default_segment_lengths, evaluate
@@ -70,6 +71,10 @@ def format_table(
         rte, rre = (f"{e.rte_percent:>9.2f}", f"{e.rre_deg_per_100m:>16.2f}") if e.has_kitti else (f"{'-':>9}", f"{'-':>16}")
         rows.append(f"{METHOD_LABELS.get(m, runs[m].method):<22}{rte}{rre}{e.ate.rmse:>9.2f}{runs[m].fps:>8.1f}")
     return head + "\n".join(rows)
+
+
+#: The file that marks a folder as a run's output, for folders written before run manifests.
+RUN_SIGNATURE = ("metrics.json",)
 
 
 def _sample_frames(n: int, count: int) -> list[int]:
@@ -147,46 +152,46 @@ def run_experiment(
     depth, init = _sources(seq, n, settings)
     if any(m != "none" for m in settings.methods):
         _check_depth_source(seq, depth, settings)
-    out = prepare_output_dir(out_dir)
-    times = getattr(seq, "times", None)  # real stamps for the TUM files, where the sequence has them
-    if gt is not None:
-        write_ground_truth(out, gt, seq.meta, times)
-    else:
-        log(f"no ground-truth poses: {NO_GROUND_TRUTH}")
-    samples = _sample_frames(n, settings.error_map_frames)
-    runs: dict[str, RunResult] = {}
-    evaluations: dict[str, EvaluationResult] = {}
-    labels = method_labels(settings.methods, settings.config)
-    for method in settings.methods:
-        runs[method] = run_sequence(
-            seq, method, depth, init, settings.config, n_frames=n, working_size=settings.working_size,
-            sample_frames=samples, checkpoint=TrajectoryCheckpoint(out, method, seq.meta, times),
-            checkpoint_every=settings.checkpoint_every, progress=settings.progress,
-        )
+    with owned_output(out_dir, "run", RUN_SIGNATURE) as out:
+        times = getattr(seq, "times", None)  # real stamps for the TUM files, where the sequence has them
         if gt is not None:
-            evaluations[method] = evaluate(gt, runs[method].poses, lengths, settings.alignment)
-            log(f"{labels[method]}: {evaluations[method]}  [{runs[method].fps:.1f} frames/s]")
+            write_ground_truth(out, gt, seq.meta, times)
         else:
-            log(f"{labels[method]}: {n} frames, not evaluated  [{runs[method].fps:.1f} frames/s]")
-    parameters = {
-        **settings.to_dict(), "segment_lengths": list(lengths), "depth_source": depth.describe(),
-        "init_source": init.describe(), "frames": n,
-    }
-    write_metrics(out / "metrics.json", evaluations, runs, lengths, parameters, seq.meta,
-                  None if gt is not None else NO_GROUND_TRUTH)
-    estimates = {labels[m]: r.poses for m, r in runs.items()}
-    plot_top_view(out / "top_view.png", gt, estimates)
-    if gt is not None:
-        plot_frame_errors(out / "frame_errors.png", gt, estimates, settings.alignment)
-    for m, r in runs.items():
-        for maps in r.samples:
-            plot_error_maps(out / f"error_maps_{method_slug(m)}_{maps.frame:04d}.png", maps, labels[m])
-    per_frame = _camera_points(seq, depth, n, settings)
-    for m, r in runs.items():
-        cloud = assemble_map(per_frame, r.poses)
-        write_ply(out / f"map_{method_slug(m)}.ply", cloud.points, cloud.colors, "docvo point-cloud map (estimate's world frame)")
-        plot_point_cloud_map(out / f"map_{method_slug(m)}.png", cloud, gt, r.poses, labels[m], seed=settings.seed)
-    return ExperimentResult(runs, evaluations, tuple(lengths), out, settings.init)
+            log(f"no ground-truth poses: {NO_GROUND_TRUTH}")
+        samples = _sample_frames(n, settings.error_map_frames)
+        runs: dict[str, RunResult] = {}
+        evaluations: dict[str, EvaluationResult] = {}
+        labels = method_labels(settings.methods, settings.config)
+        for method in settings.methods:
+            runs[method] = run_sequence(
+                seq, method, depth, init, settings.config, n_frames=n, working_size=settings.working_size,
+                sample_frames=samples, checkpoint=TrajectoryCheckpoint(out, method, seq.meta, times),
+                checkpoint_every=settings.checkpoint_every, progress=settings.progress,
+            )
+            if gt is not None:
+                evaluations[method] = evaluate(gt, runs[method].poses, lengths, settings.alignment)
+                log(f"{labels[method]}: {evaluations[method]}  [{runs[method].fps:.1f} frames/s]")
+            else:
+                log(f"{labels[method]}: {n} frames, not evaluated  [{runs[method].fps:.1f} frames/s]")
+        parameters = {
+            **settings.to_dict(), "segment_lengths": list(lengths), "depth_source": depth.describe(),
+            "init_source": init.describe(), "frames": n,
+        }
+        write_metrics(out / "metrics.json", evaluations, runs, lengths, parameters, seq.meta,
+                      None if gt is not None else NO_GROUND_TRUTH)
+        estimates = {labels[m]: r.poses for m, r in runs.items()}
+        plot_top_view(out / "top_view.png", gt, estimates)
+        if gt is not None:
+            plot_frame_errors(out / "frame_errors.png", gt, estimates, settings.alignment)
+        for m, r in runs.items():
+            for maps in r.samples:
+                plot_error_maps(out / f"error_maps_{method_slug(m)}_{maps.frame:04d}.png", maps, labels[m])
+        per_frame = _camera_points(seq, depth, n, settings)
+        for m, r in runs.items():
+            cloud = assemble_map(per_frame, r.poses)
+            write_ply(out / f"map_{method_slug(m)}.ply", cloud.points, cloud.colors, "docvo point-cloud map (estimate's world frame)")
+            plot_point_cloud_map(out / f"map_{method_slug(m)}.png", cloud, gt, r.poses, labels[m], seed=settings.seed)
+    return ExperimentResult(runs, evaluations, tuple(lengths), Path(out_dir), settings.init)
 
 
 def _camera_points(seq: Sequence, depth: DepthSource, n: int, settings: ExperimentSettings) -> list[PointCloud]:

@@ -182,6 +182,10 @@ ROWS: list[tuple[str, list[str], int, str]] = [
     ("study/trials beyond memory", [*STUDY, "--trials", "1000000000000", "--out", "{tmp}/s"], 1, "trials=1000000000000 needs at least"),
     ("train/batch-size beyond memory", ["train", "--data", "{tmp}/seq", "--out", "{tmp}/t", "--batch-size", "1000000000",
                                         "--no-progress"], 1, "batch_size=1000000000 at 192x64 needs at least"),
+    ("render/param a billion cars", ["render", "--scene", "street", "--frames", "2", "--size", "16x8", "--param", "n_moving_cars=1000000000",
+                                     "--out", "{tmp}/r"], 1, "n_moving_cars=1000000000: expected a count in [0, 1000]"),
+    ("render/param of the wrong type", ["render", "--scene", "street", "--frames", "2", "--size", "16x8", "--param", "speed=fast",
+                                        "--out", "{tmp}/r"], 1, "parameter speed='fast': expected a finite number"),
     ("render/unknown param", ["render", "--scene", "plane", "--frames", "2", "--size", "16x8", "--param", "warp_drive=1",
                               "--out", "{tmp}/r"], 1, "warp_drive"),
     ("render/noise-std -1", ["render", "--scene", "plane", "--frames", "2", "--size", "16x8", "--noise-std", "-1",
@@ -225,8 +229,9 @@ def files(tmp_path_factory) -> dict[str, str]:
 
 
 @pytest.mark.parametrize("case_id,argv,status,fragment", ROWS, ids=[r[0] for r in ROWS])
-def test_cli_bad_input_is_one_line(case_id, argv, status, fragment, files, capsys) -> None:
+def test_cli_bad_input_is_one_line(case_id, argv, status, fragment, files, capsys, tmp_path, monkeypatch) -> None:
     """Non-zero exit (1 user error, 2 parser), one stderr line ``docvo COMMAND: error: ...`` that names the problem."""
+    monkeypatch.chdir(tmp_path)  # rows without --out write to the default out/..., which must not be the repository's
     argv = [a.format(**files) for a in argv]
     try:
         code = main(argv)

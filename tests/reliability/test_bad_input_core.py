@@ -33,6 +33,7 @@ from docvo.vo.settings import ExperimentSettings, PoseNoise
 from docvo.data.resize import ResizedSequence
 from sim.camera import parse_size
 from sim.nuisance import Nuisance
+from sim.scenes import build_scene
 from sim.sequence import SequenceOptions
 from docvo.study.registry import run_preset
 from docvo.synthetic.planes import sliding_plane_frames
@@ -313,6 +314,16 @@ CASES: list[Bad] = [
     Bad("nuisance/brightness std 1 (black or white)", lambda: Nuisance(brightness_std=1.0), ValueError, "brightness_std"),
     Bad("nuisance/noise std NaN", lambda: Nuisance(noise_std=NAN), ValueError, "noise_std"),
     Bad("nuisance/light intensity std 3", lambda: Nuisance(light_intensity_std=3.0), ValueError, "light_intensity_std"),
+    Bad("scene param/wrong type (was: can't multiply sequence)", lambda: build_scene("street", 0, speed="fast"), ValueError,
+        "scene 'street' parameter speed='fast': expected a finite number"),
+    Bad("scene param/a billion moving cars (rendered forever)", lambda: build_scene("street", 0, n_moving_cars=10**9), ValueError,
+        r"n_moving_cars=1000000000: expected a count in \[0, 1000\]"),
+    Bad("scene param/trees every millimetre", lambda: build_scene("street", 0, tree_spacing=0.001), ValueError, "tree_spacing=0.001: expected a spacing"),
+    Bad("scene param/huge texture", lambda: build_scene("boxes", 0, texture_size=100000), ValueError, "texture_size=100000"),
+    Bad("scene param/NaN length", lambda: build_scene("street", 0, length=NAN), ValueError, "length=nan: expected a finite number"),
+    Bad("scene param/probability 2", lambda: build_scene("street", 0, parked_car_prob=2.0), ValueError, "expected a probability"),
+    Bad("scene param/bool for a count", lambda: build_scene("room", 0, n_boxes=True), ValueError, "n_boxes=True: expected an integer"),
+    Bad("scene param/tuple of the wrong length", lambda: build_scene("room", 0, camera_extent=[1.0]), ValueError, "camera_extent"),
     Bad("nuisance/light azimuth NaN", lambda: Nuisance(light_azimuth_deg_per_frame=NAN), ValueError, "light_azimuth_deg_per_frame"),
     Bad("config/unknown robust", lambda: DOCConfig(robust="cauchy"), ValueError, "DOCConfig.robust"),
     Bad("config/fused with ssim", pair(config=DOCConfig(iterations=1, loss="ssim", backend="fused")), ValueError, "backend='fused'"),

@@ -61,7 +61,7 @@ def test_run_twice_gives_identical_outputs(tmp_path, capsys) -> None:
     assert main([*RUN, "--seed", "4", "--method", "none", "--error-map-frames", "0", "--out", str(tmp_path / "c")]) == 0
     capsys.readouterr()
     n = assert_same_outputs(tmp_path / "a", tmp_path / "b", timed={"metrics.json"})
-    assert n == 19  # 8 trajectory files, metrics.json, 2 plots, 2 error maps (DOC, DOC+), 3 maps x (ply, png)
+    assert n == 20  # 8 trajectory files, metrics.json, the run manifest, 2 plots, 2 error maps (DOC, DOC+), 3 maps x (ply, png)
     f = "trajectory_none.kitti.txt"
     assert (tmp_path / "a" / f).read_bytes() != (tmp_path / "c" / f).read_bytes()
 

@@ -1,0 +1,102 @@
+"""One run per output folder: a command owns the folder it writes, never mixes two runs in it, never
+destroys a complete earlier run before the new one is complete, and marks a run that did not finish.
+
+The folder carries a manifest, ``.docvo-run.json`` (the command, ``"status"``: ``"incomplete"``
+while the run works, then ``"complete"``; ``"interrupted"`` or ``"failed"`` if it stopped).  Given
+``OUT``, :func:`owned_output` decides where the run writes:
+
+* ``OUT`` missing or empty: into ``OUT`` itself;
+* ``OUT`` holds a run that did not complete (its manifest says so): that partial run is deleted
+  (nothing complete is lost) and the new one writes into ``OUT``;
+* ``OUT`` holds a complete run (a manifest saying so, or, for folders written before manifests, the
+  command's signature file such as ``metrics.json``): into the sibling ``OUT.new``, which replaces
+  ``OUT`` only once the run is complete (``OUT`` -> ``OUT.old``, ``OUT.new`` -> ``OUT``, ``OUT.old``
+  deleted); a run stopped before that leaves ``OUT`` as it was and its partial output in ``OUT.new``;
+* ``OUT`` holds anything else (files no docvo command wrote): refused, nothing is touched.
+
+A rerun with fewer methods, frames or channels therefore leaves none of the earlier run's files
+beside the new ones.  Files are still written atomically inside the folder (:mod:`docvo.data.atomic`).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Iterator
+
+from docvo.data.atomic import prepare_output_dir, write_json_atomic
+
+MANIFEST = ".docvo-run.json"
+
+
+class OutputFolderError(ValueError):
+    """The output folder holds files that no docvo run wrote; the message names it."""
+
+
+def _manifest(folder: Path) -> dict | None:
+    try:
+        doc = json.loads((folder / MANIFEST).read_text())
+    except (OSError, ValueError):
+        return None
+    return doc if isinstance(doc, dict) else None
+
+
+def _mark(folder: Path, command: str, status: str) -> None:
+    # no time or process id: two identical runs must write identical folders
+    write_json_atomic(folder / MANIFEST, {"command": command, "status": status})
+
+
+def _is_ours(folder: Path, signature: tuple[str, ...]) -> bool:
+    return _manifest(folder) is not None or any((folder / name).exists() for name in signature)
+
+
+def _recover_swap(out: Path, new: Path, old: Path) -> None:
+    """Finish or undo a swap that a killed process left half done."""
+    if old.exists():
+        if out.exists():
+            shutil.rmtree(old)   # the swap was done; only the deletion was not
+        else:
+            old.rename(out)      # killed between the two renames: the earlier run goes back
+    if new.exists():
+        if not _is_ours(new, ()):
+            raise OutputFolderError(f"{new} exists and was not written by docvo; move it away (docvo writes a rerun there)")
+        shutil.rmtree(new)       # a rerun that never completed
+
+
+@contextmanager
+def owned_output(directory: str | os.PathLike[str], command: str, signature: tuple[str, ...] = ()) -> Iterator[Path]:
+    """The folder a ``command`` run writes into (see the module docstring); on a clean exit the run
+    is marked complete and, where it was written beside a complete earlier run, swapped in.
+    ``signature``: files that mark a folder as this command's output from before manifests."""
+    out = Path(directory)
+    new, old = out.with_name(out.name + ".new"), out.with_name(out.name + ".old")
+    _recover_swap(out, new, old)
+    if out.exists() and not out.is_dir():
+        raise OutputFolderError(f"{out} is a file, not an output folder")
+    target = out
+    if out.is_dir() and any(out.iterdir()):
+        manifest = _manifest(out)
+        if manifest is not None and manifest.get("status") != "complete":
+            shutil.rmtree(out)   # an earlier run that did not finish: nothing complete to keep
+        elif manifest is not None or _is_ours(out, signature):
+            target = new
+        else:
+            raise OutputFolderError(f"{out} is not empty and holds no docvo output; choose a new or empty folder "
+                                    f"(a {command} owns its output folder and replaces what is in it)")
+    prepare_output_dir(target)
+    _mark(target, command, "incomplete")
+    try:
+        yield target
+    except BaseException as e:
+        _mark(target, command, "interrupted" if isinstance(e, KeyboardInterrupt) else "failed")
+        if target == new:
+            e.add_note(f"{out} is unchanged; the partial new run is in {new}")
+        raise
+    _mark(target, command, "complete")
+    if target == new:
+        out.rename(old)
+        new.rename(out)
+        shutil.rmtree(old)

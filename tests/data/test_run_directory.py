@@ -1,0 +1,131 @@
+"""One run per output folder (docvo.data.run_directory): a rerun replaces the earlier run whole and
+only once it is complete; a run that stops is marked; a folder docvo did not write is refused."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from docvo.cli import main
+from docvo.data.run_directory import MANIFEST, OutputFolderError, owned_output
+
+
+def status(folder) -> str:
+    return json.loads((folder / MANIFEST).read_text())["status"]
+
+
+def write_run(out, files: dict[str, str], fail: BaseException | None = None) -> None:
+    with owned_output(out, "run", ("metrics.json",)) as target:
+        for name, text in files.items():
+            (target / name).write_text(text)
+        if fail is not None:
+            raise fail
+
+
+def test_a_rerun_leaves_none_of_the_earlier_runs_files(tmp_path):
+    out = tmp_path / "out"
+    write_run(out, {"metrics.json": "1", "trajectory_doc.txt": "a", "trajectory_doc+.txt": "b"})
+    write_run(out, {"metrics.json": "2", "trajectory_doc.txt": "c"})
+    assert sorted(p.name for p in out.iterdir()) == [MANIFEST, "metrics.json", "trajectory_doc.txt"]
+    assert (out / "metrics.json").read_text() == "2" and status(out) == "complete"
+    assert not (tmp_path / "out.new").exists() and not (tmp_path / "out.old").exists()
+
+
+@pytest.mark.parametrize("stop", [KeyboardInterrupt(), RuntimeError("boom")])
+def test_a_rerun_that_stops_leaves_the_complete_earlier_run_untouched(tmp_path, stop):
+    """Ctrl-C (or a crash) during a rerun into a finished folder: the earlier run is exactly as it
+    was, the partial new run is beside it in OUT.new and marked, and the error says where it is."""
+    out = tmp_path / "out"
+    write_run(out, {"metrics.json": "1", "trajectory_doc.txt": "complete"})
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    with pytest.raises(type(stop)) as info:
+        write_run(out, {"trajectory_doc.txt": "partial"}, fail=stop)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    new = tmp_path / "out.new"
+    assert (new / "trajectory_doc.txt").read_text() == "partial"
+    assert status(new) == ("interrupted" if isinstance(stop, KeyboardInterrupt) else "failed")
+    assert f"{out} is unchanged; the partial new run is in {new}" in info.value.__notes__
+    write_run(out, {"metrics.json": "3"})  # the next rerun clears the partial one and completes
+    assert not new.exists() and (out / "metrics.json").read_text() == "3" and not (out / "trajectory_doc.txt").exists()
+
+
+def test_a_first_run_that_stops_is_marked_and_a_rerun_replaces_it(tmp_path):
+    out = tmp_path / "out"
+    with pytest.raises(KeyboardInterrupt):
+        write_run(out, {"trajectory_doc.txt": "partial"}, fail=KeyboardInterrupt())
+    assert status(out) == "interrupted" and (out / "trajectory_doc.txt").exists()
+    write_run(out, {"metrics.json": "1"})
+    assert sorted(p.name for p in out.iterdir()) == [MANIFEST, "metrics.json"] and status(out) == "complete"
+
+
+def test_a_folder_docvo_did_not_write_is_refused_and_untouched(tmp_path):
+    out = tmp_path / "home"
+    out.mkdir()
+    (out / "thesis.tex").write_text("precious")
+    with pytest.raises(OutputFolderError, match="is not empty and holds no docvo output"):
+        write_run(out, {"metrics.json": "1"})
+    assert [p.name for p in out.iterdir()] == ["thesis.tex"]
+
+
+def test_a_folder_from_before_manifests_is_recognised_by_its_signature(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "metrics.json").write_text("old")
+    (out / "trajectory_doc+.txt").write_text("old")
+    write_run(out, {"metrics.json": "new"})
+    assert sorted(p.name for p in out.iterdir()) == [MANIFEST, "metrics.json"]
+
+
+@pytest.mark.parametrize("killed_after", ["first rename", "second rename"])
+def test_a_swap_killed_half_way_is_finished_or_undone_by_the_next_run(tmp_path, killed_after):
+    """SIGKILL between the renames of a swap: the next run restores the earlier run or finishes the
+    deletion, and never loses the complete run."""
+    out, new, old = tmp_path / "out", tmp_path / "out.new", tmp_path / "out.old"
+    write_run(out, {"metrics.json": "1"})
+    write_run(out, {"metrics.json": "2"})  # a normal swap, then stage its half-done states by hand
+    if killed_after == "first rename":      # OUT -> OUT.old done, OUT.new -> OUT not
+        out.rename(old)
+        new.mkdir()
+        (new / MANIFEST).write_text(json.dumps({"status": "complete"}))
+    else:                                   # both renames done, OUT.old not deleted
+        old.mkdir()
+        (old / "metrics.json").write_text("0")
+    write_run(out, {"metrics.json": "3"})
+    assert (out / "metrics.json").read_text() == "3" and not old.exists() and not new.exists()
+
+
+def test_a_file_in_place_of_the_folder_is_refused(tmp_path):
+    (tmp_path / "out").write_text("x")
+    with pytest.raises(OutputFolderError, match="is a file"):
+        write_run(tmp_path / "out", {})
+
+
+RUN = ["run", "analytic", "--frames", "4", "--working-size", "32x16", "--no-progress", "--lengths", "1", "--error-map-frames", "0"]
+
+
+def test_docvo_run_again_with_fewer_methods_keeps_no_old_trajectory(tmp_path, capsys, one_torch_thread):
+    """The issue's case: a rerun with fewer methods left the old DOC+ trajectory beside a
+    metrics.json listing only the new methods."""
+    out = tmp_path / "run"
+    assert main([*RUN, "--method", "none", "doc", "doc+", "--iterations", "2", "--out", str(out)]) == 0
+    assert (out / "trajectory_doc_plus.kitti.txt").exists()
+    assert main([*RUN, "--method", "none", "--out", str(out)]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert set(metrics["results"]) == {"none"}
+    assert sorted(p.name for p in out.glob("trajectory_*")) == ["trajectory_none.kitti.txt", "trajectory_none.tum.txt"]
+
+
+@pytest.mark.gl
+def test_docvo_render_again_with_fewer_frames_gives_a_loadable_folder(tmp_path, capsys):
+    """The issue's case: 4 frames rendered into a folder of 8 left 8 images and 4 poses, and the
+    folder could no longer be loaded."""
+    from docvo.data.layouts import open_sequence
+
+    out = tmp_path / "r"
+    for frames in (8, 4):
+        assert main(["render", "--scene", "plane", "--frames", str(frames), "--size", "32x16", "--mono", "--no-progress",
+                     "--out", str(out)]) == 0
+    seq = open_sequence(out)
+    assert len(seq) == 4 and len(list((out / "image_2").iterdir())) == 4 and np.asarray(seq.poses).shape == (4, 4, 4)
