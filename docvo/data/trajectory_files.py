@@ -119,15 +119,28 @@ def read_tum(path: PathLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
 
 def read_trajectory_stamped(path: PathLike) -> tuple[NDArray[np.float64] | None, NDArray[np.float64]]:
     """Timestamps ``(N,)`` (``None`` for KITTI, which has none) and ``T_w_c (N, 4, 4)`` from a KITTI
-    (12 columns) or TUM (8 columns) file, told apart by columns; a file that is neither raises the
-    KITTI reader's :class:`TrajectoryFileError`."""
-    try:
+    (12 columns) or TUM (8 columns) file, told apart by the first data line's columns; the error of
+    that format's reader is raised as it is (a TUM file with a NaN or a zero quaternion is reported
+    as such, not as a KITTI line of the wrong length)."""
+    columns, number = _first_columns(path)
+    if columns == TUM_COLUMNS:
+        return read_tum(path)
+    if columns == KITTI_COLUMNS or columns is None:  # None: empty, the KITTI reader says so
         return None, read_kitti(path)
-    except TrajectoryFileError as kitti_error:
-        try:
-            return read_tum(path)
-        except TrajectoryFileError:
-            raise kitti_error from None
+    raise TrajectoryFileError(f"{path}:{number}: {columns} numbers on a line; a KITTI trajectory has {KITTI_COLUMNS} "
+                              f"a line, a TUM trajectory {TUM_COLUMNS}")
+
+
+def _first_columns(path: PathLike) -> tuple[int | None, int]:
+    """Column count and line number of the first data line (``None`` if there is none)."""
+    try:
+        with open(path, encoding="utf-8-sig") as f:
+            for number, line in enumerate(f, start=1):
+                if line.strip() and not line.startswith("#"):
+                    return len(line.split()), number
+    except (OSError, UnicodeDecodeError) as e:
+        raise TrajectoryFileError(f"{path}: cannot read trajectory: {e}") from e
+    return None, 0
 
 
 def _write_atomic(path: PathLike, text: str) -> None:

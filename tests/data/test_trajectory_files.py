@@ -158,7 +158,9 @@ def test_trajectory_file_error_is_a_data_format_error() -> None:
 
 
 def test_stamped_reader_tells_kitti_from_tum_by_columns(tmp_path: Path) -> None:
-    """KITTI: no stamps; TUM: its stamps; neither: the KITTI reader's error naming the file and line."""
+    """KITTI: no stamps; TUM: its stamps; neither: an error naming the file, the line and both
+    formats' column counts; a TUM file's own defect is reported as the TUM reader's (a NaN was
+    reported as "KITTI trajectory lines have 12 numbers")."""
     poses = random_poses(0, 4)
     write_kitti(tmp_path / "k.txt", poses)
     write_tum(tmp_path / "t.txt", stamps(4), poses)
@@ -167,5 +169,13 @@ def test_stamped_reader_tells_kitti_from_tum_by_columns(tmp_path: Path) -> None:
     assert t_k is None and np.array_equal(P_k, poses)
     assert np.array_equal(t_t, stamps(4)) and np.allclose(P_t, poses, atol=1e-12)
     (tmp_path / "bad.txt").write_text("1 2 3\n")
-    with pytest.raises(TrajectoryFileError, match="bad.txt:1: KITTI trajectory lines have 12"):
+    with pytest.raises(TrajectoryFileError, match="bad.txt:1: 3 numbers on a line; a KITTI trajectory has 12 a line, a TUM trajectory 8"):
         read_trajectory_stamped(tmp_path / "bad.txt")
+    lines = (tmp_path / "t.txt").read_text().splitlines()
+    for defect, values, message in (("nan", "nan", "t2.txt:2: non-finite value in TUM trajectory line"),
+                                    ("zero quaternion", "0 0 0 0", "t2.txt:2: zero quaternion in TUM trajectory line")):
+        fields = lines[1].split()
+        fields[4:] = values.split() if defect != "nan" else [fields[4], "nan", *fields[6:]]
+        (tmp_path / "t2.txt").write_text("\n".join([lines[0], " ".join(fields), *lines[2:]]) + "\n")
+        with pytest.raises(TrajectoryFileError, match=message):
+            read_trajectory_stamped(tmp_path / "t2.txt")
