@@ -48,10 +48,10 @@ def main() -> int:
     p.add_argument("--trials", type=int, default=4, help="perturbations per magnitude and cell")
     p.add_argument("--workers", type=int, nargs="+", default=[1, 2],
                    help="worker counts, measured in this order (0: the cells in this process)")
-    p.add_argument("--quick", action="store_true", help="2 cells at 64x24, 1 trial: a smoke run")
+    p.add_argument("--quick", action="store_true", help="1 cell at 64x24, 1 trial: a smoke run")
     args = p.parse_args()
     if args.quick:
-        args.cells, args.size, args.trials = 2, "64x24", 1
+        args.cells, args.size, args.trials = 1, "64x24", 1
     try:
         W, H = (int(v) for v in args.size.lower().split("x"))
     except ValueError:

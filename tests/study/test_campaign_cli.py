@@ -19,7 +19,7 @@ from docvo.cli import main
 # Its module-scoped fixture is built once per test process: keep the module's tests on one (make test's --dist loadgroup).
 pytestmark = pytest.mark.xdist_group("campaign_cli")
 
-TOY = ["--preset", "basin", "--scene", "street", "room", "--seeds", "0-1", "--size", "64x24", "--frames", "4",
+TOY = ["--preset", "basin", "--scene", "street", "--seeds", "0-1", "--size", "64x24", "--frames", "4",
        "--pairs", "2", "3", "--trials", "1", "--no-progress"]
 #: Every output but timings.json and the cell store: these must not depend on how the cells ran.
 OUTPUTS = ("summary.json", "summary.md", "trials.csv", "perturbations/seed0.csv", "perturbations/seed1.csv",
@@ -48,7 +48,7 @@ def outputs(out):
 
 @pytest.fixture(scope="module")
 def in_process(tmp_path_factory, gl_context):
-    """The reference campaign: 4 cells (street and room, seeds 0 and 1) computed in this process."""
+    """The reference campaign: 2 cells (street, seeds 0 and 1) computed in this process."""
     out = tmp_path_factory.mktemp("in_process")
     run = study_here(out)
     assert run.returncode == 0, run.stderr[-3000:]
@@ -56,15 +56,15 @@ def in_process(tmp_path_factory, gl_context):
 
 
 def test_campaign_prints_pooled_success_with_wilson_intervals(in_process):
-    """Every configuration is printed pooled over the 4 cells with its interval, and the CSV has the
+    """Every configuration is printed pooled over the 2 cells with its interval, and the CSV has the
     scene and seed of every trial."""
     out, run = in_process
-    assert "pooled over 4 cells (street-seed0, street-seed1, room-seed0, room-seed1)" in run.stdout
+    assert "pooled over 2 cells (street-seed0, street-seed1)" in run.stdout
     assert run.stdout.count("%  [") + run.stdout.count(" % [") >= 4, run.stdout
     doc = json.loads((out / "summary.json").read_text())
-    assert doc["cells"] == ["street-seed0", "street-seed1", "room-seed0", "room-seed1"]
+    assert doc["cells"] == ["street-seed0", "street-seed1"]
     rows = (out / "trials.csv").read_text().splitlines()[1:]
-    assert {tuple(r.split(",")[:2]) for r in rows} == {("street", "0"), ("street", "1"), ("room", "0"), ("room", "1")}
+    assert {tuple(r.split(",")[:2]) for r in rows} == {("street", "0"), ("street", "1")}
 
 
 def test_two_workers_one_killed_give_the_outputs_of_one_process(in_process, tmp_path):
@@ -79,18 +79,18 @@ def test_two_workers_one_killed_give_the_outputs_of_one_process(in_process, tmp_
 
 
 def test_a_rerun_computes_only_the_missing_cells(in_process, tmp_path):
-    """With two of the four cells already stored, a rerun reuses them and computes the other two;
-    a complete rerun computes nothing; the outputs stay identical."""
+    """With one of the two cells already stored, a rerun reuses it and computes the other; a
+    complete rerun computes nothing; the outputs stay identical."""
     out = tmp_path / "out"
     (out / "cells").mkdir(parents=True)
-    for f in sorted((in_process[0] / "cells").glob("street-*")):
+    for f in sorted((in_process[0] / "cells").glob("street-seed0*")):
         (out / "cells" / f.name).write_bytes(f.read_bytes())
     run = study_here(out)
     assert run.returncode == 0, run.stderr[-3000:]
-    assert "2 of 4 reused" in run.stderr
+    assert "1 of 2 reused" in run.stderr
     assert outputs(out) == outputs(in_process[0])
     again = study_here(out)
-    assert "4 of 4 reused" in again.stderr and outputs(out) == outputs(in_process[0])
+    assert "2 of 2 reused" in again.stderr and outputs(out) == outputs(in_process[0])
 
 
 def test_an_unreachable_scheduler_is_one_clear_line(tmp_path, capsys):

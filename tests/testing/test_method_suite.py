@@ -18,7 +18,14 @@ ROOT = Path(__file__).resolve().parents[2]
 LBFGS = f"{ROOT / 'examples' / 'lbfgs_alignment.py'}:LBFGSAlignment"
 DRIFTING = f"{ROOT / 'examples' / 'drifting_method.py'}:DriftingDOC"
 
-pytestmark = pytest.mark.gl
+# The suite runs share one render cache (module-scoped), so keep them on one test process.
+pytestmark = [pytest.mark.gl, pytest.mark.xdist_group("method_suite")]
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory) -> Path:
+    """One render cache for the suite runs: the first renders the suite's sequences, the rest read them."""
+    return tmp_path_factory.mktemp("render-cache")
 
 
 def _suite(method: str, cache: Path, examples: int) -> subprocess.CompletedProcess:
@@ -30,15 +37,15 @@ def _suite(method: str, cache: Path, examples: int) -> subprocess.CompletedProce
     return subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=cache, timeout=900)
 
 
-def test_the_example_method_passes_the_packaged_suite(tmp_path):
-    r = _suite(LBFGS, tmp_path, 1)
+def test_the_example_method_passes_the_packaged_suite(cache):
+    r = _suite(LBFGS, cache, 1)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-2000:]
     assert "3 passed" in r.stdout
 
 
-def test_a_broken_method_fails_with_the_example_that_breaks_it(tmp_path):
+def test_a_broken_method_fails_with_the_example_that_breaks_it(cache):
     """The fixed-point property fails for DOC + 0.3 deg, and the report shows the drawn problem."""
-    r = _suite(DRIFTING, tmp_path, 1)
+    r = _suite(DRIFTING, cache, 1)
     assert r.returncode == 1
     # hypothesis heads the drawn example "Failing test case" without shrinking ("Falsifying example" with it)
     assert "test_returns_the_truth_when_started_at_the_truth" in r.stdout
