@@ -13,16 +13,23 @@ VENV_FLAGS ?=
 
 .PHONY: demo test notebooks bench checkpoint clean-venv
 
-$(VENV)/.runtime: pyproject.toml
+define make_venv
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV_FLAGS) $(VENV)
 	$(PIP) install -q --upgrade pip
 	$(if $(TORCH_INDEX_URL),$(PIP) install -q torch --index-url $(TORCH_INDEX_URL))
+endef
+
+$(VENV)/.runtime: pyproject.toml
+	$(make_venv)
 	$(PIP) install -q -e .
 	@touch $@
 
-$(VENV)/.dev: pyproject.toml $(VENV)/.runtime
+# docvo and its test extras in one pip call (one resolution, one editable build: about a minute less
+# on a fresh machine than installing the runtime first); it provides the runtime too.
+$(VENV)/.dev: pyproject.toml
+	$(make_venv)
 	$(PIP) install -q -e '.[dev]'
-	@touch $@
+	@touch $(VENV)/.runtime $@
 
 demo: $(VENV)/.runtime
 	$(VENV)/bin/docvo demo
