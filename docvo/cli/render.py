@@ -34,8 +34,6 @@ def render_sequence(args: argparse.Namespace, out: Path, progress: bool = True) 
     """Render the sequence that :func:`~docvo.cli.options.add_render_options`' options describe into ``out``."""
     from sim.sequence import render_to_directory
 
-    if not args.mono and not 0 < args.baseline < float("inf"):  # checked before the progress bar starts
-        raise ValueError(f"--baseline must be a positive number of metres (or use --mono), got {args.baseline}")
     options = dict(baseline=None if args.mono else args.baseline, shading=args.shading, fps=args.fps,
                    exposure_std=args.exposure_std, brightness_std=args.brightness_std, noise_std=args.noise_std)
     extra = {k: getattr(args, k) for k in ("first", "channels", "depth_format") if hasattr(args, k)}  # demo: the defaults

@@ -81,7 +81,7 @@ def owned_output(directory: str | os.PathLike[str], command: str, signature: tup
         manifest = _manifest(out)
         if manifest is not None and manifest.get("status") != "complete":
             shutil.rmtree(out)   # an earlier run that did not finish: nothing complete to keep
-        elif manifest is not None or _is_ours(out, signature):
+        elif _is_ours(out, signature):
             target = new
         else:
             raise OutputFolderError(f"{out} is not empty and holds no docvo output; choose a new or empty folder "
