@@ -88,6 +88,8 @@ class SequenceOptions:
             raise ValueError(f"focal_per_width must be a positive finite number, got {self.focal_per_width!r}")
         if not (isinstance(self.occlusion_rel_tol, numbers.Real) and 0 <= self.occlusion_rel_tol < 1):
             raise ValueError(f"occlusion_rel_tol must be a number in [0, 1), got {self.occlusion_rel_tol!r}")
+        if self.nuisance.changes_lighting and self.shading == "flat":
+            raise ValueError("lighting changes need shading='lambertian' or 'specular'")
 
 
 def make_options(**options: Any) -> SequenceOptions:
@@ -119,8 +121,6 @@ def _prepare(scene: str | Scene, frames: int, size: str | tuple[int, int], seed:
     if len(poses) != frames:
         raise ValueError(f"trajectory has {len(poses)} poses for {frames} frames")
     fps = scene.fps if options.fps is None else options.fps
-    if options.nuisance.changes_lighting and options.shading == "flat":
-        raise ValueError("lighting changes need shading='lambertian' or 'specular'")
     return scene, camera, poses, fps
 
 
@@ -235,6 +235,35 @@ def generate_sequence(scene: str | Scene, frames: int, size: str | tuple[int, in
         [r.occlusion for r in recs], [r.flow for r in recs])
 
 
+def _render_arguments(scene: str | Scene, frames: int, size: str | tuple[int, int], scene_params: dict[str, Any] | None,
+                      first: int, channels: Any, depth_format: str, options: dict[str, Any]
+                      ) -> tuple[tuple[str, ...], str | Scene, dict[str, Any] | None, SequenceOptions, str | None]:
+    """The arguments of :func:`render_to_directory`, checked without building the scene."""
+    from sim.scenes import check_params
+    from sim.writer import CHANNELS, check_channels, check_depth_format
+
+    if isinstance(first, bool) or not isinstance(first, int) or first < 0:
+        raise ValueError(f"first must be an integer frame index >= 0, got {first!r}")
+    if frames < 1:
+        raise ValueError(f"frames must be >= 1, got {frames}")
+    channels = check_channels(CHANNELS if channels is None else channels)
+    check_depth_format(depth_format)
+    parse_size(size)
+    scene, scene_params, options, variant = _resolve(scene, scene_params, options)
+    if isinstance(scene, str):
+        check_params(scene, scene_params or {})
+    opts = make_options(**options)
+    return channels, scene, scene_params, opts, variant
+
+
+def check_render_arguments(scene: str, frames: int, size: str | tuple[int, int], scene_params: dict[str, Any] | None = None,
+                           first: int = 0, channels: Any = None, depth_format: str = "npy", **options: Any) -> None:
+    """``ValueError`` naming the first bad argument that :func:`render_to_directory` would refuse
+    (scene, parameter, size, channel, depth format, option), found without building the scene or
+    starting GL: a command checks them before it creates its output folder."""
+    _render_arguments(scene, frames, size, scene_params, first, channels, depth_format, options)
+
+
 def render_to_directory(scene: str | Scene, frames: int, size: str | tuple[int, int], seed: int,
                         out: str | Path, scene_params: dict[str, Any] | None = None,
                         trajectory: np.ndarray | None = None, first: int = 0,
@@ -251,17 +280,10 @@ def render_to_directory(scene: str | Scene, frames: int, size: str | tuple[int, 
     This is what ``docvo render --scene street --frames 200 --size 416x128 --seed 0 --out DIR``
     calls.
     """
-    from sim.writer import CHANNELS, SequenceWriter, check_channels, check_depth_format
+    from sim.writer import SequenceWriter
 
-    if isinstance(first, bool) or not isinstance(first, int) or first < 0:
-        raise ValueError(f"first must be an integer frame index >= 0, got {first!r}")
-    if frames < 1:
-        raise ValueError(f"frames must be >= 1, got {frames}")
-    # checked before the scene is built, so that a typo costs nothing
-    channels = check_channels(CHANNELS if channels is None else channels)
-    check_depth_format(depth_format)
-    scene, scene_params, options, variant = _resolve(scene, scene_params, options)
-    opts = make_options(**options)
+    channels, scene, scene_params, opts, variant = _render_arguments(scene, frames, size, scene_params, first, channels,
+                                                                    depth_format, options)
     scene_obj, camera, poses, fps = _prepare(scene, first + frames, size, seed, scene_params, trajectory, opts)
     writer = SequenceWriter(out, channels, depth_format)
     gl_info: dict[str, Any] = {}

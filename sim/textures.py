@@ -136,7 +136,10 @@ def image_texture(path: str | Path, size: int | None = None) -> np.ndarray:
         data = np.fromfile(path, dtype=np.uint8)
     except OSError:
         data = np.zeros(0, np.uint8)
-    bgr = cv2.imdecode(data, cv2.IMREAD_COLOR) if data.size else None
+    try:
+        bgr = cv2.imdecode(data, cv2.IMREAD_COLOR) if data.size else None
+    except cv2.error as e:  # e.g. a header claiming more than OpenCV's pixel limit
+        raise ValueError(f"texture image {path} cannot be decoded: {str(e).strip().splitlines()[-1]}") from None
     if bgr is None:
         raise FileNotFoundError(f"texture image {path} is missing or not a readable image")
     if size is not None:

@@ -32,17 +32,20 @@ RENDER_SIGNATURE = ("meta.json", "poses.txt")
 
 def render_sequence(args: argparse.Namespace, out: Path, progress: bool = True) -> Path:
     """Render the sequence that :func:`~docvo.cli.options.add_render_options`' options describe into ``out``."""
-    from sim.sequence import render_to_directory
+    from sim.sequence import check_render_arguments, render_to_directory
 
     options = dict(baseline=None if args.mono else args.baseline, shading=args.shading, fps=args.fps,
                    exposure_std=args.exposure_std, brightness_std=args.brightness_std, noise_std=args.noise_std)
     extra = {k: getattr(args, k) for k in ("first", "channels", "depth_format") if hasattr(args, k)}  # demo: the defaults
     if extra.get("first", 0) < 0:
         raise ValueError(f"--first must be a frame index >= 0, got {extra['first']}")
+    arguments = dict(scene_params=dict(args.param) or None, **extra, **variant_options(args.scene, options))
+    # refused before the output folder is touched: a bad parameter leaves no "failed" run behind
+    check_render_arguments(args.scene, args.frames, args.size, **arguments)
     # the render owns ``out``: a re-render replaces an earlier one whole, once complete (docvo.data.run_directory)
     with owned_output(out, "render", RENDER_SIGNATURE) as target:
-        render_to_directory(args.scene, args.frames, args.size, args.seed, target, scene_params=dict(args.param) or None,
-                            gl_platform=args.gl_platform, progress=progress, **extra, **variant_options(args.scene, options))
+        render_to_directory(args.scene, args.frames, args.size, args.seed, target, gl_platform=args.gl_platform,
+                            progress=progress, **arguments)
     return Path(out)
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import cv2
@@ -14,6 +15,14 @@ class ImageFileError(DataFormatError):
     """An image file is missing, unreadable, of the wrong size or of the wrong kind."""
 
 
+def decoder_complaint(e: Exception) -> str:
+    """What an OpenCV error says, without its source location and error code: for a ``cv2.error``
+    ``"...loadsave.cpp:80: error: (-215:Assertion failed) pixels <= ... in function '...'"``, the
+    part after the code."""
+    text = str(e).strip().splitlines()[-1] if str(e).strip() else type(e).__name__
+    return re.sub(r"^\(-?\d+:[^)]*\)\s*", "", text.split(" error: ", 1)[-1])
+
+
 def _read(path: Path, flags: int, size: tuple[int, int] | None) -> np.ndarray:
     if not path.is_file():
         raise ImageFileError(f"missing image {path}")
@@ -23,7 +32,10 @@ def _read(path: Path, flags: int, size: tuple[int, int] | None) -> np.ndarray:
         data = np.fromfile(path, dtype=np.uint8)
     except OSError as e:
         raise ImageFileError(f"cannot read image {path}: {e.strerror or e}") from None
-    img = cv2.imdecode(data, flags) if data.size else None
+    try:
+        img = cv2.imdecode(data, flags) if data.size else None
+    except cv2.error as e:  # e.g. a header claiming more than OpenCV's pixel limit (CV_IO_MAX_IMAGE_PIXELS)
+        raise ImageFileError(f"unreadable image {path}: {decoder_complaint(e)}") from None
     if img is None:
         raise ImageFileError(f"unreadable image {path}")
     if size is not None and (img.shape[1], img.shape[0]) != tuple(size):

@@ -16,6 +16,13 @@ while the run works, then ``"complete"``; ``"interrupted"`` or ``"failed"`` if i
 
 A rerun with fewer methods, frames or channels therefore leaves none of the earlier run's files
 beside the new ones.  Files are still written atomically inside the folder (:mod:`docvo.data.atomic`).
+
+A command may name flat sub-folders to ``keep``: results that stay valid from run to run, such as a
+campaign's store of finished cells (each file checked by its own digest when it is read).  Their
+files are carried into every rerun: hard-linked into ``OUT.new`` (copied where the file system
+cannot link; the stores replace a file by renaming a new one over it, so the earlier run's copy is
+never written through the link), kept when a partial run is cleared, and moved back into ``OUT``
+from a rerun that stopped.  Stopping a campaign therefore never loses a finished cell.
 """
 
 from __future__ import annotations
@@ -53,7 +60,25 @@ def _is_ours(folder: Path, signature: tuple[str, ...]) -> bool:
     return _manifest(folder) is not None or any((folder / name).exists() for name in signature)
 
 
-def _recover_swap(out: Path, new: Path, old: Path) -> None:
+def _files(folder: Path) -> list[Path]:
+    return sorted(f for f in folder.iterdir() if f.is_file()) if folder.is_dir() else []
+
+
+def _carry(source: Path, target: Path, link: bool) -> None:
+    """The files of flat folder ``source`` into ``target`` (created): hard links (copies where the
+    file system refuses) when ``link``, else moved over what ``target`` holds under the same name."""
+    target.mkdir(parents=True, exist_ok=True)
+    for f in _files(source):
+        if not link:
+            os.replace(f, target / f.name)
+            continue
+        try:
+            os.link(f, target / f.name)
+        except OSError:
+            shutil.copy2(f, target / f.name)
+
+
+def _recover_swap(out: Path, new: Path, old: Path, keep: tuple[str, ...]) -> None:
     """Finish or undo a swap that a killed process left half done."""
     if old.exists():
         if out.exists():
@@ -63,30 +88,51 @@ def _recover_swap(out: Path, new: Path, old: Path) -> None:
     if new.exists():
         if not _is_ours(new, ()):
             raise OutputFolderError(f"{new} exists and was not written by docvo; move it away (docvo writes a rerun there)")
+        if not out.exists():
+            new.rename(out)      # the earlier run is gone: the rerun's folder is all there is
+            return
+        for name in keep:        # what the stopped rerun finished stays valid
+            _carry(new / name, out / name, link=False)
         shutil.rmtree(new)       # a rerun that never completed
 
 
+def _clear(folder: Path, keep: tuple[str, ...]) -> None:
+    """Delete everything in ``folder`` but the entries named in ``keep``."""
+    for entry in folder.iterdir():
+        if entry.name in keep:
+            continue
+        if entry.is_dir() and not entry.is_symlink():
+            shutil.rmtree(entry)
+        else:
+            entry.unlink()
+
+
 @contextmanager
-def owned_output(directory: str | os.PathLike[str], command: str, signature: tuple[str, ...] = ()) -> Iterator[Path]:
+def owned_output(directory: str | os.PathLike[str], command: str, signature: tuple[str, ...] = (),
+                 keep: tuple[str, ...] = ()) -> Iterator[Path]:
     """The folder a ``command`` run writes into (see the module docstring); on a clean exit the run
     is marked complete and, where it was written beside a complete earlier run, swapped in.
-    ``signature``: files that mark a folder as this command's output from before manifests."""
+    ``signature``: files that mark a folder as this command's output from before manifests;
+    ``keep``: flat sub-folders whose files every rerun starts with."""
     out = Path(directory)
     new, old = out.with_name(out.name + ".new"), out.with_name(out.name + ".old")
-    _recover_swap(out, new, old)
+    _recover_swap(out, new, old, keep)
     if out.exists() and not out.is_dir():
         raise OutputFolderError(f"{out} is a file, not an output folder")
     target = out
     if out.is_dir() and any(out.iterdir()):
         manifest = _manifest(out)
         if manifest is not None and manifest.get("status") != "complete":
-            shutil.rmtree(out)   # an earlier run that did not finish: nothing complete to keep
+            _clear(out, keep)    # an earlier run that did not finish: nothing complete to keep
         elif _is_ours(out, signature):
             target = new
         else:
             raise OutputFolderError(f"{out} is not empty and holds no docvo output; choose a new or empty folder "
                                     f"(a {command} owns its output folder and replaces what is in it)")
     prepare_output_dir(target)
+    if target == new:
+        for name in keep:
+            _carry(out / name, new / name, link=True)
     _mark(target, command, "incomplete")
     try:
         yield target

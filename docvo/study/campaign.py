@@ -11,10 +11,12 @@ A preset module of :mod:`docvo.study.presets` provides
   (:func:`cell_settings`: the campaign's settings without its seed and scene lists) and the cell;
 * ``report(out, settings, cells) -> dict``: the outputs, from ``[(scene, result), ...]`` in cell order.
 
-A finished cell is stored in ``OUT/cells/`` under its key with a digest of the cell settings, the
+The campaign owns ``OUT`` (:func:`docvo.data.run_directory.owned_output`): a rerun replaces the
+earlier report whole, only once it is complete.  A finished cell is stored in ``OUT/cells/`` under its key with a digest of the cell settings, the
 cell and the source code cells run (:func:`code_digest`), so a rerun into the same ``--out`` computes only the cells that are
 missing (a campaign extended from seeds 0-7 to 0-15 computes the eight new ones), and a changed
-setting or changed code never reuses a stale result.
+setting or changed code never reuses a stale result.  The cell store is carried into every rerun
+and survives a stopped one, so stopping a campaign never loses a finished cell.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
+from docvo.data.run_directory import owned_output
 from docvo.memory import BYTES_PER_PIXEL_CORRECTION, BYTES_PER_TRIAL, check_memory
 from docvo.study.execution import Execution, Task, run_tasks, task_digest
 from docvo.study.presets.settings import PresetSettings, StudyScene, settings_record
@@ -34,6 +37,9 @@ from docvo.study.seeds import TUNING_SEEDS
 
 #: The cell store below a campaign's output directory.
 CELLS_DIR = "cells"
+
+#: Files that mark a folder as a campaign's output from before manifests (one per kind of report).
+STUDY_SIGNATURE = (CELLS_DIR, "summary.json", "ablation.json", "mask_quality.json", "optimizers_sequence.json")
 
 
 def preset_module(module: str) -> ModuleType:
@@ -132,5 +138,8 @@ def run_campaign(module: str, out: str | Path, s: PresetSettings, execution: Exe
     tasks = [Task(key=c.key, function=compute_cell, args=(module, per_cell, c),
                   digest=task_digest(module, record, {**asdict(c), "size": list(c.size)}, code_digest() + methods))
              for c in cells]
-    results = run_tasks(tasks, Path(out) / CELLS_DIR, execution, desc=f"{module} cells")
-    return mod.report(Path(out), s, list(zip(cells, results)))
+    # the campaign owns OUT (docvo.data.run_directory): a rerun with fewer seeds leaves none of the
+    # earlier report's files, and the finished cells are carried into every rerun
+    with owned_output(out, "study", STUDY_SIGNATURE, keep=(CELLS_DIR,)) as target:
+        results = run_tasks(tasks, target / CELLS_DIR, execution, desc=f"{module} cells")
+        return mod.report(target, s, list(zip(cells, results)))

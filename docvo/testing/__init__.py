@@ -6,5 +6,6 @@
 off-screen GL); ``method_properties``: properties any pair method should have on them;
 ``method_suite``: those properties as a pytest suite for any method (``--docvo-method``);
 ``pytest_plugin``: the ``docvo`` pytest plugin (the option and fixtures);
+``damaged_files``: files that reach a decoder and break it (a PNG header past OpenCV's limit);
 ``figures``: readability checks of a drawn figure (hidden series, overlapping text, legends on data).
 """

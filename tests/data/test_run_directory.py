@@ -4,6 +4,7 @@ only once it is complete; a run that stops is marked; a folder docvo did not wri
 from __future__ import annotations
 
 import json
+import shutil
 
 import numpy as np
 import pytest
@@ -96,6 +97,62 @@ def test_a_swap_killed_half_way_is_finished_or_undone_by_the_next_run(tmp_path, 
     assert (out / "metrics.json").read_text() == "3" and not old.exists() and not new.exists()
 
 
+def write_campaign(out, cells: dict[str, str], report: str, fail: BaseException | None = None) -> None:
+    """A run that keeps its ``cells`` store: adds ``cells`` to it and writes ``report``."""
+    with owned_output(out, "study", ("summary.json",), keep=("cells",)) as target:
+        (target / "cells").mkdir(exist_ok=True)
+        for name, text in cells.items():
+            (target / "cells" / name).write_text(text)
+        if fail is not None:
+            raise fail
+        (target / report).write_text("report")
+
+
+def test_kept_files_are_carried_into_a_rerun_and_the_earlier_run_is_not_written_through_them(tmp_path):
+    """A rerun starts with the earlier run's kept files (hard links), replaces the rest, and a kept
+    file it rewrites by renaming (as the cell store does) leaves the earlier run's copy as it was."""
+    out = tmp_path / "out"
+    write_campaign(out, {"a.pkl": "A", "b.pkl": "B"}, "seed1.csv")
+    with owned_output(out, "study", ("summary.json",), keep=("cells",)) as target:
+        assert target.name == "out.new" and sorted(p.name for p in (target / "cells").iterdir()) == ["a.pkl", "b.pkl"]
+        tmp = target / "cells" / "a.tmp"
+        tmp.write_text("A2")
+        tmp.replace(target / "cells" / "a.pkl")
+        assert (out / "cells" / "a.pkl").read_text() == "A"   # the complete run is untouched until the swap
+        (target / "seed0.csv").write_text("report")
+    assert sorted(p.name for p in out.iterdir()) == [MANIFEST, "cells", "seed0.csv"]
+    assert {p.name: p.read_text() for p in (out / "cells").iterdir()} == {"a.pkl": "A2", "b.pkl": "B"}
+
+
+@pytest.mark.parametrize("earlier", ["complete", "none"])
+def test_kept_files_a_stopped_run_finished_survive_it(tmp_path, earlier):
+    """Ctrl-C in a campaign: the cells it finished are still there for the next run, whether it was
+    a rerun beside a complete run (moved back into OUT) or a first run (kept when OUT is cleared);
+    the rest of the stopped run is gone."""
+    out = tmp_path / "out"
+    if earlier == "complete":
+        write_campaign(out, {"a.pkl": "A"}, "summary.json")
+    with pytest.raises(KeyboardInterrupt):
+        write_campaign(out, {"b.pkl": "B"}, "summary.json", fail=KeyboardInterrupt())
+    (out if earlier == "none" else tmp_path / "out.new").joinpath("partial.png").write_text("partial")
+    with owned_output(out, "study", ("summary.json",), keep=("cells",)) as target:
+        assert sorted(p.name for p in (target / "cells").iterdir()) == (["a.pkl", "b.pkl"] if earlier == "complete" else ["b.pkl"])
+        assert not (target / "partial.png").exists()
+    assert not (tmp_path / "out.new").exists()
+
+
+def test_a_rerun_whose_earlier_folder_was_removed_continues_from_it(tmp_path):
+    """OUT deleted by hand while OUT.new holds a stopped rerun: its kept files are not thrown away."""
+    out = tmp_path / "out"
+    write_campaign(out, {"a.pkl": "A"}, "summary.json")
+    with pytest.raises(KeyboardInterrupt):
+        write_campaign(out, {"b.pkl": "B"}, "summary.json", fail=KeyboardInterrupt())
+    shutil.rmtree(out)
+    write_campaign(out, {}, "summary.json")
+    assert sorted(p.name for p in (out / "cells").iterdir()) == ["a.pkl", "b.pkl"]
+    assert not (tmp_path / "out.new").exists()
+
+
 def test_a_file_in_place_of_the_folder_is_refused(tmp_path):
     (tmp_path / "out").write_text("x")
     with pytest.raises(OutputFolderError, match="is a file"):
@@ -129,3 +186,12 @@ def test_docvo_render_again_with_fewer_frames_gives_a_loadable_folder(tmp_path, 
                      "--out", str(out)]) == 0
     seq = open_sequence(out)
     assert len(seq) == 4 and len(list((out / "image_2").iterdir())) == 4 and np.asarray(seq.poses).shape == (4, 4, 4)
+
+
+@pytest.mark.parametrize("bad", [["--param", "n_moving_cars=1000000000"], ["--param", "speed=fast"], ["--param", "tree_spacing=0.001"]])
+def test_docvo_render_refuses_bad_arguments_before_touching_the_output_folder(tmp_path, capsys, bad):
+    """A scene parameter the renderer refuses is refused before the output folder is
+    created: no "failed" run is left behind (and no GL context is needed to say so)."""
+    out = tmp_path / "r"
+    assert main(["render", "--scene", "street", "--frames", "4", "--size", "32x16", "--no-progress", *bad, "--out", str(out)]) != 0
+    assert not out.exists() and "docvo render:" in capsys.readouterr().err

@@ -19,6 +19,7 @@ import pytest
 
 from docvo.cli import COMMANDS, main
 from docvo.synthetic.corridor import corridor_sequence
+from docvo.testing.damaged_files import png_claiming_size
 from docvo.testing.dataset_layouts import write_kitti_odometry
 from docvo.data.trajectory_files import write_kitti
 
@@ -53,7 +54,7 @@ def _files(tmp: Path) -> dict[str, str]:
                                meta={"seed": 0, "frames": 3, "size": [24, 16]})
     for name, member, content in (("bad_calib", "calib.txt", b"P2: 1 2 3\n"), ("bad_poses", "poses.txt", b"\x80\x81"),
                                   ("bad_image", "image_2/000001.png", b"not a png"), ("bad_depth", "depth/000001.npy", b""),
-                                  ("bad_meta", "meta.json", b"[1, 2]")):
+                                  ("bad_meta", "meta.json", b"[1, 2]"), ("huge_image", "image_2/000001.png", png_claiming_size(100000, 100000))):
         shutil.copytree(seq, tmp / name)
         (tmp / name / member).write_bytes(content)
     (tmp / "depth4").mkdir()
@@ -139,6 +140,8 @@ ROWS: list[tuple[str, list[str], int, str]] = [
     ("run/meta.json not an object", ["run", "{tmp}/bad_meta", "--no-progress"], 1, "meta.json: expected a JSON object"),
     ("run/image not a PNG", ["run", "{tmp}/bad_image", "--no-progress", "--method", "none", "--lengths", "0.5"], 1,
      "unreadable image"),
+    ("run/image header past OpenCV's pixel limit", ["run", "{tmp}/huge_image", "--no-progress", "--method", "none", "--lengths", "0.5"], 1,
+     "000001.png: pixels <= CV_IO_MAX_IMAGE_PIXELS"),
     ("run/depth file empty", ["run", "{tmp}/bad_depth", "--no-progress", "--method", "doc", "--lengths", "0.5"], 1,
      "000001.npy: not a valid .npy"),
     ("run/depth dir of RGB PNGs", ["run", "{tmp}/seq", "--no-progress", "--depth", "dir:{tmp}/seq/image_3"], 1,

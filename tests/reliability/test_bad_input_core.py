@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
@@ -38,7 +39,10 @@ from sim.sequence import SequenceOptions
 from docvo.study.registry import run_preset
 from docvo.synthetic.planes import sliding_plane_frames
 from docvo.synthetic.stereo_corridor import StereoCorridor
+from docvo.data.images import read_rgb
 from docvo.data.trajectory_files import write_kitti, write_tum
+from docvo.testing.damaged_files import png_claiming_size
+from sim.textures import image_texture
 from docvo.geometry.warp import inverse_warp
 
 H, W = 16, 24
@@ -199,6 +203,13 @@ def _depth_dir(n: int) -> str:
     return d
 
 
+def _huge_png() -> str:
+    """A PNG whose header claims 100000 x 100000 pixels."""
+    path = _tmpdir() + "/huge.png"
+    Path(path).write_bytes(png_claiming_size(100000, 100000))
+    return path
+
+
 def _short_trajectory() -> str:
     """A KITTI file of 2 poses (for a 4-frame sequence)."""
     path = _tmpdir() + "/short.kitti.txt"
@@ -320,6 +331,10 @@ CASES: list[Bad] = [
         r"n_moving_cars=1000000000: expected a count in \[0, 1000\]"),
     Bad("scene param/trees every millimetre", lambda: build_scene("street", 0, tree_spacing=0.001), ValueError, "tree_spacing=0.001: expected a spacing"),
     Bad("scene param/huge texture", lambda: build_scene("boxes", 0, texture_size=100000), ValueError, "texture_size=100000"),
+    Bad("texture/PNG header past OpenCV's pixel limit (was: cv2.error)", lambda: image_texture(_huge_png()), ValueError,
+        "cannot be decoded: .*CV_IO_MAX_IMAGE_PIXELS"),
+    Bad("read_rgb/PNG header past OpenCV's pixel limit (was: cv2.error)", lambda: read_rgb(Path(_huge_png())), DataFormatError,
+        "unreadable image .*pixels <= CV_IO_MAX_IMAGE_PIXELS"),
     Bad("scene param/NaN length", lambda: build_scene("street", 0, length=NAN), ValueError, "length=nan: expected a finite number"),
     Bad("scene param/probability 2", lambda: build_scene("street", 0, parked_car_prob=2.0), ValueError, "expected a probability"),
     Bad("scene param/bool for a count", lambda: build_scene("room", 0, n_boxes=True), ValueError, "n_boxes=True: expected an integer"),

@@ -123,7 +123,11 @@ def test_ctrl_c_exits_130_with_one_line_and_keeps_the_trajectory(tmp_path) -> No
     """docvo run sent SIGINT (Ctrl-C) after its first DOC checkpoint: exit 130, one stderr line, no
     traceback, and the trajectory written so far (at least the 10 checkpointed frames) is readable."""
     out = tmp_path / "run"
-    proc = start(["-m", "docvo.cli", *RUN, "--out", str(out)])
+    # 400 iterations a frame: the 30 frames after the checkpoint outlast a loaded machine's polling
+    # delay (with 5, the run sometimes finished before SIGINT arrived)
+    argv = RUN.copy()
+    argv[argv.index("--iterations") + 1] = "400"
+    proc = start(["-m", "docvo.cli", *argv, "--out", str(out)])
     deadline = time.monotonic() + 120
     while not (out / "trajectory_doc.kitti.txt").exists():
         assert proc.poll() is None and time.monotonic() < deadline, "the run ended before it could be interrupted"

@@ -7,6 +7,7 @@ import contextlib
 import io
 import json
 import os
+import shutil
 import socket
 import subprocess
 import sys
@@ -33,12 +34,12 @@ def study(out, *extra, env=ENV):
                           capture_output=True, text=True, timeout=400, env=env)
 
 
-def study_here(out):
+def study_here(out, *extra):
     """``docvo study --workers 0`` in this process (no interpreter or cluster to start): the
     ``returncode``, ``stdout`` and ``stderr`` of the call."""
     stdout, stderr = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
-        code = main(["study", *TOY, "--workers", "0", "--out", str(out)])
+        code = main(["study", *TOY, "--workers", "0", *extra, "--out", str(out)])
     return SimpleNamespace(returncode=code, stdout=stdout.getvalue(), stderr=stderr.getvalue())
 
 
@@ -91,6 +92,22 @@ def test_a_rerun_computes_only_the_missing_cells(in_process, tmp_path):
     assert outputs(out) == outputs(in_process[0])
     again = study_here(out)
     assert "2 of 2 reused" in again.stderr and outputs(out) == outputs(in_process[0])
+
+
+def test_a_rerun_with_fewer_seeds_replaces_the_report_and_keeps_every_cell(in_process, tmp_path):
+    """The campaign owns its folder: a rerun on seed 0 alone leaves no seed-1 report file beside
+    the new report, and the seed-1 cell stays stored for a later rerun on both seeds."""
+    out = tmp_path / "out"
+    shutil.copytree(in_process[0], out)
+    run = study_here(out, "--seeds", "0")
+    assert run.returncode == 0, run.stderr[-3000:]
+    assert "1 of 1 reused" in run.stderr
+    assert json.loads((out / "summary.json").read_text())["cells"] == ["street-seed0"]
+    assert sorted(p.name for p in (out / "perturbations").iterdir()) == ["seed0.csv"]
+    assert {p.name.split(".")[0] for p in (out / "cells").glob("*.pkl")} == {"street-seed0", "street-seed1"}
+    assert not (tmp_path / "out.new").exists() and not (tmp_path / "out.old").exists()
+    both = study_here(out)
+    assert "2 of 2 reused" in both.stderr and outputs(out) == outputs(in_process[0])
 
 
 def test_an_unreachable_scheduler_is_one_clear_line(tmp_path, capsys):
