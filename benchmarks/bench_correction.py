@@ -33,6 +33,12 @@ On an idle machine that is the fastest setting for every method.  On a loaded 2-
 3.5x faster, but torch's own operations (the references) about 2x slower at idle; the setting is
 printed with the machine.
 
+The ``optimizers`` section (not in the default sections) times Adam, Gauss-Newton and
+Levenberg-Marquardt on the fused backend with 1 and 3 pyramid levels, at 416x128 and 832x256,
+with one thread and with two: set-up (a call of 0 iterations), milliseconds per iteration
+(``(call(20) - call(0)) / 20``, an iteration at every level), per call, the ratio per iteration to
+Adam and, for 3 levels, the ratio of a call to the 1-level call.
+
 Run: ``.venv/bin/python benchmarks/bench_correction.py`` (``--quick`` for a smoke run).
 """
 
@@ -267,6 +273,91 @@ def time_alone(calls: dict[str, Callable[[], object]], reps: int, settle_s: floa
     return out
 
 
+#: The optimiser rows of the ``optimizers`` section: label -> ``DOCConfig.optimizer``.
+OPTIMIZERS = {"Adam": "adam", "Gauss-Newton": "gauss-newton", "Levenberg-Marquardt": "levenberg-marquardt"}
+
+
+def optimizer_calls(sc: dict, iterations: int) -> dict[tuple[str, int], Callable[[], object]]:
+    """``(optimiser label, pyramid levels) -> call`` of ``refine_pair`` (fused backend) on scene
+    ``sc`` with ``iterations`` per level, for 1 and 3 levels."""
+    (_, i1, i2), (_, d1, d2), K = sc["images"], sc["depths"], sc["K"]
+    T21 = sc["T21_init"]
+    calls = {}
+    for label, optimizer in OPTIMIZERS.items():
+        for levels in (1, 3):
+            cfg = DOCConfig(backend="fused", optimizer=optimizer, pyramid_levels=levels, iterations=iterations)
+            calls[(label, levels)] = lambda cfg=cfg: refine_pair(i1, i2, d1, d2, K, T21, cfg)
+    return calls
+
+
+def optimizers_section(sizes: list[tuple[int, int]], threads: list[int], reps: int) -> list[dict]:
+    """Per-iteration and per-call cost of Adam, Gauss-Newton and LM with 1 and 3 pyramid levels,
+    at each size and thread count: set-up = a call with 0 iterations, per iteration = (call(20) -
+    call(0)) / 20 (one iteration at every level), both medians of interleaved repetitions."""
+    from docvo.threads import threads_limited
+
+    rows = []
+    for n in threads:
+        with threads_limited(n):
+            for H, W in sizes:
+                sc = scene("two-planes", H, W)
+                zero, full = optimizer_calls(sc, 0), optimizer_calls(sc, ITERS)
+                t = time_interleaved({**{("0", *k): f for k, f in zero.items()}, **{("N", *k): f for k, f in full.items()}}, reps)
+                for (label, levels) in zero:
+                    t0, tn = t[("0", label, levels)], t[("N", label, levels)]
+                    rows.append({"threads": n, "size": f"{W}x{H}", "optimizer": label, "levels": levels,
+                                 "setup_ms": 1e3 * t0, "per_iteration_ms": 1e3 * (tn - t0) / ITERS, "call_ms": 1e3 * tn})
+    return rows
+
+
+#: Where a Gauss-Newton call spends its time: label -> the functions whose cumulative time is that
+#: stage's (cProfile; a Python function by its name, a built-in by a part of its name; the stages
+#: do not overlap).
+GN_STAGES = {
+    "residuals, masks, truncation (eager warp_term)": ("warp_term",),
+    "normal-equation kernel (numba)": ("_linearise_assemble",),
+    "kernel inputs and unpacking": ("_np", "_finish", "_shared_planes"),
+    "pose-chain Jacobian (autograd)": ("warps_jacobian",),
+    "energy of each candidate (fused)": ("value",),
+    "damped solve": ("linalg_solve",),
+}
+
+
+def gauss_newton_split(sc: dict, levels: int = 1) -> tuple[float, dict[str, float]]:
+    """One Gauss-Newton call (20 iterations) under cProfile: its time and the share of each stage of
+    :data:`GN_STAGES` (profiling slows small calls, so read the shares, not the times)."""
+    import cProfile
+    import pstats
+
+    call = optimizer_calls(sc, ITERS)[("Gauss-Newton", levels)]
+    call()
+    prof = cProfile.Profile()
+    prof.enable()
+    call()
+    prof.disable()
+    stats = pstats.Stats(prof).stats  # (file, line, name) -> (cc, nc, tt, ct, callers)
+    total = sum(tt for (_, _, _), (_, _, tt, _, _) in stats.items())
+    shares = {}
+    for label, names in GN_STAGES.items():
+        shares[label] = sum(ct for (_, _, name), (_, _, _, ct, _) in stats.items()
+                            if name in names or (name.startswith("<") and any(n in name for n in names))) / total
+    return total, shares
+
+
+def print_optimizers(rows: list[dict]) -> None:
+    """The section's table: each row's ratio per iteration to Adam with the same levels, and for 3
+    levels the ratio of a call to the 1-level call of the same optimiser."""
+    key = {(r["threads"], r["size"], r["optimizer"], r["levels"]): r for r in rows}
+    print(f"{'threads':>7} {'size':>8} {'optimiser':22s} {'levels':>6} {'set-up ms':>10} {'ms/iter':>8} {'ms/call':>8} "
+          f"{'iter x Adam':>11} {'call x 1 level':>14}")
+    for r in rows:
+        adam = key[(r["threads"], r["size"], "Adam", r["levels"])]
+        one = key[(r["threads"], r["size"], r["optimizer"], 1)]
+        vs_one = f"{r['call_ms'] / one['call_ms']:14.2f}" if r["levels"] > 1 else f"{'':14s}"
+        print(f"{r['threads']:7d} {r['size']:>8} {r['optimizer']:22s} {r['levels']:6d} {r['setup_ms']:10.2f} "
+              f"{r['per_iteration_ms']:8.2f} {r['call_ms']:8.2f} {r['per_iteration_ms'] / adam['per_iteration_ms']:11.2f} {vs_one}")
+
+
 def _rss_bytes() -> int:
     with open("/proc/self/statm") as f:
         return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
@@ -406,7 +497,9 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="one repetition, small sizes only")
     ap.add_argument("--no-memory", action="store_true", help="skip the peak-memory subprocesses")
     ap.add_argument("--no-pipeline", action="store_true", help="skip the whole-pipeline section")
-    ap.add_argument("--sections", default="single,batched,pipeline", help="comma-separated: single, batched, pipeline")
+    ap.add_argument("--sections", default="single,batched,pipeline",
+                    help="comma-separated: single, batched, pipeline, optimizers (Adam / Gauss-Newton / LM with 1 and 3 "
+                         "pyramid levels, 416x128 and 832x256, 1 and 2 threads: ms per iteration, per call, ratio to Adam)")
     ap.add_argument("--scenes", default="two-planes,corridor")
     ap.add_argument("--alone", action="store_true",
                     help="single section: time each method's repetitions back to back instead of interleaved")
@@ -482,6 +575,18 @@ def main() -> None:
         print(f"{'method and sources':36s} {'ms/frame':>9s} {'FPS':>7s}")
         for k, v in t.items():
             print(f"{k:36s} {v * 1e3:9.1f} {1 / v:7.2f}")
+    if "optimizers" in sections:
+        threads = [1] if args.quick else [1, 2]
+        print(f"\n== optimisers, two-planes, fused backend, {ITERS} iterations per level, 1 and 3 levels "
+              f"(load before: {load()}) ==")
+        print_optimizers(optimizers_section(sizes[::-1], threads, reps))
+        H, W = sizes[0]
+        total, shares = gauss_newton_split(scene("two-planes", H, W))
+        print(f"\nwhere a Gauss-Newton call goes, {W}x{H}, 1 level, {ITERS} iterations (cProfile, {1e3 * total:.0f} ms profiled):")
+        for label, share in shares.items():
+            print(f"  {label:48s} {100 * share:5.1f} %")
+        print(f"  {'the rest (Python, torch glue, set-up)':48s} {100 * (1 - sum(shares.values())):5.1f} %")
+        print(f"(load after: {load()})")
     print(f"\nload average at end (1, 5, 15 min): {load()}")
     if not worst <= args.tolerance:  # NaN fails too
         sys.exit(f"methods of the same energy disagree: max |xi - xi_fused| = {worst:.3e} > --tolerance {args.tolerance:g}")
@@ -490,19 +595,28 @@ def main() -> None:
 
 
 def speed_figure(t: dict, path: str) -> None:
-    """Horizontal bars: milliseconds per iteration of each method (one ``time_interleaved`` result)."""
+    """Horizontal bars: milliseconds per iteration of each method (one ``time_interleaved`` result),
+    coloured by method family as in every docvo figure (DOC blue, DOC+ red); docvo's fused kernels
+    solid, the other implementations of the same energy hatched."""
+    from matplotlib.patches import Patch
+
     from docvo.viz.figures import new_figure, save_figure
+    from docvo.viz.style import FAMILY_COLOURS, family, legend_outside
 
     title = t.pop("title")
     names = list(t)[::-1]
     ms = [t[k] / ITERS * 1e3 for k in names]
-    fig = new_figure(figsize=(7, 3.2), layout="constrained")
+    colours = [FAMILY_COLOURS.get(family(k) or "", "#7f7f7f") for k in names]
+    fig = new_figure(figsize=(8, 3.2), layout="constrained")
     ax = fig.subplots()
-    bars = ax.barh(names, ms, color=["tab:blue" if "fused" in k else "tab:gray" for k in names])
-    ax.bar_label(bars, labels=[f"{m:.1f} ms ({1e3 / (m * ITERS):.1f} FPS)" for m in ms], padding=3, fontsize=8)
-    ax.set_xlabel("milliseconds per iteration (whole call / 20)")
-    ax.set_xlim(0, max(ms) * 1.45)
+    bars = ax.barh(names, ms, color=[c if "fused" in k else "white" for k, c in zip(names, colours)],
+                   edgecolor=colours, hatch=["" if "fused" in k else "///" for k in names], linewidth=1.2)
+    ax.bar_label(bars, labels=[f"{m:.1f} ms ({1e3 / (m * ITERS):.1f} calls/s)" for m in ms], padding=3, fontsize=8)
+    ax.set_xlabel(f"milliseconds per iteration (whole call / {ITERS})")
+    ax.set_xlim(0, max(ms) * 1.5)
     ax.set_title(title, fontsize=9)
+    legend_outside(ax, handles=[Patch(facecolor="#555555", edgecolor="#555555", label="docvo fused kernel"),
+                                Patch(facecolor="white", edgecolor="#555555", hatch="///", label="autograd / reference")])
     save_figure(fig, path)
 
 

@@ -114,7 +114,7 @@ def owned_output(directory: str | os.PathLike[str], command: str, signature: tup
     is marked complete and, where it was written beside a complete earlier run, swapped in.
     ``signature``: files that mark a folder as this command's output from before manifests;
     ``keep``: flat sub-folders whose files every rerun starts with."""
-    out = Path(directory)
+    out = Path(os.path.abspath(directory))  # "." and "x/.." have no name to put ".new" after
     new, old = out.with_name(out.name + ".new"), out.with_name(out.name + ".old")
     _recover_swap(out, new, old, keep)
     if out.exists() and not out.is_dir():

@@ -10,6 +10,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 BENCH = Path(__file__).resolve().parents[2] / "benchmarks"
 ENV = {**os.environ, "OMP_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"}
 QUICK_SINGLE = ("--quick", "--no-memory", "--no-pipeline", "--sections", "single", "--scenes", "two-planes")
@@ -64,12 +66,25 @@ def test_correction_benchmark_times_every_method_checks_agreement_and_fails_on_d
     assert "methods of the same energy disagree" in out.stderr and "--tolerance 0" in out.stderr
 
 
+def _campaign_rows(out: str, workers: set[int]) -> dict[int, float]:
+    rows = {int(line.split()[0]): float(line.split()[2]) for line in out.splitlines()
+            if line.split() and line.split()[0] in {str(w) for w in workers}}
+    assert set(rows) == workers and all(v > 0 for v in rows.values()), out
+    assert re.search(r"shipped per task: \d+ bytes", out) and "returned per cell" in out, out
+    return rows
+
+
+def test_campaign_benchmark_measures_in_process_throughput_and_shipped_sizes(gl_context):
+    """bench_campaign.py --quick --workers 0: a positive throughput in this process and the sizes
+    shipped per task and returned per cell."""
+    _campaign_rows(_run(str(BENCH / "bench_campaign.py"), "--quick", "--workers", "0").stdout, {0})
+
+
+@pytest.mark.slow
 def test_campaign_benchmark_measures_in_process_and_two_workers_with_identical_outputs(gl_context):
     """bench_campaign.py --quick --workers 0 2: a positive throughput in this process and on 2 Dask
-    workers, the same outputs from both, and the sizes shipped per task and returned per cell
-    (0 instead of the default 1: one cluster start fewer for the suite)."""
+    workers, and the same outputs from both (slow: a cluster start; that the outputs do not depend
+    on the workers is also checked by tests/study/test_campaign_cli.py and test_execution.py)."""
     out = _run(str(BENCH / "bench_campaign.py"), "--quick", "--workers", "0", "2").stdout
-    rows = {int(line.split()[0]): float(line.split()[2]) for line in out.splitlines() if line.split() and line.split()[0] in ("0", "2")}
-    assert set(rows) == {0, 2} and all(v > 0 for v in rows.values()), out
+    _campaign_rows(out, {0, 2})
     assert "outputs byte-identical across worker counts: True" in out, out
-    assert re.search(r"shipped per task: \d+ bytes", out) and "returned per cell" in out, out

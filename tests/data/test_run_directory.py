@@ -153,6 +153,15 @@ def test_a_rerun_whose_earlier_folder_was_removed_continues_from_it(tmp_path):
     assert not (tmp_path / "out.new").exists()
 
 
+def test_a_folder_named_through_dot_dot_is_the_folder_it_names(tmp_path):
+    """``--out run/sub/..`` is ``run``: the rerun goes beside ``run`` (a ``..`` has no name to
+    put ``.new`` after) and replaces it."""
+    write_run(tmp_path / "run", {"metrics.json": "1"})
+    write_run(tmp_path / "run" / "sub" / "..", {"metrics.json": "2"})
+    assert (tmp_path / "run" / "metrics.json").read_text() == "2" and not (tmp_path / "run.new").exists()
+    assert sorted(p.name for p in (tmp_path / "run").iterdir()) == [MANIFEST, "metrics.json"]
+
+
 def test_a_file_in_place_of_the_folder_is_refused(tmp_path):
     (tmp_path / "out").write_text("x")
     with pytest.raises(OutputFolderError, match="is a file"):

@@ -72,12 +72,13 @@ def worker_processes():
     return [p for p in children if p.pid not in _BEFORE and "multiprocessing.resource_tracker" not in " ".join(p.cmdline())]
 
 
-def test_results_and_stored_bytes_identical_for_0_1_2_workers_and_any_completion_order(tmp_path):
-    """In-process, 1 and 2 workers give results with byte-equal pickles, and byte-equal store
-    files, although on 2 workers the tasks complete out of order; no worker process outlives a run."""
+def test_results_and_stored_bytes_identical_in_process_and_on_2_workers_in_any_completion_order(tmp_path):
+    """In-process and on 2 workers the results have byte-equal pickles and the store byte-equal
+    files, although on 2 workers the tasks complete out of order; no worker process outlives a run.
+    (One worker is the same code path as two, in order: not run, one cluster start fewer.)"""
     log = tmp_path / "completed.txt"
     runs = {}
-    for workers in (0, 1, 2):
+    for workers in (0, 2):
         store = tmp_path / f"cells-{workers}"
         tasks = eigen_tasks(log=str(log) if workers == 2 else None)
         results = run_tasks(tasks, store, Execution(workers=workers, progress=False))
@@ -86,7 +87,7 @@ def test_results_and_stored_bytes_identical_for_0_1_2_workers_and_any_completion
     completion = logged_seeds(log)
     assert sorted(completion) == list(range(len(SLEEPS))) and completion != sorted(completion)
     assert len(runs[0][1]) == len(SLEEPS)
-    assert runs[0] == runs[1] == runs[2]
+    assert runs[0] == runs[2]
 
 
 def test_worker_killed_mid_task_is_retried_and_results_unchanged(tmp_path, monkeypatch):
