@@ -314,10 +314,8 @@ def optimizers_section(sizes: list[tuple[int, int]], threads: list[int], reps: i
 #: stage's (cProfile; a Python function by its name, a built-in by a part of its name; the stages
 #: do not overlap).
 GN_STAGES = {
-    "residuals, masks, truncation (eager warp_term)": ("warp_term",),
-    "normal-equation kernel (numba)": ("_linearise_assemble",),
-    "kernel inputs and unpacking": ("_np", "_finish", "_shared_planes"),
-    "pose-chain Jacobian (autograd)": ("warps_jacobian",),
+    "normal equations: truncation statistics + fused pass": ("fused_normal_equations",),
+    "pose-chain Jacobian (closed form)": ("chain_left_jacobians",),
     "energy of each candidate (fused)": ("value",),
     "damped solve": ("linalg_solve",),
 }

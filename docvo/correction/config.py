@@ -74,10 +74,10 @@ class DOCConfig:
             CPU, float32/float64, losses ``"l1"``/``"l1_truncated"``; an error where it cannot run),
             ``"autograd"`` (:mod:`docvo.correction.energy` through PyTorch autograd: every device,
             dtype and loss, the reference), or ``"auto"`` (fused where it can run, else autograd).
-            Gauss-Newton/LM use the backend for the energy (acceptance and best iterate); their
-            normal equations come from :mod:`docvo.correction.gauss_newton`, assembled by the numba
-            kernel of :mod:`docvo.correction.fused.normal_equations` except with ``"autograd"``
-            (eager PyTorch throughout).
+            Gauss-Newton/LM use the backend for the energy (acceptance and best iterate) and for
+            their normal equations: one fused kernel pass per warp
+            (:meth:`docvo.correction.fused.bridge.FusedObjective.normal_equations`), or eager
+            PyTorch with ``"autograd"`` (:mod:`docvo.correction.gauss_newton`, the reference).
         optimizer: ``"adam"`` (the paper), ``"gauss-newton"`` (IRLS Gauss-Newton step on the same
             energy, :mod:`docvo.correction.gauss_newton`) or ``"levenberg-marquardt"`` (the same step
             with Marquardt damping ``H + lambda diag(H)``, accepted only where the DOC energy

@@ -34,7 +34,6 @@ from torch import Tensor
 
 from docvo.correction.config import DOCConfig, EnergyTerms
 from docvo.correction.energy import Frame, warp_term
-from docvo.correction.fused.normal_equations import fused_normal_equations_A, fused_normal_equations_unsupported_reason
 from docvo.correction.problem import Problem
 from docvo.geometry.camera import project
 from docvo.geometry.warp import Z_EPS, sample_bilinear
@@ -129,22 +128,17 @@ def linearise_warp(src: Frame, tgt: Frame, T_src_tgt: Tensor, K: Tensor, terms: 
 
 
 def normal_equations_A(
-    src: Frame, tgt: Frame, T_src_tgt: Tensor, K: Tensor, terms: EnergyTerms, eps: float, fused: bool | None = None
+    src: Frame, tgt: Frame, T_src_tgt: Tensor, K: Tensor, terms: EnergyTerms, eps: float
 ) -> tuple[Tensor, Tensor]:
-    """IRLS normal equations of one directional error in ``A``: ``H (B, 12, 12)``, ``g (B, 12)``.
+    """IRLS normal equations of one directional error in ``A``: ``H (B, 12, 12)``, ``g (B, 12)``,
+    eagerly (the reference of the fused pass, :meth:`docvo.correction.fused.bridge.FusedObjective.normal_equations`).
 
     ``g`` is the gradient of the error (the energy's, where no residual is below ``eps``) and ``H``
     the Gauss-Newton matrix ``sum omega J J^T`` with ``omega = w / (C n max(|e|, eps))``, formed
     without the per-residual Jacobian: per pixel ``S = sum_c omega g g^T (2 x 2)``, then
-    ``G = duv_dq^T S duv_dq (3 x 3)`` and ``H = sum_p G (x) Xh Xh^T``.  ``fused``: everything after
-    the energy's ``warp_term`` in the numba kernel of :mod:`docvo.correction.fused.normal_equations` (float64
-    sums; None = where it can run: CPU, images of at least 2 x 2) or, False, eagerly with one batched
-    PyTorch product (the reference).
+    ``G = duv_dq^T S duv_dq (3 x 3)`` and ``H = sum_p G (x) Xh Xh^T``, with one batched PyTorch
+    product.
     """
-    if fused is None:
-        fused = fused_normal_equations_unsupported_reason(src.image) is None and min(src.image.shape[-2:]) >= 2
-    if fused:
-        return fused_normal_equations_A(src, tgt, T_src_tgt, K, terms, eps)
     lin = linearise_warp(src, tgt, T_src_tgt, K, terms)
     B, C, N = lin.e.shape
     omega = lin.w[:, None] / (C * lin.n[:, None, None] * lin.e.abs().clamp_min(eps))  # (B, C, N)
@@ -182,12 +176,10 @@ def normal_equations(
     K: Tensor,
     terms: EnergyTerms,
     eps: float,
-    fused: bool | None = None,
 ) -> tuple[Tensor, Tensor]:
     """Normal equations of ``problem``'s energy in the pose vectors ``x (B, P)``: ``H (B, P, P)``,
     ``g (B, P)``, the weighted sum over its warps of ``D^T H_A D`` and ``D^T g_A`` with ``D`` =
-    :func:`warps_jacobian`.  ``frames`` in the problem's order; ``fused`` as in
-    :func:`normal_equations_A`.
+    :func:`warps_jacobian`, eagerly; ``frames`` in the problem's order.
     """
     with torch.no_grad():
         T = torch.stack(problem.warp_transforms(x), dim=1)  # (B, J, 4, 4)
@@ -197,25 +189,27 @@ def normal_equations(
     g = x.new_zeros(x.shape[0], P)
     with torch.no_grad():
         for k, w in enumerate(problem.warps):
-            H_A, g_A = normal_equations_A(frames[w.src], frames[w.tgt], T[:, k], K, terms, eps, fused)
+            H_A, g_A = normal_equations_A(frames[w.src], frames[w.tgt], T[:, k], K, terms, eps)
             Dk = D[:, k]
             H = H + w.weight * Dk.transpose(1, 2) @ H_A @ Dk
             g = g + w.weight * (Dk.transpose(1, 2) @ g_A[..., None])[..., 0]
     return H, g
 
 
-def linearisation(problem: Problem, frames: Sequence[Frame], K: Tensor, config: DOCConfig) -> Callable[[Tensor], tuple[Tensor, Tensor]]:
-    """``x (B, P) -> (H, g)``, the :func:`normal_equations` that ``config`` asks for: IRLS floor
-    ``huber_delta`` (``robust="huber"``) or :data:`IRLS_EPS`, assembled eagerly with
-    ``backend="autograd"`` (the reference) and by the numba kernel where it can run otherwise."""
+def linearisation(problem: Problem, frames: Sequence[Frame], K: Tensor, config: DOCConfig,
+                  objective: object = None) -> Callable[[Tensor], tuple[Tensor, Tensor]]:
+    """``x (B, P) -> (H, g)``, the normal equations that ``config`` asks for: IRLS floor
+    ``huber_delta`` (``robust="huber"``) or :data:`IRLS_EPS`; one fused pass per warp where
+    ``objective`` is the fused energy (:class:`~docvo.correction.fused.bridge.FusedObjective`,
+    ``backend`` auto or fused), else :func:`normal_equations` eagerly (``backend="autograd"``: the
+    reference)."""
+    from docvo.correction.fused.bridge import FusedObjective
+
     eps = config.huber_delta if config.robust == "huber" else IRLS_EPS
-    fused = False if config.backend == "autograd" else None
+    if isinstance(objective, FusedObjective):
+        return lambda x: objective.normal_equations(x, eps)
     terms = config.terms
-
-    def linearise(x: Tensor) -> tuple[Tensor, Tensor]:
-        return normal_equations(x, problem, frames, K, terms, eps, fused)
-
-    return linearise
+    return lambda x: normal_equations(x, problem, frames, K, terms, eps)
 
 
 def damped_iterations(

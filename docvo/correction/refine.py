@@ -102,7 +102,8 @@ def _optimise(
 
     def make_level(level: int) -> Level:
         frames, Kl = level_frames(level), pyramid[level].K
-        return Level(make_objective(problem, frames, Kl, config), linearisation(problem, frames, Kl, config))
+        objective = make_objective(problem, frames, Kl, config)
+        return Level(objective, linearisation(problem, frames, Kl, config, objective))
 
     trace = coarse_to_fine(make_level, x0, problem, config)
     return refuse_lost_overlap(trace, x0, level_frames(0), problem)

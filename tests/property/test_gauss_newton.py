@@ -189,34 +189,59 @@ def test_ssim_is_not_supported_by_second_order():
         DOCConfig(optimizer="gauss-newton", loss="ssim")
 
 
-@given(st.integers(0, 1000), st.sampled_from([IRLS_EPS, 0.02]), st.integers(1, 3), st.sampled_from(["l1_truncated", "l1"]))
-def test_fused_normal_equations_equal_eager_float64(scenes, seed, robust_eps, B, loss):
-    """The numba normal equations (docvo.correction.fused.normal_equations: projection, image gradient and
-    assembly in one pass) equal the eager PyTorch ones in float64 to 1e-10 (relative to the largest
-    entry), for both warp directions, any pose, and frames shared by the batch or distinct per problem."""
-    (f1, f2), K, _ = _frames64(2, scenes.xi_gt)
+@given(st.integers(0, 1000), st.sampled_from([IRLS_EPS, 0.02]), st.integers(1, 3), st.sampled_from(["l1_truncated", "l1"]),
+       st.booleans(), st.booleans())
+def test_fused_normal_equations_equal_eager_float64(scenes, seed, robust_eps, B, loss, triplet, explain):
+    """The fused normal equations (FusedObjective.normal_equations: per warp one kernel pass for the
+    warp, masks, truncation threshold, IRLS weights, Jacobian in a left increment and its sums, then
+    the pose chain) equal the eager ones (normal_equations: warp_term, per-pixel factors in A,
+    autograd chain) in float64 to 1e-9 relative to the largest entry, for DOC and DOC+, any pose,
+    with or without explainability, and frames shared by the batch or distinct per problem."""
+    from docvo.correction.fused.bridge import FusedObjective
+
+    (f0, f1, f2), K, _ = _frames64(3, scenes.xi_gt)
     g0 = torch.Generator().manual_seed(seed)
-    xi = scenes.xi_gt[None] + 0.02 * torch.randn(B, 6, generator=g0, dtype=torch.float64)
-    T = pair_problem().warp_transforms(xi)
+    problem = triplet_problem(0.8, 0.1) if triplet else pair_problem()
+    x = torch.cat([scenes.xi_gt[None]] * (2 if triplet else 1), 1) + 0.02 * torch.randn(B, 12 if triplet else 6, generator=g0,
+                                                                                        dtype=torch.float64)
+    frames = (f0, f1, f2) if triplet else (f1, f2)
     if seed % 2:  # shared (broadcast) frames
-        fb = [prepare_frame(f.image.expand(B, -1, -1, -1), f.depth.expand(B, -1, -1, -1), K.expand(B, 3, 3)) for f in (f1, f2)]
-    else:  # a different brightness per problem
+        fb = [prepare_frame(f.image.expand(B, -1, -1, -1), f.depth.expand(B, -1, -1, -1), K.expand(B, 3, 3),
+                            torch.rand(1, 1, 24, 64, generator=g0, dtype=torch.float64).expand(B, -1, -1, -1) if explain else None)
+              for f in frames]
+    else:  # a different brightness and explainability per problem
         gain = torch.linspace(0.8, 1.0, B, dtype=torch.float64)[:, None, None, None]
-        fb = [prepare_frame(f.image * gain, f.depth.expand(B, -1, -1, -1).clone(), K.expand(B, 3, 3)) for f in (f1, f2)]
+        fb = [prepare_frame(f.image * gain, f.depth.expand(B, -1, -1, -1).clone(), K.expand(B, 3, 3),
+                            torch.rand(B, 1, 24, 64, generator=g0, dtype=torch.float64) if explain else None) for f in frames]
     terms = EnergyTerms(loss=loss)
-    for k, (src, tgt) in enumerate([(fb[0], fb[1]), (fb[1], fb[0])]):
-        H_e, g_e = normal_equations_A(src, tgt, T[k], K.expand(B, 3, 3), terms, robust_eps, fused=False)
-        H_f, g_f = normal_equations_A(src, tgt, T[k], K.expand(B, 3, 3), terms, robust_eps, fused=True)
-        assert H_f.dtype == torch.float64 and torch.equal(H_f, H_f.transpose(1, 2))
-        assert (H_f - H_e).abs().max() <= 1e-10 * H_e.abs().max()
-        assert (g_f - g_e).abs().max() <= 1e-10 * g_e.abs().max().clamp_min(1e-300)
+    H_e, g_e = normal_equations(x, problem, fb, K.expand(B, 3, 3), terms, robust_eps)
+    H_f, g_f = FusedObjective(problem, fb, K.expand(B, 3, 3), terms).normal_equations(x, robust_eps)
+    assert H_f.dtype == torch.float64 and torch.allclose(H_f, H_f.transpose(1, 2), rtol=0, atol=1e-12 * H_f.abs().max())
+    assert (H_f - H_e).abs().max() <= 1e-9 * H_e.abs().max()
+    assert (g_f - g_e).abs().max() <= 1e-9 * g_e.abs().max().clamp_min(1e-300)
 
 
 def test_second_order_fused_and_eager_assembly_agree(scenes):
-    """GN with the fused assembly (backend auto) and with the eager one (backend autograd) reach the
-    same poses on the float64 scene (the energies differ only by round-off between backends)."""
+    """GN with the fused normal equations (backend auto) and with the eager ones (backend autograd)
+    reach the same poses on the float64 scene (the energies differ only by round-off between backends)."""
     ip, ic, dp, dc, K, T_gt = scenes.pair(torch.float64)
     T0 = scenes.perturbed(T_gt, 3, 1.0, 0.05, 5)
     a = refine_pair(ip, ic, dp, dc, K, T0, DOCConfig(optimizer="gauss-newton", iterations=5))
     b = refine_pair(ip, ic, dp, dc, K, T0, DOCConfig(optimizer="gauss-newton", iterations=5, backend="autograd"))
     assert torch.allclose(a.T, b.T, atol=1e-8)
+
+
+@given(sd.pose_vectors(), sd.pose_vectors(), st.booleans())
+def test_closed_form_chain_jacobian_equals_autograds(xi_a, xi_b, triplet):
+    """The left-increment Jacobian of every warp's ``T_src_tgt`` in closed form
+    (chain_left_jacobians) equals the one derived from autograd's ``dA/dx`` (left_increment_jacobian
+    of warps_jacobian) in float64, for DOC and DOC+, at any pose (rotation angles near 0 and near pi
+    included)."""
+    from docvo.correction.fused.bridge import chain_left_jacobians, left_increment_jacobian
+
+    problem = triplet_problem(0.8, 0.1) if triplet else pair_problem()
+    x = torch.cat([xi_a, xi_b])[None] if triplet else xi_a[None]
+    T = torch.stack(problem.warp_transforms(x), dim=1)
+    expected = left_increment_jacobian(T, warps_jacobian(problem, x))
+    got = torch.from_numpy(chain_left_jacobians(problem, x.numpy()))
+    assert torch.allclose(got, expected, rtol=1e-7, atol=1e-9 * (1 + expected.abs().max()))

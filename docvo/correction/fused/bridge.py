@@ -12,6 +12,10 @@ loss and ``dE/dA``; the chain is then run backwards.
   to round-off.
 * :meth:`FusedObjective.value` (Gauss-Newton/LM acceptance, the pyramid's start) builds the chain
   with the torch :func:`~docvo.geometry.se3.pose_exp`.
+* :meth:`FusedObjective.normal_equations` (Gauss-Newton/LM steps): each warp's IRLS normal equations
+  in a left increment of its ``T_src_tgt`` from one kernel pass
+  (:func:`~docvo.correction.fused.warp_losses.fused_normal_equations`), mapped to the pose vectors
+  through the chain's Jacobian (:func:`left_increment_jacobian`).
 
 Both chains run in float64 whatever the storage dtype (the kernels get ``A`` rounded to it), so
 the two agree to float64 round-off and a pixel exactly at the truncation threshold falls the same
@@ -29,10 +33,10 @@ from torch import Tensor
 from docvo.correction.config import EnergyTerms
 from docvo.correction.energy import Frame
 from docvo.correction.fused.packing import FusedFrames
-from docvo.correction.fused.warp_losses import fused_warp_losses
+from docvo.correction.fused.warp_losses import fused_normal_equations, fused_warp_losses, warp_thresholds
 from docvo.correction.problem import Problem
 from docvo.geometry.se3 import pose_compose_np, pose_compose_np_vjp, pose_inverse_np, pose_inverse_np_vjp
-from docvo.geometry.so3 import so3_exp_and_jacobian_np
+from docvo.geometry.so3 import skew_np, so3_exp_and_jacobian_np
 
 
 class FusedObjective:
@@ -44,6 +48,7 @@ class FusedObjective:
         self.problem, self.K, self.terms = problem, K, terms
         self.frames = FusedFrames(frames, K)
         self._K64 = K.detach().to(torch.float64).numpy()
+        self._last_thresholds: tuple[bytes, np.ndarray] | None = None
         # Planes of every warp (source, target, target explainability), warp-major over the batch.
         index, explain_index = self.frames.index, self.frames.explain_index
         B = len(index[0])
@@ -54,14 +59,49 @@ class FusedObjective:
             np.array([explain_index[w.tgt][b] for w in warps for b in range(B)], dtype=np.int64),
         )
 
+    def _projections(self, x: Tensor) -> tuple[np.ndarray, Tensor]:
+        """``A = K [R | t] (J B, 3, 4)`` float64 of every warp at ``x``, warp-major as the jobs, and
+        the transforms ``T (B, J, 4, 4)``."""
+        T = torch.stack(self.problem.warp_transforms(x.detach().to(torch.float64)), dim=1)
+        B, J = T.shape[:2]
+        K = self.K.detach().to(torch.float64).expand(B, 3, 3)
+        A = (K[:, None] @ T[..., :3, :]).transpose(0, 1).reshape(J * B, 3, 4)
+        return np.ascontiguousarray(A.numpy()), T
+
+    def _thresholds(self, A: np.ndarray) -> np.ndarray:
+        """The truncation thresholds of the warps ``A``, kept from the last call: a Gauss-Newton /
+        LM step linearises at the candidate whose energy it has just evaluated, and the statistics
+        pass need not run twice for one pose."""
+        key = A.tobytes()
+        if self._last_thresholds is None or self._last_thresholds[0] != key:
+            self._last_thresholds = (key, warp_thresholds(A, self.frames, self._jobs, self.terms))
+        return self._last_thresholds[1]
+
     def value(self, x: Tensor) -> Tensor:
         """Energy ``(B,)`` at ``x (B, 6 P)``, in ``x``'s dtype (no gradient)."""
-        T = torch.cat(self.problem.warp_transforms(x.detach().to(torch.float64)), 0)  # (J B, 4, 4)
+        A, _ = self._projections(x)
         J = len(self.problem.warps)
-        A = self.K.to(T.dtype).repeat(J, 1, 1) @ T[:, :3, :]
-        loss, _ = fused_warp_losses(np.ascontiguousarray(A.numpy(), dtype=np.float64), self.frames, self._jobs, self.terms)
-        e = torch.from_numpy(loss).to(A.dtype).reshape(J, -1)
+        loss, _ = fused_warp_losses(A, self.frames, self._jobs, self.terms, self._thresholds(A))
+        e = torch.from_numpy(loss).reshape(J, -1)
         return self.problem.combine(list(e)).to(x.dtype)
+
+    def normal_equations(self, x: Tensor, eps: float) -> tuple[Tensor, Tensor]:
+        """IRLS normal equations ``H (B, P, P)``, ``g (B, P)`` of the energy at ``x (B, P)`` with the
+        IRLS floor ``eps``, in ``x``'s dtype: :func:`docvo.correction.gauss_newton.normal_equations`
+        with every warp's residuals, masks, truncation, weights and Jacobian in one kernel pass."""
+        problem = self.problem
+        x64 = x.detach().to(torch.float64)
+        A, T = self._projections(x64)
+        B, J = T.shape[:2]
+        K = np.tile(np.broadcast_to(self._K64, (B, 3, 3)), (J, 1, 1))  # warp-major, as A
+        Hd, gd = fused_normal_equations(A, K, self.frames, self._jobs, self.terms, eps, self._thresholds(A))
+        Hd = torch.from_numpy(Hd).reshape(J, B, 6, 6).transpose(0, 1)
+        gd = torch.from_numpy(gd).reshape(J, B, 6).transpose(0, 1)
+        D = torch.from_numpy(chain_left_jacobians(problem, x64.numpy()))  # (B, J, 6, P)
+        weights = torch.tensor([w.weight for w in problem.warps], dtype=torch.float64)[None, :, None, None]
+        H = (weights * D.transpose(-1, -2) @ Hd @ D).sum(1)
+        g = (weights[..., 0] * (D.transpose(-1, -2) @ gd[..., None])[..., 0]).sum(1)
+        return H.to(x.dtype), g.to(x.dtype)
 
     def value_and_grad(self, x: np.ndarray, grad: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
         """Energy ``(B,)`` and its gradient ``(B, 6 P)`` (float64) at ``x (B, 6 P)``; the gradient is
@@ -125,3 +165,67 @@ class FusedObjective:
         B = Rs[0].shape[0]
         grads = [(GM[j * B : (j + 1) * B, :, :3], GM[j * B : (j + 1) * B, :, 3]) for j in range(len(Rs))]
         return loss.reshape(len(Rs), B), grads
+
+
+def left_increment_jacobian(T: Tensor, D: Tensor) -> Tensor:
+    """``d delta / d x (..., 6, P)``: the left increment ``delta = (rho, phi)`` of ``T (..., 4, 4)``
+    (``T(x + dx) = exp(delta^) T(x)`` to first order) that each pose coordinate moves, from
+    ``D = dA / dx (..., 12, P)`` of ``A = T[:3, :]`` row-major.  ``dT T^-1 = [[phi^, rho], [0, 0]]``
+    gives ``phi = vee(dR R^T)`` and ``rho = dt - phi x t``."""
+    dA = D.reshape(*D.shape[:-2], 3, 4, D.shape[-1])
+    dR, dt = dA[..., :3, :], dA[..., 3, :]                              # (..., 3, 3, P), (..., 3, P)
+    R, t = T[..., :3, :3], T[..., :3, 3]
+    Om = torch.einsum("...ikp,...lk->...ilp", dR, R)                    # dR R^T per coordinate
+    phi = 0.5 * torch.stack([Om[..., 2, 1, :] - Om[..., 1, 2, :], Om[..., 0, 2, :] - Om[..., 2, 0, :],
+                             Om[..., 1, 0, :] - Om[..., 0, 1, :]], -2)  # (..., 3, P)
+    rho = dt - torch.linalg.cross(phi, t[..., None].expand_as(phi), dim=-2)
+    return torch.cat([rho, phi], -2)
+
+
+def _adjoint(R: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """``Ad(T) (B, 6, 6)`` of ``T = [R | t]`` on ``delta = (rho, phi)``: ``[[R, [t]x R], [0, R]]``."""
+    B = R.shape[0]
+    Ad = np.zeros((B, 6, 6))
+    Ad[:, :3, :3] = R
+    Ad[:, 3:, 3:] = R
+    Ad[:, :3, 3:] = skew_np(t) @ R
+    return Ad
+
+
+def chain_left_jacobians(problem: Problem, x: np.ndarray) -> np.ndarray:
+    """``(B, J, 6, P)``: for every warp of ``problem`` (in the order of ``problem.warps``), the left
+    increment ``delta = (rho, phi)`` of its ``T_src_tgt`` that each coordinate of ``x (B, P)``
+    float64 moves; what :func:`left_increment_jacobian` computes from autograd's ``dA/dx``, in
+    closed form.
+
+    A pose block ``(r, t) -> [R(r) | t]`` moves ``phi = vee(dR R^T)``, ``rho = t x phi`` per
+    rotation coordinate and ``rho = e_i`` per translation coordinate; along a link's chain
+    ``T = T_0 T_1 ...`` block ``m`` enters through ``Ad(T_0 ... T_{m-1})``, and the backward warp
+    ``T^-1`` moves ``-Ad(T^-1) delta``.
+    """
+    blocks = problem.blocks(x)
+    B, P = x.shape[0], x.shape[1]
+    poses, moves = [], []
+    for b in blocks:
+        R, dR = so3_exp_and_jacobian_np(b[:, :3])
+        t = b[:, 3:]
+        phi = np.einsum("bkij,blj->bkil", dR, R)  # dR_k R^T, (B, 3, 3, 3)
+        phi = np.stack([phi[..., 2, 1] - phi[..., 1, 2], phi[..., 0, 2] - phi[..., 2, 0], phi[..., 1, 0] - phi[..., 0, 1]], -1) / 2
+        M = np.zeros((B, 6, 6))
+        M[:, :3, :3] = np.cross(t[:, None, :], phi).transpose(0, 2, 1)
+        M[:, 3:, :3] = phi.transpose(0, 2, 1)
+        M[:, :3, 3:] = np.eye(3)
+        poses.append((R, t))
+        moves.append(M)
+    out = np.zeros((B, 2 * len(problem.links), 6, P))
+    for j, link in enumerate(problem.links):
+        R, t = poses[link.chain[0]]
+        D = np.zeros((B, 6, P))
+        D[:, :, 6 * link.chain[0] : 6 * link.chain[0] + 6] = moves[link.chain[0]]
+        for k in link.chain[1:]:
+            D[:, :, 6 * k : 6 * k + 6] += _adjoint(R, t) @ moves[k]
+            R, t = pose_compose_np(R, t, poses[k][0], poses[k][1])
+        Ri, ti = pose_inverse_np(R, t)
+        out[:, 2 * j] = D
+        out[:, 2 * j + 1] = -_adjoint(Ri, ti) @ D
+    return out

@@ -211,6 +211,263 @@ if NUMBA_AVAILABLE:
             acc[jr, 8], acc[jr, 9], acc[jr, 10] = s2x, s2d, s2
 
     @njit(parallel=True, fastmath=_FASTMATH, error_model="numpy", cache=True)
+    def normal_pass(src, tgt, expl, xs, ys, src_idx, tgt_idx, expl_idx, P, Kq, c, thr, eps, acc):  # pragma: no cover - compiled
+        """Gauss-Newton / LM: per row ``n_valid`` and the 27 sums of the IRLS normal equations of the
+        warp in a left increment ``delta = (rho, phi)`` of ``T_src_tgt`` (``q -> q + rho + phi x q``
+        for the source-frame point ``q``) into ``acc (J*H, 28)``: ``n_valid``, the 21 entries
+        ``sum_c om_c J_c J_c^T`` (upper triangle, row by row) and the 6 of ``sum_c om_c e_c J_c``,
+        where ``e_c`` is channel ``c``'s residual (warped - target), ``J_c = de_c / d delta`` and
+        ``om_c = w / max(|e_c|, eps)`` with ``w = keep * (e < thr[j]) * explain`` (the weight of
+        :func:`accumulate_pass`; the warp's ``1 / (C n)`` is applied by the caller).
+
+        ``Kq (J, 18)``: ``K`` (row-major) then ``K^-1`` of each warp, in the storage dtype; the other
+        arguments as :func:`accumulate_pass`.  The residual's derivative w.r.t. the homogeneous
+        source pixel ``p' = K q`` is ``g' = (g_u / z, g_v / z, -(g_u u + g_v v) / z)`` with the
+        bilinear-patch image gradient ``(g_u, g_v)`` (zero beyond the clamp, as in :func:`_pixel`),
+        so ``J_c = [r, q x r]`` with ``r = K^T g'``.  Written out, channel by channel and entry by
+        entry, and branch-free, so that the 27 sums stay in registers and the row loop vectorises
+        (a loop over the entries kept them in memory and ran scalar, 3x slower).
+        """
+        J = P.shape[0]
+        H = tgt.shape[2]
+        W = tgt.shape[3]
+        Wp = W + 1
+        for row in prange(J * H):
+            jr = wide_vectors(row)  # 16 float32 lanes (docvo.correction.fused.vector_width)
+            j = jr // H
+            y = jr - j * H
+            m0, r0, a03, m1, r1, a13, m2, r2, a23 = _row_pose(P, j, ys[y])
+            z_eps, edge_tol, d_max, omt, inv_c, occ_mode, wm1, hm1, sx, sy, hx, hy, zero, one = _row_consts(c)
+            k00, k01, k02, k11, k12, k22 = Kq[j, 0], Kq[j, 1], Kq[j, 2], Kq[j, 4], Kq[j, 5], Kq[j, 8]
+            i00, i01, i02, i11, i12, i22 = Kq[j, 9], Kq[j, 10], Kq[j, 11], Kq[j, 13], Kq[j, 14], Kq[j, 17]
+            th = thr[j]
+            ep = eps
+            sf = src[src_idx[j]]
+            tp = tgt[tgt_idx[j]]
+            er = expl[expl_idx[j], y]
+            gx = hx * sx
+            gy = hy * sy
+            n_valid = zero
+            h00 = h01 = h02 = h03 = h04 = h05 = h11 = h12 = h13 = zero
+            h14 = h15 = h22 = h23 = h24 = h25 = h33 = h34 = h35 = zero
+            h44 = h45 = h55 = b0 = b1 = b2 = b3 = b4 = b5 = zero
+            for x in range(W):
+                xv = xs[x]
+                d = tp[0, y, x]
+                p0 = d * (m0 * xv + r0) + a03
+                p1 = d * (m1 * xv + r1) + a13
+                z = d * (m2 * xv + r2) + a23
+                zpos = z > z_eps
+                iz = one / (z if zpos else one)
+                u = p0 * iz
+                v = p1 * iz
+                valid = (d > zero) & zpos & (u >= -edge_tol) & (u <= wm1 + edge_tol) & (v >= -edge_tol) & (v <= hm1 + edge_tol)
+                n_valid += one if valid else zero
+                xs_ = (min(max(u, zero), wm1) * sx - one + one) * hx
+                ys_ = (min(max(v, zero), hm1) * sy - one + one) * hy
+                xf = np.floor(xs_)
+                yf = np.floor(ys_)
+                ax = xs_ - xf
+                ay = ys_ - yf
+                bx = one - ax
+                by = one - ay
+                w00 = by * bx
+                w01 = by * ax
+                w10 = ay * bx
+                w11 = ay * ax
+                k0 = (np.int64(yf) * Wp + np.int64(xf)) * 4
+                k1 = k0 + Wp * 4
+                sd = sf[k0 + 3] * w00 + sf[k0 + 7] * w01 + sf[k1 + 3] * w10 + sf[k1 + 7] * w11
+                ref = d if occ_mode == one else z
+                keep = valid & ((occ_mode == zero) | (sd > ref * omt) | (d > d_max))
+                # the 12 bilinear taps and 3 target values, then each channel's residual
+                t00 = sf[k0 + 0]
+                t01 = sf[k0 + 4]
+                t02 = sf[k1 + 0]
+                t03 = sf[k1 + 4]
+                e0 = t00 * w00 + t01 * w01 + t02 * w10 + t03 * w11 - tp[1, y, x]
+                t10 = sf[k0 + 1]
+                t11 = sf[k0 + 5]
+                t12 = sf[k1 + 1]
+                t13 = sf[k1 + 5]
+                e1 = t10 * w00 + t11 * w01 + t12 * w10 + t13 * w11 - tp[2, y, x]
+                t20 = sf[k0 + 2]
+                t21 = sf[k0 + 6]
+                t22 = sf[k1 + 2]
+                t23 = sf[k1 + 6]
+                e2 = t20 * w00 + t21 * w01 + t22 * w10 + t23 * w11 - tp[3, y, x]
+                e = (abs(e0) + abs(e1) + abs(e2)) * inv_c  # the L1 error of the truncation test, as in _pixel
+                wgt = er[x] if keep & (e < th) else zero
+                gxu = gx if (u > zero) & (u < wm1) else zero  # zero beyond the clamp, as in _pixel
+                gyv = gy if (v > zero) & (v < hm1) else zero
+                q0 = i00 * p0 + i01 * p1 + i02 * z  # the source point q = K^-1 p'
+                q1 = i11 * p1 + i12 * z
+                q2 = i22 * z
+                gu = ((t01 - t00) * by + (t03 - t02) * ay) * gxu
+                gv = ((t02 - t00) * bx + (t03 - t01) * ax) * gyv
+                g0 = gu * iz
+                g1 = gv * iz
+                g2 = -(g0 * u + g1 * v)
+                j0 = k00 * g0
+                j1 = k01 * g0 + k11 * g1
+                j2 = k02 * g0 + k12 * g1 + k22 * g2
+                j3 = q1 * j2 - q2 * j1
+                j4 = q2 * j0 - q0 * j2
+                j5 = q0 * j1 - q1 * j0
+                om = wgt / max(abs(e0), ep)
+                o0 = om * j0
+                o1 = om * j1
+                o2 = om * j2
+                o3 = om * j3
+                o4 = om * j4
+                o5 = om * j5
+                h00 += o0 * j0
+                h01 += o0 * j1
+                h02 += o0 * j2
+                h03 += o0 * j3
+                h04 += o0 * j4
+                h05 += o0 * j5
+                h11 += o1 * j1
+                h12 += o1 * j2
+                h13 += o1 * j3
+                h14 += o1 * j4
+                h15 += o1 * j5
+                h22 += o2 * j2
+                h23 += o2 * j3
+                h24 += o2 * j4
+                h25 += o2 * j5
+                h33 += o3 * j3
+                h34 += o3 * j4
+                h35 += o3 * j5
+                h44 += o4 * j4
+                h45 += o4 * j5
+                h55 += o5 * j5
+                b0 += o0 * e0
+                b1 += o1 * e0
+                b2 += o2 * e0
+                b3 += o3 * e0
+                b4 += o4 * e0
+                b5 += o5 * e0
+                gu = ((t11 - t10) * by + (t13 - t12) * ay) * gxu
+                gv = ((t12 - t10) * bx + (t13 - t11) * ax) * gyv
+                g0 = gu * iz
+                g1 = gv * iz
+                g2 = -(g0 * u + g1 * v)
+                j0 = k00 * g0
+                j1 = k01 * g0 + k11 * g1
+                j2 = k02 * g0 + k12 * g1 + k22 * g2
+                j3 = q1 * j2 - q2 * j1
+                j4 = q2 * j0 - q0 * j2
+                j5 = q0 * j1 - q1 * j0
+                om = wgt / max(abs(e1), ep)
+                o0 = om * j0
+                o1 = om * j1
+                o2 = om * j2
+                o3 = om * j3
+                o4 = om * j4
+                o5 = om * j5
+                h00 += o0 * j0
+                h01 += o0 * j1
+                h02 += o0 * j2
+                h03 += o0 * j3
+                h04 += o0 * j4
+                h05 += o0 * j5
+                h11 += o1 * j1
+                h12 += o1 * j2
+                h13 += o1 * j3
+                h14 += o1 * j4
+                h15 += o1 * j5
+                h22 += o2 * j2
+                h23 += o2 * j3
+                h24 += o2 * j4
+                h25 += o2 * j5
+                h33 += o3 * j3
+                h34 += o3 * j4
+                h35 += o3 * j5
+                h44 += o4 * j4
+                h45 += o4 * j5
+                h55 += o5 * j5
+                b0 += o0 * e1
+                b1 += o1 * e1
+                b2 += o2 * e1
+                b3 += o3 * e1
+                b4 += o4 * e1
+                b5 += o5 * e1
+                gu = ((t21 - t20) * by + (t23 - t22) * ay) * gxu
+                gv = ((t22 - t20) * bx + (t23 - t21) * ax) * gyv
+                g0 = gu * iz
+                g1 = gv * iz
+                g2 = -(g0 * u + g1 * v)
+                j0 = k00 * g0
+                j1 = k01 * g0 + k11 * g1
+                j2 = k02 * g0 + k12 * g1 + k22 * g2
+                j3 = q1 * j2 - q2 * j1
+                j4 = q2 * j0 - q0 * j2
+                j5 = q0 * j1 - q1 * j0
+                om = wgt / max(abs(e2), ep)
+                o0 = om * j0
+                o1 = om * j1
+                o2 = om * j2
+                o3 = om * j3
+                o4 = om * j4
+                o5 = om * j5
+                h00 += o0 * j0
+                h01 += o0 * j1
+                h02 += o0 * j2
+                h03 += o0 * j3
+                h04 += o0 * j4
+                h05 += o0 * j5
+                h11 += o1 * j1
+                h12 += o1 * j2
+                h13 += o1 * j3
+                h14 += o1 * j4
+                h15 += o1 * j5
+                h22 += o2 * j2
+                h23 += o2 * j3
+                h24 += o2 * j4
+                h25 += o2 * j5
+                h33 += o3 * j3
+                h34 += o3 * j4
+                h35 += o3 * j5
+                h44 += o4 * j4
+                h45 += o4 * j5
+                h55 += o5 * j5
+                b0 += o0 * e2
+                b1 += o1 * e2
+                b2 += o2 * e2
+                b3 += o3 * e2
+                b4 += o4 * e2
+                b5 += o5 * e2
+            acc[jr, 0] = n_valid
+            acc[jr, 1] = h00
+            acc[jr, 2] = h01
+            acc[jr, 3] = h02
+            acc[jr, 4] = h03
+            acc[jr, 5] = h04
+            acc[jr, 6] = h05
+            acc[jr, 7] = h11
+            acc[jr, 8] = h12
+            acc[jr, 9] = h13
+            acc[jr, 10] = h14
+            acc[jr, 11] = h15
+            acc[jr, 12] = h22
+            acc[jr, 13] = h23
+            acc[jr, 14] = h24
+            acc[jr, 15] = h25
+            acc[jr, 16] = h33
+            acc[jr, 17] = h34
+            acc[jr, 18] = h35
+            acc[jr, 19] = h44
+            acc[jr, 20] = h45
+            acc[jr, 21] = h55
+            acc[jr, 22] = b0
+            acc[jr, 23] = b1
+            acc[jr, 24] = b2
+            acc[jr, 25] = b3
+            acc[jr, 26] = b4
+            acc[jr, 27] = b5
+
+    @njit(parallel=True, fastmath=_FASTMATH, error_model="numpy", cache=True)
     def count_valid_kernel(depth, xs, ys, P, c, out):  # pragma: no cover - compiled
         """``out[j] =`` number of pixels of ``depth (J, H, W)`` that are valid under ``P[j]`` (as in
         :func:`_pixel`: depth > 0, z > eps, inside the image up to ``EDGE_TOL``)."""

@@ -61,8 +61,91 @@ def kernel_constants(frames: FusedFrames, terms: EnergyTerms) -> np.ndarray:
     )
 
 
+def _projection(A64: np.ndarray, kinv: np.ndarray, dt: np.dtype) -> np.ndarray:
+    """``P (J, 3, 4) = [A_{:3} K^-1 | a_3]`` in the storage dtype, for ``A (J, 3, 4)`` float64."""
+    return np.concatenate([A64[:, :, :3] @ kinv, A64[:, :, 3:]], -1).astype(dt)
+
+
+def truncation_thresholds(P: np.ndarray, frames: FusedFrames, jobs: tuple[np.ndarray, np.ndarray, np.ndarray],
+                          terms: EnergyTerms, c: np.ndarray) -> np.ndarray:
+    """``(J,)`` the truncation threshold ``mean + std`` of each warp's kept errors (pass 1,
+    :func:`~docvo.correction.fused.kernels.stats_pass`), or ``inf`` for the untruncated L1, in the
+    storage dtype."""
+    J, H = P.shape[0], frames.H
+    dt = c.dtype
+    if terms.loss != "l1_truncated":
+        return np.full(J, np.inf, dtype=dt)
+    src_idx, tgt_idx, _ = jobs
+    # masked_mean_std over the kept pixels (population std); mean + std is the threshold.
+    acc = np.empty((J * H, 4), dtype=dt)
+    kernels.stats_pass(frames.src, frames.tgt, frames.xs, frames.ys, src_idx, tgt_idx, P, c, acc)
+    sums = acc.reshape(J, H, 4).sum(1, dtype=np.float64)
+    n_keep = np.maximum(sums[:, 1], 1.0)
+    mean = sums[:, 2] / n_keep
+    # One kept pixel has std 0 by definition (the reference's two-pass sum gives exactly 0); the
+    # one-pass E[e^2] - mean^2 would leave round-off, whose square root (~1e-4 e in float32) would
+    # push the pixel under its own threshold.
+    var = np.where(sums[:, 1] > 1, np.maximum(sums[:, 3] / n_keep - mean * mean, 0.0), 0.0)
+    thr = mean + np.sqrt(var)
+    # Two kept pixels a < b: mean + std is exactly b, which the reference (float64 statistics,
+    # exact here) always drops; the one-pass formula would leave b to round-off.  The mean, strictly
+    # between a and b, keeps a and drops b (and drops both when a = b, as mean + std = a then).
+    # (A per-row max of the errors would stop the pass from vectorising.)
+    return np.where(sums[:, 1] == 2, mean, thr).astype(dt)
+
+
+#: Upper-triangle positions of the 21 Hessian sums of :func:`~docvo.correction.fused.kernels.normal_pass`.
+_TRIU = np.triu_indices(6)
+
+
+def warp_thresholds(A: np.ndarray, frames: FusedFrames, jobs: tuple[np.ndarray, np.ndarray, np.ndarray],
+                    terms: EnergyTerms) -> np.ndarray:
+    """:func:`truncation_thresholds` of the warps ``A = K [R | t] (J, 3, 4)`` float64."""
+    J = A.shape[0]
+    c = kernel_constants(frames, terms)
+    kinv = frames.kinv[np.arange(J) % frames.kinv.shape[0]]
+    return truncation_thresholds(_projection(np.asarray(A, dtype=np.float64), kinv, c.dtype), frames, jobs, terms, c)
+
+
+def fused_normal_equations(
+    A: np.ndarray, K: np.ndarray, frames: FusedFrames, jobs: tuple[np.ndarray, np.ndarray, np.ndarray], terms: EnergyTerms,
+    eps: float, thresholds: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """IRLS normal equations of ``J`` warps in a left increment ``delta = (rho, phi)`` of each warp's
+    ``T_src_tgt`` (``q -> q + rho + phi x q``): ``H (J, 6, 6)`` and ``g (J, 6)`` float64, the
+    weight ``omega_c = w / (C n max(|e_c|, eps))`` of
+    :func:`docvo.correction.gauss_newton.normal_equations_A` (``n`` = valid pixels).  One pass of
+    :func:`~docvo.correction.fused.kernels.normal_pass` after the truncation statistics: warp, masks,
+    threshold, weights, Jacobian and sums, with no per-pixel array.
+
+    ``A (J, 3, 4) = K [R | t]`` and ``K (J, 3, 3)`` of each warp (float64), the rest as
+    :func:`fused_warp_losses`.
+    """
+    J, H = A.shape[0], frames.H
+    src_idx, tgt_idx, expl_idx = jobs
+    if not terms.explainability:
+        expl_idx = np.zeros_like(expl_idx)
+    c = kernel_constants(frames, terms)
+    dt = c.dtype
+    # warps are pair-major over the batch (FusedObjective's jobs): warp j belongs to element j % B
+    kinv = frames.kinv[np.arange(J) % frames.kinv.shape[0]]
+    P = _projection(np.asarray(A, dtype=np.float64), kinv, dt)
+    thr = truncation_thresholds(P, frames, jobs, terms, c) if thresholds is None else thresholds
+    Kq = np.concatenate([np.asarray(K, dtype=np.float64).reshape(J, 9), kinv.reshape(J, 9)], -1).astype(dt)
+    acc = np.empty((J * H, 28), dtype=dt)
+    kernels.normal_pass(frames.src, frames.tgt, frames.explain, frames.xs, frames.ys, src_idx, tgt_idx, expl_idx, P, Kq, c,
+                        thr, dt.type(eps), acc)
+    rows = acc.reshape(J, H, 28).sum(1, dtype=np.float64)
+    scale = 1.0 / (frames.channels * np.maximum(rows[:, 0], 1.0))
+    Hd = np.zeros((J, 6, 6))
+    Hd[:, _TRIU[0], _TRIU[1]] = rows[:, 1:22] * scale[:, None]
+    Hd = Hd + np.triu(Hd, 1).transpose(0, 2, 1)
+    return Hd, rows[:, 22:] * scale[:, None]
+
+
 def fused_warp_losses(
-    A: np.ndarray, frames: FusedFrames, jobs: tuple[np.ndarray, np.ndarray, np.ndarray], terms: EnergyTerms
+    A: np.ndarray, frames: FusedFrames, jobs: tuple[np.ndarray, np.ndarray, np.ndarray], terms: EnergyTerms,
+    thresholds: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Directional errors of ``J`` warps and their gradients w.r.t. ``A = K [R | t]``.
 
@@ -73,6 +156,8 @@ def fused_warp_losses(
         jobs: ``(J,)`` int64 planes of each warp's source frame, target frame and target
             explainability mask (0 = none).
         terms: the energy's terms (loss ``"l1"`` or ``"l1_truncated"``).
+        thresholds: ``(J,)`` the warps' truncation thresholds (:func:`warp_thresholds`) where the
+            caller has them; computed here otherwise.
 
     Returns:
         ``loss (J,)`` (``sum(w e) / count(valid)``, as :func:`docvo.correction.energy.warp_term`) and
@@ -85,28 +170,11 @@ def fused_warp_losses(
         expl_idx = np.zeros_like(expl_idx)
     c = kernel_constants(frames, terms)
     dt = c.dtype
-    # Warps are pair-major over the batch (:meth:`docvo.correction.fused.bridge.FusedObjective`'s jobs): warp j belongs to element j % B.
+    # warps are pair-major over the batch (FusedObjective's jobs): warp j belongs to element j % B
     kinv = frames.kinv[np.arange(J) % frames.kinv.shape[0]]
     A64 = np.asarray(A, dtype=np.float64)
-    P = np.concatenate([A64[:, :, :3] @ kinv, A64[:, :, 3:]], -1).astype(dt)
-    thr = np.full(J, np.inf, dtype=dt)
-    if terms.loss == "l1_truncated":
-        # masked_mean_std over the kept pixels (population std); mean + std is the threshold.
-        acc = np.empty((J * H, 4), dtype=dt)
-        kernels.stats_pass(frames.src, frames.tgt, frames.xs, frames.ys, src_idx, tgt_idx, P, c, acc)
-        sums = acc.reshape(J, H, 4).sum(1, dtype=np.float64)
-        n_keep = np.maximum(sums[:, 1], 1.0)
-        mean = sums[:, 2] / n_keep
-        # One kept pixel has std 0 by definition (the reference's two-pass sum gives exactly 0); the
-        # one-pass E[e^2] - mean^2 would leave round-off, whose square root (~1e-4 e in float32) would
-        # push the pixel under its own threshold.
-        var = np.where(sums[:, 1] > 1, np.maximum(sums[:, 3] / n_keep - mean * mean, 0.0), 0.0)
-        thr = mean + np.sqrt(var)
-        # Two kept pixels a < b: mean + std is exactly b, which the reference (float64 statistics,
-        # exact here) always drops; the one-pass formula would leave b to round-off.  The mean, strictly
-        # between a and b, keeps a and drops b (and drops both when a = b, as mean + std = a then).
-        # (A per-row max of the errors would stop the pass from vectorising.)
-        thr = np.where(sums[:, 1] == 2, mean, thr).astype(dt)
+    P = _projection(A64, kinv, dt)
+    thr = truncation_thresholds(P, frames, jobs, terms, c) if thresholds is None else thresholds
     acc = np.empty((J * H, 11), dtype=dt)
     kernels.accumulate_pass(frames.src, frames.tgt, frames.explain, frames.xs, frames.ys, src_idx, tgt_idx, expl_idx, P, c, thr, acc)
     rows = acc.reshape(J, H, 11).astype(np.float64)
