@@ -225,8 +225,10 @@ if NUMBA_AVAILABLE:
         source pixel ``p' = K q`` is ``g' = (g_u / z, g_v / z, -(g_u u + g_v v) / z)`` with the
         bilinear-patch image gradient ``(g_u, g_v)`` (zero beyond the clamp, as in :func:`_pixel`),
         so ``J_c = [r, q x r]`` with ``r = K^T g'``.  Written out, channel by channel and entry by
-        entry, and branch-free, so that the 27 sums stay in registers and the row loop vectorises
-        (a loop over the entries kept them in memory and ran scalar, 3x slower).
+        entry, and branch-free, so that the 27 sums stay in registers and the row loop vectorises:
+        a loop over the entries kept them in memory and ran scalar (3x slower), and a loop over the
+        three channels, even with scalar sums, made a GN iteration 2.6x slower (162 against 63 ms
+        at 832x256, one thread).
         """
         J = P.shape[0]
         H = tgt.shape[2]

@@ -101,10 +101,22 @@ _TRIU = np.triu_indices(6)
 def warp_thresholds(A: np.ndarray, frames: FusedFrames, jobs: tuple[np.ndarray, np.ndarray, np.ndarray],
                     terms: EnergyTerms) -> np.ndarray:
     """:func:`truncation_thresholds` of the warps ``A = K [R | t] (J, 3, 4)`` float64."""
+    return _warp_inputs(A, frames, jobs, terms)[4]
+
+
+def _warp_inputs(A: np.ndarray, frames: FusedFrames, jobs: tuple[np.ndarray, np.ndarray, np.ndarray], terms: EnergyTerms,
+                 thresholds: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """What every pass over the warps ``A (J, 3, 4)`` needs: the explainability planes (plane 0 where
+    the mask is switched off), the kernel constants, each warp's ``K^-1``, ``P`` and the truncation
+    thresholds (``thresholds`` where the caller has them)."""
     J = A.shape[0]
+    expl_idx = jobs[2] if terms.explainability else np.zeros_like(jobs[2])
     c = kernel_constants(frames, terms)
+    # warps are pair-major over the batch (FusedObjective's jobs): warp j belongs to element j % B
     kinv = frames.kinv[np.arange(J) % frames.kinv.shape[0]]
-    return truncation_thresholds(_projection(np.asarray(A, dtype=np.float64), kinv, c.dtype), frames, jobs, terms, c)
+    P = _projection(np.asarray(A, dtype=np.float64), kinv, c.dtype)
+    thr = truncation_thresholds(P, frames, jobs, terms, c) if thresholds is None else thresholds
+    return expl_idx, c, kinv, P, thr
 
 
 def fused_normal_equations(
@@ -122,15 +134,9 @@ def fused_normal_equations(
     :func:`fused_warp_losses`.
     """
     J, H = A.shape[0], frames.H
-    src_idx, tgt_idx, expl_idx = jobs
-    if not terms.explainability:
-        expl_idx = np.zeros_like(expl_idx)
-    c = kernel_constants(frames, terms)
+    src_idx, tgt_idx, _ = jobs
+    expl_idx, c, kinv, P, thr = _warp_inputs(A, frames, jobs, terms, thresholds)
     dt = c.dtype
-    # warps are pair-major over the batch (FusedObjective's jobs): warp j belongs to element j % B
-    kinv = frames.kinv[np.arange(J) % frames.kinv.shape[0]]
-    P = _projection(np.asarray(A, dtype=np.float64), kinv, dt)
-    thr = truncation_thresholds(P, frames, jobs, terms, c) if thresholds is None else thresholds
     Kq = np.concatenate([np.asarray(K, dtype=np.float64).reshape(J, 9), kinv.reshape(J, 9)], -1).astype(dt)
     acc = np.empty((J * H, 28), dtype=dt)
     kernels.normal_pass(frames.src, frames.tgt, frames.explain, frames.xs, frames.ys, src_idx, tgt_idx, expl_idx, P, Kq, c,
@@ -165,16 +171,10 @@ def fused_warp_losses(
     """
     J = A.shape[0]
     H = frames.H
-    src_idx, tgt_idx, expl_idx = jobs
-    if not terms.explainability:
-        expl_idx = np.zeros_like(expl_idx)
-    c = kernel_constants(frames, terms)
+    src_idx, tgt_idx, _ = jobs
+    expl_idx, c, kinv, P, thr = _warp_inputs(A, frames, jobs, terms, thresholds)
     dt = c.dtype
-    # warps are pair-major over the batch (FusedObjective's jobs): warp j belongs to element j % B
-    kinv = frames.kinv[np.arange(J) % frames.kinv.shape[0]]
     A64 = np.asarray(A, dtype=np.float64)
-    P = _projection(A64, kinv, dt)
-    thr = truncation_thresholds(P, frames, jobs, terms, c) if thresholds is None else thresholds
     acc = np.empty((J * H, 11), dtype=dt)
     kernels.accumulate_pass(frames.src, frames.tgt, frames.explain, frames.xs, frames.ys, src_idx, tgt_idx, expl_idx, P, c, thr, acc)
     rows = acc.reshape(J, H, 11).astype(np.float64)
