@@ -20,6 +20,7 @@ best iterate lost the overlap.  Frames and poses: ``docs/CONVENTIONS.md``.
 
 from __future__ import annotations
 
+import functools
 from typing import Sequence
 
 import torch
@@ -96,6 +97,7 @@ def _optimise(
     # The pyramid is built before broadcasting, so batch-1 images stay batch 1 at every level.
     pyramid = build_pyramid(tuple(images), tuple(depths), tuple(explains), K, config.pyramid_levels)
 
+    @functools.cache  # the finest level's frames serve its objective and the overlap guard
     def level_frames(level: int) -> list[Frame]:
         lv = pyramid[level]
         return _frames(lv.images, lv.depths, lv.explains, lv.K, B)

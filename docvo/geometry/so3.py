@@ -6,9 +6,9 @@ skew-symmetric generator), and the logarithm switches to an eigenvector formula 
 where the usual ``theta / (2 sin theta)`` formula loses all precision.
 
 Numpy twins (suffix ``_np``, ``(B, ...)`` float64 arrays) serve code that differentiates by hand
-without a torch graph (the fused correction path): :func:`skew_np` and
-:func:`so3_exp_and_jacobian_np`.  Both exponentials take their Rodrigues coefficients, Taylor branch
-included, from one function, :func:`_rodrigues_coefficients`.  Conventions: ``docs/CONVENTIONS.md``.
+without a torch graph (the fused correction path): :func:`skew_np`, :func:`so3_exp_np`,
+:func:`so3_left_jacobian_np` and :func:`so3_exp_and_jacobian_np`.  All of them take their
+Rodrigues coefficients, Taylor branch included, from one function, :func:`_rodrigues_coefficients`.  Conventions: ``docs/CONVENTIONS.md``.
 """
 
 from __future__ import annotations
@@ -91,29 +91,50 @@ def skew_np(r: np.ndarray) -> np.ndarray:
     return np.einsum("kij,bk->bij", _SKEW_BASIS, r)
 
 
+def so3_exp_np(r: np.ndarray) -> np.ndarray:
+    """Numpy twin of :func:`so3_exp`: ``r (B, 3) float64 -> R (B, 3, 3)`` (same coefficients and
+    Taylor branch)."""
+    c = _rodrigues_coefficients((r * r).sum(-1), np)
+    Kr = skew_np(r)
+    return np.eye(3) + c.A[:, None, None] * Kr + c.B[:, None, None] * (Kr @ Kr)
+
+
+# Below this angle the left Jacobian's C(s) = (theta - sin theta) / theta^3 uses its Taylor series
+# (to s^3, exact to float64 round-off here); above it the cancellation in theta - sin theta costs
+# at most ~1e-11 of C's relative precision.
+_SMALL_ANGLE_C = 1e-2
+
+
+def so3_left_jacobian_np(r: np.ndarray) -> np.ndarray:
+    """The left Jacobian of SO(3), ``r (B, 3) float64 -> J_l (B, 3, 3)``: column ``k`` is
+    ``vee(dR/dr_k R^T)``, the left increment that ``r_k`` moves ``R = so3_exp(r)`` by
+    (``exp(r + dr) = exp([J_l dr]_x) exp(r)`` to first order).
+
+    ``J_l = I + B [r]_x + C [r]_x^2`` with ``B = (1 - cos theta)/theta^2`` (the Rodrigues
+    coefficient of :func:`so3_exp`) and ``C = (theta - sin theta)/theta^3``; regular at ``theta = 0``
+    (``J_l = I``) and at ``pi``.
+    """
+    s = (r * r).sum(-1)
+    c = _rodrigues_coefficients(s, np)
+    small = s < _SMALL_ANGLE_C**2
+    s_safe = np.where(small, 1.0, s)
+    C = np.where(small, 1 / 6 - s / 120 + s**2 / 5040 - s**3 / 362880, (1 - c.A) / s_safe)
+    Kr = skew_np(r)
+    return np.eye(3) + c.B[:, None, None] * Kr + C[:, None, None] * (Kr @ Kr)
+
+
 def so3_exp_and_jacobian_np(r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Numpy twin of :func:`so3_exp` with its derivative: ``r (B, 3) float64 -> R (B, 3, 3),
     dR (B, 3, 3, 3)`` with ``dR[b, k] = dR / dr_k`` (same coefficients and Taylor branch).
 
-    ``R = I + A [r]_x + B [r]_x^2`` with ``A(s), B(s)`` of ``s = theta^2``, so
-    ``dR/dr_k = 2 r_k (A'(s) [r]_x + B'(s) [r]_x^2) + A E_k + B (E_k [r]_x + [r]_x E_k)``,
-    ``E_k = [e_k]_x``.
+    ``dR/dr_k = [J_l e_k]_x R`` with the left Jacobian ``J_l`` (:func:`so3_left_jacobian_np`):
+    a dozen array operations at any batch size, where differentiating Rodrigues' formula term by
+    term took three times as long at batch 1.
     """
-    s = (r * r).sum(-1)
-    c = _rodrigues_coefficients(s, np)
-    th, sn, cs, s_safe = c.theta, c.sin, c.cos, c.s_safe
-    dA = np.where(c.small, -1 / 6 + s / 60, (th * cs - sn) / (2 * th * s_safe))
-    dB = np.where(c.small, -1 / 24 + s / 360, sn / (2 * th * s_safe) - (1 - cs) / s_safe**2)
-    Kr = skew_np(r)
-    Kr2 = Kr @ Kr
-    R = np.eye(3) + c.A[:, None, None] * Kr + c.B[:, None, None] * Kr2
-    EK = np.einsum("kij,bjl->bkil", _SKEW_BASIS, Kr)  # E_k [r]_x
-    KE = np.einsum("bij,kjl->bkil", Kr, _SKEW_BASIS)  # [r]_x E_k
-    dR = (
-        (2 * r)[:, :, None, None] * (dA[:, None, None, None] * Kr[:, None] + dB[:, None, None, None] * Kr2[:, None])
-        + c.A[:, None, None, None] * _SKEW_BASIS[None]
-        + c.B[:, None, None, None] * (EK + KE)
-    )
+    R = so3_exp_np(r)
+    Jl = so3_left_jacobian_np(r)
+    B = r.shape[0]
+    dR = skew_np(Jl.transpose(0, 2, 1).reshape(B * 3, 3)).reshape(B, 3, 3, 3) @ R[:, None]
     return R, dR
 
 

@@ -11,7 +11,8 @@ gradient, the exact derivative of the bilinear patch,
 chained through the clamp (zero gradient unless ``0 < u < W-1``, as ``torch.clamp``'s), the
 normalisation round trip and the perspective division to ``g_p = dE/dp'``.  :func:`stats_pass`
 (pass 1 of the truncated L1: per-row counts and error sums) and :func:`accumulate_pass` (the loss and
-the sums of ``dE/dA``) run every row of every warp in parallel; :func:`count_valid_kernel` counts
+the sums of ``dE/dA``), :func:`loss_pass` (the loss alone) and :func:`normal_pass` (the Gauss-Newton
+sums) run every row of every warp in parallel; :func:`count_valid_kernel` counts
 valid pixels (the overlap guard) and :func:`pack_kernel` lays frames out for them
 (:mod:`docvo.correction.fused.packing`).  The Python side is
 :mod:`docvo.correction.fused.warp_losses`.
@@ -209,6 +210,35 @@ if NUMBA_AVAILABLE:
             acc[jr, 2], acc[jr, 3], acc[jr, 4] = s0x, s0d, s0
             acc[jr, 5], acc[jr, 6], acc[jr, 7] = s1x, s1d, s1
             acc[jr, 8], acc[jr, 9], acc[jr, 10] = s2x, s2d, s2
+
+    @njit(parallel=True, fastmath=_FASTMATH, error_model="numpy", cache=True)
+    def loss_pass(src, tgt, expl, xs, ys, src_idx, tgt_idx, expl_idx, P, c, thr, acc):  # pragma: no cover - compiled
+        """Per row ``n_valid`` and ``sum w e`` into ``acc (J*H, 2)``: :func:`accumulate_pass` without
+        the gradient sums (the energy of a Gauss-Newton / LM candidate, which needs no gradient; the
+        unused parts of the inlined :func:`_pixel` are compiled away).  Arguments as
+        :func:`accumulate_pass`."""
+        J = P.shape[0]
+        H = tgt.shape[2]
+        W = tgt.shape[3]
+        for row in prange(J * H):
+            jr = wide_vectors(row)  # 16 float32 lanes (docvo.correction.fused.vector_width)
+            j = jr // H
+            y = jr - j * H
+            r = _row_pose(P, j, ys[y])
+            cc = _row_consts(c)
+            zero = cc[12]
+            one = cc[13]
+            th = thr[j]
+            sf = src[src_idx[j]]
+            tp = tgt[tgt_idx[j]]
+            er = expl[expl_idx[j], y]
+            n_valid = zero
+            loss = zero
+            for x in range(W):
+                valid, keep, e, _, _, _, _ = _pixel(x, xs[x], sf, W + 1, tp, y, r, cc)
+                n_valid += one if valid else zero
+                loss += (er[x] if keep & (e < th) else zero) * e
+            acc[jr, 0], acc[jr, 1] = n_valid, loss
 
     @njit(parallel=True, fastmath=_FASTMATH, error_model="numpy", cache=True)
     def normal_pass(src, tgt, expl, xs, ys, src_idx, tgt_idx, expl_idx, P, Kq, c, thr, eps, acc):  # pragma: no cover - compiled

@@ -185,10 +185,32 @@ def fused_warp_losses(
     y = np.arange(H, dtype=np.float64)
     dM = np.stack([s[..., 0].sum(1), (s[..., 1] * y[None, :, None]).sum(1), s[..., 1].sum(1)], -1)  # (J, 3, 3)
     grad = np.concatenate([dM @ kinv.transpose(0, 2, 1), s[..., 2].sum(1)[..., None]], -1)
-    # A pose with a non-finite entry has a non-finite energy (as in the reference, where NaN
-    # coordinates reach grid_sample), not a silently empty one.
-    loss[~np.isfinite(A64).reshape(J, -1).all(1)] = np.nan
-    return loss, grad / n_valid[:, None, None]
+    return _nan_where_nonfinite(loss, A64), grad / n_valid[:, None, None]
+
+
+def _nan_where_nonfinite(loss: np.ndarray, A64: np.ndarray) -> np.ndarray:
+    """``loss (J,)`` with NaN for each warp whose ``A`` has a non-finite entry: such a pose has a
+    non-finite energy (as in the reference, where NaN coordinates reach grid_sample), not a
+    silently empty one."""
+    loss[~np.isfinite(A64).reshape(A64.shape[0], -1).all(1)] = np.nan
+    return loss
+
+
+def fused_warp_loss_values(
+    A: np.ndarray, frames: FusedFrames, jobs: tuple[np.ndarray, np.ndarray, np.ndarray], terms: EnergyTerms,
+    thresholds: np.ndarray | None = None,
+) -> np.ndarray:
+    """``loss (J,)`` float64 of :func:`fused_warp_losses` without its gradient, from one pass of
+    :func:`~docvo.correction.fused.kernels.loss_pass` (the energy of a Gauss-Newton / LM candidate).
+    Arguments as :func:`fused_warp_losses`."""
+    J, H = A.shape[0], frames.H
+    src_idx, tgt_idx, _ = jobs
+    expl_idx, c, _, P, thr = _warp_inputs(A, frames, jobs, terms, thresholds)
+    acc = np.empty((J * H, 2), dtype=c.dtype)
+    kernels.loss_pass(frames.src, frames.tgt, frames.explain, frames.xs, frames.ys, src_idx, tgt_idx, expl_idx, P, c, thr, acc)
+    rows = acc.reshape(J, H, 2).astype(np.float64)
+    loss = rows[:, :, 1].sum(1) / np.maximum(rows[:, :, 0].sum(1), 1.0)
+    return _nan_where_nonfinite(loss, np.asarray(A, dtype=np.float64))
 
 
 def fused_valid_counts(depth: Tensor, K: Tensor, T_src_tgt: Tensor, stride: int = 1) -> Tensor:
