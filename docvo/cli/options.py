@@ -10,6 +10,7 @@ This module imports neither torch nor sim: the commands import those when they r
 from __future__ import annotations
 
 import argparse
+import textwrap
 import dataclasses
 import json
 import time
@@ -46,6 +47,10 @@ class Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionH
                 or "default" in help_text or not help_text):
             return action.help
         return super()._get_help_string(action)
+
+    def _split_lines(self, text: str, width: int) -> list[str]:
+        # Never break a hyphenated name (a preset such as equal-time-sequence) across lines.
+        return textwrap.wrap(self._whitespace_matcher.sub(" ", text).strip(), width, break_on_hyphens=False)
 
 
 class Parser(argparse.ArgumentParser):

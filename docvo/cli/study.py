@@ -27,7 +27,7 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--preset", required=True, choices=tuple(PRESETS), help="which study")
     p.add_argument("--scene", nargs="+", default=None,
                    help="scene or scene-variant names, e.g. street street-occluders (default: the preset's own; "
-                        "masks and ablation: street street-occluders street-traffic; optimizers-sequence: street room)")
+                        "masks and ablation: street street-occluders street-traffic; optimizers-sequence and equal-time-sequence: street room)")
     p.add_argument("--seeds", nargs="+", default=["0"], metavar="SEEDS",
                    help="seeds of the evaluation cells: 0-15, 0,3,5 or 7 (each seeds its scene, perturbations and noise)")
     p.add_argument("--tuning-seeds", nargs="+", default=[f"{TUNING_SEEDS[0]}-{TUNING_SEEDS[-1]}"], metavar="SEEDS",

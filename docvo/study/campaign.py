@@ -39,7 +39,7 @@ from docvo.study.seeds import TUNING_SEEDS
 CELLS_DIR = "cells"
 
 #: Files that mark a folder as a campaign's output from before manifests (one per kind of report).
-STUDY_SIGNATURE = (CELLS_DIR, "summary.json", "ablation.json", "mask_quality.json", "optimizers_sequence.json")
+STUDY_SIGNATURE = (CELLS_DIR, "summary.json", "ablation.json", "mask_quality.json", "optimizers_sequence.json", "equal_time_sequence.json")
 
 
 def preset_module(module: str) -> ModuleType:

@@ -248,8 +248,8 @@ def summary_markdown(doc: dict[str, Any], title: str = "") -> str:
     reference = doc["reference"]
     rows = []
     for label, c in summary.items():
-        rows.append([label, f"{c['trials']}", _pct(c["success_interval"]), _pct(c["success_rate_over_cells"]),
-                     "reference" if label == reference else _pct(diffs[label], signed=True),
+        rows.append([label, f"{c['trials']}", percent_interval(c["success_interval"]), percent_interval(c["success_rate_over_cells"]),
+                     "reference" if label == reference else percent_interval(diffs[label], signed=True),
                      f"{c['median_final_rot_deg']:.3f} deg, {100 * c['median_final_trans_m']:.2f} cm",
                      " / ".join(reliable_basin(c, k) for k in KINDS)])
     head = ["configuration", "trials", "success (Wilson 95 %)", f"mean over {n_cells} cells (bootstrap 95 %)",
@@ -259,14 +259,15 @@ def summary_markdown(doc: dict[str, Any], title: str = "") -> str:
     scenes = list(next(iter(summary.values()))["scenes"])
     if len(scenes) > 1:
         text += "\n" + markdown_table(["configuration"] + [f"success, {sc} (Wilson 95 %)" for sc in scenes],
-                                      [[label] + [_pct(c["scenes"][sc]["success_interval"]) for sc in scenes] for label, c in summary.items()])
+                                      [[label] + [percent_interval(c["scenes"][sc]["success_interval"]) for sc in scenes] for label, c in summary.items()])
     if doc.get("verdicts"):
         text += "\n" + markdown_table(*verdict_rows(doc["verdicts"], scale=100, unit=" points"))
         text += f"\nRule: {doc['verdict_rule']}\n"
     return text
 
 
-def _pct(d: dict[str, Any], signed: bool = False) -> str:
+def percent_interval(d: dict[str, Any], signed: bool = False) -> str:
+    """An interval of a rate (``Interval.to_dict()``) in percent, or in signed points for a difference."""
     return Interval.from_dict(d).format("+.1f" if signed else ".1f", scale=100, unit=" %" if not signed else "")
 
 

@@ -186,6 +186,49 @@ def plot_sequence_accuracy(per_scene: Mapping[str, Mapping[str, Any]], path: str
     save_figure(fig, path, dpi=110)
 
 
+def plot_accuracy_against_time(per_scene: Mapping[str, Mapping[str, Any]], path: str | os.PathLike[str]) -> None:
+    """Mean RTE (%) and ATE (m) of each row against its mean wall time per frame, both with their
+    bootstrap 95 % intervals: one panel per (scene, noise) and metric, one marker per row in its
+    method's colour, the initial poses' mean as a dashed line.  ``per_scene``: scene ->
+    ``{"cells", "rows": label -> row}`` with each row's ``noise``, ``row`` (the row's name across
+    noises), ``seconds_per_frame`` and ``metrics`` (intervals)."""
+    from matplotlib.ticker import LogLocator, NullFormatter
+
+    groups = [(scene, noise) for scene, v in per_scene.items() for noise in dict.fromkeys(r["noise"] for r in v["rows"].values())]
+    names = list(dict.fromkeys(r["row"] for v in per_scene.values() for r in v["rows"].values() if r["row"] != "initial poses"))
+    styles = series_styles(names)
+    fig = new_figure(figsize=(3.9 * len(groups) + 2.2, 6.0))
+    axes = fig.subplots(2, len(groups), squeeze=False)
+    for col, (scene, noise) in enumerate(groups):
+        sel = {r["row"]: r for r in per_scene[scene]["rows"].values() if r["noise"] == noise}
+        for row_i, (metric, label) in enumerate((("rte_percent", "RTE (%)"), ("ate_rmse_m", "ATE RMSE (m)"))):
+            ax = axes[row_i][col]
+            for name in names:
+                r = sel[name]
+                t, m = r["seconds_per_frame"], r["metrics"][metric]
+                x, y = 1e3 * t["estimate"], m["estimate"]
+                (xl, xh), (yl, yh) = ((1e3 * _finite_or(t.get("low"), t["estimate"]), 1e3 * _finite_or(t.get("high"), t["estimate"])),
+                                      (_finite_or(m.get("low"), y), _finite_or(m.get("high"), y)))
+                st = styles[name]
+                ax.errorbar([x], [y], xerr=[[x - xl], [xh - x]], yerr=[[y - yl], [yh - y]], color=st["color"], marker=st["marker"],
+                            ms=6, ls="none", capsize=2, lw=0.9, label=name)
+            ax.axhline(sel["initial poses"]["metrics"][metric]["estimate"], color="k", ls="--", lw=0.8, label="initial poses")
+            ax.set(xlabel="wall time per frame (ms, log)", ylabel=label, xscale="log", yscale="log")
+            for axis in (ax.xaxis, ax.yaxis):  # labels at 1, 2 and 5 of each decade only: the minor ones crowd
+                axis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+                plain_ticks(axis)
+                axis.set_minor_formatter(NullFormatter())
+            ax.set_title(f"{scene}, {noise} ({len(per_scene[scene]['cells'])} seeds)", fontsize=9)
+            ax.grid(alpha=0.3, which="both")
+    legend_outside(axes[0][-1])
+    fig.tight_layout()
+    save_figure(fig, path, dpi=110)
+
+
+def _finite_or(v: float | None, default: float) -> float:
+    return default if v is None or not np.isfinite(v) else float(v)
+
+
 def plot_paired_differences(comparisons: Sequence[Mapping[str, Any]] | Mapping[str, Sequence[Mapping[str, Any]]],
                             path: str | os.PathLike[str], xlabel: str) -> None:
     """Each comparison's paired difference (``difference``: an interval dict) as a point with its 95 %

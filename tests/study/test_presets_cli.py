@@ -38,6 +38,13 @@ def test_preset_writes_csv_json_and_plots(preset, tmp_path, capsys):
     if preset == "optimizers":
         assert {c["config"]["optimizer"] for c in summary["configurations"].values()} == {"adam", "gauss-newton", "levenberg-marquardt"}
         assert (tmp_path / "error_vs_time.png").stat().st_size > 0
+        eq = json.loads((tmp_path / "equal_time.json").read_text())
+        # Every second-order pyramid row is paired with an Adam row that took at least as long (or none).
+        seconds = json.loads((tmp_path / "timings.json").read_text())["configurations"]
+        for row, adam in eq["pairs"].items():
+            assert adam is None or seconds[adam]["seconds"] >= seconds[row]["seconds"]
+        assert len(eq["verdicts"]) == sum(a is not None for a in eq["pairs"].values())
+        assert "optimizers at equal wall time" in (tmp_path / "equal_time.md").read_text()
     if preset == "masks":
         assert "occlusion (compensated, d_m = 2 m)" in summary["configurations"]
 

@@ -77,6 +77,20 @@ def test_sequence_accuracy(drawn, make_interval):
     readable(drawn[0])
 
 
+def test_accuracy_against_time_with_coinciding_rows(drawn, make_interval):
+    """Two rows at the same time and accuracy (and the initial-pose line) all stay visible."""
+    interval = make_interval
+
+    def row(name, t, rte):
+        return {"metrics": {"rte_percent": interval(rte), "ate_rmse_m": interval(0.1 * rte)}, "noise": "demo", "row": name,
+                "seconds_per_frame": interval(t)}
+
+    rows = {"initial": row("initial poses", 0.0, 9.0), "a": row("Adam (paper)", 0.05, 3.0), "b": row("Adam, 60 iterations", 0.15, 2.0),
+            "c": row("Gauss-Newton, 3 levels", 0.15, 2.0), "d": row("Levenberg-Marquardt, 3 levels", 0.2, 2.5)}
+    study_plots.plot_accuracy_against_time({"street": {"cells": ["a", "b"], "rows": rows}}, "unused.png")
+    readable(drawn[0])
+
+
 def test_paired_differences(drawn, make_interval):
     interval = make_interval
     comps = [{"treatment": r, "difference": interval(0.1 * i)} for i, r in enumerate(ROWS[1:])]

@@ -2,6 +2,6 @@
 
 ``settings`` (scene and size of a preset run, the shared perturbation grids), ``basin``,
 ``learning_rate`` (``lr``), ``masks``, ``ablation``, ``sweeps``, ``optimizers``,
-``optimizers_sequence``; each module's ``run(out, settings)`` writes its outputs into ``out``.
+``optimizers_sequence``, ``equal_time_sequence``; each module's ``run(out, settings)`` writes its outputs into ``out``.
 Scenes are rendered into memory with ``sim`` (this layer joins ``docvo`` and ``sim``).
 """

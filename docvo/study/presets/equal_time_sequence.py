@@ -1,0 +1,201 @@
+"""``equal-time-sequence``: DOC over whole rendered ``street`` and ``room`` sequences with Adam (the
+paper's 20 iterations and 60), Gauss-Newton and Levenberg-Marquardt on a 3-level pyramid: each
+row's accuracy (RTE, RRE, ATE) beside its wall time per frame, and each second-order row judged
+against the Adam row that took at least as long (the rule of
+:data:`docvo.study.presets.optimizers.EQUAL_TIME_RULE`, on sequences); writes
+``equal_time_sequence.{json,csv,md,png}``."""
+
+from __future__ import annotations
+
+import csv
+import io
+import time
+from dataclasses import asdict, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from docvo.correction.config import DOCConfig
+from docvo.correction.pyramid import max_pyramid_levels
+from docvo.data.atomic import prepare_output_dir, write_bytes_atomic, write_json_atomic
+from docvo.metrics.trajectory import evaluate
+from docvo.study.intervals import Interval, bootstrap_interval
+from docvo.study.presets.optimizers_sequence import SEQUENCE_NOISE, sequence_segment_lengths
+from docvo.study.presets.settings import PresetSettings, StudyScene, render_study_sequence, settings_record
+from docvo.study.sequence_report import cell_values, summarise_sequences
+from docvo.study.tables import markdown_table, verdict_rows
+from docvo.study.verdicts import RULE, Claim, judge
+from docvo.viz.study_plots import plot_accuracy_against_time
+from docvo.vo.depth_sources import GroundTruthDepth
+from docvo.vo.pipeline import run_sequence
+from docvo.vo.pose_sources import NoisyGroundTruthPoses
+from docvo.vo.settings import PoseNoise
+
+DEFAULT_SCENES = ("street", "room")
+
+#: The rows (DOC): label -> DOCConfig changes.  The Adam rows come first, fewest iterations first.
+ROWS: dict[str, dict[str, Any]] = {
+    "Adam (paper)": {},
+    "Adam, 60 iterations": {"iterations": 60},
+    "Gauss-Newton, 3 levels": {"optimizer": "gauss-newton", "pyramid_levels": 3},
+    "Levenberg-Marquardt, 3 levels": {"optimizer": "levenberg-marquardt", "pyramid_levels": 3},
+}
+ADAM_ROWS = ("Adam (paper)", "Adam, 60 iterations")
+SECOND_ORDER_ROWS = ("Gauss-Newton, 3 levels", "Levenberg-Marquardt, 3 levels")
+#: Metrics judged (lower is better) and the margin of each verdict: this share of the paired Adam
+#: row's mean (a smaller difference does not count).
+METRICS = ("rte_percent", "ate_rmse_m")
+MARGIN_SHARE = 0.05
+
+RULE_TEXT = (
+    "Each second-order row is paired, per scene and noise, with the Adam row of fewest iterations "
+    "whose mean wall time per frame (over the scene's cells) is at least the second-order row's, so "
+    "Adam gets at least as much time; the pairing reads wall times alone. The second-order row "
+    f"beats Adam per second on a metric when the verdict on 'it improves on that Adam row' (margin "
+    f"{100 * MARGIN_SHARE:g} % of the Adam row's mean) holds. Where no Adam row took that long there is no verdict."
+)
+
+
+def row_label(noise: str, row: str) -> str:
+    """A row of one scene's table, e.g. ``demo noise: Gauss-Newton, 3 levels``."""
+    return f"{noise}: {row}"
+
+
+def warm_up(configs: list[DOCConfig]) -> None:
+    """One small untimed ``refine_pair`` (float32, 128 x 48, two planes) per configuration: the
+    process loads each kernel from numba's disk cache before the timed runs, so that the first row
+    of a cell does not pay for it (in a 4-frame run it had doubled that row's time per frame)."""
+    import torch
+
+    from docvo.correction.refine import refine_pair
+    from docvo.geometry.se3 import pose_exp
+    from docvo.synthetic.planes import default_intrinsics, render_planes, two_planes
+
+    H, W = 48, 128
+    K = default_intrinsics(H, W)
+    T = pose_exp(torch.tensor([0.0, 0.01, 0.0, 0.05, 0.0, 0.1], dtype=torch.float64))
+    (i1, d1, _), (i2, d2, _) = (render_planes(two_planes(), pose, K, H, W) for pose in (torch.eye(4, dtype=torch.float64), T))
+    f32 = [v[None].to(torch.float32) for v in (i1, i2, d1, d2)]
+    for cfg in configs:
+        refine_pair(*f32, K.to(torch.float32), T[None].to(torch.float32), replace(cfg, iterations=2, pyramid_iterations=None))
+
+
+def cell(s: PresetSettings, scene: StudyScene) -> dict[str, Any]:
+    """One (scene, seed) cell: every noise model and row on one rendered ``s.sequence_frames``-frame
+    sequence with the renderer's exact depth and explainability, every row of a noise model from the
+    same initial poses; each run's wall time per frame is recorded with its metrics."""
+    scene = replace(scene, frames=s.sequence_frames)
+    seq = render_study_sequence(scene)
+    gt = np.asarray(seq.poses, dtype=np.float64)
+    lengths = sequence_segment_lengths(gt)
+    depth = GroundTruthDepth(seq)
+    fit = max_pyramid_levels(scene.size[1], scene.size[0])
+    configs = {name: replace(DOCConfig(), **changes) for name, changes in ROWS.items()}
+    configs = {name: replace(cfg, pyramid_levels=min(cfg.pyramid_levels, fit)) for name, cfg in configs.items()}
+    warm_up(list(configs.values()))
+    rows: dict[str, dict[str, Any]] = {}
+    for noise_name, noise in SEQUENCE_NOISE.items():
+        init = NoisyGroundTruthPoses(gt, PoseNoise(**noise), seed=scene.seed)
+        base = evaluate(gt, run_sequence(seq, "none", None, init, progress=False).poses, lengths, "se3").to_dict()
+        rows[row_label(noise_name, "initial poses")] = {**base, "noise": noise_name, "row": "initial poses", "seconds_per_frame": 0.0,
+                                                        "levels": None, "fell_back": 0}
+        for name, cfg in configs.items():
+            t0 = time.perf_counter()
+            result = run_sequence(seq, "doc", depth, init, cfg, progress=False)
+            seconds = time.perf_counter() - t0
+            rows[row_label(noise_name, name)] = {**evaluate(gt, result.poses, lengths, "se3").to_dict(), "noise": noise_name, "row": name,
+                                                 "seconds_per_frame": seconds / len(seq.poses), "levels": cfg.pyramid_levels,
+                                                 "fell_back": int(result.fell_back.sum())}
+    return {"rows": rows, "segment_lengths": list(lengths), "scene": {**asdict(scene), "size": list(scene.size)}}
+
+
+def equal_time_verdicts(summary: dict[str, Any], noise: str) -> tuple[dict[str, str | None], list[dict[str, Any]]]:
+    """The pairing of each second-order row of ``noise`` with an Adam row (by mean wall time per
+    frame) and the verdicts of :data:`RULE_TEXT` on :data:`METRICS`."""
+    t = {row: summary[row_label(noise, row)]["seconds_per_frame"]["estimate"] for row in ROWS}
+    pairs = {row: next((a for a in ADAM_ROWS if t[a] >= t[row]), None) for row in SECOND_ORDER_ROWS}
+    values = {m: cell_values(summary, m) for m in METRICS}
+    verdicts = []
+    for row, adam in pairs.items():
+        if adam is None:
+            continue
+        for m in METRICS:
+            margin = MARGIN_SHARE * summary[row_label(noise, adam)]["metrics"][m]["estimate"]
+            claim = Claim(name=f"{row} beats Adam per second", statement=f"{noise}: {row} beats Adam at equal wall time",
+                          metric=m, treatment=row_label(noise, row), baseline=row_label(noise, adam), better="lower", margin=float(margin))
+            verdicts.append(judge(claim, values[m]))
+    return pairs, verdicts
+
+
+def summarise_scene(cells: list[tuple[str, dict[str, Any]]]) -> dict[str, Any]:
+    """Per row of one scene: the metrics' means with intervals (:func:`summarise_sequences`) and the
+    mean wall time per frame with its bootstrap interval over the cells."""
+    summary = summarise_sequences(cells)
+    for label in summary:
+        per_cell = [rows[label]["seconds_per_frame"] for _, rows in cells]
+        summary[label]["seconds_per_frame"] = bootstrap_interval(per_cell).to_dict() if len(per_cell) > 1 else \
+            Interval(estimate=float(per_cell[0]), low=float("nan"), high=float("nan"), n=1, method="one value").to_dict()
+        summary[label].update({k: cells[0][1][label][k] for k in ("noise", "row")})
+    return summary
+
+
+def scene_markdown(name: str, v: dict[str, Any]) -> str:
+    """One scene's table (per noise and row: wall time per frame, RTE, ATE) and its verdicts."""
+    rows = []
+    for label, r in v["rows"].items():
+        t = Interval.from_dict(r["seconds_per_frame"])
+        rows.append([label, "-" if r["row"] == "initial poses" else t.format(".3g", scale=1e3),
+                     Interval.from_dict(r["metrics"]["rte_percent"]).format(".3g"), Interval.from_dict(r["metrics"]["ate_rmse_m"]).format(".2g")])
+    head = ["row", "wall time per frame (ms, 95 %)", "RTE % (95 %)", "ATE RMSE m (95 %)"]
+    text = f"## {name} ({len(v['cells'])} seeds)\n\n" + markdown_table(head, rows)
+    pairs = [f"{noise}: {row} -> {adam or 'no Adam row took as long'}" for noise, p in v["pairs"].items() for row, adam in p.items()]
+    text += "\nPairs: " + "; ".join(pairs) + ".\n"
+    if v["verdicts"]:
+        text += "\n" + markdown_table(*verdict_rows(v["verdicts"]))
+    return text
+
+
+#: Columns of ``equal_time_sequence.csv``, one line per whole-sequence run.
+CSV_COLUMNS = ("scene", "seed", "noise", "row", "levels", "seconds_per_frame", "rte_percent", "rre_deg_per_100m", "ate_rmse_m", "fell_back")
+
+
+def rows_csv(done: list[tuple[StudyScene, dict[str, Any]]]) -> str:
+    """:data:`CSV_COLUMNS` of every run of every cell."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(CSV_COLUMNS)
+    for sc, c in done:
+        for r in c["rows"].values():
+            w.writerow([sc.scene, sc.seed, r["noise"], r["row"], r["levels"] or "", f"{r['seconds_per_frame']:.6g}", f"{r['rte_percent']:.6g}",
+                        f"{r['rre_deg_per_100m']:.6g}", f"{r['ate']['rmse']:.6g}", r["fell_back"]])
+    return buf.getvalue()
+
+
+def report(out: Path, s: PresetSettings, done: list[tuple[StudyScene, dict[str, Any]]]) -> dict[str, Any]:
+    """Per scene (pooled over its seeds): every row's means with intervals, its wall time per frame,
+    the equal-time pairing and verdicts; writes ``equal_time_sequence.{json,csv,md,png}``."""
+    scenes = list(dict.fromkeys(sc.scene for sc, _ in done))
+    per_scene: dict[str, Any] = {}
+    for name in scenes:
+        cells = [(sc.key, c["rows"]) for sc, c in done if sc.scene == name]
+        summary = summarise_scene(cells)
+        pairs, verdicts = {}, []
+        for noise in SEQUENCE_NOISE:
+            pairs[noise], v = equal_time_verdicts(summary, noise)
+            verdicts += v
+        per_scene[name] = {"cells": [k for k, _ in cells], "rows": summary, "pairs": pairs, "verdicts": verdicts}
+    prepare_output_dir(out)
+    write_bytes_atomic(out / "equal_time_sequence.csv", rows_csv(done).encode())
+    doc = {
+        "preset": "equal-time-sequence", "settings": settings_record(s), "cells": [sc.key for sc, _ in done],
+        "scenes": {sc.key: c["scene"] for sc, c in done}, "segment_lengths": {sc.key: c["segment_lengths"] for sc, c in done},
+        "pose_noise": SEQUENCE_NOISE, "rows": ROWS, "method": "doc", "depth": "ground truth (with its explainability mask)",
+        "alignment": "se3", "rule": RULE_TEXT, "verdict_rule": RULE, "per_scene": per_scene,
+    }
+    write_json_atomic(out / "equal_time_sequence.json", doc)
+    text = "equal-time-sequence: DOC per optimiser, accuracy against wall time per frame\n\n" + "\n".join(
+        scene_markdown(name, v) for name, v in per_scene.items()) + f"\nPairing: {RULE_TEXT}\n\nVerdicts: {RULE}\n"
+    write_bytes_atomic(out / "equal_time_sequence.md", text.encode())
+    plot_accuracy_against_time(per_scene, out / "equal_time_sequence.png")
+    return doc

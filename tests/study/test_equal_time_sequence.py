@@ -1,0 +1,39 @@
+"""The equal-time sequence preset: DOC's four optimiser rows per noise model on the street and room
+sequences, each with its wall time per frame; each second-order row is paired with the Adam row that
+took at least as long, and the outputs are written."""
+
+import csv
+import json
+
+import pytest
+
+from docvo.cli import main
+from docvo.study.presets.equal_time_sequence import ADAM_ROWS, DEFAULT_SCENES, ROWS, SECOND_ORDER_ROWS, row_label
+from docvo.study.presets.optimizers_sequence import SEQUENCE_NOISE
+
+TOY = ["--size", "64x24", "--frames", "4", "--pairs", "2", "3", "--trials", "1", "--no-progress", "--workers", "0"]
+
+
+@pytest.mark.gl
+def test_equal_time_sequence_rows_pairs_and_outputs(tmp_path, capsys, gl_context):
+    """Every (scene, noise) has the initial poses and the four rows with RTE, ATE and a positive wall
+    time per frame; each pairing names an Adam row no faster than the second-order row (or none);
+    the CSV has one line per run and the figure and table are written."""
+    assert main(["study", "--preset", "equal-time-sequence", "--sequence-frames", "4", "--out", str(tmp_path), *TOY]) == 0
+    doc = json.loads((tmp_path / "equal_time_sequence.json").read_text())
+    assert list(doc["per_scene"]) == list(DEFAULT_SCENES)
+    for v in doc["per_scene"].values():
+        assert len(v["rows"]) == len(SEQUENCE_NOISE) * (1 + len(ROWS))
+        for noise in SEQUENCE_NOISE:
+            t = {row: v["rows"][row_label(noise, row)]["seconds_per_frame"]["estimate"] for row in ROWS}
+            assert all(x > 0 for x in t.values())
+            for row in SECOND_ORDER_ROWS:
+                adam = v["pairs"][noise][row]
+                assert adam is None or (adam in ADAM_ROWS and t[adam] >= t[row])
+        assert {d["verdict"] for d in v["verdicts"]} <= {"inconclusive"}  # one cell per scene: no interval
+    with open(tmp_path / "equal_time_sequence.csv", newline="") as f:
+        assert len(list(csv.DictReader(f))) == len(DEFAULT_SCENES) * len(SEQUENCE_NOISE) * (1 + len(ROWS))
+    assert (tmp_path / "equal_time_sequence.png").stat().st_size > 0
+    assert "wall time per frame" in (tmp_path / "equal_time_sequence.md").read_text()
+    out = capsys.readouterr().out
+    assert all(row_label(noise, row) in out for noise in SEQUENCE_NOISE for row in ROWS)
