@@ -37,7 +37,9 @@ The ``optimizers`` section (not in the default sections) times Adam, Gauss-Newto
 Levenberg-Marquardt on the fused backend with 1 and 3 pyramid levels, at 416x128 and 832x256,
 with one thread and with two: set-up (a call of 0 iterations), milliseconds per iteration
 (``(call(20) - call(0)) / 20``, an iteration at every level), per call, the ratio per iteration to
-Adam and, for 3 levels, the ratio of a call to the 1-level call.
+Adam and, for 3 levels, the ratio of a call to the 1-level call; then where a Gauss-Newton call's
+time goes (cProfile) and what each pyramid level costs (:func:`level_costs`: set-up, the start's
+energy, one iteration, against the level's share of the pixels).
 
 Run: ``.venv/bin/python benchmarks/bench_correction.py`` (``--quick`` for a smoke run).
 """
@@ -308,6 +310,55 @@ def optimizers_section(sizes: list[tuple[int, int]], threads: list[int], reps: i
                     rows.append({"threads": n, "size": f"{W}x{H}", "optimizer": label, "levels": levels,
                                  "setup_ms": 1e3 * t0, "per_iteration_ms": 1e3 * (tn - t0) / ITERS, "call_ms": 1e3 * tn})
     return rows
+
+
+def level_costs(sc: dict, optimizer: str, levels: int, reps: int) -> list[dict]:
+    """What each level of a ``levels``-level ``refine_pair`` call costs (fused backend, DOC): its
+    pixels, its set-up (frames, packing, objective: ``make_level``), a ``minimise`` of 0 iterations
+    (the start's energy and the best-iterate bookkeeping) and one iteration (``(minimise(20) -
+    minimise(0)) / 20``), medians of ``reps`` interleaved repetitions; level 0 is the finest."""
+    from docvo.correction.coarse_to_fine import Level, minimise
+    from docvo.correction.gauss_newton import linearisation
+    from docvo.correction.objective import make_objective
+    from docvo.correction.problem import pair_problem
+    from docvo.correction.pyramid import build_pyramid
+    from docvo.correction.refine import _frames
+
+    (_, i1, i2), (_, d1, d2), K = sc["images"], sc["depths"], sc["K"]
+    cfg = DOCConfig(backend="fused", optimizer=optimizer, pyramid_levels=levels, iterations=ITERS)
+    problem = pair_problem()
+    x0 = pose_log(sc["T21_init"])
+    pyramid = build_pyramid((i1, i2), (d1, d2), (None, None), K.expand(1, 3, 3).to(i1.dtype), levels)
+
+    def make_level(level: int) -> Level:
+        lv = pyramid[level]
+        frames = _frames(lv.images, lv.depths, lv.explains, lv.K, 1)
+        objective = make_objective(problem, frames, lv.K, cfg)
+        return Level(objective, linearisation(problem, frames, lv.K, cfg, objective))
+
+    built = {lv: make_level(lv) for lv in range(levels)}
+    calls = {}
+    for lv in range(levels):
+        calls[("set-up", lv)] = lambda lv=lv: make_level(lv)
+        for n in (0, ITERS):
+            calls[(n, lv)] = lambda lv=lv, n=n: minimise(built[lv], x0, n, problem, cfg)
+    t = time_interleaved(calls, reps)
+    rows = []
+    for lv in range(levels):
+        H, W = pyramid[lv].images[0].shape[-2:]
+        rows.append({"level": lv, "pixels": H * W, "setup_ms": 1e3 * t[("set-up", lv)], "start_ms": 1e3 * t[(0, lv)],
+                     "per_iteration_ms": 1e3 * (t[(ITERS, lv)] - t[(0, lv)]) / ITERS})
+    return rows
+
+
+def print_level_costs(label: str, rows: list[dict]) -> None:
+    """One table of :func:`level_costs`, each level's share of the finest level's pixels and time."""
+    fine = rows[0]
+    print(f"{label}:")
+    print(f"  {'level':>5} {'pixels':>7} {'x pixels':>8} {'set-up ms':>9} {'0-it ms':>8} {'ms/iter':>8} {'x ms/iter':>9}")
+    for r in rows:
+        print(f"  {r['level']:5d} {r['pixels']:7d} {r['pixels'] / fine['pixels']:8.3f} {r['setup_ms']:9.2f} {r['start_ms']:8.2f} "
+              f"{r['per_iteration_ms']:8.2f} {r['per_iteration_ms'] / fine['per_iteration_ms']:9.3f}")
 
 
 #: Where a Gauss-Newton call spends its time: label -> the functions whose cumulative time is that
@@ -584,6 +635,14 @@ def main() -> None:
         for label, share in shares.items():
             print(f"  {label:48s} {100 * share:5.1f} %")
         print(f"  {'the rest (Python, torch glue, set-up)':48s} {100 * (1 - sum(shares.values())):5.1f} %")
+        from docvo.threads import threads_limited
+
+        print(f"\nwhat each level of a 3-level call costs, 1 thread (level 0 = finest; x = share of level 0; load: {load()}):")
+        with threads_limited(1):
+            for H, W in sizes[::-1]:
+                sc = scene("two-planes", H, W)
+                for label in ("Adam", "Gauss-Newton"):
+                    print_level_costs(f"{label}, {W}x{H}", level_costs(sc, OPTIMIZERS[label], 3, reps))
         print(f"(load after: {load()})")
     print(f"\nload average at end (1, 5, 15 min): {load()}")
     if not worst <= args.tolerance:  # NaN fails too
