@@ -152,14 +152,16 @@ def plot_learning_rate_choice(path: str | os.PathLike[str], choice: Mapping[str,
 
 def plot_sequence_accuracy(per_scene: Mapping[str, Mapping[str, Any]], path: str | os.PathLike[str]) -> None:
     """Mean RTE (%) and ATE (m) over a scene's cells with bootstrap 95 % intervals: one panel per
-    (scene, noise) and metric, one bar group per method and optimiser, pyramid depths side by side,
-    the initial poses' mean as a dashed line.  ``per_scene``: scene -> ``{"rows": label -> row}``
+    (scene, noise) and metric, one bar group per method and optimiser (in the optimiser's colour),
+    pyramid depths side by side (solid, then hatched), the initial poses' mean as a dashed line.  ``per_scene``: scene -> ``{"rows": label -> row}``
     with each row's ``noise``, ``method``, ``optimizer``, ``levels`` and ``metrics`` (intervals)."""
     groups = [(scene, noise) for scene, v in per_scene.items() for noise in dict.fromkeys(r["noise"] for r in v["rows"].values())]
     rows_all = [r for v in per_scene.values() for r in v["rows"].values()]
     opts = list(dict.fromkeys(r["optimizer"] for r in rows_all if r["method"] != "none"))
     levels = sorted({r["levels"] for r in rows_all if r["method"] != "none"})
     names = {"adam": "Adam", "gauss-newton": "GN", "levenberg-marquardt": "LM"}
+    full = {"adam": "Adam", "gauss-newton": "Gauss-Newton", "levenberg-marquardt": "Levenberg-Marquardt"}
+    colours = {o: series_styles([full.get(o, o)])[full.get(o, o)]["color"] for o in opts}
     fig = new_figure(figsize=(4.6 * len(groups), 6.4))
     axes = fig.subplots(2, len(groups), squeeze=False)
     width = 0.8 / max(len(levels), 1)
@@ -173,17 +175,30 @@ def plot_sequence_accuracy(per_scene: Mapping[str, Mapping[str, Any]], path: str
                 found = [next((r["metrics"][metric] for r in sel if r["method"] == m and r["optimizer"] == o and r["levels"] == lv), None) for m, o in ticks]
                 y = np.array([np.nan if f is None else f["estimate"] for f in found])
                 lo, hi = _interval_bounds(found, y)
+                # Colour = the optimiser (as in every figure), fill = the pyramid depth (solid, then hatched).
                 ax.bar(np.arange(len(ticks)) + (k - (len(levels) - 1) / 2) * width, y, width, yerr=[y - lo, hi - y], capsize=2,
-                       label=f"{lv} level{'s' if lv != 1 else ''}", color=f"C{k}", error_kw={"lw": 0.8})
+                       color=[colours[o] if k == 0 else "white" for _, o in ticks], edgecolor=[colours[o] for _, o in ticks],
+                       hatch=HATCHES[k % len(HATCHES)], lw=1.0, error_kw={"lw": 0.8})
             ax.axhline(base["metrics"][metric]["estimate"], color="k", ls="--", lw=0.8, label="initial poses")
             ax.set_xticks(range(len(ticks)), [f"{m.upper()}\n{names.get(o, o)}" for m, o in ticks], fontsize=7)
             ax.set(ylabel=label, yscale="log")
             plain_ticks(ax.yaxis)
             ax.set_title(f"{scene}, {noise} ({len(per_scene[scene]['cells'])} seeds)", fontsize=9)
             ax.grid(alpha=0.3, axis="y")
-    axes[0][-1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    handles = [Patch(facecolor=colours[o], edgecolor=colours[o], label=names.get(o, o)) for o in opts]
+    handles += [Patch(facecolor="white" if k else "0.6", edgecolor="0.3", hatch=HATCHES[k % len(HATCHES)], label=f"{lv} level{'s' if lv != 1 else ''}")
+                for k, lv in enumerate(levels)]
+    handles.append(Line2D([], [], color="k", ls="--", lw=0.8, label="initial poses"))
+    legend_outside(axes[0][-1], handles=handles)
     fig.tight_layout()
     save_figure(fig, path, dpi=110)
+
+
+#: Fills of the pyramid depths side by side in a bar group: solid, then hatched.
+HATCHES = ("", "///", "xx", "..")
 
 
 def plot_accuracy_against_time(per_scene: Mapping[str, Mapping[str, Any]], path: str | os.PathLike[str]) -> None:
