@@ -192,11 +192,19 @@ def run_configurations(
 ) -> list[TrialRecord]:
     """``table`` under every labelled configuration ``label -> (method spec, config)`` on every
     problem (:func:`docvo.vo.method_registry.make_method`): the pair ``pairs[i]`` for a pair method,
-    the triplet ``triplets[i]`` for a triplet method (DOC+); configuration-major order."""
+    the triplet ``triplets[i]`` for a triplet method (DOC+); configuration-major order, after one
+    untimed warm-up trial per configuration, so that each record's ``seconds`` is the work alone."""
     methods = {label: make_method(spec, cfg) for label, (spec, cfg) in configs.items()}
     for label, m in methods.items():
         if m.kind == "triplet" and triplets is None:
             raise ValueError(f"configuration {label!r} runs the triplet method {m.name!r}, but no triplets were given")
+    # One untimed trial of every configuration first: the process loads (or, after a kernel change,
+    # compiles) numba's kernels in it, which had added 20-30 s to the first timed row of a worker's
+    # first cell.
+    start = PerturbationTable(np.array(["rotation"]), np.zeros(1), np.zeros(1), np.zeros((1, 6)), seed=0)
+    for label, (_, cfg) in configs.items():
+        m = methods[label]
+        run_trials(triplets[0] if m.kind == "triplet" else pairs[0], start, replace(cfg, iterations=1, pyramid_iterations=None), method=m)
     records = []
     jobs = [(label, cfg, i) for label, (_, cfg) in configs.items() for i in range(len(pairs))]
     for label, cfg, i in tqdm(jobs, desc="trials", unit="config", disable=None if progress else True):
