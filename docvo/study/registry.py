@@ -32,7 +32,7 @@ PRESETS: dict[str, StudyPreset] = {
     "sweeps": StudyPreset("loss, depth noise, photometric nuisances and scene on one basin table", "sweeps"),
     "optimizers": StudyPreset("Adam, Gauss-Newton and Levenberg-Marquardt, with and without a pyramid, on the basin table", "optimizers"),
     "optimizers-sequence": StudyPreset("each optimiser, with and without a pyramid, over whole street and room sequences", "optimizers_sequence"),
-    "equal-time-sequence": StudyPreset("DOC with Adam (20 and 60 iterations), Gauss-Newton and LM on 3 levels over whole street and room "
+    "equal-time-sequence": StudyPreset("DOC with Adam (20, 60 and 100 iterations), Gauss-Newton and LM on 3 levels over whole street and room "
                                        "sequences: accuracy against wall time per frame", "equal_time_sequence"),
 }
 

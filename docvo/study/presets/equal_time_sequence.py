@@ -1,5 +1,5 @@
 """``equal-time-sequence``: DOC over whole rendered ``street`` and ``room`` sequences with Adam (the
-paper's 20 iterations and 60), Gauss-Newton and Levenberg-Marquardt on a 3-level pyramid: each
+paper's 20 iterations, 60 and 100), Gauss-Newton and Levenberg-Marquardt on a 3-level pyramid: each
 row's accuracy (RTE, RRE, ATE) beside its wall time per frame, and each second-order row judged
 against the Adam row that took at least as long (the rule of
 :data:`docvo.study.presets.optimizers.EQUAL_TIME_RULE`, on sequences); writes
@@ -38,10 +38,13 @@ DEFAULT_SCENES = ("street", "room")
 ROWS: dict[str, dict[str, Any]] = {
     "Adam (paper)": {},
     "Adam, 60 iterations": {"iterations": 60},
+    "Adam, 100 iterations": {"iterations": 100},
     "Gauss-Newton, 3 levels": {"optimizer": "gauss-newton", "pyramid_levels": 3},
     "Levenberg-Marquardt, 3 levels": {"optimizer": "levenberg-marquardt", "pyramid_levels": 3},
 }
-ADAM_ROWS = ("Adam (paper)", "Adam, 60 iterations")
+#: Adam with 100 iterations is there to take at least as long as the second-order rows at batch 1
+#: (with 60 it was faster than Gauss-Newton on 3 levels in every scene and noise at 1abd1d2).
+ADAM_ROWS = ("Adam (paper)", "Adam, 60 iterations", "Adam, 100 iterations")
 SECOND_ORDER_ROWS = ("Gauss-Newton, 3 levels", "Levenberg-Marquardt, 3 levels")
 #: Metrics judged (lower is better) and the margin of each verdict: this share of the paired Adam
 #: row's mean (a smaller difference does not count).
