@@ -4,7 +4,7 @@ import numpy as np
 import torch
 from hypothesis import given, strategies as st
 
-from docvo.geometry.so3 import _SMALL_ANGLE, _SMALL_ANGLE_C, skew, skew_np, so3_exp, so3_exp_and_jacobian_np, so3_exp_np, so3_left_jacobian_np, vee
+from docvo.geometry.so3 import skew, skew_np, so3_exp, so3_exp_and_jacobian_np, so3_exp_np, so3_left_jacobian_np, vee
 from docvo.testing import strategies as sd
 
 
@@ -39,7 +39,8 @@ def test_numpy_skew_equals_torch_skew(xi):
     np.testing.assert_array_equal(skew_np(r.numpy()), skew(r).numpy())
 
 
-_BRANCH_EDGES = st.sampled_from([_SMALL_ANGLE, _SMALL_ANGLE_C]).flatmap(
+#: The Taylor thresholds of docvo.geometry.so3: the Rodrigues coefficients' (1e-3 rad) and C's (1e-2).
+_BRANCH_EDGES = st.sampled_from([1e-3, 1e-2]).flatmap(
     lambda a: st.floats(0.5, 2.0).map(lambda f: a * f))  # both sides of each Taylor threshold
 
 

@@ -109,6 +109,9 @@ def test_worker_killed_mid_task_is_retried_and_results_unchanged(tmp_path, monke
 def test_task_that_kills_every_worker_fails_naming_its_key(tmp_path):
     """A task that crashes each worker it runs on ends, after Dask's allowed retries, in TaskFailed
     naming the key (from Dask's KilledWorker); the cluster's processes are gone afterwards."""
+    import distributed  # noqa: F401  # its config defaults must exist before dask.config.set: a set that
+    # inserts the 'distributed' key deletes the whole section on exit, defaults loaded meanwhile included
+
     crasher = [Task("crasher", kill_own_process, (), "d")]
     with dask.config.set({"distributed.scheduler.allowed-failures": 1}):  # two deaths instead of four: faster
         with pytest.raises(TaskFailed, match=r"task 'crasher' failed: every Dask worker that ran it died \(2 tries"
