@@ -21,6 +21,7 @@ from docvo.correction.pyramid import max_pyramid_levels
 from docvo.data.atomic import prepare_output_dir, write_bytes_atomic, write_json_atomic
 from docvo.metrics.trajectory import evaluate
 from docvo.study.intervals import Interval, bootstrap_interval
+from docvo.study.presets.optimizers import paired_adam_rows
 from docvo.study.presets.optimizers_sequence import SEQUENCE_NOISE, sequence_segment_lengths
 from docvo.study.presets.settings import PresetSettings, StudyScene, render_study_sequence, settings_record
 from docvo.study.sequence_report import cell_values, summarise_sequences
@@ -117,7 +118,7 @@ def equal_time_verdicts(summary: dict[str, Any], noise: str) -> tuple[dict[str, 
     """The pairing of each second-order row of ``noise`` with an Adam row (by mean wall time per
     frame) and the verdicts of :data:`RULE_TEXT` on :data:`METRICS`."""
     t = {row: summary[row_label(noise, row)]["seconds_per_frame"]["estimate"] for row in ROWS}
-    pairs = {row: next((a for a in ADAM_ROWS if t[a] >= t[row]), None) for row in SECOND_ORDER_ROWS}
+    pairs = paired_adam_rows(t, SECOND_ORDER_ROWS, ADAM_ROWS)
     values = {m: cell_values(summary, m) for m in METRICS}
     verdicts = []
     for row, adam in pairs.items():

@@ -60,14 +60,15 @@ EQUAL_TIME_RULE = (
 )
 
 
+def paired_adam_rows(seconds: dict[str, float], rows: tuple[str, ...], adam_rows: tuple[str, ...]) -> dict[str, str | None]:
+    """The equal-time pairing: for each of ``rows`` in ``seconds`` (row -> wall time), the first of
+    ``adam_rows`` (fewest iterations first) that took at least as long, or ``None``."""
+    return {row: next((a for a in adam_rows if a in seconds and seconds[a] >= seconds[row]), None) for row in rows if row in seconds}
+
+
 def equal_time_pairs(seconds: dict[str, float]) -> dict[str, str | None]:
-    """For each row of :data:`EQUAL_TIME_ROWS` in ``seconds`` (row -> wall time), the row of
-    :data:`ADAM_ROWS` with the fewest iterations that took at least as long, or ``None``."""
-    pairs = {}
-    for row in EQUAL_TIME_ROWS:
-        if row in seconds:
-            pairs[row] = next((a for a in ADAM_ROWS if a in seconds and seconds[a] >= seconds[row]), None)
-    return pairs
+    """:func:`paired_adam_rows` of :data:`EQUAL_TIME_ROWS` with :data:`ADAM_ROWS`."""
+    return paired_adam_rows(seconds, EQUAL_TIME_ROWS, ADAM_ROWS)
 
 
 def equal_time(summary: dict[str, Any], seconds: dict[str, float]) -> dict[str, Any]:
