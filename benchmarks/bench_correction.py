@@ -511,6 +511,16 @@ def pipeline_per_frame(H: int, W: int, n_frames: int, reps: int) -> dict[str, fl
     return {k: v / (n_frames - 1) for k, v in t.items()}
 
 
+def llvm_target() -> str:
+    """The CPU as LLVM names it (``skylake-avx512``, ``rocketlake``), or ``unknown CPU``."""
+    try:
+        import llvmlite.binding as llvm
+
+        return f"LLVM target {llvm.get_host_cpu_name()}"
+    except ImportError:
+        return "unknown CPU"
+
+
 def machine() -> str:
     cpu = "unknown CPU"
     try:
@@ -518,13 +528,8 @@ def machine() -> str:
             cpu = next(line.split(":", 1)[1].strip() for line in f if line.startswith("model name"))
     except (OSError, StopIteration):
         pass
-    try:
-        # The fused kernels' speed hangs on the vector width LLVM targets (512-bit on AVX-512).
-        import llvmlite.binding as llvm
-
-        cpu += f" (LLVM target {llvm.get_host_cpu_name()})"
-    except ImportError:
-        pass
+    # The fused kernels' speed hangs on the vector width LLVM targets (512-bit on AVX-512).
+    cpu += f" ({llvm_target()})"
     try:
         import numba
 
@@ -579,7 +584,9 @@ def main() -> None:
                 calls = methods(sc)
                 t = time_alone(calls, reps) if args.alone else time_interleaved(calls, reps)
                 if not first:
-                    first = dict(t, title=f"{scene_name} {W}x{H}, 20 iterations, load {load().split()[0]}")  # type: ignore[arg-type]
+                    # The host goes in the title: the same code runs several times slower on another CPU.
+                    first = dict(t, title=f"{scene_name} {W}x{H}, {ITERS} iterations, {llvm_target()}, "
+                                          f"load {load().split()[0]}")  # type: ignore[arg-type]
                 how = "each method alone" if args.alone else "interleaved"
                 print(f"\n== {scene_name} {W}x{H}, B = 1, {how} (load before/after: {load()}) ==")
                 print(f"{'method':36s} {'ms/iter':>9s} {'FPS':>7s} {'x fused':>8s} {'peak RSS MiB':>13s} {'numpy MiB':>10s}")
