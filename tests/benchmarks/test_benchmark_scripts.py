@@ -10,6 +10,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 BENCH = Path(__file__).resolve().parents[2] / "benchmarks"
@@ -88,3 +89,35 @@ def test_campaign_benchmark_measures_in_process_and_two_workers_with_identical_o
     out = _run(str(BENCH / "bench_campaign.py"), "--quick", "--workers", "0", "2").stdout
     _campaign_rows(out, {0, 2})
     assert "outputs byte-identical across worker counts: True" in out, out
+
+
+def test_speed_figure_is_readable_and_names_the_host(monkeypatch):
+    """The README's speed figure (``--figure``), drawn from made-up timings of every method the
+    benchmark times: every bar visible, no text on text, the legend outside, DOC and DOC+ in their
+    family colours, and the title (with the host's LLVM target) kept."""
+    import importlib.util
+
+    import docvo.viz.figures as figures
+    from docvo.testing.figures import problems
+    from docvo.viz.style import FAMILY_COLOURS, family
+
+    spec = importlib.util.spec_from_file_location("bench_correction", BENCH / "bench_correction.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    drawn = []
+    monkeypatch.setattr(figures, "save_figure", lambda fig, path, dpi=120: drawn.append(fig))
+    seconds = {"DOC docvo fused": 0.5, "DOC docvo autograd": 2.1, "DOC reference (Monodepth2 layers)": 1.5,
+               "DOC kornia": 2.8, "DOC+ docvo fused": 0.9, "DOC+ docvo autograd": 3.9}
+    title = f"two-planes 832x256, 20 iterations, {bench.llvm_target()}, load 1.0"
+    bench.speed_figure(dict(seconds, title=title), "unused.png")
+    fig = drawn[0]
+    found = problems(fig)
+    assert not any(found.values()), found
+    ax = fig.axes[0]
+    assert ax.get_title() == title
+    edges = {label.get_text(): patch.get_edgecolor()[:3] for label, patch in zip(ax.get_yticklabels(), ax.patches)}
+    from matplotlib.colors import to_rgb
+
+    assert len(edges) == len(seconds)
+    for name, colour in edges.items():
+        assert np.allclose(colour, to_rgb(FAMILY_COLOURS[family(name)])), name
