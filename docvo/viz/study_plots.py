@@ -14,7 +14,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from docvo.viz.figures import new_figure, save_figure
-from docvo.viz.style import legend_outside, plain_ticks, series_styles
+from docvo.viz.style import OTHER_COLOURS, legend_outside, plain_ticks, row_colours, series_styles
 
 
 def plot_convergence_frequency(summary: Mapping[str, Any], path: str | os.PathLike[str], success_rot_deg: float, success_trans_m: float) -> None:
@@ -245,13 +245,17 @@ def _finite_or(v: float | None, default: float) -> float:
 
 
 def plot_paired_differences(comparisons: Sequence[Mapping[str, Any]] | Mapping[str, Sequence[Mapping[str, Any]]],
-                            path: str | os.PathLike[str], xlabel: str) -> None:
+                            path: str | os.PathLike[str], xlabel: str,
+                            families: Mapping[str, str] | None = None) -> None:
     """Each comparison's paired difference (``difference``: an interval dict) as a point with its 95 %
     interval, one line per comparison labelled ``treatment`` (a forest plot), zero marked; a
     comparison without an interval (one cell) is drawn as a hollow point.  A mapping ``panel title
-    -> comparisons`` (the same treatments in each) draws one panel per entry, side by side."""
+    -> comparisons`` (the same treatments in each) draws one panel per entry, side by side.  Each row
+    is in its method family's colour (:func:`docvo.viz.style.row_colours`; ``families`` names the
+    family of rows whose label does not)."""
     panels = dict(comparisons) if isinstance(comparisons, Mapping) else {"": comparisons}
     labels = list(dict.fromkeys(c["treatment"] for cs in panels.values() for c in cs))
+    colours = row_colours(labels, families)
     fig = new_figure(figsize=(3.0 + 3.2 * len(panels) if len(panels) > 1 else 7.5, 0.8 + 0.32 * max(len(labels), 1)))
     axes = fig.subplots(1, len(panels), sharey=True, squeeze=False)[0]
     for ax, (title, cs) in zip(axes, panels.items()):
@@ -259,9 +263,9 @@ def plot_paired_differences(comparisons: Sequence[Mapping[str, Any]] | Mapping[s
             d = c["difference"]
             y = len(labels) - 1 - labels.index(c["treatment"])
             if d["low"] is None:
-                ax.plot([d["estimate"]], [y], "o", mfc="none", color="C0")
+                ax.plot([d["estimate"]], [y], "o", mfc="none", color=colours[c["treatment"]])
             else:
-                ax.errorbar([d["estimate"]], [y], xerr=[[d["estimate"] - d["low"]], [d["high"] - d["estimate"]]], fmt="o", color="C0", capsize=3)
+                ax.errorbar([d["estimate"]], [y], xerr=[[d["estimate"] - d["low"]], [d["high"] - d["estimate"]]], fmt="o", color=colours[c["treatment"]], capsize=3)
         ax.axvline(0.0, color="k", lw=0.8)
         ax.set_xlabel(xlabel if len(panels) == 1 else "", fontsize=8)
         if title:
@@ -278,7 +282,8 @@ def plot_paired_differences(comparisons: Sequence[Mapping[str, Any]] | Mapping[s
 def plot_mask_quality(summary: Mapping[str, Any], labels: Mapping[str, str], path: str | os.PathLike[str]) -> None:
     """Precision (left) and recall (right) of each mask, one row per mask of ``labels`` (key ->
     label), one marker per scene variant of ``summary`` (``mask-quality``'s ``variants``) with its
-    95 % interval, variants offset vertically within a row so none hides another; legend below."""
+    95 % interval, variants offset vertically within a row so none hides another; legend below.  The
+    variants are scenes, not methods, so they take none of the method families' colours."""
     keys = [k for k in labels if any(k in v["masks"] for v in summary.values())]
     names = list(summary)
     fig = new_figure(figsize=(10.0, 1.2 + 0.36 * len(keys)))
@@ -298,7 +303,7 @@ def plot_mask_quality(summary: Mapping[str, Any], labels: Mapping[str, str], pat
                 lo = e if iv["low"] is None else 100 * iv["low"]
                 hi = e if iv["high"] is None else 100 * iv["high"]
                 ax.errorbar([e], [y], xerr=[[e - lo], [hi - e]], fmt=markers[j % len(markers)], ms=4, capsize=2, lw=1,
-                            color=f"C{j % 10}", label=None if name in seen else name)
+                            color=OTHER_COLOURS[j % len(OTHER_COLOURS)], label=None if name in seen else name)
                 seen.add(name)
         ax.set_xlim(-3, 103)
         ax.set_xlabel(f"{metric} (%)", fontsize=8)

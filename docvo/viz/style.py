@@ -19,7 +19,8 @@ that a series drawn exactly over another never hides it (its edges, dashes' gaps
 
 from __future__ import annotations
 
-from typing import Any, Iterable
+import re
+from typing import Any, Iterable, Mapping
 
 #: Family -> colour (matplotlib's tab10 where it has one).
 FAMILY_COLOURS: dict[str, str] = {
@@ -38,9 +39,14 @@ MARKERS: tuple[str, ...] = ("o", "s", "^", "D", "v", "P", "X", "*")
 _START = ("initial poses", "none", "pose-cnn alone", "do nothing", "noisy init")
 
 
+#: A leading item tag, as the paper's Table III names its rows: ``(a) DOC w/o mask``.
+_ITEM_TAG = re.compile(r"^\([a-z0-9]{1,3}\)\s*")
+
+
 def family(label: str) -> str | None:
-    """The method family of a series label (module docstring), None for any other series."""
-    s = label.strip().lower()
+    """The method family of a series label (module docstring), None for any other series; a
+    leading item tag (``(h) DOC+``) is skipped."""
+    s = _ITEM_TAG.sub("", label.strip().lower())
     if s == "ground truth":
         return "ground truth"
     if s.startswith(_START):
@@ -77,6 +83,23 @@ def series_styles(labels: Iterable[str], base_width: float = 1.0, step: float = 
             colour = _shade(FAMILY_COLOURS[fam], k)
         out[label] = {"color": colour, "ls": LINE_STYLES[j % len(LINE_STYLES)], "marker": MARKERS[j % len(MARKERS)],
                       "lw": min(base_width + step * (len(names) - 1 - j), widest)}
+    return out
+
+
+def row_colours(labels: Iterable[str], families: Mapping[str, str] | None = None) -> dict[str, str]:
+    """``label -> colour`` for rows that never overlap (one per line of a forest plot): each row its
+    family's own colour, unshaded, the family from ``families`` (label -> family, for rows whose
+    label does not name their method, such as ``(f) d_m = 2 m``) or else from the label; other rows
+    the remaining colours in order."""
+    out: dict[str, str] = {}
+    others = 0
+    for label in dict.fromkeys(labels):
+        fam = (families or {}).get(label) or family(label)
+        if fam in FAMILY_COLOURS:
+            out[label] = FAMILY_COLOURS[fam]
+        else:
+            out[label] = OTHER_COLOURS[others % len(OTHER_COLOURS)]
+            others += 1
     return out
 
 

@@ -98,6 +98,25 @@ def test_paired_differences(drawn, make_interval):
     readable(drawn[0])
 
 
+def test_paired_differences_rows_in_their_family_colour(drawn, make_interval):
+    """The ablation's forest plot: a row is in its method's colour whether its label names the
+    method (``(h) DOC+``, item tag and all) or the preset says it (``(f) d_m = 2 m`` is DOC); a
+    plug-in row gets a colour of its own."""
+    from matplotlib.colors import to_hex
+
+    from docvo.viz.style import FAMILY_COLOURS
+
+    rows = ("(a) DOC w/o mask", "(h) DOC+", "(f) d_m = 2 m", "LBFGS (kornia warp)")
+    comps = [{"treatment": r, "difference": make_interval(0.1 * i)} for i, r in enumerate(rows)]
+    study_plots.plot_paired_differences(comps, "unused.png", "difference", families={"(f) d_m = 2 m": "doc"})
+    fig = drawn[0]
+    readable(fig)
+    by_row = dict(zip(rows, (to_hex(c.lines[0].get_color()) for c in fig.axes[0].containers), strict=True))
+    assert by_row["(a) DOC w/o mask"] == by_row["(f) d_m = 2 m"] == FAMILY_COLOURS["doc"]
+    assert by_row["(h) DOC+"] == FAMILY_COLOURS["doc+"]
+    assert by_row["LBFGS (kornia warp)"] not in FAMILY_COLOURS.values()
+
+
 def _poses(n: int, bend: float = 0.0) -> np.ndarray:
     T = np.tile(np.eye(4), (n, 1, 1))
     T[:, 2, 3] = np.arange(n, dtype=float)
@@ -145,6 +164,7 @@ def test_one_colour_per_method_in_every_figure():
     assert run["DOC"]["color"] == study["DOC lr=0.005"]["color"] == opt["Adam (paper)"]["color"]
     assert run["DOC+"]["color"] == study["DOC+ lr=0.005"]["color"]
     assert family("Gauss-Newton, 3 levels") == family("Gauss-Newton") == "gauss-newton"
+    assert family("(h) DOC+") == "doc+" and family("(e) DOC w/ SSIM") == "doc"   # Table III's item tags
     assert opt["Gauss-Newton"]["color"] != opt["Levenberg-Marquardt"]["color"]
     doc_variants = [study[r] for r in ROWS[:3]]
     assert len({(s["color"], str(s["ls"])) for s in doc_variants}) == 3

@@ -130,5 +130,6 @@ def report(out: Path, s: PresetSettings, done: list[tuple[StudyScene, dict[str, 
         text += "\n" + sequence_markdown(r["rows"], r["cells"], f"## {n}") + "\n\n" + markdown_table(*verdict_rows(r["verdicts"])) + "\n"
     write_bytes_atomic(out / "ablation.md", text.encode())
     rte = {n: [c for c in r["comparisons"] if c["metric"] == "rte_percent" and c["treatment"] != "initial poses"] for n, r in per_scene.items()}
-    plot_paired_differences(rte, out / "ablation_differences.png", f"RTE improvement over {REFERENCE} (points), paired by cell")
+    plot_paired_differences(rte, out / "ablation_differences.png", f"RTE improvement over {REFERENCE} (points), paired by cell",
+                            families={label: method for label, (method, _) in ROWS.items()})
     return doc
