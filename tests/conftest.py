@@ -16,6 +16,29 @@ settings.register_profile("deep", max_examples=500, deadline=None, suppress_heal
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
 
 
+def pytest_sessionstart(session: pytest.Session) -> None:
+    """Under xdist, the controller fills numba's disk cache of the fused kernels before the workers
+    start: two processes side by side, one per dtype the suite uses (float32 and float64), each
+    warming every optimiser family (:func:`docvo.correction.warm_up.warm_up`). On a fresh checkout
+    the workers, and the CLI, notebook and Dask processes they start, would otherwise each compile
+    the same kernels (about 20 s per family and dtype here); with a full cache this costs the two
+    processes' start-up (a few seconds)."""
+    import subprocess
+    import sys
+
+    config = session.config
+    if hasattr(config, "workerinput") or getattr(config.option, "dist", "no") == "no":
+        return
+    code = "import sys, torch; from docvo.correction.warm_up import warm_up; warm_up(dtypes=(getattr(torch, sys.argv[1]),))"
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+    procs = [subprocess.Popen([sys.executable, "-c", code, dtype], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+             for dtype in ("float32", "float64")]
+    for p in procs:
+        _, err = p.communicate(timeout=600)
+        if p.returncode != 0:  # the tests would fail on it too, with a test's name: say it once here
+            print(f"numba warm-up failed (exit {p.returncode}): {err.strip()[-2000:]}", file=sys.stderr)
+
+
 @pytest.fixture(scope="session")
 def gl_context() -> str:
     """The GL renderer string; skips the test when no off-screen context can be made."""

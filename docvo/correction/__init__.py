@@ -14,4 +14,5 @@ gauss_newton -- IRLS normal equations with analytic warp Jacobians; Gauss-Newton
 guards -- best iterate, non-finite iterates, refusal of a pose that lost the overlap.
 pyramid, coarse_to_fine -- image pyramids; the optimiser run level by level.
 fused -- the numba CPU kernels of the energy, its gradient and the normal equations.
+warm_up -- the fused kernels compiled (or loaded from numba's disk cache) ahead of timed or parallel work.
 """

@@ -18,6 +18,7 @@ import numpy as np
 
 from docvo.correction.config import DOCConfig
 from docvo.correction.pyramid import max_pyramid_levels
+from docvo.correction.warm_up import warm_up
 from docvo.data.atomic import prepare_output_dir, write_bytes_atomic, write_json_atomic
 from docvo.metrics.trajectory import evaluate
 from docvo.study.intervals import Interval, bootstrap_interval
@@ -66,25 +67,6 @@ def row_label(noise: str, row: str) -> str:
     return f"{noise}: {row}"
 
 
-def warm_up(configs: list[DOCConfig]) -> None:
-    """One small untimed ``refine_pair`` (float32, 128 x 48, two planes) per configuration: the
-    process loads each kernel from numba's disk cache before the timed runs, so that the first row
-    of a cell does not pay for it (in a 4-frame run it had doubled that row's time per frame)."""
-    import torch
-
-    from docvo.correction.refine import refine_pair
-    from docvo.geometry.se3 import pose_exp
-    from docvo.synthetic.planes import default_intrinsics, render_planes, two_planes
-
-    H, W = 48, 128
-    K = default_intrinsics(H, W)
-    T = pose_exp(torch.tensor([0.0, 0.01, 0.0, 0.05, 0.0, 0.1], dtype=torch.float64))
-    (i1, d1, _), (i2, d2, _) = (render_planes(two_planes(), pose, K, H, W) for pose in (torch.eye(4, dtype=torch.float64), T))
-    f32 = [v[None].to(torch.float32) for v in (i1, i2, d1, d2)]
-    for cfg in configs:
-        refine_pair(*f32, K.to(torch.float32), T[None].to(torch.float32), replace(cfg, iterations=2, pyramid_iterations=None))
-
-
 def cell(s: PresetSettings, scene: StudyScene) -> dict[str, Any]:
     """One (scene, seed) cell: every noise model and row on one rendered ``s.sequence_frames``-frame
     sequence with the renderer's exact depth and explainability, every row of a noise model from the
@@ -97,7 +79,9 @@ def cell(s: PresetSettings, scene: StudyScene) -> dict[str, Any]:
     fit = max_pyramid_levels(scene.size[1], scene.size[0])
     configs = {name: replace(DOCConfig(), **changes) for name, changes in ROWS.items()}
     configs = {name: replace(cfg, pyramid_levels=min(cfg.pyramid_levels, fit)) for name, cfg in configs.items()}
-    warm_up(list(configs.values()))
+    # Each row's kernels loaded before the timed runs: in a 4-frame run the first row's load had
+    # doubled its time per frame.
+    warm_up(configs.values())
     rows: dict[str, dict[str, Any]] = {}
     for noise_name, noise in SEQUENCE_NOISE.items():
         init = NoisyGroundTruthPoses(gt, PoseNoise(**noise), seed=scene.seed)
