@@ -123,20 +123,24 @@ def plot_final_errors(final_errors: Mapping[str, tuple[np.ndarray, np.ndarray]],
 def plot_learning_rate_choice(path: str | os.PathLike[str], choice: Mapping[str, Any]) -> None:
     """Success rate (Wilson 95 % intervals) and median final rotation error against the Adam rate,
     on the tuning seeds and (where ``choice`` has them) the held-out seeds (``choice`` of
-    :func:`docvo.study.presets.learning_rate.choose_learning_rate`), the chosen rate dotted."""
+    :func:`docvo.study.presets.learning_rate.choose_learning_rate`), the chosen rate dotted; both
+    splits in DOC's colour (the second a shade of it)."""
     lrs = np.array([float(k) for k in choice["per_rate"]])
     splits = [("tuning seeds", lambda v: v, "o-")]
     if all("held_out" in v for v in choice["per_rate"].values()):
         splits.append(("held-out seeds", lambda v: v["held_out"], "s--"))
     fig = new_figure(figsize=(9, 3.4))
     a, b = fig.subplots(1, 2)
+    # Both splits are DOC's Adam: DOC's colour and a shade of it, told apart by marker and dashes.
+    shades = series_styles([f"DOC, {name}" for name, _, _ in splits])
     for j, (name, get, style) in enumerate(splits):
+        colour = shades[f"DOC, {name}"]["color"]
         vals = [get(v) for v in choice["per_rate"].values()]
         y = np.array([v["success_rate"] for v in vals])
         lo, hi = _interval_bounds([v.get("success_interval") for v in vals], y)
         x = lrs * 1.05 ** (j - (len(splits) - 1) / 2)
-        a.errorbar(x, y, yerr=[y - lo, hi - y], fmt=style, ms=4, capsize=2, label=name, color=f"C{j}")
-        b.plot(x, [v["median_final_rot_deg"] for v in vals], style, ms=4, label=name, color=f"C{j}")
+        a.errorbar(x, y, yerr=[y - lo, hi - y], fmt=style, ms=4, capsize=2, label=name, color=colour)
+        b.plot(x, [v["median_final_rot_deg"] for v in vals], style, ms=4, label=name, color=colour)
     a.set(xscale="log", xlabel="Adam learning rate", ylabel="frequency of convergence", ylim=(-0.03, 1.03))
     b.set(xscale="log", yscale="log", xlabel="Adam learning rate", ylabel="median final rotation error (deg)")
     for ax in (a, b):
