@@ -1,4 +1,5 @@
-"""Test-suite configuration: hypothesis profiles and the ``gl`` marker.
+"""Test-suite configuration: hypothesis profiles, the ``gl`` marker, and numba's kernel cache
+filled before xdist's workers start.
 
 Profiles: ``default`` (fast, used by ``make test``) and ``deep`` (many more examples), selected with
 ``HYPOTHESIS_PROFILE=deep``.
@@ -34,7 +35,11 @@ def pytest_sessionstart(session: pytest.Session) -> None:
     procs = [subprocess.Popen([sys.executable, "-c", code, dtype], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
              for dtype in ("float32", "float64")]
     for p in procs:
-        _, err = p.communicate(timeout=600)
+        try:
+            _, err = p.communicate(timeout=600)
+        except subprocess.TimeoutExpired:  # the workers then compile what they need themselves
+            p.kill()
+            _, err = p.communicate()
         if p.returncode != 0:  # the tests would fail on it too, with a test's name: say it once here
             print(f"numba warm-up failed (exit {p.returncode}): {err.strip()[-2000:]}", file=sys.stderr)
 
