@@ -14,7 +14,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from docvo.viz.figures import new_figure, save_figure
-from docvo.viz.style import OTHER_COLOURS, legend_outside, plain_ticks, row_colours, series_styles
+from docvo.viz.style import OTHER_COLOURS, family_colour, legend_outside, plain_ticks, row_colours, series_styles
 
 
 def plot_convergence_frequency(summary: Mapping[str, Any], path: str | os.PathLike[str], success_rot_deg: float, success_trans_m: float) -> None:
@@ -131,10 +131,8 @@ def plot_learning_rate_choice(path: str | os.PathLike[str], choice: Mapping[str,
         splits.append(("held-out seeds", lambda v: v["held_out"], "s--"))
     fig = new_figure(figsize=(9, 3.4))
     a, b = fig.subplots(1, 2)
-    # Both splits are DOC's Adam: DOC's colour and a shade of it, told apart by marker and dashes.
-    shades = series_styles([f"DOC, {name}" for name, _, _ in splits])
     for j, (name, get, style) in enumerate(splits):
-        colour = shades[f"DOC, {name}"]["color"]
+        colour = family_colour("doc", j)  # both splits are DOC's Adam, told apart by marker and dashes
         vals = [get(v) for v in choice["per_rate"].values()]
         y = np.array([v["success_rate"] for v in vals])
         lo, hi = _interval_bounds([v.get("success_interval") for v in vals], y)

@@ -62,6 +62,30 @@ def family(label: str) -> str | None:
     return None
 
 
+def family_colour(fam: str, variant: int = 0) -> str:
+    """The colour of the ``variant``-th series of family ``fam`` in one figure: the family's own
+    colour for the first (0), darker or lighter shades of it for the later ones."""
+    return _shade(FAMILY_COLOURS[fam], variant)
+
+
+def _colours(labels: Iterable[str], families: Mapping[str, str] | None, shade: bool) -> dict[str, str]:
+    """``label -> colour`` in order: a family's colour (its later variants shaded if ``shade``), the
+    family from ``families`` or else from the label; other series the remaining colours in order."""
+    out: dict[str, str] = {}
+    used_in_family: dict[str, int] = {}
+    others = 0
+    for label in dict.fromkeys(labels):
+        fam = (families or {}).get(label) or family(label)
+        if fam in FAMILY_COLOURS:
+            k = used_in_family.get(fam, 0)
+            used_in_family[fam] = k + 1
+            out[label] = family_colour(fam, k if shade else 0)
+        else:
+            out[label] = OTHER_COLOURS[others % len(OTHER_COLOURS)]
+            others += 1
+    return out
+
+
 def series_styles(labels: Iterable[str], base_width: float = 1.0, step: float = 0.6, widest: float = 3.4) -> dict[str, dict[str, Any]]:
     """``label -> {"color", "ls", "marker", "lw"}`` for the series of one figure, in drawing order:
     the colour from the family (shaded for its later variants), the line style and marker from the
@@ -69,21 +93,10 @@ def series_styles(labels: Iterable[str], base_width: float = 1.0, step: float = 
     ``widest``), so that a series drawn exactly over an earlier one leaves the earlier one's edges in
     sight."""
     names = list(dict.fromkeys(labels))
-    out: dict[str, dict[str, Any]] = {}
-    used_in_family: dict[str, int] = {}
-    others = 0
-    for j, label in enumerate(names):
-        fam = family(label)
-        if fam is None:
-            colour = OTHER_COLOURS[others % len(OTHER_COLOURS)]
-            others += 1
-        else:
-            k = used_in_family.get(fam, 0)
-            used_in_family[fam] = k + 1
-            colour = _shade(FAMILY_COLOURS[fam], k)
-        out[label] = {"color": colour, "ls": LINE_STYLES[j % len(LINE_STYLES)], "marker": MARKERS[j % len(MARKERS)],
-                      "lw": min(base_width + step * (len(names) - 1 - j), widest)}
-    return out
+    colours = _colours(names, None, shade=True)
+    return {label: {"color": colours[label], "ls": LINE_STYLES[j % len(LINE_STYLES)], "marker": MARKERS[j % len(MARKERS)],
+                    "lw": min(base_width + step * (len(names) - 1 - j), widest)}
+            for j, label in enumerate(names)}
 
 
 def row_colours(labels: Iterable[str], families: Mapping[str, str] | None = None) -> dict[str, str]:
@@ -91,16 +104,7 @@ def row_colours(labels: Iterable[str], families: Mapping[str, str] | None = None
     family's own colour, unshaded, the family from ``families`` (label -> family, for rows whose
     label does not name their method, such as ``(f) d_m = 2 m``) or else from the label; other rows
     the remaining colours in order."""
-    out: dict[str, str] = {}
-    others = 0
-    for label in dict.fromkeys(labels):
-        fam = (families or {}).get(label) or family(label)
-        if fam in FAMILY_COLOURS:
-            out[label] = FAMILY_COLOURS[fam]
-        else:
-            out[label] = OTHER_COLOURS[others % len(OTHER_COLOURS)]
-            others += 1
-    return out
+    return _colours(labels, families, shade=False)
 
 
 #: The k-th variant of a family: its colour mixed with black (> 0) or white (< 0) by this much.

@@ -97,6 +97,8 @@ def test_speed_figure_is_readable_and_names_the_host(monkeypatch):
     family colours, and the title (with the host's LLVM target) kept."""
     import importlib.util
 
+    from matplotlib.colors import to_rgb
+
     import docvo.viz.figures as figures
     from docvo.testing.figures import problems
     from docvo.viz.style import FAMILY_COLOURS, family
@@ -116,8 +118,6 @@ def test_speed_figure_is_readable_and_names_the_host(monkeypatch):
     ax = fig.axes[0]
     assert ax.get_title() == title
     edges = {label.get_text(): patch.get_edgecolor()[:3] for label, patch in zip(ax.get_yticklabels(), ax.patches)}
-    from matplotlib.colors import to_rgb
-
     assert len(edges) == len(seconds)
     for name, colour in edges.items():
         assert np.allclose(colour, to_rgb(FAMILY_COLOURS[family(name)])), name
