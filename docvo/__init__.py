@@ -32,10 +32,10 @@ _API: dict[str, str] = {
     "refine_triplet": "docvo.correction.refine", "CorrectionResult": "docvo.correction.results",
     "TripletResult": "docvo.correction.results",
     # the method interface: any pose-correction method, docvo's own included
-    "PairInput": "docvo.correction.method", "TripletInput": "docvo.correction.method",
-    "MethodResult": "docvo.correction.method", "PoseCorrectionMethod": "docvo.correction.method",
-    "MethodError": "docvo.correction.method", "DOCMethod": "docvo.correction.builtin_methods",
-    "DOCPlusMethod": "docvo.correction.builtin_methods", "make_method": "docvo.vo.method_registry",
+    "PairInput": "docvo.correction.method_interface", "TripletInput": "docvo.correction.method_interface",
+    "MethodResult": "docvo.correction.method_interface", "PoseCorrectionMethod": "docvo.correction.method_interface",
+    "MethodError": "docvo.correction.method_interface", "DOCMethod": "docvo.correction.doc_methods",
+    "DOCPlusMethod": "docvo.correction.doc_methods", "make_method": "docvo.vo.method_registry",
     "register_method": "docvo.vo.method_registry",
     # metrics
     "evaluate": "docvo.metrics.trajectory", "EvaluationResult": "docvo.metrics.trajectory",

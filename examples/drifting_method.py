@@ -10,8 +10,8 @@ import math
 
 import torch
 
-from docvo.correction.builtin_methods import DOCMethod
-from docvo.correction.method import MethodResult, PairInput
+from docvo.correction.doc_methods import DOCMethod
+from docvo.correction.method_interface import MethodResult, PairInput
 
 
 class DriftingDOC:

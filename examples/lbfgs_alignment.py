@@ -1,7 +1,7 @@
 """A pose-correction method written outside docvo, as a user would write one: direct photometric
 alignment of the two frames with kornia's depth warp, minimised by ``torch.optim.LBFGS``.
 
-It implements docvo's method interface (``docvo.correction.method``): a pair method gets one frame
+It implements docvo's method interface (``docvo.correction.method_interface``): a pair method gets one frame
 pair with depths, ``K`` and ``B`` initial poses ``T_prev_cur``, and returns the refined poses (and,
 optionally, every iterate).  Run it through the testbed with
 
@@ -15,7 +15,7 @@ import torch
 from kornia.geometry.conversions import axis_angle_to_rotation_matrix
 from kornia.geometry.depth import warp_frame_depth
 
-from docvo.correction.method import MethodResult, PairInput
+from docvo.correction.method_interface import MethodResult, PairInput
 
 
 def perturbed(T0: torch.Tensor, xi: torch.Tensor) -> torch.Tensor:

@@ -16,7 +16,7 @@
 #
 # The testbed is not only for DOC.  Any pose-correction method can be run through the same
 # rendered problems, property suite and studies, with the same exact ground truth, intervals and
-# figures, as long as it speaks docvo's **method interface** (`docvo.correction.method`):
+# figures, as long as it speaks docvo's **method interface** (`docvo.correction.method_interface`):
 #
 # * a `name` (its row label) and a `kind`, `"pair"` or `"triplet"`;
 # * `__call__(problem) -> MethodResult`.  A pair problem (`PairInput`) holds the two images
@@ -24,7 +24,7 @@
 #   `T_init (B, 4, 4)` of `T_prev_cur` (current camera into the previous one, OpenCV axes); the
 #   result holds the `B` refined poses and, optionally, every iterate.
 #
-# DOC and DOC+ are methods of this interface too (`docvo.correction.builtin_methods`): studies and
+# DOC and DOC+ are methods of this interface too (`docvo.correction.doc_methods`): studies and
 # sequence runs call them exactly as they call yours.  This lesson writes a method in a file of
 # its own, checks it against the packaged property suite, and runs the basin study on it beside
 # DOC.
@@ -73,9 +73,9 @@ from docvo.testing.rendered import RenderedPair, rendered_sequence
 
 # %%
 Path("my_method.py").write_text('''\
-"""My pose-correction methods (docvo's method interface, docvo.correction.method)."""
+"""My pose-correction methods (docvo's method interface, docvo.correction.method_interface)."""
 
-from docvo.correction.method import MethodResult, PairInput
+from docvo.correction.method_interface import MethodResult, PairInput
 
 
 class DoNothing:

@@ -18,7 +18,7 @@ from docvo.cli.options import (
     add_correction_options, add_output_options, add_render_options, add_source_options, experiment_settings, print_result,
     set_threads,
 )
-from docvo.vo.methods import METHODS
+from docvo.vo.default_rows import METHODS
 
 HELP = "render the street and compare none / DOC / DOC+"
 DESCRIPTION = ("Render (or reuse) the default street sequence, run the noisy-initialisation baseline, "

@@ -4,7 +4,7 @@ A user error is one line on stderr, ``docvo COMMAND: error: MESSAGE``, and exit 
 are the library's documented ones: :class:`docvo.errors.DataFormatError` (a bad file or layout) and
 every other ``ValueError`` (validation of an argument), ``OSError`` (a missing or unwritable file),
 :class:`sim.gl.GLUnavailableError` (no off-screen OpenGL here), an ``ImportError`` for a missing
-optional package, a :class:`docvo.correction.method.MethodError` (a plug-in method that breaks
+optional package, a :class:`docvo.correction.method_interface.MethodError` (a plug-in method that breaks
 the method interface: the message names it), and a campaign cell's :class:`docvo.study.execution.TaskFailed` caused by one of
 these (the message names the cell), and a ``MemoryError`` (the work did not fit this machine: the
 line says so and what to reduce).  Anything else (``TypeError``, ``KeyError``, ``AttributeError``,
@@ -78,7 +78,7 @@ def is_user_error(error: BaseException) -> bool:
         return is_user_error(error.__cause__)
     if isinstance(error, ImportError):
         return (error.name or "").split(".")[0] not in _OWN_PACKAGES
-    method = sys.modules.get("docvo.correction.method")  # a plug-in method that broke the interface
+    method = sys.modules.get("docvo.correction.method_interface")  # a plug-in method that broke the interface
     if method is not None and isinstance(error, method.MethodError):
         return True
     gl = sys.modules.get("sim.gl")  # a GLUnavailableError can only exist once sim.gl was imported

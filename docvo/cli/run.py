@@ -9,7 +9,7 @@ from typing import Any
 
 from docvo.cli.options import (add_correction_options, add_output_options, add_source_options, experiment_settings,
                                non_negative_int, positive_int, print_result, set_threads)
-from docvo.vo.methods import METHODS
+from docvo.vo.default_rows import METHODS
 
 HELP = "run none / DOC / DOC+ over a sequence"
 DESCRIPTION = "Run the VO pipeline over a sequence and write trajectories, metrics.json, plots and maps."
@@ -26,7 +26,7 @@ def configure(p: argparse.ArgumentParser) -> None:
                                 f"{ANALYTIC_FRAMES} frames at --working-size or {ANALYTIC_SIZE[0]}x{ANALYTIC_SIZE[1]})")
     p.add_argument("--method", nargs="+", default=list(METHODS), metavar="METHOD",
                    help=f"methods to run, in order: {', '.join(METHODS)} or a method's import path package.module:Name or "
-                        "path/to/file.py:Name (docvo.correction.method)")
+                        "path/to/file.py:Name (docvo.correction.method_interface)")
     p.add_argument("--frames", type=positive_int, default=None, help="use the first N frames (None = all)")
     p.add_argument("--seed", type=non_negative_int, default=0, help="seed of the noise models")
     add_source_options(p)

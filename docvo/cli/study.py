@@ -41,7 +41,7 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--method", action="append", default=[], metavar="SPEC",
                    help="an extra method run beside the preset's rows (basin, masks, optimizers; repeatable): a built-in name "
                         "(doc, doc+, gauss-newton, levenberg-marquardt, doc+gauss-newton) or an import path package.module:Name "
-                        "or path/to/file.py:Name (docvo.correction.method)")
+                        "or path/to/file.py:Name (docvo.correction.method_interface)")
     p.add_argument("--scene-param", type=key_value, action="append", default=[], metavar="KEY=VALUE",
                    help="parameter of the first --scene, e.g. n_moving_cars=4 (masks and ablation default to 4 moving cars on a street)")
     p.add_argument("--success-rot-deg", type=float, default=success["rot_deg"], help="success threshold on the final rotation error")

@@ -3,8 +3,8 @@
 config -- DOCConfig, EnergyTerms and the choices (losses, backends, optimisers); torch-free.
 refine -- refine_pair (DOC) and refine_triplet (DOC+), the entry points.
 results -- CorrectionResult and TripletResult.
-method -- the interface of any pose-correction method (PairInput, TripletInput, MethodResult, checks).
-builtin_methods -- DOC and DOC+ as methods of that interface (what studies and runs call).
+method_interface -- the interface of any pose-correction method (PairInput, TripletInput, MethodResult, checks).
+doc_methods -- DOC and DOC+ as methods of that interface (what studies and runs call).
 problem -- the structure of DOC and DOC+: frames, pose blocks, warps, weights, T_20 = T_10 T_21.
 energy -- the autograd energy: prepared frames, one directional error, doc_energy.
 photometric, masks -- error maps, truncation M_std, SSIM; occlusion masks.

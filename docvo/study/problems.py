@@ -14,7 +14,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from docvo.correction.method import PairInput, TripletInput
+from docvo.correction.method_interface import PairInput, TripletInput
 from docvo.vo.depth_sources import DepthSource, GroundTruthDepth, image_batch
 
 ExplainSource = Literal["none", "gt", "network"]

@@ -14,9 +14,9 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
-from docvo.correction.builtin_methods import DOCMethod, DOCPlusMethod
+from docvo.correction.doc_methods import DOCMethod, DOCPlusMethod
 from docvo.correction.config import DOCConfig
-from docvo.correction.method import MethodError, PoseCorrectionMethod, check_method, check_result
+from docvo.correction.method_interface import MethodError, PoseCorrectionMethod, check_method, check_result
 from docvo.geometry.se3 import pose_exp, relative_pose_error
 from docvo.study.perturbations import PerturbationTable
 from docvo.study.problems import PairProblem, TripletProblem

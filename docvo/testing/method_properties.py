@@ -1,4 +1,4 @@
-"""Properties any pair method of the interface (:mod:`docvo.correction.method`) should have on a
+"""Properties any pair method of the interface (:mod:`docvo.correction.method_interface`) should have on a
 rendered problem with exact depth, each a plain function that raises ``AssertionError`` with the
 measured values (pytest and hypothesis print them with the drawn example):
 
@@ -20,7 +20,7 @@ import torch
 
 from docvo.correction.config import DOCConfig
 from docvo.correction.energy import doc_energy, prepare_frame
-from docvo.correction.method import PairInput, PoseCorrectionMethod, check_result
+from docvo.correction.method_interface import PairInput, PoseCorrectionMethod, check_result
 from docvo.correction.problem import pair_problem
 from docvo.geometry.se3 import pose_log, relative_pose_error
 from docvo.testing.rendered import RenderedPair

@@ -10,7 +10,7 @@
 
 A drawn :class:`RenderedPair` is one frame pair ``(i-1, i)`` of a rendered sequence (scene or
 variant, seed, size), a perturbation ``T_init = T_gt @ exp(delta)`` of its true relative pose, and
-the problem in the method interface's form (:class:`docvo.correction.method.PairInput`).  Each
+the problem in the method interface's form (:class:`docvo.correction.method_interface.PairInput`).  Each
 distinct sequence is rendered **once** and cached on disk (``$DOCVO_RENDER_CACHE``, default
 ``~/.cache/docvo/rendered``; written atomically), so a property test with 50 examples renders each
 of its few sequences once, and later runs none.  Rendering needs off-screen OpenGL (``sim.gl``);
@@ -32,7 +32,7 @@ import numpy as np
 import torch
 from hypothesis import strategies as st
 
-from docvo.correction.method import PairInput
+from docvo.correction.method_interface import PairInput
 from docvo.geometry.se3 import pose_exp
 from docvo.study.problems import PairProblem, pair_from_sequence
 

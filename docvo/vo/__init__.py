@@ -1,6 +1,6 @@
 """Visual odometry over a sequence: the pipeline, its sources, experiments and their outputs.
 
-``methods``: the methods compared (``none``, ``doc``, ``doc+``) and their labels (torch-free);
+``default_rows``: the built-in rows of a run (``none``, ``doc``, ``doc+``) and their labels (torch-free);
 ``settings``: PoseNoise and ExperimentSettings (torch-free); ``pose_sources``: initial relative
 poses; ``depth_sources``: depth and explainability; ``pipeline``: ``run_sequence``, one method over
 a sequence; ``error_maps``: Fig. 3 material of a frame pair; ``point_cloud``: the Fig. 1 map;

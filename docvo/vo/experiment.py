@@ -28,7 +28,7 @@ from docvo.metrics.trajectory import EvaluationResult, default_segment_lengths, 
 from docvo.viz.run_plots import plot_error_maps, plot_frame_errors, plot_point_cloud_map, plot_top_view
 from docvo.vo.depth_sources import DepthSource, DepthSourceError, NetworkDepth, depth_source_from_spec, image_batch
 from docvo.vo.method_registry import make_method
-from docvo.vo.methods import METHOD_LABELS
+from docvo.vo.default_rows import METHOD_LABELS
 from docvo.vo.outputs import TrajectoryCheckpoint, method_slug, write_ground_truth, write_metrics
 from docvo.vo.pipeline import RunResult, run_sequence
 from docvo.vo.point_cloud import PointCloud, assemble_map, frame_points

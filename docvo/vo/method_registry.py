@@ -1,4 +1,4 @@
-"""Method names and import paths -> method objects (:mod:`docvo.correction.method`).
+"""Method names and import paths -> method objects (:mod:`docvo.correction.method_interface`).
 
 A *method spec* is one of
 
@@ -22,9 +22,9 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any, Callable
 
-from docvo.correction.builtin_methods import DOCMethod, DOCPlusMethod
+from docvo.correction.doc_methods import DOCMethod, DOCPlusMethod
 from docvo.correction.config import DOCConfig
-from docvo.correction.method import MethodError, PoseCorrectionMethod, check_method
+from docvo.correction.method_interface import MethodError, PoseCorrectionMethod, check_method
 
 Factory = Callable[[DOCConfig], PoseCorrectionMethod]
 

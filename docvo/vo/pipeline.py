@@ -1,15 +1,15 @@
 """Visual odometry over a sequence: initial relative poses, optionally refined by DOC or DOC+, chained.
 
-Methods (:data:`docvo.vo.methods.METHODS` names the built-in rows):
+Methods (:data:`docvo.vo.default_rows.METHODS` names the built-in rows):
 
 * ``none``: the initial relative poses as they come (the noisy-initialisation / Pose-CNN baseline).
 * ``doc``: every pair ``(i-1, i)`` refined by :func:`docvo.correction.refine.refine_pair`
-  (:class:`docvo.correction.builtin_methods.DOCMethod`).
+  (:class:`docvo.correction.doc_methods.DOCMethod`).
 * ``doc+``: the first pair by DOC (there is no ``i-2``), then for every ``i >= 2`` the triplet
   ``(i-2, i-1, i)`` by :func:`docvo.correction.refine.refine_triplet`, whose previous pose is the one already
   refined at ``i-1``; its re-refined value replaces it in the trajectory (docs/CONVENTIONS.md)
-  (:class:`docvo.correction.builtin_methods.DOCPlusMethod`).
-* any other method of the interface (:mod:`docvo.correction.method`), by name or import path,
+  (:class:`docvo.correction.doc_methods.DOCPlusMethod`).
+* any other method of the interface (:mod:`docvo.correction.method_interface`), by name or import path,
   exactly as DOC and DOC+: there is no private path for the built-ins.
 
 Poses chain as ``T_w_cur = T_w_prev @ T_prev_cur`` from ``T_w_0 = I`` (the estimate's world frame is
@@ -32,7 +32,7 @@ from torch import Tensor
 from tqdm import tqdm
 
 from docvo.correction.config import DOCConfig
-from docvo.correction.method import MethodError, MethodResult, PairInput, PoseCorrectionMethod, TripletInput, check_method, check_result
+from docvo.correction.method_interface import MethodError, MethodResult, PairInput, PoseCorrectionMethod, TripletInput, check_method, check_result
 from docvo.data.resize import at_resolution, resize_nearest
 from docvo.data.sequence import Sequence, check_frame_image
 from docvo.geometry.validation import check_intrinsics
@@ -202,7 +202,7 @@ def run_sequence(
         seq: the sequence (only images are needed for ``none``; depth comes from ``depth_source``).
         method: ``"none"``, ``"doc"``, ``"doc+"``, another method spec
             (:func:`docvo.vo.method_registry.make_method`: a built-in name or an import path) or a
-            method object (:mod:`docvo.correction.method`).  A triplet method keeps frame 1's
+            method object (:mod:`docvo.correction.method_interface`).  A triplet method keeps frame 1's
             initial pose and refines from the second triplet on.
         depth_source: depth and explainability; may be None for ``none``.
         pose_source: initial relative poses.

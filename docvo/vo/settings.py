@@ -11,7 +11,7 @@ import numpy as np
 
 from docvo.correction.config import DOCConfig
 from docvo.metrics.alignment import AlignMethod
-from docvo.vo.methods import METHODS
+from docvo.vo.default_rows import METHODS
 
 
 @dataclass(frozen=True)
@@ -83,7 +83,7 @@ class ExperimentSettings:
         unknown = [m for m in self.methods if m not in METHODS and ":" not in m]
         if unknown or not self.methods:
             raise ValueError(f"unknown method(s) {unknown}; choose from {', '.join(METHODS)} or give an import path "
-                             f"package.module:Name or path/to/file.py:Name (docvo.correction.method)")
+                             f"package.module:Name or path/to/file.py:Name (docvo.correction.method_interface)")
         if len(set(self.methods)) != len(self.methods):
             raise ValueError(f"a method is listed twice: {list(self.methods)}")
         # Checked here, before any frame is processed (they used to fail only after the whole run).

@@ -12,7 +12,7 @@ from docvo.cli import COMMANDS, build_parser, main
 from docvo.correction.config import LOSSES, OCCLUSION_FORMS, OPTIMIZERS, DOCConfig
 from docvo.study.registry import PRESETS
 from docvo.training.config import PRESETS as TRAIN_PRESETS
-from docvo.vo.methods import METHODS
+from docvo.vo.default_rows import METHODS
 from docvo.vo.settings import ExperimentSettings, PoseNoise
 
 

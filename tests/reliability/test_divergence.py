@@ -137,8 +137,8 @@ def test_pipeline_stops_naming_the_method_when_the_correction_returns_nan(method
     """Guard: if the correction ever returned a non-finite pose vector (unflagged: a bug, since its
     own guards fall back), the run stops with a MethodError naming the method and the frame, as for
     any method of the interface, and the poses before it are checkpointed, all finite."""
-    import docvo.correction.builtin_methods as builtin
-    from docvo.correction.method import MethodError
+    import docvo.correction.doc_methods as builtin
+    from docvo.correction.method_interface import MethodError
 
     def breaking(real, fields):
         def broken(*args, **kwargs):

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 import torch
 
-from docvo.correction.builtin_methods import DOCMethod
+from docvo.correction.doc_methods import DOCMethod
 from docvo.correction.config import DOCConfig
-from docvo.correction.method import MethodError, MethodResult, check_result, rigid_and_finite
+from docvo.correction.method_interface import MethodError, MethodResult, check_result, rigid_and_finite
 from docvo.geometry.se3 import pose_exp
 from docvo.study.perturbations import make_table
 from docvo.study.problems import pair_from_sequence, triplet_from_sequence
@@ -128,7 +128,7 @@ def test_import_paths(tmp_path, monkeypatch):
     module, attribute or a non-method say which."""
     f = tmp_path / "my_method.py"
     f.write_text(textwrap.dedent('''
-        from docvo.correction.method import MethodResult
+        from docvo.correction.method_interface import MethodResult
         class Mine:
             name, kind = "mine", "pair"
             def __call__(self, p):
@@ -153,7 +153,7 @@ def test_an_edited_method_file_is_imported_afresh(tmp_path):
     """A file-path method reflects the file as it is now (a notebook edits its method and resolves it
     again): an added class resolves and a changed one runs its new code."""
     f = tmp_path / "edited.py"
-    body = 'from docvo.correction.method import MethodResult\nclass A:\n    name, kind = "{}", "pair"\n' \
+    body = 'from docvo.correction.method_interface import MethodResult\nclass A:\n    name, kind = "{}", "pair"\n' \
            '    def __call__(self, p):\n        return MethodResult(T=p.T_init)\n'
     f.write_text(body.format("first"))
     assert make_method(f"{f}:A").name == "first"

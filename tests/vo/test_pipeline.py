@@ -152,7 +152,7 @@ class _Oracle:
     def __call__(self, p):
         import torch
 
-        from docvo.correction.method import MethodResult
+        from docvo.correction.method_interface import MethodResult
 
         self.calls += 1
         return MethodResult(T=torch.as_tensor(self.rel[self.calls - 1], dtype=p.T_init.dtype)[None])
@@ -167,7 +167,7 @@ class _Breaks:
         self.calls = 0
 
     def __call__(self, p):
-        from docvo.correction.method import MethodResult
+        from docvo.correction.method_interface import MethodResult
 
         self.calls += 1
         T = p.T_init.clone()
@@ -192,7 +192,7 @@ def test_a_method_object_runs_a_sequence(corridor):
 def test_a_broken_method_stops_the_run_naming_it_and_the_frame(corridor, tmp_path):
     """A non-rigid pose at frame 3 is a MethodError naming the method and the frame; the poses of
     frames 0-2 are checkpointed."""
-    from docvo.correction.method import MethodError
+    from docvo.correction.method_interface import MethodError
 
     init = NoisyGroundTruthPoses(corridor.poses, PoseNoise(), seed=0)
     saved = []
@@ -208,7 +208,7 @@ class _Triplet:
     name, kind = "my-triplet", "triplet"
 
     def __init__(self, first_pair):
-        from docvo.correction.builtin_methods import DOCPlusMethod
+        from docvo.correction.doc_methods import DOCPlusMethod
 
         self._inner = DOCPlusMethod()
         if first_pair:

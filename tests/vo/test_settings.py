@@ -6,12 +6,12 @@ import sys
 
 import pytest
 
-from docvo.vo.methods import METHOD_LABELS, METHODS
+from docvo.vo.default_rows import METHOD_LABELS, METHODS
 from docvo.vo.settings import ExperimentSettings, PoseNoise
 
 
 def test_methods_and_settings_import_without_torch():
-    code = "import sys, docvo.vo.methods, docvo.vo.settings; assert 'torch' not in sys.modules, 'torch'"
+    code = "import sys, docvo.vo.default_rows, docvo.vo.settings; assert 'torch' not in sys.modules, 'torch'"
     subprocess.run([sys.executable, "-c", code], check=True)
 
 

@@ -12,7 +12,7 @@ method** refines the two relative poses of three frames (DOC+'s form).  A method
 Frames and conventions are docvo's (``docs/CONVENTIONS.md``): ``T_prev_cur`` maps points of the
 current camera into the previous one (OpenCV axes), depth is planar z in metres with 0 = invalid,
 images are float RGB in [0, 1].  DOC, DOC+ and the Gauss-Newton / Levenberg-Marquardt settings are
-methods of this interface too (:mod:`docvo.correction.builtin_methods`); a study or a run treats
+methods of this interface too (:mod:`docvo.correction.doc_methods`); a study or a run treats
 every method alike (:mod:`docvo.vo.method_registry` resolves names and import paths).
 
 :func:`check_result` is what the testbed applies to every result: a wrong shape is the method's bug
@@ -135,7 +135,7 @@ def check_method(method: object, where: str = "") -> PoseCorrectionMethod:
     if missing or not callable(method):
         what = ", ".join(f"a string attribute {a!r}" for a in missing) + ("" if callable(method) else " and __call__(problem)")
         raise MethodError(f"method {label!r}{where} is not a pose-correction method: it needs {what.strip(', ')} "
-                          f"(docvo.correction.method)")
+                          f"(docvo.correction.method_interface)")
     if method.kind not in ("pair", "triplet"):
         raise MethodError(f"method {label!r}{where}: kind must be 'pair' or 'triplet', got {method.kind!r}")
     return method  # type: ignore[return-value]
@@ -163,7 +163,7 @@ def check_result(name: str, result: object, batch: int, where: str = "") -> tupl
     """
     if not isinstance(result, MethodResult) or not isinstance(result.T, Tensor):
         raise MethodError(f"method {name!r}{where} returned {type(result).__name__}, not a MethodResult with a tensor T "
-                          f"(docvo.correction.method.MethodResult)")
+                          f"(docvo.correction.method_interface.MethodResult)")
     T = result.T
     if tuple(T.shape) != (batch, 4, 4):
         raise MethodError(f"method {name!r}{where} returned T of shape {tuple(T.shape)}, expected ({batch}, 4, 4)")

@@ -1,4 +1,5 @@
-"""The visual-odometry methods a run can compare (torch-free: the CLI derives its choices from here).
+"""The default rows of a run: the built-in visual-odometry methods it compares and their labels
+(torch-free: the CLI derives its choices from here).
 
 * ``none``: the initial relative poses as they come (the noisy-initialisation / Pose-CNN baseline).
 * ``doc``: every pair ``(i-1, i)`` refined by DOC.

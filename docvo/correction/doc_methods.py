@@ -1,4 +1,4 @@
-"""docvo's own methods on the method interface (:mod:`docvo.correction.method`): DOC (pairs) and
+"""docvo's own methods on the method interface (:mod:`docvo.correction.method_interface`): DOC (pairs) and
 DOC+ (triplets) for any :class:`~docvo.correction.config.DOCConfig`, Adam or second order.
 
 Every study and sequence run reaches DOC and DOC+ through these classes, as it reaches a user's
@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from torch import Tensor
 
 from docvo.correction.config import DOCConfig
-from docvo.correction.method import MethodKind, MethodResult, PairInput, TripletInput
+from docvo.correction.method_interface import MethodKind, MethodResult, PairInput, TripletInput
 from docvo.correction.refine import refine_pair, refine_triplet
 from docvo.geometry.se3 import pose_exp
 
