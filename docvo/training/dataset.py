@@ -6,24 +6,22 @@ returns for a rendered, KITTI, TUM RGB-D or EuRoC directory, or an in-memory sce
 :class:`docvo.synthetic.stereo_corridor.StereoCorridor`).  This module imports no renderer.
 
 Sample ``i`` of a sequence is the target frame ``i`` for ``1 <= i <= len - 2`` with sources ``i - 1``
-and ``i + 1``.  Images are resized to the training size with ``cv2.resize`` (area averaging when
-shrinking, bilinear otherwise), whose pixel-centre rule ``u' = (u + 0.5) s - 0.5`` is the one of
-``docvo.geometry.camera.scale_intrinsics``, which scales ``K`` to match.  Ground-truth depth is resized with
-``INTER_NEAREST_EXACT`` (the nearest source pixel centre, never a blend across a depth edge).
-Resized frames are cached in memory (about ``2 * 3 * H * W * 4`` bytes a frame).
+and ``i + 1``.  Frames are brought to the training size by the rules the pipeline uses
+(:mod:`docvo.data.resize`: images area-averaged when shrinking, depth by the nearest pixel centre,
+``K`` by the half-pixel rule), so the networks train on what they later see.  Resized frames are
+cached in memory (about ``2 * 3 * H * W * 4`` bytes a frame).
 """
 
 from __future__ import annotations
 
 from typing import Any, Protocol, Sequence as SequenceType
 
-import cv2
 import numpy as np
 import torch
 from torch import Tensor
 from torch.utils.data import Dataset
 
-from docvo.geometry.camera import scale_intrinsics
+from docvo.data.resize import resize_image, resize_nearest, scaled_intrinsics
 from docvo.geometry.se3 import pose_inverse
 
 
@@ -39,22 +37,6 @@ class SequenceLike(Protocol):
     def depth(self, i: int) -> np.ndarray | None: ...
     @property
     def poses(self) -> np.ndarray | None: ...
-
-
-def resize_image(image: np.ndarray, height: int, width: int) -> np.ndarray:
-    """``(H, W, 3)`` float32 -> ``(height, width, 3)``, area averaging when shrinking, bilinear otherwise."""
-    H, W = image.shape[:2]
-    if (H, W) == (height, width):
-        return image
-    interp = cv2.INTER_AREA if height <= H and width <= W else cv2.INTER_LINEAR
-    return cv2.resize(image, (width, height), interpolation=interp)
-
-
-def resize_depth(depth: np.ndarray, height: int, width: int) -> np.ndarray:
-    """``(H, W)`` planar depth -> ``(height, width)`` by the nearest pixel centre (0 stays invalid)."""
-    if depth.shape == (height, width):
-        return depth
-    return cv2.resize(depth, (width, height), interpolation=cv2.INTER_NEAREST_EXACT)
 
 
 class FrameTriplets(Dataset):
@@ -88,8 +70,7 @@ class FrameTriplets(Dataset):
         self.K: list[Tensor] = []
         for seq in self.sequences:
             H, W = seq.image(0).shape[:2]
-            K = torch.as_tensor(np.asarray(seq.K), dtype=torch.float64)
-            self.K.append(scale_intrinsics(K, width / W, height / H).float())
+            self.K.append(torch.from_numpy(scaled_intrinsics(seq.K, (W, H), (width, height))).float())
         self._cache: dict[tuple[str, int, int], Tensor | None] = {}
 
     def __len__(self) -> int:
@@ -101,13 +82,13 @@ class FrameTriplets(Dataset):
             seq = self.sequences[s]
             if kind == "depth":
                 d = seq.depth(i)
-                value = None if d is None else torch.from_numpy(resize_depth(np.asarray(d, np.float32), self.height, self.width))[None]
+                value = None if d is None else torch.from_numpy(resize_nearest(np.asarray(d, np.float32), (self.width, self.height)))[None]
             else:
                 img = seq.image(i) if kind == "left" else seq.image_right(i)
                 if img is not None and not np.isfinite(img).all():  # named here, not as "image_src" deep in the loss
                     raise ValueError(f"sequence {s}, frame {i}: {kind} image has non-finite values (NaN or inf)")
                 value = None if img is None else torch.from_numpy(
-                    np.ascontiguousarray(resize_image(np.asarray(img, np.float32), self.height, self.width))
+                    np.ascontiguousarray(resize_image(np.asarray(img, np.float32), (self.width, self.height)))
                 ).permute(2, 0, 1).contiguous()
             self._cache[key] = value
         return self._cache[key]

@@ -11,6 +11,7 @@ import torch
 from torch.utils.data import default_collate
 
 from docvo.correction.photometric import l1_error
+from docvo.data.resize import resize_image, resize_nearest, scaled_intrinsics
 from docvo.geometry.warp import inverse_warp
 from docvo.networks.checkpoint import load_checkpoint, load_networks
 from docvo.synthetic.stereo_corridor import StereoCorridor
@@ -54,6 +55,17 @@ def test_dataset_resizes_and_scales_intrinsics(sequence: StereoCorridor) -> None
     K = torch.as_tensor(sequence.K)
     assert item["K"][0, 0] == pytest.approx(float(K[0, 0]) / 2)
     assert item["K"][0, 2] == pytest.approx((float(K[0, 2]) + 0.5) / 2 - 0.5)
+
+
+def test_dataset_resizes_by_the_pipelines_rules() -> None:
+    """Training frames equal :mod:`docvo.data.resize`'s, also where one side shrinks and the other
+    grows (area averaging, as at inference), so the networks train on what the pipeline feeds them."""
+    sequence = StereoCorridor(n=3, H=32, W=96)
+    for h, w in ((16, 48), (16, 192), (64, 48)):
+        item = FrameTriplets([sequence], h, w)[0]
+        assert torch.equal(item["cur"], torch.from_numpy(resize_image(sequence.image(1), (w, h))).permute(2, 0, 1))
+        assert torch.equal(item["depth"][0], torch.from_numpy(resize_nearest(sequence.depth(1), (w, h))))
+        assert torch.equal(item["K"], torch.from_numpy(scaled_intrinsics(sequence.K, (96, 32), (w, h))).float())
 
 
 def test_min_reprojection_ignores_invalid_sources() -> None:
