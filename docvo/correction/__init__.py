@@ -8,6 +8,7 @@ doc_methods -- DOC and DOC+ as methods of that interface (what studies and runs 
 problem -- the structure of DOC and DOC+: frames, pose blocks, warps, weights, T_20 = T_10 T_21.
 energy -- the autograd energy: prepared frames, one directional error, doc_energy.
 photometric, masks -- error maps, truncation M_std, SSIM; occlusion masks.
+error_maps -- the forward term's per-pixel error before and after a correction (Fig. 3), as numpy arrays.
 objective -- what the optimisers minimise: the Objective protocol, its autograd implementation, the backend choice.
 adam -- the one Adam iteration, for every backend.
 gauss_newton -- IRLS normal equations with analytic warp Jacobians; Gauss-Newton / Levenberg-Marquardt steps.

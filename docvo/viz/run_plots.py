@@ -23,9 +23,9 @@ from docvo.metrics.trajectory import frame_to_frame_errors, position_errors
 from docvo.viz.figures import new_figure, save_figure
 from docvo.viz.style import legend_outside, series_styles
 
-if TYPE_CHECKING:  # annotations only: viz draws what vo computes, it does not import vo
-    from docvo.vo.error_maps import ErrorMaps
-    from docvo.vo.point_cloud import PointCloud
+if TYPE_CHECKING:  # annotations: viz loads without torch (tests/layers checks them as imports all the same)
+    from docvo.correction.error_maps import ErrorMaps
+    from docvo.geometry.point_cloud import PointCloud
 
 Poses = NDArray[np.float64]
 

@@ -20,6 +20,7 @@ import numpy as np
 from docvo.correction.config import DOCConfig
 from docvo.correction.pyramid import check_pyramid_size
 from docvo.data.ply import write_ply
+from docvo.geometry.point_cloud import PointCloud, assemble_map, frame_points
 from docvo.data.resize import at_resolution, resize_nearest
 from docvo.data.run_directory import owned_output
 from docvo.data.sequence import Sequence
@@ -31,7 +32,6 @@ from docvo.vo.method_registry import make_method
 from docvo.vo.default_rows import METHOD_LABELS
 from docvo.vo.outputs import TrajectoryCheckpoint, method_slug, write_ground_truth, write_metrics
 from docvo.vo.pipeline import RunResult, run_sequence
-from docvo.vo.point_cloud import PointCloud, assemble_map, frame_points
 from docvo.vo.pose_sources import NetworkPoses, PoseSource, pose_source_from_spec
 from docvo.vo.settings import ExperimentSettings
 

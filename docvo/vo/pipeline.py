@@ -38,7 +38,7 @@ from docvo.data.sequence import Sequence, check_frame_image
 from docvo.geometry.validation import check_intrinsics
 from docvo.metrics.alignment import check_poses
 from docvo.vo.depth_sources import DepthSource, image_batch
-from docvo.vo.error_maps import ErrorMaps, error_maps
+from docvo.correction.error_maps import ErrorMaps, error_maps
 from docvo.vo.method_registry import make_method
 from docvo.vo.pose_sources import PoseSource
 
@@ -210,7 +210,7 @@ def run_sequence(
             source's explainability is used).
         working_size: ``(W, H)`` to resize images (and depth, masks, ``K``) to, or None.
         sample_frames: frames ``i >= 1`` whose forward error maps are recorded before and after
-            correction (:mod:`docvo.vo.error_maps`).
+            correction (:mod:`docvo.correction.error_maps`).
         checkpoint: called with the poses done so far every ``checkpoint_every`` frames, at the end,
             and, when the run raises (or is interrupted), with what was done before re-raising.
         progress: show a tqdm bar (frames/s).

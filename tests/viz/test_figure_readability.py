@@ -140,7 +140,7 @@ def test_frame_errors_with_coinciding_series(drawn):
 
 @pytest.mark.parametrize("method", ["initial poses (none)", "DOC, Depth-CNN depth"])
 def test_point_cloud_map(drawn, method):
-    from docvo.vo.point_cloud import PointCloud
+    from docvo.geometry.point_cloud import PointCloud
 
     rng = np.random.default_rng(0)
     # a street's proportions: 150 m long, 16 m wide, 3 m high (the height is what overprinted)

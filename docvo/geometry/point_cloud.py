@@ -1,4 +1,5 @@
-"""A point-cloud map from per-frame depth and estimated poses (paper, Fig. 1); :func:`docvo.data.ply.write_ply` writes it.
+"""Coloured point clouds: one frame's back-projected depth, and a map of many frames moved by their
+poses (paper, Fig. 1). :func:`docvo.data.ply.write_ply` writes one, :mod:`docvo.viz.run_plots` draws it.
 
 Every ``stride``-th pixel (in both directions) of each frame with ``0 < depth <= max_depth`` is
 back-projected (:func:`docvo.geometry.camera.backproject`, planar depth) and moved into the estimate's world

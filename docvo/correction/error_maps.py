@@ -2,6 +2,7 @@
 
 The forward term of the DOC energy, ``E_prev^cur``: ``I_prev`` warped into the current frame with
 ``D_cur`` and ``T_prev_cur`` (:func:`docvo.correction.energy.warp_term`), at the initial and at the refined pose.
+:class:`ErrorMaps` holds numpy arrays only: it is what :func:`docvo.viz.run_plots.plot_error_maps` draws.
 """
 
 from __future__ import annotations
