@@ -22,6 +22,11 @@ from contextlib import contextmanager
 from typing import Any, Iterator
 
 
+#: The environment variables that size OpenMP's, MKL's, OpenBLAS's and numba's pools when each loads:
+#: set in a child's environment before it imports numpy (the study's Dask workers, the test tasks).
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMBA_NUM_THREADS")
+
+
 def _loaded(name: str) -> Any:
     """The module ``name`` if it is installed (imported here), else None."""
     return importlib.import_module(name) if importlib.util.find_spec(name) is not None else None

@@ -18,6 +18,7 @@ from docvo.cli.options import (
     add_correction_options, add_output_options, add_render_options, add_source_options, experiment_settings, print_result,
     set_threads,
 )
+from docvo.networks.config import SHIPPED_CHECKPOINT
 from docvo.vo.default_rows import METHODS
 
 HELP = "render the street and compare none / DOC / DOC+"
@@ -25,14 +26,12 @@ DESCRIPTION = ("Render (or reuse) the default street sequence, run the noisy-ini
                "DOC and DOC+ with ground-truth depth, print a table like the paper's Table II.")
 
 DEMO_FRAMES = 150
-#: Shipped tiny networks, trained on street seeds 1-3 (the demo's seed 0 is held out); `make checkpoint`.
-DEMO_CHECKPOINT = "checkpoints/tiny_street/networks.pt"
 
 
 def configure(p: argparse.ArgumentParser) -> None:
     add_render_options(p, frames=DEMO_FRAMES)
     p.add_argument("--data", default="data/demo", help="where the rendered sequence is cached")
-    p.add_argument("--network-checkpoint", default=DEMO_CHECKPOINT,
+    p.add_argument("--network-checkpoint", default=SHIPPED_CHECKPOINT,
                    help="networks for the network rows (Pose-CNN alone, DOC/DOC+ from its poses); skipped when missing")
     p.add_argument("--no-networks", action="store_true", help="skip the network rows")
     add_source_options(p)

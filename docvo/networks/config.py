@@ -1,4 +1,5 @@
-"""Hyper-parameters of the Depth-CNN and the Pose-CNN (stored in every checkpoint; torch-free).
+"""Hyper-parameters of the Depth-CNN and the Pose-CNN (stored in every checkpoint; torch-free), and
+the path of the shipped checkpoint.
 
 :class:`DepthNetConfig` builds :class:`docvo.networks.depth_net.DepthNet`, :class:`PoseNetConfig`
 builds :class:`docvo.networks.pose_net.PoseNet`; ``docvo.training.config`` and the CLI read them
@@ -8,6 +9,11 @@ without loading torch.
 from __future__ import annotations
 
 from dataclasses import dataclass
+
+#: The shipped networks (``make checkpoint``: street seeds 1-3 to train, 4 to validate; the demo's
+#: seed 0 held out), relative to the repository root, where ``docvo demo`` and ``docvo run`` start.
+#: Here, torch-free, so that the CLI's defaults and help name it without loading torch.
+SHIPPED_CHECKPOINT = "checkpoints/tiny_street/networks.pt"
 
 
 @dataclass(frozen=True)

@@ -58,13 +58,10 @@ from pathlib import Path
 from typing import Any, Callable, Iterator, Sequence
 
 from docvo.study.cell_store import MISSING, PICKLE_PROTOCOL, CellStore, validate_key
-from docvo.threads import limit_threads, threads_limited
+from docvo.threads import THREAD_VARIABLES, limit_threads, threads_limited
 
 #: The environment variable of the fault injection described in the module docstring.
 KILL_WORKER_ONCE_VARIABLE = "DOCVO_KILL_WORKER_ONCE"
-
-#: Set to "1" in the local workers' environment before they start.
-THREAD_VARIABLES = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMBA_NUM_THREADS")
 
 #: How long :func:`run_tasks` tries to reach an existing scheduler before giving up (seconds).
 SCHEDULER_TIMEOUT_S = 5.0

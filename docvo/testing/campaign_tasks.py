@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-THREAD_VARIABLES = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMBA_NUM_THREADS")
+from docvo.threads import THREAD_VARIABLES
 
 
 def seeded_eigenvalues(seed: int, size: int = 64, sleep_s: float = 0.0, log: str | None = None) -> dict[str, Any]:

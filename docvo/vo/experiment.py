@@ -26,6 +26,7 @@ from docvo.data.run_directory import owned_output
 from docvo.data.sequence import Sequence
 from docvo.memory import BYTES_PER_PIXEL_CORRECTION, check_memory
 from docvo.metrics.trajectory import EvaluationResult, default_segment_lengths, evaluate
+from docvo.networks.config import SHIPPED_CHECKPOINT
 from docvo.viz.run_plots import plot_error_maps, plot_frame_errors, plot_point_cloud_map, plot_top_view
 from docvo.vo.depth_sources import DepthSource, DepthSourceError, NetworkDepth, depth_source_from_spec, image_batch
 from docvo.vo.method_registry import make_method
@@ -107,9 +108,6 @@ def _sources(seq: Sequence, n: int, settings: ExperimentSettings) -> tuple[Depth
 
 #: Why a run without ground-truth poses has no metrics (printed and stored in metrics.json).
 NO_GROUND_TRUTH = "the sequence has no ground-truth poses, so the trajectories are written but not evaluated"
-
-#: The shipped networks, suggested where a sequence has no depth.
-SHIPPED_CHECKPOINT = "checkpoints/tiny_street/networks.pt"
 
 
 def _check_depth_source(seq: Sequence, depth: DepthSource, settings: ExperimentSettings) -> None:
