@@ -1,15 +1,20 @@
 """docvo: Deep Online Correction (DOC, DOC+) of monocular visual odometry, with a rendered testbed.
 
-Layers, lowest first (each folder is one kind of dependency; rules in docs/CONVENTIONS.md):
+Layers, lowest first: each imports only layers listed before it (the table: ``docvo/layers.py``;
+the rules: docs/CONVENTIONS.md, "Layers"):
 
-    geometry/    SO(3)/SE(3) on the paper's pose vector (r, t), pinhole camera, inverse warp
+    geometry/    SO(3)/SE(3) on the paper's pose vector (r, t), pinhole camera, inverse warp, point clouds
     correction/  DOCConfig, the DOC/DOC+ problem and energy, Adam / Gauss-Newton / LM, numba kernels
     metrics/     KITTI RTE/RRE, ATE, RPE (as the devkit and evo), alignment, timestamp association
+    synthetic/   renderer-free analytic scenes
     data/        every file format and dataset layout (KITTI, TUM RGB-D, EuRoC, trajectories)
-    viz/         figures        vo/  pipeline, pose and depth sources, experiments and their outputs
-    networks/    Depth-CNN, Pose-CNN      training/  their self-supervised training
-    study/       convergence studies      synthetic/ renderer-free analytic scenes
-    testing/     hypothesis strategies and dataset writers for tests      cli/  the ``docvo`` command
+    networks/    Depth-CNN, Pose-CNN and their checkpoint files
+    viz/         figures
+    vo/          pipeline, pose and depth sources, experiments and their outputs
+    training/    self-supervised training of the networks
+    study/       convergence studies
+    testing/     hypothesis strategies and dataset writers for tests
+    cli/         the ``docvo`` command
 
 The names below are the public API. Each is imported from its module on first use, so ``import
 docvo`` stays cheap; ``from docvo import refine_pair`` and ``docvo.refine_pair`` both work.
