@@ -51,7 +51,7 @@ from docvo.correction.config import DOCConfig
 from docvo.metrics.trajectory import default_segment_lengths, evaluate, frame_to_frame_errors
 from docvo.viz.figures import show_figure as show
 from docvo.vo.depth_sources import GroundTruthDepth
-from docvo.vo.experiment import format_table
+from docvo.vo.experiment_result import format_table
 from docvo.vo.pipeline import run_sequence
 from docvo.vo.pose_sources import NoisyGroundTruthPoses
 from docvo.vo.settings import PoseNoise

@@ -1,78 +1,39 @@
 """One experiment: several methods over one sequence, evaluated, with every output written.
 
-This is what ``docvo run`` and ``docvo demo`` do (the CLI only parses arguments and loads data):
-build the depth and initial-pose sources from their specs, run each method
-(:func:`docvo.vo.pipeline.run_sequence`) with its trajectory checkpointed into the output directory,
-evaluate it against ground truth (:func:`docvo.metrics.trajectory.evaluate`), write ``metrics.json`` and the
-figures (:mod:`docvo.vo.outputs`, :mod:`docvo.viz.run_plots`) and format a table shaped like the paper's
-Table II.  The run owns its output folder (:mod:`docvo.data.run_directory`): a rerun replaces the
-earlier run whole, once it is complete.
+This is what ``docvo run`` and ``docvo demo`` do (the CLI only parses arguments and loads data), as
+a list of steps: check the settings against the sequence, build the depth and initial-pose sources
+from their specs (and check the depth), run each method (:func:`docvo.vo.pipeline.run_sequence`)
+with its trajectory checkpointed into the output directory and evaluate it against ground truth
+(:func:`docvo.metrics.trajectory.evaluate`), assemble each method's point-cloud map, and write the
+rest (:func:`docvo.vo.outputs.write_run`). The :class:`~docvo.vo.experiment_result.ExperimentResult`
+formats the table shaped like the paper's Table II. The run owns its output folder
+(:mod:`docvo.data.run_directory`): a rerun replaces the earlier run whole, once it is complete.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Mapping
+from typing import Callable
 
 import numpy as np
 
 from docvo.correction.config import DOCConfig
 from docvo.correction.pyramid import check_pyramid_size
-from docvo.data.ply import write_ply
-from docvo.geometry.point_cloud import PointCloud, assemble_map, frame_points
 from docvo.data.resize import at_resolution, resize_nearest
 from docvo.data.run_directory import owned_output
 from docvo.data.sequence import Sequence
+from docvo.geometry.point_cloud import PointCloud, assemble_map, frame_points
 from docvo.memory import BYTES_PER_PIXEL_CORRECTION, check_memory
 from docvo.metrics.trajectory import EvaluationResult, default_segment_lengths, evaluate
 from docvo.networks.config import SHIPPED_CHECKPOINT
-from docvo.viz.run_plots import plot_error_maps, plot_frame_errors, plot_point_cloud_map, plot_top_view
-from docvo.vo.depth_sources import DepthSource, DepthSourceError, NetworkDepth, depth_source_from_spec, image_batch
-from docvo.vo.method_registry import make_method
 from docvo.vo.default_rows import METHOD_LABELS
-from docvo.vo.outputs import TrajectoryCheckpoint, method_slug, write_ground_truth, write_metrics
+from docvo.vo.depth_sources import DepthSource, DepthSourceError, NetworkDepth, depth_source_from_spec, image_batch
+from docvo.vo.experiment_result import NO_GROUND_TRUTH, ExperimentResult
+from docvo.vo.method_registry import make_method
+from docvo.vo.outputs import TrajectoryCheckpoint, write_ground_truth, write_run
 from docvo.vo.pipeline import RunResult, run_sequence
 from docvo.vo.pose_sources import NetworkPoses, PoseSource, pose_source_from_spec
 from docvo.vo.settings import ExperimentSettings
-
-
-@dataclass
-class ExperimentResult:
-    """Runs and evaluations per method, the segment lengths used and where outputs went."""
-
-    runs: dict[str, RunResult]
-    evaluations: dict[str, EvaluationResult]
-    segment_lengths: tuple[float, ...]
-    out_dir: Path
-    init: str
-
-    def table(self) -> str:
-        return format_table(self.evaluations, self.runs, self.segment_lengths, self.init)
-
-
-def format_table(
-    evaluations: Mapping[str, EvaluationResult], runs: Mapping[str, RunResult], segment_lengths: tuple[float, ...], init: str
-) -> str:
-    """Rows per method, columns RTE (%), RRE (deg/100m), ATE (m) as the paper's Table II, plus speed."""
-    if not evaluations:   # no ground truth: speed only
-        rows = [f"{'Method':<22}{'FPS':>8}"] + [f"{METHOD_LABELS.get(m, r.method):<22}{r.fps:>8.1f}" for m, r in runs.items()]
-        return f"{next(iter(runs.values())).poses.shape[0]} frames, initial poses: {init}; {NO_GROUND_TRUTH}\n" + "\n".join(rows)
-    any_eval = next(iter(evaluations.values()))
-    lengths = ", ".join(f"{x:g}" for x in segment_lengths)
-    which = "the devkit's" if any_eval.devkit_lengths else "scaled to the path, not the devkit's"
-    head = (
-        f"{any_eval.num_poses} frames, initial poses: {init}; RTE/RRE over segment lengths {lengths} m "
-        f"({which}; {any_eval.num_segments} segments); ATE after {any_eval.alignment} alignment\n"
-    )
-    if not any_eval.has_kitti:
-        head += f"RTE and RRE not computed: {any_eval.kitti_note}\n"
-    rows = [f"{'Method':<22}{'RTE (%)':>9}{'RRE (deg/100m)':>16}{'ATE (m)':>9}{'FPS':>8}"]
-    for m, e in evaluations.items():
-        rte, rre = (f"{e.rte_percent:>9.2f}", f"{e.rre_deg_per_100m:>16.2f}") if e.has_kitti else (f"{'-':>9}", f"{'-':>16}")
-        rows.append(f"{METHOD_LABELS.get(m, runs[m].method):<22}{rte}{rre}{e.ate.rmse:>9.2f}{runs[m].fps:>8.1f}")
-    return head + "\n".join(rows)
-
 
 #: The file that marks a folder as a run's output, for folders written before run manifests.
 RUN_SIGNATURE = ("metrics.json",)
@@ -83,6 +44,21 @@ def _sample_frames(n: int, count: int) -> list[int]:
     if count <= 0:
         return []
     return sorted({int(round(x)) for x in np.linspace(1, n - 1, count + 2)[1:-1]})
+
+
+def _check_settings(seq: Sequence, settings: ExperimentSettings) -> int:
+    """The number of frames to run, after checking the ground truth's length, the frames, the working
+    size's memory and the pyramid against ``seq`` (refused now rather than after the first method)."""
+    if seq.poses is not None and len(seq.poses) != len(seq):
+        raise ValueError(f"the sequence has {len(seq.poses)} ground-truth poses for {len(seq)} frames")
+    n = len(seq) if settings.frames is None else settings.frames
+    if not 2 <= n <= len(seq):
+        raise ValueError(f"frames must be between 2 and {len(seq)} (the sequence length), got {n}")
+    W, H = settings.working_size or seq.size
+    check_memory(f"working_size={W}x{H}", W * H * BYTES_PER_PIXEL_CORRECTION)
+    if settings.config.pyramid_levels > 1:
+        check_pyramid_size(settings.config.pyramid_levels, H, W)
+    return n
 
 
 def _sources(seq: Sequence, n: int, settings: ExperimentSettings) -> tuple[DepthSource, PoseSource]:
@@ -106,11 +82,7 @@ def _sources(seq: Sequence, n: int, settings: ExperimentSettings) -> tuple[Depth
     return depth, init
 
 
-#: Why a run without ground-truth poses has no metrics (printed and stored in metrics.json).
-NO_GROUND_TRUTH = "the sequence has no ground-truth poses, so the trajectories are written but not evaluated"
-
-
-def _check_depth_source(seq: Sequence, depth: DepthSource, settings: ExperimentSettings) -> None:
+def _check_depth_source(seq: Sequence, depth: DepthSource) -> None:
     """The depth of frame 0, so that a sequence without depth fails before the first method runs,
     with the options that give it depth."""
     image = image_batch(seq.image(0))
@@ -136,20 +108,12 @@ def run_experiment(
     ``none`` row).  A sequence without ground-truth poses is run all the same: trajectories, maps
     and ``metrics.json`` (speed and correction statistics, ``evaluated: false`` with the reason)
     are written, and the metrics are skipped."""
-    if seq.poses is not None and len(seq.poses) != len(seq):
-        raise ValueError(f"the sequence has {len(seq.poses)} ground-truth poses for {len(seq)} frames")
-    n = len(seq) if settings.frames is None else settings.frames
-    if not 2 <= n <= len(seq):
-        raise ValueError(f"frames must be between 2 and {len(seq)} (the sequence length), got {n}")
+    n = _check_settings(seq, settings)
     gt = None if seq.poses is None else np.asarray(seq.poses[:n], dtype=np.float64)
     lengths = settings.segment_lengths or (default_segment_lengths(gt) if gt is not None else ())
-    W, H = settings.working_size or seq.size
-    check_memory(f"working_size={W}x{H}", W * H * BYTES_PER_PIXEL_CORRECTION)
-    if settings.config.pyramid_levels > 1:  # refused now rather than after the first method's run
-        check_pyramid_size(settings.config.pyramid_levels, H, W)
     depth, init = _sources(seq, n, settings)
     if any(m != "none" for m in settings.methods):
-        _check_depth_source(seq, depth, settings)
+        _check_depth_source(seq, depth)
     with owned_output(out_dir, "run", RUN_SIGNATURE) as out:
         times = getattr(seq, "times", None)  # real stamps for the TUM files, where the sequence has them
         if gt is not None:
@@ -157,9 +121,9 @@ def run_experiment(
         else:
             log(f"no ground-truth poses: {NO_GROUND_TRUTH}")
         samples = _sample_frames(n, settings.error_map_frames)
+        labels = method_labels(settings.methods, settings.config)
         runs: dict[str, RunResult] = {}
         evaluations: dict[str, EvaluationResult] = {}
-        labels = method_labels(settings.methods, settings.config)
         for method in settings.methods:
             runs[method] = run_sequence(
                 seq, method, depth, init, settings.config, n_frames=n, working_size=settings.working_size,
@@ -171,25 +135,15 @@ def run_experiment(
                 log(f"{labels[method]}: {evaluations[method]}  [{runs[method].fps:.1f} frames/s]")
             else:
                 log(f"{labels[method]}: {n} frames, not evaluated  [{runs[method].fps:.1f} frames/s]")
-        parameters = {
-            **settings.to_dict(), "segment_lengths": list(lengths), "depth_source": depth.describe(),
-            "init_source": init.describe(), "frames": n,
-        }
-        write_metrics(out / "metrics.json", evaluations, runs, lengths, parameters, seq.meta,
-                      None if gt is not None else NO_GROUND_TRUTH)
-        estimates = {labels[m]: r.poses for m, r in runs.items()}
-        plot_top_view(out / "top_view.png", gt, estimates)
-        if gt is not None:
-            plot_frame_errors(out / "frame_errors.png", gt, estimates, settings.alignment)
-        for m, r in runs.items():
-            for maps in r.samples:
-                plot_error_maps(out / f"error_maps_{method_slug(m)}_{maps.frame:04d}.png", maps, labels[m])
         per_frame = _camera_points(seq, depth, n, settings)
-        for m, r in runs.items():
-            cloud = assemble_map(per_frame, r.poses)
-            write_ply(out / f"map_{method_slug(m)}.ply", cloud.points, cloud.colors, "docvo point-cloud map (estimate's world frame)")
-            plot_point_cloud_map(out / f"map_{method_slug(m)}.png", cloud, gt, r.poses, labels[m], seed=settings.seed)
-    return ExperimentResult(runs, evaluations, tuple(lengths), Path(out_dir), settings.init)
+        result = ExperimentResult(
+            runs, evaluations, tuple(lengths), Path(out_dir), settings, labels, gt,
+            parameters={**settings.to_dict(), "segment_lengths": list(lengths), "depth_source": depth.describe(),
+                        "init_source": init.describe(), "frames": n},
+            sequence_meta=seq.meta, maps={m: assemble_map(per_frame, r.poses) for m, r in runs.items()},
+        )
+        write_run(out, result)
+    return result
 
 
 def _camera_points(seq: Sequence, depth: DepthSource, n: int, settings: ExperimentSettings) -> list[PointCloud]:
@@ -202,4 +156,3 @@ def _camera_points(seq: Sequence, depth: DepthSource, n: int, settings: Experime
         d = resize_nearest(depth.depth(i, image_t), tuple(work.size))
         points.append(frame_points(image, d, work.K, settings.map_stride, settings.map_max_depth))
     return points
-

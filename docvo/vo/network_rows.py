@@ -23,7 +23,9 @@ from docvo.data.sequence import Sequence
 from docvo.metrics.trajectory import EvaluationResult
 from docvo.networks.checkpoint import load_networks
 from docvo.vo.depth_accuracy import sequence_depth_metrics
-from docvo.vo.experiment import ExperimentResult, ExperimentSettings, run_experiment
+from docvo.vo.experiment import run_experiment
+from docvo.vo.experiment_result import ExperimentResult
+from docvo.vo.settings import ExperimentSettings
 
 #: (row label, experiment sub-directory, method), in table order.
 ROWS = (

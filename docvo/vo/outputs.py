@@ -8,6 +8,9 @@
 * ``top_view.png``, ``frame_errors.png``, ``error_maps_<method>_<frame>.png`` (Fig. 3),
   ``map_<method>.ply`` and ``map_<method>.png`` (Fig. 1).
 
+The trajectories are written while the methods run (:class:`TrajectoryCheckpoint`,
+:func:`write_ground_truth`); everything else once they are done, by :func:`write_run`.
+
 TUM timestamps are the sequence's own (``seq.times``: TUM RGB-D stamps, KITTI ``times.txt``) when it
 has them, else ``i / fps`` with ``fps`` from the sequence metadata, else 10 Hz.
 """
@@ -15,7 +18,6 @@ has them, else ``i / fps`` with ``fps`` from the sequence metadata, else 10 Hz.
 from __future__ import annotations
 
 import re
-
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -23,9 +25,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from docvo.data.atomic import write_json_atomic
-from docvo.data.sequence import rebase_to_first
+from docvo.data.ply import write_ply
+from docvo.geometry.trajectory import rebase_to_first
 from docvo.data.trajectory_files import write_kitti, write_tum
 from docvo.metrics.trajectory import EvaluationResult
+from docvo.viz.run_plots import plot_error_maps, plot_frame_errors, plot_point_cloud_map, plot_top_view
+from docvo.vo.experiment_result import NO_GROUND_TRUTH, ExperimentResult
 from docvo.vo.pipeline import RunResult
 
 DEFAULT_FPS = 10.0
@@ -116,3 +121,23 @@ def write_metrics(
         **({"not_evaluated": not_evaluated} if not_evaluated is not None else {}),
         "results": {m: {**(evaluations[m].to_dict() if m in evaluations else {}), **run_summary(runs[m])} for m in runs},
     })
+
+
+def write_run(out_dir: str | Path, result: ExperimentResult) -> None:
+    """Everything but the trajectories, from ``result``: ``metrics.json``, the top view, the per-frame
+    errors (with ground truth), each method's error maps and its PLY map with its figure."""
+    out = Path(out_dir)
+    gt = result.ground_truth
+    write_metrics(out / "metrics.json", result.evaluations, result.runs, result.segment_lengths, result.parameters,
+                  result.sequence_meta, None if gt is not None else NO_GROUND_TRUTH)
+    estimates = {result.labels[m]: r.poses for m, r in result.runs.items()}
+    plot_top_view(out / "top_view.png", gt, estimates)
+    if gt is not None:
+        plot_frame_errors(out / "frame_errors.png", gt, estimates, result.settings.alignment)
+    for m, r in result.runs.items():
+        for maps in r.samples:
+            plot_error_maps(out / f"error_maps_{method_slug(m)}_{maps.frame:04d}.png", maps, result.labels[m])
+    for m, cloud in result.maps.items():
+        write_ply(out / f"map_{method_slug(m)}.ply", cloud.points, cloud.colors, "docvo point-cloud map (estimate's world frame)")
+        plot_point_cloud_map(out / f"map_{method_slug(m)}.png", cloud, gt, result.runs[m].poses, result.labels[m],
+                             seed=result.settings.seed)

@@ -1,5 +1,6 @@
-"""run_experiment as a new user meets it: sources checked before the first method runs, and a
-sequence without ground-truth poses run all the same (trajectories written, metrics skipped)."""
+"""run_experiment as a new user meets it: sources checked before the first method runs, a sequence
+without ground-truth poses run all the same (trajectories written, metrics skipped), and a result
+that holds what the outputs are drawn from."""
 
 import json
 
@@ -8,7 +9,8 @@ import pytest
 
 from docvo.data.trajectory_files import write_kitti
 from docvo.vo.depth_sources import DepthSourceError
-from docvo.vo.experiment import NO_GROUND_TRUTH, run_experiment
+from docvo.vo.experiment import run_experiment
+from docvo.vo.experiment_result import NO_GROUND_TRUTH
 from docvo.vo.settings import ExperimentSettings
 
 
@@ -58,3 +60,23 @@ def test_a_sequence_without_ground_truth_is_run_and_not_evaluated(corridor, tmp_
     assert (out / "trajectory_doc.kitti.txt").is_file() and not (out / "ground_truth.kitti.txt").exists()
     assert (out / "top_view.png").is_file() and not (out / "frame_errors.png").exists()
     assert NO_GROUND_TRUTH in result.table() and np.isfinite(result.runs["doc"].poses).all()
+
+
+def test_the_result_holds_each_method_run_evaluated_and_mapped(corridor, tmp_path):
+    """Per method, in order: its run, its evaluation against the frames' ground truth, its label and
+    its map (the same per-frame points, moved by that method's poses); the parameters name the
+    resolved sources and lengths."""
+    settings = ExperimentSettings(methods=("none", "doc"), frames=5, error_map_frames=1, map_stride=8, progress=False)
+    result = run_experiment(corridor, settings, tmp_path / "run", log=lambda s: None)
+    assert list(result.runs) == list(result.evaluations) == list(result.maps) == ["none", "doc"]
+    assert result.labels == {"none": "initial poses (none)", "doc": "DOC"} and result.settings is settings
+    np.testing.assert_array_equal(result.ground_truth, corridor.poses[:5])
+    assert result.evaluations["doc"].num_poses == 5 and result.out_dir == tmp_path / "run"
+    assert result.parameters["frames"] == 5 and result.parameters["segment_lengths"] == list(result.segment_lengths)
+    assert result.parameters["init_source"]["source"] == "gt-noisy"
+    assert [m.frame for m in result.runs["doc"].samples] == [2] and result.runs["none"].samples == []
+    none, doc = result.maps["none"], result.maps["doc"]
+    assert len(none) == len(doc) > 0
+    np.testing.assert_array_equal(none.colors, doc.colors)
+    assert not np.array_equal(none.points, doc.points)
+    assert result.sequence_meta == corridor.meta

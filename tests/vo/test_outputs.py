@@ -1,4 +1,5 @@
-"""Outputs of an experiment: trajectories, metrics.json, figures, PLY maps."""
+"""Outputs of an experiment: trajectories (written during the run), and metrics.json, figures and PLY
+maps (write_run, from the result alone)."""
 
 import json
 
@@ -6,7 +7,8 @@ import numpy as np
 import pytest
 
 from docvo.data.trajectory_files import read_kitti, read_tum
-from docvo.vo.experiment import format_table, run_experiment
+from docvo.vo.experiment import run_experiment
+from docvo.vo.outputs import write_run
 from docvo.vo.settings import ExperimentSettings
 
 # Its module-scoped fixture is built once per test process: keep the module's tests on one (make test's --dist loadgroup).
@@ -55,9 +57,13 @@ def test_ply_file(experiment):
     assert header.startswith(b"ply\nformat binary_little_endian 1.0\n")
 
 
-def test_table_shape(experiment):
-    table = experiment.table()
-    assert "RTE (%)" in table and "RRE (deg/100m)" in table and "ATE (m)" in table
-    assert "segment lengths 2, 4 m" in table
-    assert [line.split()[0] for line in table.splitlines()[2:]] == ["initial", "DOC", "DOC+"]
-    assert table == format_table(experiment.evaluations, experiment.runs, experiment.segment_lengths, "gt-noisy")
+def test_write_run_draws_everything_but_the_trajectories_from_the_result(experiment, tmp_path):
+    """write_run, given the result alone, writes the run's metrics.json, figures and maps again, byte
+    for byte; the trajectories are the run's own (its checkpoints), not write_run's."""
+    write_run(tmp_path, experiment)
+    written = sorted(p.name for p in tmp_path.iterdir())
+    expected = sorted(p.name for p in experiment.out_dir.iterdir()
+                      if not p.name.startswith(".") and not p.name.endswith((".kitti.txt", ".tum.txt")))
+    assert written == expected and "metrics.json" in written and "map_doc.ply" in written
+    for name in written:
+        assert (tmp_path / name).read_bytes() == (experiment.out_dir / name).read_bytes(), name
