@@ -26,14 +26,26 @@ _NEAR_PI = 1e-2
 
 
 def skew(v: Tensor) -> Tensor:
-    """``[v]_x``: ``(..., 3) -> (..., 3, 3)`` with ``skew(a) @ b == cross(a, b)``."""
+    """``[v]_x``: ``(..., 3) -> (..., 3, 3)`` with ``skew(a) @ b == cross(a, b)``.
+
+    Examples:
+        >>> a, b = torch.tensor([1.0, 2.0, 3.0]), torch.tensor([-1.0, 0.5, 2.0])
+        >>> torch.allclose(skew(a) @ b, torch.linalg.cross(a, b))
+        True
+    """
     x, y, z = v.unbind(-1)
     o = torch.zeros_like(x)
     return torch.stack([o, -z, y, z, o, -x, -y, x, o], dim=-1).reshape(*v.shape[:-1], 3, 3)
 
 
 def vee(M: Tensor) -> Tensor:
-    """Inverse of :func:`skew` on the skew part of ``M``: ``(..., 3, 3) -> (..., 3)``."""
+    """Inverse of :func:`skew` on the skew part of ``M``: ``(..., 3, 3) -> (..., 3)``.
+
+    Examples:
+        >>> v = torch.tensor([0.1, -0.2, 0.3])
+        >>> torch.allclose(vee(skew(v)), v)
+        True
+    """
     return torch.stack(
         [M[..., 2, 1] - M[..., 1, 2], M[..., 0, 2] - M[..., 2, 0], M[..., 1, 0] - M[..., 0, 1]], dim=-1
     ) * 0.5
@@ -71,6 +83,15 @@ def so3_exp(r: Tensor) -> Tensor:
     ``R = I + A [r]_x + B [r]_x^2`` with ``A = sin(theta)/theta``, ``B = (1 - cos theta)/theta^2``.
     Near ``theta = 0`` both use their Taylor series, so ``dR/dr`` at ``r = 0`` is the exact generator
     (Monodepth2's ``rot_from_axisangle`` normalises ``r`` and gets a zero gradient there).
+
+    Examples:
+        A quarter turn about z takes the x axis to the y axis; any leading dimensions are a batch:
+
+        >>> R = so3_exp(torch.tensor([0.0, 0.0, torch.pi / 2]))
+        >>> torch.allclose(R @ torch.tensor([1.0, 0.0, 0.0]), torch.tensor([0.0, 1.0, 0.0]), atol=1e-6)
+        True
+        >>> so3_exp(torch.zeros(2, 5, 3)).shape
+        torch.Size([2, 5, 3, 3])
     """
     theta2 = (r * r).sum(-1, keepdim=True)[..., None]  # (..., 1, 1)
     c = _rodrigues_coefficients(theta2, torch)
@@ -87,13 +108,25 @@ _SKEW_BASIS[2, 1, 0], _SKEW_BASIS[2, 0, 1] = 1.0, -1.0
 
 
 def skew_np(r: np.ndarray) -> np.ndarray:
-    """Numpy twin of :func:`skew`: ``r (B, 3) -> [r]_x (B, 3, 3)``."""
+    """Numpy twin of :func:`skew`: ``r (B, 3) -> [r]_x (B, 3, 3)``.
+
+    Examples:
+        >>> r = np.array([[0.1, -0.2, 0.3]])
+        >>> np.array_equal(skew_np(r), skew(torch.from_numpy(r)).numpy())
+        True
+    """
     return np.einsum("kij,bk->bij", _SKEW_BASIS, r)
 
 
 def so3_exp_np(r: np.ndarray) -> np.ndarray:
     """Numpy twin of :func:`so3_exp`: ``r (B, 3) float64 -> R (B, 3, 3)`` (same coefficients and
-    Taylor branch)."""
+    Taylor branch).
+
+    Examples:
+        >>> r = np.array([[0.1, -0.2, 0.3], [0.0, 0.0, 0.0]])
+        >>> np.allclose(so3_exp_np(r), so3_exp(torch.from_numpy(r)).numpy(), rtol=0, atol=1e-15)
+        True
+    """
     c = _rodrigues_coefficients((r * r).sum(-1), np)
     Kr = skew_np(r)
     return np.eye(3) + c.A[:, None, None] * Kr + c.B[:, None, None] * (Kr @ Kr)
@@ -113,6 +146,16 @@ def so3_left_jacobian_np(r: np.ndarray) -> np.ndarray:
     ``J_l = I + B [r]_x + C [r]_x^2`` with ``B = (1 - cos theta)/theta^2`` (the Rodrigues
     coefficient of :func:`so3_exp`) and ``C = (theta - sin theta)/theta^3``; regular at ``theta = 0``
     (``J_l = I``) and at ``pi``.
+
+    Examples:
+        The identity at ``r = 0``; elsewhere the first-order left increment of a small step ``dr``:
+
+        >>> np.array_equal(so3_left_jacobian_np(np.zeros((1, 3))), np.eye(3)[None])
+        True
+        >>> r, dr = np.array([[0.3, -0.2, 0.5]]), np.array([[1e-6, 2e-6, -1e-6]])
+        >>> step = so3_exp_np(r + dr) @ so3_exp_np(r).transpose(0, 2, 1)  # exp([J_l dr]_x)
+        >>> np.allclose(step, so3_exp_np((so3_left_jacobian_np(r) @ dr[..., None])[..., 0]), rtol=0, atol=1e-11)
+        True
     """
     s = (r * r).sum(-1)
     c = _rodrigues_coefficients(s, np)
@@ -130,6 +173,15 @@ def so3_exp_and_jacobian_np(r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     ``dR/dr_k = [J_l e_k]_x R`` with the left Jacobian ``J_l`` (:func:`so3_left_jacobian_np`):
     a dozen array operations at any batch size, where differentiating Rodrigues' formula term by
     term took three times as long at batch 1.
+
+    Examples:
+        ``dR`` against central differences of :func:`so3_exp_np`:
+
+        >>> r, h = np.array([[0.3, -0.2, 0.5]]), 1e-6
+        >>> R, dR = so3_exp_and_jacobian_np(r)
+        >>> fd = [(so3_exp_np(r + h * e) - so3_exp_np(r - h * e)) / (2 * h) for e in np.eye(3)]
+        >>> np.allclose(R, so3_exp_np(r)), np.allclose(dR[0], np.stack(fd)[:, 0], atol=1e-8)
+        (True, True)
     """
     R = so3_exp_np(r)
     Jl = so3_left_jacobian_np(r)
@@ -144,6 +196,14 @@ def so3_log(R: Tensor) -> Tensor:
     The angle comes from ``atan2(sin, cos)`` (precise at both ends, unlike ``acos``).  Near ``pi`` the
     axis is read from the symmetric part ``(R + R^T)/2 - cos(theta) I = (1 - cos theta) n n^T`` and its
     sign from the (small) skew part.  At exactly ``pi`` the sign of ``r`` is arbitrary.
+
+    Examples:
+        >>> r = torch.tensor([0.3, -0.1, 0.2], dtype=torch.float64)
+        >>> torch.allclose(so3_log(so3_exp(r)), r)
+        True
+        >>> near_pi = torch.tensor([0.0, 3.14159, 0.0], dtype=torch.float64)  # where theta / sin(theta) fails
+        >>> torch.allclose(so3_log(so3_exp(near_pi)), near_pi)
+        True
     """
     w = vee(R)  # = sin(theta) n
     sin_t = w.norm(dim=-1)

@@ -49,7 +49,14 @@ class TargetPoints:
 
 
 def unproject_target(depth_tgt: Tensor, K: Tensor) -> TargetPoints:
-    """Back-project every target pixel: ``depth_tgt (B, 1, H, W), K (B, 3, 3) -> TargetPoints``."""
+    """Back-project every target pixel: ``depth_tgt (B, 1, H, W), K (B, 3, 3) -> TargetPoints``.
+
+    Examples:
+        >>> K = torch.tensor([[[4.0, 0.0, 2.0], [0.0, 4.0, 1.5], [0.0, 0.0, 1.0]]])
+        >>> target = unproject_target(torch.full((1, 1, 4, 5), 2.0), K)
+        >>> target.points.shape, bool(target.valid.all()), target.points[0, :, 0].tolist()  # pixel (0, 0)
+        (torch.Size([1, 3, 20]), True, [-1.0, -0.75, 2.0])
+    """
     B, _, H, W = depth_tgt.shape
     rays = pixel_rays(K, H, W).reshape(B, H * W, 3).transpose(1, 2)  # (B, 3, N)
     d = depth_tgt.reshape(B, 1, H * W)
@@ -61,6 +68,18 @@ def project_to_source(target: TargetPoints, T_src_tgt: Tensor, K: Tensor, eps: f
 
     Returns ``uv (B, H, W, 2)`` source pixel coordinates, ``z (B, 1, H, W)`` source-frame depth of the
     transformed points, and ``valid (B, 1, H, W)`` (target depth > 0, ``z > eps``, inside the source).
+
+    Examples:
+        A source camera 0.5 m to the left of the target (``T_src_tgt`` moves points by +0.5 m along x) sees
+        the wall ``fx t_x / Z = 4 * 0.5 / 2 = 1`` pixel further right: target pixel ``u`` lands on source
+        pixel ``u + 1``, and the last column falls outside:
+
+        >>> K = torch.tensor([[[4.0, 0.0, 2.0], [0.0, 4.0, 1.5], [0.0, 0.0, 1.0]]])
+        >>> T_src_tgt = torch.eye(4)[None].clone()
+        >>> T_src_tgt[0, 0, 3] = 0.5
+        >>> uv, z, valid = project_to_source(unproject_target(torch.full((1, 1, 4, 5), 2.0), K), T_src_tgt, K)
+        >>> uv[0, 0, :, 0].tolist(), valid[0, 0, 0].tolist(), bool((z == 2.0).all())
+        ([1.0, 2.0, 3.0, 4.0, 5.0], [True, True, True, True, False], True)
     """
     B = T_src_tgt.shape[0]
     H, W = target.H, target.W
@@ -82,7 +101,12 @@ def project_to_source(target: TargetPoints, T_src_tgt: Tensor, K: Tensor, eps: f
 
 def clamp_to_image(uv: Tensor, H: int, W: int) -> Tensor:
     """Clamp ``uv (..., 2)`` onto ``[0, W-1] x [0, H-1]``: valid samples within ``EDGE_TOL`` of the
-    border then read the border pixel instead of blending with the zero padding."""
+    border then read the border pixel instead of blending with the zero padding.
+
+    Examples:
+        >>> clamp_to_image(torch.tensor([[-0.0004, 2.5], [4.0004, -1.0]]), H=3, W=5).tolist()
+        [[0.0, 2.0], [4.0, 0.0]]
+    """
     return torch.stack([uv[..., 0].clamp(0, W - 1), uv[..., 1].clamp(0, H - 1)], dim=-1)
 
 
@@ -90,6 +114,11 @@ def sample_bilinear(image: Tensor, uv: Tensor) -> Tensor:
     """Bilinear samples of ``image (B, C, H, W)`` at pixel coordinates ``uv (B, Ho, Wo, 2)``.
 
     Out-of-image samples read zeros.  Returns ``(B, C, Ho, Wo)``.
+
+    Examples:
+        >>> image = torch.arange(6.0).reshape(1, 1, 2, 3)  # [[0, 1, 2], [3, 4, 5]]
+        >>> sample_bilinear(image, torch.tensor([[[[0.5, 0.5], [2.0, 1.0], [3.0, 0.0]]]])).tolist()  # between, on, outside
+        [[[[2.0, 5.0, 0.0]]]]
     """
     H, W = image.shape[-2:]
     scale = torch.tensor([2.0 / max(W - 1, 1), 2.0 / max(H - 1, 1)], dtype=uv.dtype, device=uv.device)
@@ -98,7 +127,19 @@ def sample_bilinear(image: Tensor, uv: Tensor) -> Tensor:
 
 
 def warp_points(image_src: Tensor, target: TargetPoints, T_src_tgt: Tensor, K: Tensor) -> tuple[Tensor, Tensor]:
-    """Warp with a precomputed :class:`TargetPoints`: returns ``warped (B, C, H, W)``, ``valid (B, 1, H, W)``."""
+    """Warp with a precomputed :class:`TargetPoints`: returns ``warped (B, C, H, W)``, ``valid (B, 1, H, W)``.
+
+    Examples:
+        The pose-free part once, then one warp per pose (as the optimisers do):
+
+        >>> image = torch.rand(1, 3, 4, 5)
+        >>> depth = torch.full((1, 1, 4, 5), 2.0)  # a wall 2 m in front of the target camera
+        >>> K = torch.tensor([[4.0, 0.0, 2.0], [0.0, 4.0, 1.5], [0.0, 0.0, 1.0]])
+        >>> target = unproject_target(depth, K[None])
+        >>> warped, valid = warp_points(image, target, torch.eye(4)[None], K[None])
+        >>> bool(valid.all()), torch.allclose(warped, image, atol=1e-6)
+        (True, True)
+    """
     uv, _, valid = project_to_source(target, T_src_tgt, K)
     warped = sample_bilinear(image_src, clamp_to_image(uv, target.H, target.W)) * valid
     return warped, valid
@@ -115,6 +156,23 @@ def inverse_warp(image_src: Tensor, depth_tgt: Tensor, T_src_tgt: Tensor, K: Ten
 
     Returns:
         ``warped (B, C, H, W)`` (zero where invalid) and ``valid (B, 1, H, W)`` bool.
+
+    Examples:
+        The identity reproduces the image; a source camera 0.5 m to the left (``T_src_tgt`` moves points
+        by +0.5 m along x) shifts it by ``fx t_x / Z = 4 * 0.5 / 2 = 1`` pixel, and the target's last
+        column sees outside the source:
+
+        >>> image = torch.rand(1, 3, 4, 5)
+        >>> depth = torch.full((1, 1, 4, 5), 2.0)  # a wall 2 m in front of the target camera
+        >>> K = torch.tensor([[4.0, 0.0, 2.0], [0.0, 4.0, 1.5], [0.0, 0.0, 1.0]])
+        >>> warped, valid = inverse_warp(image, depth, torch.eye(4)[None], K)
+        >>> bool(valid.all()), torch.allclose(warped, image, atol=1e-6)
+        (True, True)
+        >>> T_src_tgt = torch.eye(4)[None].clone()
+        >>> T_src_tgt[0, 0, 3] = 0.5
+        >>> warped, valid = inverse_warp(image, depth, T_src_tgt, K)
+        >>> torch.allclose(warped[..., :-1], image[..., 1:], atol=1e-6), valid[0, 0, 0].tolist()
+        (True, [True, True, True, True, False])
     """
     image_src = check_image("image_src", image_src)
     depth_tgt = check_depth("depth_tgt", depth_tgt)
