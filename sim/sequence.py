@@ -203,7 +203,7 @@ def _meta(scene: Scene, camera: PinholeCamera, poses: np.ndarray, seed: int,
 def rebase(poses: np.ndarray) -> np.ndarray:
     """(N, 4, 4) poses -> the same trajectory with the first pose exactly the identity.
 
-    The twin of ``docvo.data.sequence.rebase_to_first`` (``sim`` cannot import ``docvo``): same formula."""
+    The twin of ``docvo.geometry.trajectory.rebase_to_first`` (``sim`` cannot import ``docvo``): same formula."""
     out = np.linalg.inv(poses[0]) @ poses
     out[0] = np.eye(4)
     return out

@@ -2,9 +2,10 @@
 DOC+ (triplets) for any :class:`~docvo.correction.config.DOCConfig`, Adam or second order.
 
 Every study and sequence run reaches DOC and DOC+ through these classes, as it reaches a user's
-method.  Poses are returned in float64 (``pose_exp`` of the refined pose vector, or the caller's
-own initial matrix where the correction kept it), so a chained trajectory stays rigid to float64
-precision although the correction itself runs in float32.
+method.  Poses are returned in float64 (``pose_exp`` of the refined pose vector, evaluated in
+float64), so a chained trajectory stays rigid to float64 precision although the correction itself
+runs in float32; where the correction kept its start, ``fell_back`` says so and the testbed puts
+the caller's own matrix back (:func:`~docvo.correction.method_interface.keep_initial`).
 """
 
 from __future__ import annotations
@@ -19,9 +20,9 @@ from docvo.correction.refine import refine_pair, refine_triplet
 from docvo.geometry.se3 import pose_exp
 
 
-def _pose64(xi: Tensor, T_init: Tensor, kept: Tensor) -> Tensor:
-    """``(B, 4, 4)`` float64: ``T_init`` where ``kept``, else ``exp(xi)`` evaluated in float64."""
-    return T_init.double().where(kept[:, None, None], pose_exp(xi.detach().double()))
+def _pose64(xi: Tensor) -> Tensor:
+    """``(B, 4, 4)`` float64 ``exp(xi)``, evaluated in float64."""
+    return pose_exp(xi.detach().double())
 
 
 @dataclass(frozen=True)
@@ -36,7 +37,7 @@ class DOCMethod:
         p = problem
         res = refine_pair(p.image_prev, p.image_cur, p.depth_prev, p.depth_cur, p.K, p.T_init, self.config,
                           p.explain_prev, p.explain_cur)
-        return MethodResult(T=_pose64(res.xi, p.T_init, res.fell_back), history=pose_exp(res.xi_history.double()),
+        return MethodResult(T=_pose64(res.xi), history=pose_exp(res.xi_history.double()),
                             loss_history=res.loss_history, loss_initial=res.loss_initial, loss=res.loss,
                             best_iteration=res.best_iteration, fell_back=res.fell_back, nonfinite=res.nonfinite)
 
@@ -57,8 +58,8 @@ class DOCPlusMethod:
     def __call__(self, problem: TripletInput) -> MethodResult:
         p = problem
         res = refine_triplet(*p.images, *p.depths, p.K, p.T_pp_prev_init, p.T_prev_cur_init, self.config, *p.explains)
-        return MethodResult(T=_pose64(res.xi_cur, p.T_prev_cur_init, res.fell_back),
-                            T_pp_prev=_pose64(res.xi_prev, p.T_pp_prev_init, res.fell_back),
+        return MethodResult(T=_pose64(res.xi_cur),
+                            T_pp_prev=_pose64(res.xi_prev),
                             history=pose_exp(res.xi_history[..., 6:].double()),
                             loss_history=res.loss_history, loss_initial=res.loss_initial, loss=res.loss,
                             best_iteration=res.best_iteration, fell_back=res.fell_back, nonfinite=res.nonfinite)

@@ -16,22 +16,23 @@ methods of this interface too (:mod:`docvo.correction.doc_methods`); a study or 
 every method alike (:mod:`docvo.vo.method_registry` resolves names and import paths).
 
 :func:`check_result` is what the testbed applies to every result: a wrong shape is the method's bug
-(:class:`MethodError`); a non-finite or non-rigid pose marks that hypothesis as failed.
+(:class:`MethodError`); a non-finite or non-rigid pose (docvo's one rule,
+:func:`docvo.geometry.validation.rigid_mask`) marks that hypothesis as failed.  A method only reports
+that it kept its start (``fell_back``); :func:`keep_initial` is where the testbed then puts the
+caller's own matrices back, bit for bit.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal, Protocol, runtime_checkable
 
-import torch
 from torch import Tensor
 
-MethodKind = Literal["pair", "triplet"]
+from docvo.correction.results import keep_initial_pose
+from docvo.geometry.validation import rigid_mask
 
-#: A returned rotation may deviate from orthonormal by this much (``max |R^T R - I|``), and its
-#: determinant from 1: float32 products of a few rotations stay well inside it.
-RIGIDITY_TOL = 1e-3
+MethodKind = Literal["pair", "triplet"]
 
 
 @dataclass(frozen=True)
@@ -97,7 +98,8 @@ class MethodResult:
         loss_initial, loss: optional ``(B,)`` the method's objective at the start and at the result
             (a sequence run records them per frame).
         best_iteration, fell_back, nonfinite: optional ``(B,)`` diagnostics (DOC's guards);
-            ``fell_back`` means the method kept its initial pose, which a run then keeps exactly.
+            ``fell_back`` means the method kept its initial pose: whatever ``T`` (and ``T_pp_prev``)
+            then hold, the testbed uses the caller's own matrices there (:func:`keep_initial`).
     """
 
     T: Tensor
@@ -141,19 +143,6 @@ def check_method(method: object, where: str = "") -> PoseCorrectionMethod:
     return method  # type: ignore[return-value]
 
 
-def rigid_and_finite(T: Tensor, tol: float = RIGIDITY_TOL) -> Tensor:
-    """``(B,)`` bool: each ``(4, 4)`` of ``T (B, 4, 4)`` is finite, has a rotation block with
-    ``max |R^T R - I| <= tol`` and ``|det R - 1| <= tol``, and the bottom row ``(0, 0, 0, 1)``."""
-    T = T.double()
-    finite = torch.isfinite(T).flatten(1).all(1)
-    Ts = torch.where(finite[:, None, None], T, torch.eye(4, dtype=T.dtype).expand_as(T))
-    R = Ts[:, :3, :3]
-    ortho = (R.transpose(1, 2) @ R - torch.eye(3, dtype=T.dtype)).abs().flatten(1).amax(1) <= tol
-    det = (torch.linalg.det(R) - 1).abs() <= tol
-    bottom = (Ts[:, 3] - torch.tensor([0.0, 0.0, 0.0, 1.0], dtype=T.dtype)).abs().amax(1) <= tol
-    return finite & ortho & det & bottom
-
-
 def check_result(name: str, result: object, batch: int, where: str = "") -> tuple[MethodResult, Tensor]:
     """``(result, valid)`` where ``valid (B,)`` marks the hypotheses with a finite, rigid pose.
 
@@ -170,4 +159,20 @@ def check_result(name: str, result: object, batch: int, where: str = "") -> tupl
     h = result.history
     if h is not None and (h.ndim != 4 or tuple(h.shape[1:]) != (batch, 4, 4) or h.shape[0] < 2):
         raise MethodError(f"method {name!r}{where} returned a history of shape {tuple(h.shape)}, expected (N + 1, {batch}, 4, 4) with N >= 1")
-    return result, rigid_and_finite(T.detach())
+    return result, rigid_mask(T)
+
+
+def keep_initial(result: MethodResult, T_init: Tensor, T_pp_prev_init: Tensor | None = None) -> MethodResult:
+    """``result`` with the caller's own initial poses where it fell back, bit for bit: ``T_init``
+    ``(B, 4, 4)`` in place of ``T`` and, for a triplet method that returns one, ``T_pp_prev_init`` in
+    place of ``T_pp_prev`` (:func:`~docvo.correction.results.keep_initial_pose`: the wider of the
+    two dtypes, so a float64 original survives a float32 method).  What a runner applies to every
+    method's result; a result without ``fell_back`` is returned as it is.
+    """
+    fell = result.fell_back
+    if fell is None:
+        return result
+    T_pp_prev = result.T_pp_prev
+    if T_pp_prev is not None and T_pp_prev_init is not None:
+        T_pp_prev = keep_initial_pose(T_pp_prev.detach(), T_pp_prev_init, fell)
+    return replace(result, T=keep_initial_pose(result.T.detach(), T_init, fell), T_pp_prev=T_pp_prev)

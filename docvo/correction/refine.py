@@ -34,7 +34,7 @@ from docvo.correction.guards import Trace, refuse_lost_overlap
 from docvo.correction.objective import make_objective
 from docvo.correction.problem import Problem, pair_problem, triplet_problem
 from docvo.correction.pyramid import build_pyramid
-from docvo.correction.results import CorrectionResult, TripletResult
+from docvo.correction.results import CorrectionResult, TripletResult, keep_initial_pose
 from docvo.geometry.se3 import pose_exp, pose_log
 from docvo.geometry.validation import (
     broadcast_batch,
@@ -161,11 +161,9 @@ def refine_pair(
     K = check_intrinsics("K", K, B).to(image_prev.dtype)
     xi0 = pose_log(T_prev_cur)
     tr = _optimise(pair_problem(), (image_prev, image_cur), (depth_prev, depth_cur), (explain_prev, explain_cur), K, xi0, config)
-    xi = tr.best_params
-    # Return the caller's own matrix where the initial pose is kept (exact, no exp/log round trip).
-    kept = tr.best_iteration == 0
-    T = torch.where(kept[:, None, None], T_prev_cur, pose_exp(xi))
-    return CorrectionResult(T=T, xi=xi, **_trace_fields(tr))
+    fields = _trace_fields(tr)
+    T = keep_initial_pose(pose_exp(tr.best_params), T_prev_cur, fields["fell_back"])
+    return CorrectionResult(T=T, xi=tr.best_params, **fields)
 
 
 def refine_triplet(
@@ -207,8 +205,8 @@ def refine_triplet(
         problem, (image_pp, image_prev, image_cur), (depth_pp, depth_prev, depth_cur), (explain_pp, explain_prev, explain_cur),
         K, torch.cat([xp, xc], -1), config,
     )
-    kept = tr.best_iteration == 0
+    fields = _trace_fields(tr)
     xi_prev, xi_cur = tr.best_params[:, :6], tr.best_params[:, 6:]
-    T_prev = torch.where(kept[:, None, None], T_pp_prev, pose_exp(xi_prev))
-    T_cur = torch.where(kept[:, None, None], T_prev_cur, pose_exp(xi_cur))
-    return TripletResult(T_prev=T_prev, T_cur=T_cur, xi_prev=xi_prev, xi_cur=xi_cur, **_trace_fields(tr))
+    T_prev = keep_initial_pose(pose_exp(xi_prev), T_pp_prev, fields["fell_back"])
+    T_cur = keep_initial_pose(pose_exp(xi_cur), T_prev_cur, fields["fell_back"])
+    return TripletResult(T_prev=T_prev, T_cur=T_cur, xi_prev=xi_prev, xi_cur=xi_cur, **fields)

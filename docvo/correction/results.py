@@ -1,11 +1,23 @@
 """What :func:`docvo.correction.refine.refine_pair` (DOC) and
-:func:`~docvo.correction.refine.refine_triplet` (DOC+) return, for ``B`` problems."""
+:func:`~docvo.correction.refine.refine_triplet` (DOC+) return, for ``B`` problems, and the
+fall-back rule (:func:`keep_initial_pose`): where a correction kept its start, the result is the
+caller's own matrix, bit for bit, not its ``exp(log(T))`` round trip."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import torch
 from torch import Tensor
+
+
+def keep_initial_pose(T: Tensor, T_init: Tensor, fell_back: Tensor) -> Tensor:
+    """``(B, 4, 4)``: ``T_init`` exactly where ``fell_back (B,)``, else ``T``, in the wider of the two
+    dtypes (a float64 original survives a float32 correction).  The one statement of the rule:
+    ``refine_pair`` / ``refine_triplet`` apply it to their own inputs, the method testbed
+    (:func:`docvo.correction.method_interface.keep_initial`) to the caller's originals."""
+    dtype = torch.promote_types(T.dtype, T_init.dtype)
+    return torch.where(fell_back.reshape(-1, 1, 1).to(torch.bool), T_init.to(dtype), T.to(dtype))
 
 
 @dataclass
@@ -13,7 +25,8 @@ class CorrectionResult:
     """Outcome of :func:`~docvo.correction.refine.refine_pair` for ``B`` problems (``N`` = iterations).
 
     Attributes:
-        T: ``(B, 4, 4)`` refined ``T_prev_cur`` (the best iterate by loss).
+        T: ``(B, 4, 4)`` refined ``T_prev_cur`` (the best iterate by loss); where ``fell_back``, the
+            caller's ``T_prev_cur`` itself, bit for bit (:func:`keep_initial_pose`).
         xi: ``(B, 6)`` its pose vector ``(r, t)``.
         loss: ``(B,)`` energy at ``T``; ``<= loss_initial`` whenever that is finite.
         loss_initial: ``(B,)`` energy at the initial pose.
@@ -50,7 +63,8 @@ class CorrectionResult:
 class TripletResult:
     """Outcome of :func:`~docvo.correction.refine.refine_triplet`; as :class:`CorrectionResult`, for both poses.
 
-    ``T_prev`` is the re-refined ``T_{i-2<-i-1}``, ``T_cur`` the refined ``T_{i-1<-i}``;
+    ``T_prev`` is the re-refined ``T_{i-2<-i-1}``, ``T_cur`` the refined ``T_{i-1<-i}`` (both the
+    caller's own matrices where ``fell_back``);
     ``xi_history`` is ``(N + 1, B, 12)`` = (previous, current) pose vectors (pyramid rows as there).
     """
 

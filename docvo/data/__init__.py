@@ -2,7 +2,7 @@
 :class:`docvo.errors.DataFormatError`); imports geometry, metrics and errors, never ``sim``.
 
     layouts           open_sequence(path) / detect_layout(path): TUM RGB-D, EuRoC MAV, KITTI (rendered or real)
-    sequence          the Sequence interface (+ GroundTruthSequence), frame checks, rebase_to_first
+    sequence          the Sequence interface (+ GroundTruthSequence), frame checks
     kitti             KittiSequence: the KITTI odometry layout sim renders, and real KITTI odometry
     tum_rgbd          TumRgbdSequence: TUM RGB-D (associated by timestamp, Freiburg calibrations)
     euroc             EurocSequence: EuRoC MAV cam0 (ground truth interpolated at the frame times)

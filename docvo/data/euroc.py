@@ -28,7 +28,8 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation, Slerp
 
 from docvo.data.images import image_size, read_rgb
-from docvo.data.sequence import check_frame_index, rebase_to_first
+from docvo.data.sequence import check_frame_index
+from docvo.geometry.trajectory import rebase_to_first
 from docvo.data.undistortion import Undistorter
 from docvo.errors import DataFormatError
 from docvo.geometry.rigidity import find_invalid_pose

@@ -1,5 +1,4 @@
-"""The one ``Sequence`` interface (``docs/INTERFACES.md``), the checks every sequence shares, and
-re-basing a trajectory on its first pose.
+"""The one ``Sequence`` interface (``docs/INTERFACES.md``) and the checks every sequence shares.
 
 Anything with these members is a sequence: :class:`docvo.data.kitti.KittiSequence` (rendered or real
 KITTI odometry), :class:`docvo.data.tum_rgbd.TumRgbdSequence`, :class:`docvo.data.euroc.EurocSequence`,
@@ -12,7 +11,6 @@ from __future__ import annotations
 from typing import Any, Protocol
 
 import numpy as np
-from numpy.typing import NDArray
 
 
 class Sequence(Protocol):
@@ -20,7 +18,7 @@ class Sequence(Protocol):
 
     ``K`` is the ``(3, 3)`` float64 left-camera intrinsics at the stored resolution ``size = (W, H)``;
     ``poses`` are camera-to-world ``T_w_c (N, 4, 4)`` float64 of the camera ``image`` shows, re-based
-    so that the first is the identity (:func:`rebase_to_first`), or None; ``image(i)`` is float32
+    so that the first is the identity (:func:`docvo.geometry.trajectory.rebase_to_first`), or None; ``image(i)`` is float32
     ``(H, W, 3)`` RGB in [0, 1]; ``depth(i)`` float32 ``(H, W)`` planar z in metres (0 = invalid) or
     None; ``explainable_mask(i)`` bool ``(H, W)`` (static Lambertian pixels with geometry) or None;
     ``meta`` says where the data came from (seed and parameters of a render, paths of real data, and
@@ -88,14 +86,3 @@ def check_frame_image(image: object, size: tuple[int, int], what: str) -> np.nda
     if not np.isfinite(arr).all():
         raise ValueError(f"{what}: contains {int((~np.isfinite(arr)).sum())} non-finite value(s) (NaN or inf)")
     return arr
-
-
-def rebase_to_first(poses: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``T_w_c (N, 4, 4)`` -> ``inv(T_w_c0) @ T_w_c``: the same trajectory in the first camera's frame,
-    whose first pose is set to exactly the identity (the product leaves rounding noise there).
-
-    ``sim.sequence.rebase`` is the renderer's twin (``sim`` cannot import ``docvo``): same formula.
-    """
-    out = np.linalg.inv(poses[0]) @ poses
-    out[0] = np.eye(4)
-    return out

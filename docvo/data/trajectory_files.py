@@ -16,8 +16,11 @@ Reading accepts everything evo's readers accept (lines starting with ``#`` are c
 BOM is skipped, TUM quaternions are normalised) and, more leniently, any run of whitespace between
 numbers and blank lines. Malformed input raises :class:`TrajectoryFileError` naming the file and
 the 1-based line: a wrong number of columns, a non-number, a non-finite value, a non-rigid KITTI
-rotation block or a zero TUM quaternion. :func:`read_kitti` is the one KITTI pose parser: the KITTI
-sequence reader (:mod:`docvo.data.kitti`) reads ``poses.txt`` with it.
+rotation block or a zero TUM quaternion (docvo's one rigidity rule,
+:mod:`docvo.geometry.rigidity`). :func:`read_kitti` is the one KITTI pose parser: the KITTI
+sequence reader (:mod:`docvo.data.kitti`) reads ``poses.txt`` with it.  The readers return plain
+float64 arrays (their public form, which the loaders re-base); the writers take arrays or a
+:class:`docvo.geometry.trajectory.Trajectory`, which is not checked again.
 """
 
 from __future__ import annotations
@@ -32,7 +35,7 @@ from scipy.spatial.transform import Rotation
 from docvo.data.atomic import atomic_file
 from docvo.errors import DataFormatError
 from docvo.geometry.rigidity import find_invalid_pose
-from docvo.metrics.alignment import check_poses
+from docvo.geometry.trajectory import Trajectory, as_trajectory
 
 PathLike = Union[str, "os.PathLike[str]"]
 
@@ -159,17 +162,17 @@ def _format_rows(mat: NDArray[np.float64]) -> str:
     return "".join(" ".join(f"{v:.18e}" for v in row) + "\n" for row in mat)
 
 
-def write_kitti(path: PathLike, poses_w_c: ArrayLike) -> None:
+def write_kitti(path: PathLike, poses_w_c: Trajectory | ArrayLike) -> None:
     """Write ``T_w_c (N, 4, 4)`` as a KITTI pose file (top 3x4 block, row-major, 12 numbers a line)."""
-    T = check_poses(poses_w_c, f"{path}: poses")
+    T = as_trajectory(poses_w_c, f"{path}: poses").poses
     if T.shape[0] == 0:
         raise TrajectoryFileError(f"{path}: refusing to write a trajectory with no poses")
     _write_atomic(path, _format_rows(T[:, :3, :].reshape(-1, KITTI_COLUMNS)))
 
 
-def write_tum(path: PathLike, timestamps: ArrayLike, poses_w_c: ArrayLike) -> None:
+def write_tum(path: PathLike, timestamps: ArrayLike, poses_w_c: Trajectory | ArrayLike) -> None:
     """Write timestamps ``(N,)`` (s) and ``T_w_c (N, 4, 4)`` as ``timestamp tx ty tz qx qy qz qw`` lines."""
-    T = check_poses(poses_w_c, f"{path}: poses")
+    T = as_trajectory(poses_w_c, f"{path}: poses").poses
     stamps = np.asarray(timestamps, dtype=np.float64)
     if stamps.shape != (T.shape[0],):
         raise TrajectoryFileError(f"{path}: {T.shape[0]} poses but timestamps of shape {stamps.shape}")

@@ -30,7 +30,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from docvo.data.images import image_size, read_depth_png, read_rgb
-from docvo.data.sequence import check_frame_index, rebase_to_first
+from docvo.data.sequence import check_frame_index
+from docvo.geometry.trajectory import rebase_to_first
 from docvo.data.trajectory_files import check_increasing_stamps, read_tum
 from docvo.data.undistortion import Undistorter
 from docvo.errors import DataFormatError

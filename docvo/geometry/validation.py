@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import numpy as np
 import torch
 from torch import Tensor
 
-from docvo.geometry.rigidity import RIGID_TOLERANCE
+from docvo.geometry.rigidity import RIGID_TOLERANCE, pose_defects
+from docvo.geometry.rigidity import rigid_mask as _rigid_mask
 
 
 #: Floating-point types the core computes in.  Half precision is refused up front: ``torch.linalg``
@@ -51,21 +53,29 @@ def check_depth(name: str, x: object) -> Tensor:
     return x
 
 
+def rigid_mask(T: Tensor) -> Tensor:
+    """``(B,)`` bool: each ``(4, 4)`` of ``T (B, 4, 4)`` is a finite rigid transform by docvo's one
+    rule (:func:`docvo.geometry.rigidity.rigid_mask`, applied to a float64 copy on the CPU: a
+    tensor and the same poses in a file are accepted or refused alike, whatever their dtype)."""
+    return torch.from_numpy(_rigid_mask(_float64_numpy(T)))
+
+
+def _float64_numpy(T: Tensor) -> np.ndarray:
+    return T.detach().to("cpu", torch.float64).numpy()
+
+
 def check_pose(name: str, x: object) -> Tensor:
-    """A batch of rigid transforms ``(B, 4, 4)`` with a last row ``[0, 0, 0, 1]``."""
+    """A batch of rigid transforms ``(B, 4, 4)`` with a last row ``[0, 0, 0, 1]`` (docvo's one rule,
+    :func:`docvo.geometry.rigidity.find_invalid_pose`)."""
     x = check_tensor(name, x, ndim=3)
     if x.shape[-2:] != (4, 4):
         raise ValueError(f"{name}: expected shape (B, 4, 4), got {tuple(x.shape)}")
-    last = torch.tensor([0.0, 0.0, 0.0, 1.0], dtype=x.dtype, device=x.device)
-    if not torch.allclose(x[:, 3, :], last.expand_as(x[:, 3, :])):
+    _, bottom, ortho, det = pose_defects(_float64_numpy(x))
+    if bottom.max() > RIGID_TOLERANCE:
         raise ValueError(f"{name}: last row of each transform must be [0, 0, 0, 1]")
-    R = x[:, :3, :3].detach()
-    eye = torch.eye(3, dtype=x.dtype, device=x.device)
-    ortho = float((R @ R.transpose(-1, -2) - eye).abs().max())
-    det = float((torch.linalg.det(R) - 1).abs().max())
-    if ortho > RIGID_TOLERANCE or det > RIGID_TOLERANCE:
-        raise ValueError(f"{name}: rotation block is not a proper rotation (max |R R^T - I| = {ortho:.3g}, "
-                         f"|det R - 1| = {det:.3g}; tolerance {RIGID_TOLERANCE:g})")
+    if ortho.max() > RIGID_TOLERANCE or det.max() > RIGID_TOLERANCE:
+        raise ValueError(f"{name}: rotation block is not a proper rotation (max |R^T R - I| = {ortho.max():.3g}, "
+                         f"|det R - 1| = {det.max():.3g}; tolerance {RIGID_TOLERANCE:g})")
     return x
 
 

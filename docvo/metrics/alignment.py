@@ -6,8 +6,8 @@ minimises ``sum_i |p_w_i - (s R_w_e p_e_i + t_w_e)|^2`` over the camera position
 1991), as ``evo``'s ``traj.align(traj_ref, correct_scale=...)`` does (``evo_ape -a`` / ``-as``).
 An aligned pose keeps a rigid rotation block: ``T_w_c = [R_w_e R_e_c,  s R_w_e t_e_c + t_w_e]``.
 
-This module also holds :func:`check_poses`, the validation shared by the metrics and the trajectory
-files: every pose array entering them is a finite float64 ``(N, 4, 4)`` stack of rigid transforms.
+Pose arguments are :class:`~docvo.geometry.trajectory.Trajectory` objects or arrays, which become
+one (checked) where they enter; a trajectory is not checked again.
 """
 
 from __future__ import annotations
@@ -18,27 +18,10 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from docvo.geometry.rigidity import RIGID_TOLERANCE, find_invalid_pose
+from docvo.geometry.trajectory import Trajectory, as_trajectory
 
 AlignMethod = Literal["none", "se3", "sim3"]
 ALIGN_METHODS: tuple[AlignMethod, ...] = ("none", "se3", "sim3")
-
-
-def check_poses(poses: ArrayLike, name: str = "poses", tol: float = RIGID_TOLERANCE) -> NDArray[np.float64]:
-    """Return ``poses`` as a float64 ``(N, 4, 4)`` array of rigid transforms, or raise ``ValueError``.
-
-    The message names ``name``, the first offending pose and why (see :func:`find_invalid_pose`).
-    """
-    try:
-        T = np.asarray(poses, dtype=np.float64)
-    except (TypeError, ValueError) as e:
-        raise ValueError(f"{name}: expected an (N, 4, 4) array of numbers ({e})") from None
-    if T.ndim != 3 or T.shape[1:] != (4, 4):
-        raise ValueError(f"{name}: expected an (N, 4, 4) array of poses, got shape {T.shape}")
-    invalid = find_invalid_pose(T, tol)
-    if invalid is not None:
-        raise ValueError(f"{name}: pose {invalid[0]} {invalid[1]}")
-    return T
 
 
 @dataclass(frozen=True)
@@ -106,7 +89,7 @@ def umeyama(source: ArrayLike, target: ArrayLike, with_scale: bool) -> tuple[NDA
     return R, t, scale
 
 
-def align_trajectory(poses_w_c: ArrayLike, poses_e_c: ArrayLike, method: AlignMethod) -> Alignment:
+def align_trajectory(poses_w_c: Trajectory | ArrayLike, poses_e_c: Trajectory | ArrayLike, method: AlignMethod) -> Alignment:
     """Umeyama alignment ``S_w_e`` of the estimate ``T_e_c`` to the ground truth ``T_w_c`` (both ``(N, 4, 4)``).
 
     ``method``: ``"none"`` (identity), ``"se3"`` (rotation and translation, evo's ``-a``) or
@@ -116,11 +99,11 @@ def align_trajectory(poses_w_c: ArrayLike, poses_e_c: ArrayLike, method: AlignMe
     """
     if method not in ALIGN_METHODS:
         raise ValueError(f"unknown alignment {method!r}; choose one of {', '.join(ALIGN_METHODS)}")
-    gt = check_poses(poses_w_c, "ground truth")
-    est = check_poses(poses_e_c, "estimate")
-    if gt.shape[0] != est.shape[0]:
-        raise ValueError(f"ground truth has {gt.shape[0]} poses but the estimate has {est.shape[0]}")
+    gt = as_trajectory(poses_w_c, "ground truth")
+    est = as_trajectory(poses_e_c, "estimate")
+    if len(gt) != len(est):
+        raise ValueError(f"ground truth has {len(gt)} poses but the estimate has {len(est)}")
     if method == "none":
         return Alignment("none", np.eye(3), np.zeros(3), 1.0)
-    R, t, s = umeyama(est[:, :3, 3], gt[:, :3, 3], with_scale=method == "sim3")
+    R, t, s = umeyama(est.positions, gt.positions, with_scale=method == "sim3")
     return Alignment(method, R, t, s)

@@ -1,8 +1,10 @@
 """Trajectory error metrics: KITTI relative errors (RTE/RRE), ATE and frame-to-frame RPE.
 
 Inputs are float64 ``(N, 4, 4)`` camera-to-world poses: ground truth ``T_w_c`` and the estimate
-``T_e_c`` in its own world frame ``e`` (for a VO run chained from ``T_e_c0 = I``). Frame ``i`` of
-one trajectory corresponds to frame ``i`` of the other; nothing here reads files or syncs stamps.
+``T_e_c`` in its own world frame ``e`` (for a VO run chained from ``T_e_c0 = I``), as
+:class:`~docvo.geometry.trajectory.Trajectory` objects or arrays (checked once, where they enter:
+:func:`evaluate` hands its checked trajectories on). Frame ``i`` of one trajectory corresponds to
+frame ``i`` of the other; nothing here reads files or syncs stamps.
 
 * KITTI devkit (``evaluate_odometry.cpp``): distances along the **ground-truth** path, start frames
   every ``step_size = 10`` frames, end frame = first ``l`` with ``dist[l] > dist[f] + length``,
@@ -33,7 +35,8 @@ from typing import Any, Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from docvo.metrics.alignment import ALIGN_METHODS, Alignment, AlignMethod, align_trajectory, check_poses
+from docvo.geometry.trajectory import Trajectory, as_trajectory
+from docvo.metrics.alignment import ALIGN_METHODS, Alignment, AlignMethod, align_trajectory
 
 KITTI_SEGMENT_LENGTHS: tuple[float, ...] = (100.0, 200.0, 300.0, 400.0, 500.0, 600.0, 700.0, 800.0)
 KITTI_STEP_SIZE = 10
@@ -49,13 +52,16 @@ class NoSegmentError(ValueError):
     """No KITTI segment fits the ground-truth path (every length is longer than the path)."""
 
 
-def _check_pair(poses_w_c: ArrayLike, poses_e_c: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    gt = check_poses(poses_w_c, "ground truth")
-    est = check_poses(poses_e_c, "estimate")
-    if gt.shape[0] != est.shape[0]:
-        raise ValueError(f"ground truth has {gt.shape[0]} poses but the estimate has {est.shape[0]}")
-    if gt.shape[0] < 2:
-        raise ValueError(f"need at least 2 poses, got {gt.shape[0]}")
+Poses = Trajectory | ArrayLike
+
+
+def _check_pair(poses_w_c: Poses, poses_e_c: Poses) -> tuple[Trajectory, Trajectory]:
+    gt = as_trajectory(poses_w_c, "ground truth")
+    est = as_trajectory(poses_e_c, "estimate")
+    if len(gt) != len(est):
+        raise ValueError(f"ground truth has {len(gt)} poses but the estimate has {len(est)}")
+    if len(gt) < 2:
+        raise ValueError(f"need at least 2 poses, got {len(gt)}")
     return gt, est
 
 
@@ -117,10 +123,9 @@ class ErrorStatistics:
         )
 
 
-def path_distances(poses_w_c: ArrayLike) -> NDArray[np.float64]:
+def path_distances(poses_w_c: Poses) -> NDArray[np.float64]:
     """Cumulative distance (m) along the camera positions: ``dist[0] = 0``, ``(N,)`` (devkit ``trajectoryDistances``)."""
-    T = check_poses(poses_w_c, "ground truth")
-    steps = np.linalg.norm(np.diff(T[:, :3, 3], axis=0), axis=1)
+    steps = np.linalg.norm(np.diff(as_trajectory(poses_w_c, "ground truth").positions, axis=0), axis=1)
     return np.concatenate([[0.0], np.cumsum(steps)])
 
 
@@ -146,8 +151,8 @@ class KittiSegments:
 
 
 def kitti_segments(
-    poses_w_c: ArrayLike,
-    poses_e_c: ArrayLike,
+    poses_w_c: Poses,
+    poses_e_c: Poses,
     segment_lengths: Sequence[float] = KITTI_SEGMENT_LENGTHS,
     step_size: int = KITTI_STEP_SIZE,
 ) -> KittiSegments:
@@ -165,19 +170,19 @@ def kitti_segments(
     if int(step_size) != step_size or step_size < 1:
         raise ValueError(f"step size must be a positive integer, got {step_size}")
     dist = path_distances(gt)
-    first = np.repeat(np.arange(0, gt.shape[0], int(step_size)), lengths.size)
+    first = np.repeat(np.arange(0, len(gt), int(step_size)), lengths.size)
     length = np.tile(lengths, first.size // lengths.size)
     # First index l with dist[l] > dist[first] + length (dist is non-decreasing), as the devkit's
     # lastFrameFromSegmentLength; N means "sequence not long enough".
     last = np.searchsorted(dist, dist[first] + length, side="right")
-    ok = last < gt.shape[0]
+    ok = last < len(gt)
     if not ok.any():
         raise NoSegmentError(
             f"no KITTI segment fits: the ground-truth path is {dist[-1]:.3f} m long, shorter than every "
             f"segment length {_format_lengths(lengths)} m; pass shorter segment lengths"
         )
     first, last, length = first[ok], last[ok], length[ok]
-    E = _inverse(_relative(est, first, last)) @ _relative(gt, first, last)
+    E = _inverse(_relative(est.poses, first, last)) @ _relative(gt.poses, first, last)
     t_err = np.linalg.norm(E[:, :3, 3], axis=1) / length
     cos = np.clip(0.5 * (np.trace(E[:, :3, :3], axis1=1, axis2=2) - 1.0), -1.0, 1.0)
     # acos turns float64 rounding of an identity (1 - cos ~ eps) into ~2e-8 rad: below that
@@ -188,7 +193,7 @@ def kitti_segments(
 
 
 def position_errors(
-    poses_w_c: ArrayLike, poses_e_c: ArrayLike, alignment: AlignMethod = "se3"
+    poses_w_c: Poses, poses_e_c: Poses, alignment: AlignMethod = "se3"
 ) -> tuple[NDArray[np.float64], Alignment]:
     """Per-frame ``|t_w_c_gt - t_w_c_aligned|`` (m) after Umeyama ``alignment``, ``(N,)``, and the fit.
 
@@ -196,21 +201,21 @@ def position_errors(
     """
     gt, est = _check_pair(poses_w_c, poses_e_c)
     fit = align_trajectory(gt, est, alignment)
-    return np.linalg.norm(gt[:, :3, 3] - fit.apply(est)[:, :3, 3], axis=1), fit
+    return np.linalg.norm(gt.positions - fit.apply(est.poses)[:, :3, 3], axis=1), fit
 
 
-def ate_rmse(poses_w_c: ArrayLike, poses_e_c: ArrayLike, alignment: AlignMethod = "se3") -> float:
+def ate_rmse(poses_w_c: Poses, poses_e_c: Poses, alignment: AlignMethod = "se3") -> float:
     """Absolute trajectory error: RMSE (m) of positions after Umeyama ``alignment``."""
     return ErrorStatistics.of(position_errors(poses_w_c, poses_e_c, alignment)[0]).rmse
 
 
 def frame_to_frame_errors(
-    poses_w_c: ArrayLike, poses_e_c: ArrayLike
+    poses_w_c: Poses, poses_e_c: Poses
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Per-pair RPE for consecutive frames: translation error (m) and rotation error (deg), each ``(N-1,)``."""
     gt, est = _check_pair(poses_w_c, poses_e_c)
-    i = np.arange(gt.shape[0] - 1)
-    E = _inverse(_relative(gt, i, i + 1)) @ _relative(est, i, i + 1)
+    i = np.arange(len(gt) - 1)
+    E = _inverse(_relative(gt.poses, i, i + 1)) @ _relative(est.poses, i, i + 1)
     return np.linalg.norm(E[:, :3, 3], axis=1), np.degrees(_rotation_angle(E[:, :3, :3]))
 
 
@@ -276,8 +281,8 @@ class EvaluationResult:
 
 
 def evaluate(
-    poses_w_c: ArrayLike,
-    poses_e_c: ArrayLike,
+    poses_w_c: Poses,
+    poses_e_c: Poses,
     segment_lengths: Sequence[float] = KITTI_SEGMENT_LENGTHS,
     alignment: AlignMethod = "se3",
     step_size: int = KITTI_STEP_SIZE,
@@ -304,7 +309,7 @@ def evaluate(
     ate, fit = position_errors(gt, est, alignment)
     rpe_t, rpe_r = frame_to_frame_errors(gt, est)
     return EvaluationResult(
-        num_poses=int(gt.shape[0]),
+        num_poses=len(gt),
         segment_lengths=lengths,
         step_size=int(step_size),
         segments_per_length=per_length,
@@ -322,7 +327,7 @@ def evaluate(
 _NICE_STEPS = (1.0, 2.0, 5.0, 10.0, 25.0)
 
 
-def default_segment_lengths(gt_w_c: ArrayLike) -> tuple[float, ...]:
+def default_segment_lengths(gt_w_c: Poses) -> tuple[float, ...]:
     """The KITTI devkit's 100, 200, ..., 800 m for a ground-truth path of 350 m or more (every KITTI
     odometry sequence: lengths a path cannot hold contribute no segment, as in the devkit); below
     that, the devkit's lengths scaled to the path, ``step * (1..8)`` with ``step`` the largest of
@@ -332,7 +337,7 @@ def default_segment_lengths(gt_w_c: ArrayLike) -> tuple[float, ...]:
     short synthetic drives measurable but are not comparable with published KITTI figures
     (:attr:`EvaluationResult.devkit_lengths` says which a result used).
     """
-    length = float(path_distances(np.asarray(gt_w_c, dtype=np.float64))[-1])
+    length = float(path_distances(gt_w_c)[-1])
     if length >= DEVKIT_LENGTHS_FROM_M:
         return KITTI_SEGMENT_LENGTHS
     fitting = [s for s in _NICE_STEPS if 8 * s <= 0.6 * length]

@@ -16,7 +16,7 @@ from tqdm.auto import tqdm
 
 from docvo.correction.doc_methods import DOCMethod, DOCPlusMethod
 from docvo.correction.config import DOCConfig
-from docvo.correction.method_interface import MethodError, PoseCorrectionMethod, check_method, check_result
+from docvo.correction.method_interface import MethodError, PoseCorrectionMethod, check_method, check_result, keep_initial
 from docvo.geometry.se3 import pose_exp, relative_pose_error
 from docvo.study.perturbations import PerturbationTable
 from docvo.study.problems import PairProblem, TripletProblem
@@ -79,6 +79,7 @@ def _call(method: PoseCorrectionMethod, problem: PairProblem | TripletProblem, T
     where = f" on problem {problem.name!r}"
     try:
         result, ok = check_result(method.name, method(problem.method_input(T0)), len(T0), where)
+        result = keep_initial(result, T0)  # where a method fell back, the hypothesis itself
     except MethodError:
         raise
     except Exception as e:   # the method's own failure: isolate the hypotheses that cause it

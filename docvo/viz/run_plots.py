@@ -3,7 +3,7 @@ Fig. 3 error maps and Fig. 1 point-cloud map.
 
 Trajectories are drawn in the first camera's frame (the estimate's world frame, OpenCV: x right,
 y down, z forward); ground truth is brought there with ``inv(T_w_c0) @ T_w_c``
-(:func:`docvo.data.sequence.rebase_to_first`), unaligned, so the
+(:func:`docvo.geometry.trajectory.rebase_to_first`), unaligned, so the
 drift is what the chained estimate really does.  "Top view" is the x-z plane seen from above.
 """
 
@@ -17,7 +17,7 @@ from matplotlib import patheffects
 from matplotlib.ticker import MaxNLocator
 from numpy.typing import NDArray
 
-from docvo.data.sequence import rebase_to_first
+from docvo.geometry.trajectory import rebase_to_first
 from docvo.metrics.alignment import AlignMethod
 from docvo.metrics.trajectory import frame_to_frame_errors, position_errors
 from docvo.viz.figures import new_figure, save_figure

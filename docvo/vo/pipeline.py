@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Any, Callable, Iterable
+from typing import Callable, Iterable
 
 import numpy as np
 import torch
@@ -32,11 +32,20 @@ from torch import Tensor
 from tqdm import tqdm
 
 from docvo.correction.config import DOCConfig
-from docvo.correction.method_interface import MethodError, MethodResult, PairInput, PoseCorrectionMethod, TripletInput, check_method, check_result
+from docvo.correction.method_interface import (
+    MethodError,
+    MethodResult,
+    PairInput,
+    PoseCorrectionMethod,
+    TripletInput,
+    check_method,
+    check_result,
+    keep_initial,
+)
 from docvo.data.resize import at_resolution, resize_nearest
 from docvo.data.sequence import Sequence, check_frame_image
+from docvo.geometry.trajectory import check_poses
 from docvo.geometry.validation import check_intrinsics
-from docvo.metrics.alignment import check_poses
 from docvo.vo.depth_sources import DepthSource, image_batch
 from docvo.correction.error_maps import ErrorMaps, error_maps
 from docvo.vo.method_registry import make_method
@@ -123,7 +132,8 @@ class _FrameCache:
 
 
 def _initial_pose(pose_source: PoseSource, i: int, prev: _Frame, cur: _Frame) -> NDArray[np.float64]:
-    """``T_{i-1<-i}`` from the pose source, checked: a finite rigid ``(4, 4)`` transform."""
+    """``T_{i-1<-i}`` from the pose source, checked once here, where it enters the run: a finite
+    rigid ``(4, 4)`` transform."""
     T = np.asarray(pose_source.relative_pose(i, prev.image, cur.image), dtype=np.float64)
     if T.shape != (4, 4):
         raise ValueError(f"initial pose of frame {i}: expected a (4, 4) transform, got shape {T.shape}")
@@ -147,39 +157,57 @@ def _call_method(method: PoseCorrectionMethod, x: PairInput | TripletInput, wher
     return result
 
 
-def _correct_frame(method: PoseCorrectionMethod, frames: Any, i: int, K: torch.Tensor, rel_init: np.ndarray,
-                   rel: np.ndarray, poses: np.ndarray) -> tuple[bool, float, float]:
-    """Frame ``i`` by ``method``: its pair ``(i-1, i)``, or for a triplet method its triplet
-    ``(i-2, i-1, i)`` from the refined previous pose, which it may re-refine (then ``poses[i-1]``
-    moves with it).  A triplet method's first frame goes to its ``first_pair`` method, or keeps its
-    initial pose.  Where the method keeps its initial poses (``fell_back``) they are kept exactly.
-    Returns ``(kept, loss at the start, loss at the result)``, the losses NaN where not reported."""
+@dataclass(frozen=True)
+class _FrameCorrection:
+    """What a method made of frame ``i``.
+
+    Attributes:
+        T_prev_cur: ``(4, 4)`` float64 final ``T_{i-1<-i}`` (the caller's own matrix where ``kept``).
+        T_pp_prev: ``(4, 4)`` float64 re-refined ``T_{i-2<-i-1}`` of a triplet method, or None
+            (the previous pose stays).
+        kept: the method kept its initial pose (``fell_back``), or had nothing to run on.
+        loss_initial, loss: the method's objective at the start and at the result, NaN where not
+            reported (and ``loss = loss_initial`` where kept).
+    """
+
+    T_prev_cur: NDArray[np.float64]
+    T_pp_prev: NDArray[np.float64] | None
+    kept: bool
+    loss_initial: float
+    loss: float
+
+
+def _correct_frame(method: PoseCorrectionMethod, frames: _FrameCache, i: int, K: torch.Tensor,
+                   T_init: NDArray[np.float64], T_pp_prev: NDArray[np.float64] | None) -> _FrameCorrection:
+    """Frame ``i`` by ``method`` from its initial ``T_init = T_{i-1<-i}``: the pair ``(i-1, i)``, or
+    for a triplet method the triplet ``(i-2, i-1, i)`` with ``T_pp_prev``, the previous frame's final
+    pose (None at ``i = 1``), which it may re-refine.  A triplet method's first frame goes to its
+    ``first_pair`` method, or keeps its initial pose.  Where the method falls back, the result holds
+    the caller's own float64 matrices exactly (:func:`~docvo.correction.method_interface.keep_initial`)."""
     prev, cur = frames[i - 1], frames[i]
     where = f" at frame {i}"
-    T0 = torch.from_numpy(rel_init[i - 1]).to(torch.float32)[None]
     if method.kind == "triplet" and i == 1:
         method = getattr(method, "first_pair", None)
         if method is None:
-            rel[0] = rel_init[0]
-            return True, float("nan"), float("nan")
+            return _FrameCorrection(T_init, None, True, float("nan"), float("nan"))
+    T0 = torch.from_numpy(T_init)[None]
     if method.kind == "pair":
-        x: PairInput | TripletInput = PairInput(prev.image, cur.image, prev.depth, cur.depth, K, T0, prev.explain, cur.explain)
+        x: PairInput | TripletInput = PairInput(prev.image, cur.image, prev.depth, cur.depth, K, T0.to(torch.float32),
+                                                prev.explain, cur.explain)
+        T_pp0 = None
     else:
         pp = frames[i - 2]
-        T_pp_prev = torch.from_numpy(rel[i - 2]).to(torch.float32)[None]
-        x = TripletInput((pp.image, prev.image, cur.image), (pp.depth, prev.depth, cur.depth), K, T_pp_prev, T0,
-                         (pp.explain, prev.explain, cur.explain))
-    r = _call_method(method, x, where)
+        T_pp0 = torch.from_numpy(T_pp_prev)[None]
+        x = TripletInput((pp.image, prev.image, cur.image), (pp.depth, prev.depth, cur.depth), K, T_pp0.to(torch.float32),
+                         T0.to(torch.float32), (pp.explain, prev.explain, cur.explain))
+    r = keep_initial(_call_method(method, x, where), T0, T_pp0)
     value = lambda t: float(t.reshape(-1)[0]) if t is not None else float("nan")  # noqa: E731
     loss0 = value(r.loss_initial)
-    if r.fell_back is not None and bool(r.fell_back.reshape(-1)[0]):
-        rel[i - 1] = rel_init[i - 1]
-        return True, loss0, loss0
-    if r.T_pp_prev is not None:
-        rel[i - 2] = r.T_pp_prev[0].detach().double().numpy()
-        poses[i - 1] = poses[i - 2] @ rel[i - 2]
-    rel[i - 1] = r.T[0].detach().double().numpy()
-    return False, loss0, value(r.loss)
+    kept = r.fell_back is not None and bool(r.fell_back.reshape(-1)[0])
+    pose = lambda t: t[0].detach().double().numpy()  # noqa: E731
+    if kept:
+        return _FrameCorrection(pose(r.T), None, True, loss0, loss0)
+    return _FrameCorrection(pose(r.T), None if r.T_pp_prev is None else pose(r.T_pp_prev), False, loss0, value(r.loss))
 
 
 def run_sequence(
@@ -248,7 +276,11 @@ def run_sequence(
             if method_obj is None:
                 rel[i - 1] = rel_init[i - 1]
             else:
-                fell_back[i - 1], loss0[i - 1], loss1[i - 1] = _correct_frame(method_obj, frames, i, K, rel_init, rel, poses)
+                c = _correct_frame(method_obj, frames, i, K, rel_init[i - 1], rel[i - 2] if i >= 2 else None)
+                rel[i - 1], fell_back[i - 1], loss0[i - 1], loss1[i - 1] = c.T_prev_cur, c.kept, c.loss_initial, c.loss
+                if c.T_pp_prev is not None:  # a triplet method moved the previous pose: it moves in the chain too
+                    rel[i - 2] = c.T_pp_prev
+                    poses[i - 1] = poses[i - 2] @ rel[i - 2]
             poses[i] = poses[i - 1] @ rel[i - 1]
             done = i + 1
             if i in samples_wanted:

@@ -28,7 +28,7 @@ from scipy.spatial.transform import Rotation
 from torch import Tensor
 
 from docvo.data.trajectory_files import TrajectoryFileError, read_trajectory_stamped
-from docvo.metrics.alignment import check_poses
+from docvo.geometry.trajectory import Trajectory, check_poses, relative_poses
 from docvo.metrics.association import DEFAULT_MAX_DIFF_S, nearest_within
 from docvo.vo.settings import PoseNoise
 
@@ -41,24 +41,6 @@ class PoseSource(Protocol):
     def describe(self) -> dict[str, Any]: ...
 
 
-def relative_poses(poses_w_c: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``T_{i-1<-i} = inv(T_w_{i-1}) @ T_w_i`` for ``i = 1..N-1``: ``(N, 4, 4) -> (N-1, 4, 4)``."""
-    T = np.asarray(poses_w_c, dtype=np.float64)
-    R_prev_t = np.swapaxes(T[:-1, :3, :3], 1, 2)
-    out = np.tile(np.eye(4), (len(T) - 1, 1, 1))
-    out[:, :3, :3] = R_prev_t @ T[1:, :3, :3]
-    out[:, :3, 3] = (R_prev_t @ (T[1:, :3, 3] - T[:-1, :3, 3])[:, :, None])[:, :, 0]
-    return out
-
-
-def chain_poses(relative: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``T_w_0 = I``, ``T_w_i = T_w_{i-1} @ T_{i-1<-i}``: ``(N-1, 4, 4) -> (N, 4, 4)``."""
-    poses = np.tile(np.eye(4), (len(relative) + 1, 1, 1))
-    for i, T in enumerate(relative, start=1):
-        poses[i] = poses[i - 1] @ T
-    return poses
-
-
 class NoisyGroundTruthPoses:
     """Ground-truth relative poses with a seeded drifting-network noise model.
 
@@ -69,9 +51,8 @@ class NoisyGroundTruthPoses:
     """
 
     def __init__(self, poses_w_c: NDArray[np.float64], noise: PoseNoise = PoseNoise(), seed: int = 0) -> None:
-        gt = check_poses(poses_w_c, "ground-truth poses")
         self.noise, self.seed = noise, int(seed)
-        self.ground_truth = relative_poses(gt)
+        self.ground_truth = Trajectory(poses_w_c, name="ground-truth poses").relative()
         rng = np.random.default_rng(self.seed)
         M = len(self.ground_truth)
         w = rng.normal(0.0, np.deg2rad(noise.rotation_deg), (M, 3))

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from docvo.data.sequence import check_frame_image, check_frame_index, rebase_to_first
+from docvo.data.sequence import check_frame_image, check_frame_index
+from docvo.geometry.trajectory import rebase_to_first
 from sim.sequence import rebase
 
 

@@ -19,7 +19,8 @@ import numpy as np
 import pytest
 import torch
 
-from docvo.metrics.alignment import align_trajectory, check_poses, umeyama
+from docvo.geometry.trajectory import check_poses
+from docvo.metrics.alignment import align_trajectory, umeyama
 from docvo.errors import DataFormatError
 from docvo.geometry.camera import scale_intrinsics
 from docvo.correction.config import DOCConfig

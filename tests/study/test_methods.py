@@ -13,8 +13,9 @@ import torch
 
 from docvo.correction.doc_methods import DOCMethod
 from docvo.correction.config import DOCConfig
-from docvo.correction.method_interface import MethodError, MethodResult, check_result, rigid_and_finite
+from docvo.correction.method_interface import MethodError, MethodResult, check_result
 from docvo.geometry.se3 import pose_exp
+from docvo.geometry.validation import rigid_mask
 from docvo.study.perturbations import make_table
 from docvo.study.problems import pair_from_sequence, triplet_from_sequence
 from docvo.study.trials import run_trials, with_methods
@@ -108,7 +109,7 @@ def test_rigidity_check():
     T[2, 0, 1] += 0.01
     T[3, 0, 3] = float("nan")
     T[4, 3, 0] = 0.5
-    assert rigid_and_finite(T).tolist() == [True, False, False, False, False]
+    assert rigid_mask(T).tolist() == [True, False, False, False, False]
 
 
 def test_registry_builtins_and_registration():

@@ -3,7 +3,7 @@
 import numpy as np
 
 from docvo.data.layouts import detect_layout, open_sequence
-from docvo.data.sequence import rebase_to_first
+from docvo.geometry.trajectory import rebase_to_first
 from docvo.synthetic.corridor import corridor_sequence
 from docvo.testing.dataset_layouts import write_kitti_odometry
 

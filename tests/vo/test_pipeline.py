@@ -6,13 +6,14 @@ import pytest
 
 from docvo.correction.config import DOCConfig
 from docvo.data.resize import ResizedSequence
-from docvo.data.sequence import rebase_to_first
+from docvo.geometry.trajectory import rebase_to_first
 from docvo.data.trajectory_files import read_kitti, read_tum
 from docvo.metrics.trajectory import ate_rmse, frame_to_frame_errors
 from docvo.vo.depth_sources import GroundTruthDepth, NoisyGroundTruthDepth
 from docvo.vo.outputs import TrajectoryCheckpoint, trajectory_paths
 from docvo.vo.pipeline import run_sequence
-from docvo.vo.pose_sources import NetworkPoses, NoisyGroundTruthPoses, chain_poses
+from docvo.geometry.trajectory import chain_poses
+from docvo.vo.pose_sources import NetworkPoses, NoisyGroundTruthPoses
 from docvo.vo.settings import PoseNoise
 
 EXACT = PoseNoise(scale_bias=0.0, rotation_deg=0.0, translation_m=0.0)
