@@ -25,9 +25,9 @@ import time
 from pathlib import Path
 
 from docvo.correction.config import DOCConfig
-from docvo.study.campaign import CELLS_DIR, campaign_cells, cell_settings, preset_module
+from docvo.study.campaign import CELLS_DIR, campaign_cells, cell_settings
 from docvo.study.execution import Execution
-from docvo.study.presets.settings import PresetSettings, StudyScene
+from docvo.study.settings import PresetSettings, StudyScene
 from docvo.study.registry import run_preset
 
 COMPARED = ("summary.json", "trials.csv", "summary.md", "convergence_frequency.png", "final_errors.png")
@@ -76,8 +76,7 @@ def main() -> int:
         first = outputs[args.workers[0]]
         same = all(o == first for o in outputs.values())
         print(f"outputs byte-identical across worker counts: {same}")
-        mod = preset_module("basin")
-        cell = campaign_cells(mod, settings)[0]
+        cell = campaign_cells("basin", settings)[0]
         task = pickle.dumps(("basin", cell_settings(settings), cell))
         stored = sorted((Path(tmp) / f"w{args.workers[0]}" / CELLS_DIR).glob("*"))
         result = max(f.stat().st_size for f in stored)

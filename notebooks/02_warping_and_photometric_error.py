@@ -53,7 +53,7 @@ from docvo.correction.photometric import l1_error, masked_mean_std
 from docvo.correction.refine import refine_pair
 from docvo.geometry.se3 import pose_exp, pose_inverse, relative_pose_error
 from docvo.geometry.warp import inverse_warp
-from docvo.study.problems import pair_from_sequence
+from docvo.study.cases import pair_from_sequence
 from docvo.viz.figures import show_figure as show
 from sim.sequence import generate_sequence
 

@@ -57,8 +57,8 @@ from docvo.correction.config import DOCConfig, EnergyTerms
 from docvo.correction.energy import prepare_frame, warp_term
 from docvo.geometry.se3 import pose_inverse
 from docvo.study.perturbations import make_table
-from docvo.study.mask_quality import D_MAX_M, network_explainer, pair_mask_counts, phenomenon_shares, pool, rates
-from docvo.study.problems import pair_from_sequence
+from docvo.study.mask_scoring import D_MAX_M, network_explainer, pair_mask_counts, phenomenon_shares, pool, rates
+from docvo.study.cases import pair_from_sequence
 from docvo.study.report import summarise
 from docvo.study.success import SuccessCriterion
 from docvo.study.trials import run_trials
@@ -210,7 +210,7 @@ show(fig)
 # decide everywhere.  With exact depth that is clearly better; with a network's depth the far
 # pixels' errors are what $d_m$ protects against.
 #
-# The study module `docvo.study.mask_quality` computes the same precision/recall for the forward
+# The study module `docvo.study.mask_scoring` computes the same precision/recall for the forward
 # warp, together with how well the truncation $M_{std}$ alone catches unexplainable pixels:
 
 # %%

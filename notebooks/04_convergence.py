@@ -55,8 +55,8 @@ from docvo.correction.config import DOCConfig
 from docvo.correction.refine import refine_pair
 from docvo.geometry.se3 import pose_exp, relative_pose_error
 from docvo.study.perturbations import make_table
-from docvo.study.presets.settings import StudyScene, render_study_sequence
-from docvo.study.problems import pair_from_sequence
+from docvo.study.settings import StudyScene, render_study_sequence
+from docvo.study.cases import pair_from_sequence
 from docvo.study.report import summarise
 from docvo.study.success import SuccessCriterion
 from docvo.study.trials import energy_minimum, run_trials

@@ -60,7 +60,7 @@ from IPython.display import Image, Markdown, display
 
 from docvo import MethodResult, PairInput, make_method
 from docvo.geometry.se3 import relative_pose_error
-from docvo.study.problems import pair_from_sequence
+from docvo.study.cases import pair_from_sequence
 from docvo.testing.rendered import RenderedPair, rendered_sequence
 
 # %% [markdown]
@@ -236,7 +236,7 @@ assert ok.returncode == 0, ok.stdout[-3000:] + ok.stderr[-2000:]
 # %%
 from docvo import run_preset
 from docvo.study.execution import Execution
-from docvo.study.presets.settings import PresetSettings, StudyScene
+from docvo.study.settings import PresetSettings, StudyScene
 
 settings = PresetSettings(scene=StudyScene(frames=4, size=SIZE, pair_frames=PAIRS), seeds=SEEDS, trials=TRIALS,
                           methods=("my_method.py:DoNothing", "my_method.py:RpropDOC"), progress=False)

@@ -1,5 +1,6 @@
 """``docvo study``: a named convergence study (:mod:`docvo.study.registry`) as a campaign over
-(scene, seed) cells, on local worker processes or an existing Dask cluster."""
+(scene, seed) cells, on local worker processes or an existing Dask cluster; ``--report-only`` redraws
+a study's reports from its stored cells."""
 
 from __future__ import annotations
 
@@ -9,25 +10,32 @@ import time
 
 from docvo.cli.options import add_threads, defaults, image_size, key_value, positive_int, set_threads
 from docvo.study.execution import Execution, default_workers
-from docvo.study.intervals import Interval
-from docvo.study.presets.settings import PresetSettings, StudyScene
-from docvo.study.registry import PRESETS, run_preset
+from docvo.study.registry import PRESETS, report_preset, run_preset
 from docvo.study.seeds import TUNING_SEEDS, parse_seeds
+from docvo.study.settings import PresetSettings, StudyScene
 from docvo.study.success import SuccessCriterion
 
 HELP = f"convergence studies ({', '.join(PRESETS)})"
-DESCRIPTION = ("Run a study preset over every (scene, seed) cell: CSV per trial, summary.json and summary.md with "
-               "intervals, paired comparisons and verdicts, PNG plots (ablation: Table III rows as whole-sequence runs, "
-               "ablation.json). Finished cells are kept in OUT/cells/, so a rerun computes only the missing ones.\n\npresets:\n"
-               + "\n".join(f"  {name:<21} {preset.description}" for name, preset in PRESETS.items()))
+DESCRIPTION = ("Run a study preset over every (scene, seed) cell and write its report: CSV per trial or run, a JSON document and "
+               "Markdown with intervals, paired comparisons and verdicts, PNG plots. Finished cells are kept in OUT/cells/, so a "
+               "rerun computes only the missing ones, and --report-only redraws the report from them.\n\npresets:\n"
+               + "\n".join(f"  {name:<21} {p.description}\n  {'':<21} scenes: {' '.join(p.default_scenes)}; document: {p.document}"
+                           for name, p in PRESETS.items()))
+
+
+def _default_scenes() -> str:
+    """The presets grouped by their default scenes, e.g. ``basin, lr: street; masks, ablation: street street-occluders``."""
+    groups: dict[tuple[str, ...], list[str]] = {}
+    for name, p in PRESETS.items():
+        groups.setdefault(p.default_scenes, []).append(name)
+    return "; ".join(f"{', '.join(names)}: {' '.join(scenes)}" for scenes, names in groups.items())
 
 
 def configure(p: argparse.ArgumentParser) -> None:
     scene, settings, success = defaults(StudyScene), defaults(PresetSettings), defaults(SuccessCriterion)
     p.add_argument("--preset", required=True, choices=tuple(PRESETS), help="which study")
     p.add_argument("--scene", nargs="+", default=None,
-                   help="scene or scene-variant names, e.g. street street-occluders (default: the preset's own; "
-                        "masks and ablation: street street-occluders street-traffic; optimizers-sequence and equal-time-sequence: street room)")
+                   help=f"scene or scene-variant names, e.g. street street-occluders (default: the preset's own; {_default_scenes()})")
     p.add_argument("--seeds", nargs="+", default=["0"], metavar="SEEDS",
                    help="seeds of the evaluation cells: 0-15, 0,3,5 or 7 (each seeds its scene, perturbations and noise)")
     p.add_argument("--tuning-seeds", nargs="+", default=[f"{TUNING_SEEDS[0]}-{TUNING_SEEDS[-1]}"], metavar="SEEDS",
@@ -39,7 +47,8 @@ def configure(p: argparse.ArgumentParser) -> None:
                    help="frames i whose pairs (i-1, i) / triplets are studied")
     p.add_argument("--trials", type=positive_int, default=settings["trials"], help="perturbations per magnitude and cell")
     p.add_argument("--method", action="append", default=[], metavar="SPEC",
-                   help="an extra method run beside the preset's rows (basin, masks, optimizers; repeatable): a built-in name "
+                   help=f"an extra method run beside the preset's rows ({', '.join(n for n, p in PRESETS.items() if p.takes_methods)}; "
+                        "repeatable): a built-in name "
                         "(doc, doc+, gauss-newton, levenberg-marquardt, doc+gauss-newton) or an import path package.module:Name "
                         "or path/to/file.py:Name (docvo.correction.method_interface)")
     p.add_argument("--scene-param", type=key_value, action="append", default=[], metavar="KEY=VALUE",
@@ -52,6 +61,9 @@ def configure(p: argparse.ArgumentParser) -> None:
                    help="run the cells on an existing Dask cluster (e.g. tcp://host:8786) instead of local workers")
     add_threads(p, "torch CPU threads of this process (each cell runs on one thread, in any mode)")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    p.add_argument("--report-only", action="store_true",
+                   help="compute nothing: write the report again from the cells stored in OUT/cells/ by a run with the same settings "
+                        "(an error lists the cells that are missing)")
     p.add_argument("--out", default=None, help="output directory (default: out/study/PRESET)")
 
 
@@ -68,8 +80,11 @@ def run(args: argparse.Namespace) -> int:
                               sequence_frames=args.sequence_frames, methods=tuple(args.method), progress=not args.no_progress)
     execution = Execution(workers=args.workers, scheduler=args.scheduler, progress=not args.no_progress)
     out = args.out or f"out/study/{args.preset}"
-    doc = run_preset(args.preset, out, settings, execution)
-    print_summary(doc)
+    if args.report_only:
+        doc = report_preset(args.preset, out, settings)
+    else:
+        doc = run_preset(args.preset, out, settings, execution)
+    print_summary(args.preset, doc)
     print(f"outputs in {out}/ (wall time {time.perf_counter() - started:.0f} s)")
     failures = doc.get("method_failures", [])
     for f in failures[:20]:
@@ -81,31 +96,9 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def print_summary(doc: dict) -> None:
-    """The pooled figures with their intervals, the verdicts, and the learning-rate choice."""
-    cells = doc.get("cells", [])
-    if "configurations" in doc:
-        print(f"pooled over {len(cells)} cell{'s' if len(cells) != 1 else ''} ({', '.join(cells)}); success with a Wilson 95 % interval:")
-    for label, c in doc.get("configurations", {}).items():
-        print(f"  {label:<34} success {Interval.from_dict(c['success_interval']).format('.1f', scale=100, unit=' %'):<26} "
-              f"median final error {c['median_final_rot_deg']:.3f} deg, {c['median_final_trans_m']:.4f} m")
-    if "learning_rate" in doc:
-        lr = doc["learning_rate"]
-        print(f"chosen learning rate on the tuning seeds {lr['tuning_seeds']}: {lr['chosen_lr']:g} ({lr['rule']}); "
-              f"DOCConfig's default: {lr['default_lr']:g}")
-    for scene, v in doc.get("per_scene", {}).items():
-        print(f"{scene}: mean over {len(v['cells'])} cells with a bootstrap 95 % interval:")
-        for label, r in v["rows"].items():
-            print(f"  {label:<44} RTE {Interval.from_dict(r['metrics']['rte_percent']).format('.3g', unit=' %')}  "
-                  f"ATE {Interval.from_dict(r['metrics']['ate_rmse_m']).format('.3g', unit=' m')}")
-        for d in v.get("verdicts", []):
-            print(f"  verdict: {d['statement'] or d['claim']} [{d['metric']}]: {d['verdict']}")
-    for scene, v in doc.get("variants", {}).items():
-        shares = ", ".join(f"{k.replace('_', ' ')} {100 * v['shares'][k]['estimate']:.2f} %"
-                           for k in ("occluded", "occluded_within_dm5", "dynamic", "glossy"))
-        print(f"{scene} ({len(v['cells'])} cells): pixels {shares}")
-        for key, m in v["masks"].items():
-            p_, r_ = m["precision"]["estimate"], m["recall"]["estimate"]
-            print(f"  {key:<42} precision {'-' if p_ is None else f'{100 * p_:.1f} %':>8}  recall {'-' if r_ is None else f'{100 * r_:.1f} %':>8}")
-    for v in doc.get("verdicts", []):
-        print(f"verdict: {v['statement'] or v['claim']} [{v['metric']}]: {v['verdict']}")
+def print_summary(preset: str, doc: dict) -> None:
+    """The lines the preset's report gives for its document (its ``summary_lines``)."""
+    from docvo.study.campaign import summary_lines
+
+    for line in summary_lines(preset, doc):
+        print(line)

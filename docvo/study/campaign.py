@@ -2,49 +2,75 @@
 :mod:`docvo.study.execution` (local worker processes or an existing Dask cluster), the results
 merged in cell order and reported by the preset.
 
-A preset module of :mod:`docvo.study.presets` provides
+A preset (:data:`docvo.study.registry.PRESETS`) is a package of :mod:`docvo.study.presets` with two
+modules; the report may import the cell module, never the reverse:
 
-* ``DEFAULT_SCENES``: the scenes used when the settings name none;
-* ``cells(settings) -> list[StudyScene]`` (optional): its cells, by default
-  ``settings.cells(DEFAULT_SCENES)`` (the ``lr`` preset adds its tuning seeds);
-* ``cell(settings, scene) -> result``: the work of one cell, a pure function of the *cell settings*
-  (:func:`cell_settings`: the campaign's settings without its seed and scene lists) and the cell;
-* ``report(out, settings, cells) -> dict``: the outputs, from ``[(scene, result), ...]`` in cell order.
+* ``cell``: ``cell(settings, scene) -> result``, the work of one cell, a pure function of the *cell
+  settings* (:func:`cell_settings`: the campaign's settings without its seed and scene lists) and
+  the cell; optionally ``cells(settings, default_scenes) -> list[StudyScene]``, its cells (by
+  default ``settings.cells(default_scenes)``; the ``lr`` preset adds its tuning seeds);
+* ``report``: ``report(out, settings, cells) -> document``, the outputs from ``[(scene, result), ...]``
+  in cell order, and ``summary_lines(document) -> list[str]``, what ``docvo study`` prints.
 
 The campaign owns ``OUT`` (:func:`docvo.data.run_directory.owned_output`): a rerun replaces the
-earlier report whole, only once it is complete.  A finished cell is stored in ``OUT/cells/`` under its key with a digest of the cell settings, the
-cell and the source code cells run (:func:`code_digest`), so a rerun into the same ``--out`` computes only the cells that are
-missing (a campaign extended from seeds 0-7 to 0-15 computes the eight new ones), and a changed
-setting or changed code never reuses a stale result.  The cell store is carried into every rerun
-and survives a stopped one, so stopping a campaign never loses a finished cell.
+earlier report whole, only once it is complete.  A finished cell is stored in ``OUT/cells/`` under
+its key with a digest of the cell settings, the cell and the code the cell runs
+(:func:`cell_code_digest`: the static import closure of the preset's ``cell`` module,
+:mod:`docvo.study.import_closure`), and with that provenance in plain words.  So a rerun into the
+same ``--out`` computes only the cells that are missing (a campaign extended from seeds 0-7 to 0-15
+computes the eight new ones); a changed setting or a change to code a cell runs (the correction,
+sim, the preset's cell) never reuses a stale result, while a change to a report keeps every stored
+cell.  :func:`report_campaign` redraws the reports from the stored cells alone.  The cell store is
+carried into every rerun and survives a stopped one, so stopping a campaign never loses a finished
+cell.
 """
 
 from __future__ import annotations
 
 import hashlib
 import importlib
+import sys
 from dataclasses import asdict, replace
-from functools import lru_cache
 from pathlib import Path
 from types import ModuleType
 from typing import Any
 
 from docvo.data.run_directory import owned_output
 from docvo.memory import BYTES_PER_PIXEL_CORRECTION, BYTES_PER_TRIAL, check_memory
+from docvo.study.cell_store import MISSING, CellStore
 from docvo.study.execution import Execution, Task, run_tasks, task_digest
-from docvo.study.presets.settings import PresetSettings, StudyScene, settings_record
+from docvo.study.import_closure import closure_digest
+from docvo.study.registry import PRESETS, StudyPreset, preset
 from docvo.study.seeds import TUNING_SEEDS
+from docvo.study.settings import PresetSettings, StudyScene, settings_record
 
 #: The cell store below a campaign's output directory.
 CELLS_DIR = "cells"
 
-#: Files that mark a folder as a campaign's output from before manifests (one per kind of report).
-STUDY_SIGNATURE = (CELLS_DIR, "summary.json", "ablation.json", "mask_quality.json", "optimizers_sequence.json", "equal_time_sequence.json")
+#: Files that mark a folder as a campaign's output from before manifests: the cell store and each
+#: preset's document.
+STUDY_SIGNATURE = (CELLS_DIR, *dict.fromkeys(p.document for p in PRESETS.values()))
 
 
-def preset_module(module: str) -> ModuleType:
-    """The module ``docvo.study.presets.<module>``."""
-    return importlib.import_module(f"docvo.study.presets.{module}")
+def cell_module_name(package: str) -> str:
+    """The name of the ``cell`` module of preset package ``package``."""
+    return f"docvo.study.presets.{package}.cell"
+
+
+def cell_module(package: str) -> ModuleType:
+    """The module ``docvo.study.presets.<package>.cell``."""
+    return importlib.import_module(cell_module_name(package))
+
+
+def report_module(package: str) -> ModuleType:
+    """The module ``docvo.study.presets.<package>.report``."""
+    return importlib.import_module(f"docvo.study.presets.{package}.report")
+
+
+def cell_code_digest(package: str) -> str:
+    """:func:`docvo.study.import_closure.closure_digest` of the preset's ``cell`` module: a stored
+    cell computed by other code is stale, one whose report changed is not."""
+    return closure_digest(cell_module_name(package))
 
 
 def cell_settings(s: PresetSettings) -> PresetSettings:
@@ -53,48 +79,20 @@ def cell_settings(s: PresetSettings) -> PresetSettings:
     return replace(s, scenes=None, seeds=(0,), tuning_seeds=TUNING_SEEDS, progress=False)
 
 
-#: Sources that only turn cell results into outputs (or run the cells), never compute one: a change
-#: to them keeps the stored cells valid, so a report can be redrawn without recomputing.
-PRESENTATION_SOURCES = (
-    "docvo/cli/", "docvo/viz/", "docvo/testing/", "docvo/study/report.py", "docvo/study/sequence_report.py",
-    "docvo/study/tables.py", "docvo/study/verdicts.py", "docvo/study/intervals.py", "docvo/study/campaign.py",
-    "docvo/study/execution.py", "docvo/study/cell_store.py", "docvo/study/registry.py",
-)
+def compute_cell(package: str, settings: PresetSettings, scene: StudyScene) -> Any:
+    """Run one cell of preset package ``package`` (this is the task shipped to a worker: the
+    package's name, the cell settings and the cell; the rendering happens on the worker)."""
+    return cell_module(package).cell(settings, scene)
 
 
-def source_digest(packages: dict[str, Path], exclude: tuple[str, ...] = ()) -> str:
-    """A hash of the ``*.py`` files under each ``name -> directory`` of ``packages``, by path and
-    content, leaving out the paths ``name/...`` that start with one of ``exclude``."""
-    h = hashlib.sha256()
-    for package, root in packages.items():
-        for f in sorted(Path(root).rglob("*.py")):
-            name = f"{package}/{f.relative_to(root).as_posix()}"
-            if not name.startswith(exclude):
-                h.update(name.encode() + b"\0" + f.read_bytes() + b"\0")
-    return h.hexdigest()[:16]
-
-
-@lru_cache(maxsize=1)
-def code_digest() -> str:
-    """:func:`source_digest` of the docvo and sim sources a cell can run (all but
-    :data:`PRESENTATION_SOURCES`): a stored cell computed by other code is stale."""
-    roots = {p: Path(importlib.import_module(p).__file__).parent for p in ("docvo", "sim")}
-    return source_digest(roots, PRESENTATION_SOURCES)
-
-
-def compute_cell(module: str, settings: PresetSettings, scene: StudyScene) -> Any:
-    """Run one cell of preset ``module`` (this is the task shipped to a worker: the module's name,
-    the cell settings and the cell; the rendering happens on the worker)."""
-    return preset_module(module).cell(settings, scene)
-
-
-def campaign_cells(module: ModuleType, s: PresetSettings) -> list[StudyScene]:
-    """The preset's cells for ``s`` (its own ``cells`` if it has one)."""
-    cells = module.cells(s) if hasattr(module, "cells") else s.cells(module.DEFAULT_SCENES)
+def campaign_cells(name: str, s: PresetSettings) -> list[StudyScene]:
+    """The cells of preset ``name`` for ``s`` (its cell module's own ``cells`` if it has one)."""
+    p = preset(name)
+    module = cell_module(p.package)
+    cells = module.cells(s, p.default_scenes) if hasattr(module, "cells") else s.cells(p.default_scenes)
     keys = [c.key for c in cells]
     if len(set(keys)) != len(keys):
         raise ValueError(f"the campaign names a cell twice: {keys}")
-    check_scenes(cells)
     return cells
 
 
@@ -109,14 +107,15 @@ def check_scenes(cells: list[StudyScene]) -> None:
         check_params(scene, params)
 
 
-def check_methods(mod: ModuleType, module: str, specs: tuple[str, ...]) -> str:
+def check_methods(name: str, p: StudyPreset, specs: tuple[str, ...]) -> str:
     """Every extra method of the campaign resolves here, before any worker starts (a bad import path
     fails once, with its message, not once per cell), and the preset takes methods; returns a digest
     of the methods' source files, so that cells recompute when a method's code changes."""
     if not specs:
         return ""
-    if not getattr(mod, "TAKES_METHODS", False):
-        raise ValueError(f"preset module {module!r} runs no extra methods; --method works with the presets basin, masks and optimizers")
+    if not p.takes_methods:
+        takers = ", ".join(n for n, q in PRESETS.items() if q.takes_methods)
+        raise ValueError(f"preset {name!r} runs no extra methods; --method works with the presets {takers}")
     from docvo.vo.method_registry import make_method, source_digest
 
     for spec in specs:
@@ -124,22 +123,93 @@ def check_methods(mod: ModuleType, module: str, specs: tuple[str, ...]) -> str:
     return hashlib.sha256("".join(source_digest(spec) for spec in specs).encode()).hexdigest()[:16]
 
 
-def run_campaign(module: str, out: str | Path, s: PresetSettings, execution: Execution = Execution()) -> dict[str, Any]:
-    """Every cell of preset ``module`` for ``s`` (computed, or loaded from ``out/cells/``), then the
+def cell_provenance(p: StudyPreset, record: dict[str, Any], scene: StudyScene, code: str, methods: str) -> dict[str, Any]:
+    """What a stored cell was computed from, in plain values: the preset package, the cell settings'
+    record, the cell, the digest of the code the cell ran and of the extra methods' sources."""
+    return {"preset": p.package, "settings": record, "cell": {**asdict(scene), "size": list(scene.size)}, "code": code, "methods": methods}
+
+
+def _cell_digest(provenance: dict[str, Any]) -> str:
+    return task_digest(provenance["preset"], provenance["settings"], provenance["cell"], provenance["code"] + provenance["methods"])
+
+
+def run_campaign(name: str, out: str | Path, s: PresetSettings, execution: Execution = Execution()) -> dict[str, Any]:
+    """Every cell of preset ``name`` for ``s`` (computed, or loaded from ``out/cells/``), then the
     preset's report into ``out``; returns the document the report wrote."""
+    p = preset(name)
     W, H = s.scene.size  # refused before any cell starts: at least one trial per magnitude and one hypothesis
     check_memory(f"size={W}x{H}", W * H * BYTES_PER_PIXEL_CORRECTION)
     check_memory(f"trials={s.trials}", s.trials * BYTES_PER_TRIAL)
-    mod = preset_module(module)
-    cells = campaign_cells(mod, s)
-    methods = check_methods(mod, module, s.methods)
+    cells = campaign_cells(name, s)
+    check_scenes(cells)
+    methods = check_methods(name, p, s.methods)
     per_cell = cell_settings(s)
-    record = settings_record(per_cell)
-    tasks = [Task(key=c.key, function=compute_cell, args=(module, per_cell, c),
-                  digest=task_digest(module, record, {**asdict(c), "size": list(c.size)}, code_digest() + methods))
-             for c in cells]
+    record, code = settings_record(per_cell), cell_code_digest(p.package)
+    tasks = []
+    for c in cells:
+        provenance = cell_provenance(p, record, c, code, methods)
+        tasks.append(Task(key=c.key, function=compute_cell, args=(p.package, per_cell, c), digest=_cell_digest(provenance),
+                          provenance=provenance))
     # the campaign owns OUT (docvo.data.run_directory): a rerun with fewer seeds leaves none of the
     # earlier report's files, and the finished cells are carried into every rerun
     with owned_output(out, "study", STUDY_SIGNATURE, keep=(CELLS_DIR,)) as target:
-        results = run_tasks(tasks, target / CELLS_DIR, execution, desc=f"{module} cells")
-        return mod.report(target, s, list(zip(cells, results)))
+        results = run_tasks(tasks, target / CELLS_DIR, execution, desc=f"{p.package} cells")
+        return report_module(p.package).report(target, s, list(zip(cells, results)))
+
+
+def stored_results(name: str, out: str | Path, s: PresetSettings) -> list[tuple[StudyScene, Any]]:
+    """The stored result of every cell of preset ``name`` for ``s`` in ``out/cells/``, computing
+    nothing.  ``ValueError`` listing the keys of cells that are missing or were stored for other
+    settings or another cell; one line on stderr when some were computed by other code than this
+    (their results are used: only a rerun recomputes them) or were stored without provenance (by
+    docvo before provenance was recorded)."""
+    p = preset(name)
+    cells = campaign_cells(name, s)
+    record, code = settings_record(cell_settings(s)), cell_code_digest(p.package)
+    methods = check_methods(name, p, s.methods)
+    folder = Path(out) / CELLS_DIR
+    if not folder.is_dir():
+        raise ValueError(f"no stored cells in {folder}: run the campaign first (without --report-only)")
+    store = CellStore(folder)
+    missing, foreign, other_code, unrecorded, results = [], [], [], [], []
+    for c in cells:
+        expected = cell_provenance(p, record, c, code, methods)
+        stored = store.read(c.key)
+        if stored is MISSING:
+            missing.append(c.key)
+            continue
+        results.append((c, stored.result))
+        if stored.digest == _cell_digest(expected):
+            continue
+        if stored.provenance is None:
+            unrecorded.append(c.key)
+        elif any(stored.provenance.get(k) != expected[k] for k in ("preset", "settings", "cell")):
+            foreign.append(c.key)
+        else:
+            other_code.append(c.key)
+    if missing:
+        raise ValueError(f"{len(missing)} of {len(cells)} cells are not stored in {folder}: {', '.join(missing)}")
+    if foreign:
+        raise ValueError(f"{len(foreign)} stored cells were computed for other settings or another cell than these "
+                         f"(give the flags of the run that stored them): {', '.join(foreign)}")
+    if other_code:
+        print(f"docvo study: {len(other_code)} of {len(cells)} stored cells were computed by other code than this "
+              f"(a rerun without --report-only recomputes them): {', '.join(other_code)}", file=sys.stderr)
+    if unrecorded:
+        print(f"docvo study: {len(unrecorded)} of {len(cells)} stored cells do not record their provenance "
+              f"(stored before it was recorded): {', '.join(unrecorded)}", file=sys.stderr)
+    return results
+
+
+def report_campaign(name: str, out: str | Path, s: PresetSettings) -> dict[str, Any]:
+    """The reports of preset ``name`` for ``s`` written again into ``out`` from the cells stored in
+    ``out/cells/`` (:func:`stored_results`), computing no cell; returns the document."""
+    p = preset(name)
+    done = stored_results(name, out, s)
+    with owned_output(out, "study", STUDY_SIGNATURE, keep=(CELLS_DIR,)) as target:
+        return report_module(p.package).report(target, s, done)
+
+
+def summary_lines(name: str, doc: dict[str, Any]) -> list[str]:
+    """What ``docvo study`` prints for the document ``doc`` of preset ``name``."""
+    return report_module(preset(name).package).summary_lines(doc)

@@ -117,12 +117,14 @@ class Task:
     """One cell: ``function(*args)`` gives its result.  ``key``: unique and file-name safe
     (``street-seed3``); ``function``: a module-level function (workers import it by name);
     ``args``: small picklable values; ``digest``: :func:`task_digest` of everything that determines
-    the result (stored beside it: a stored result with another digest is recomputed)."""
+    the result (stored beside it: a stored result with another digest is recomputed);
+    ``provenance``: those inputs in plain values, stored beside the result (None: not recorded)."""
 
     key: str
     function: Callable[..., Any]
     args: tuple[Any, ...]
     digest: str
+    provenance: dict[str, Any] | None = None
 
     def __post_init__(self) -> None:
         validate_key(self.key)
@@ -347,7 +349,7 @@ def run_tasks(tasks: Sequence[Task], store: str | Path | None, execution: Execut
 
         def finished(i: int, result: Any) -> None:
             if cells is not None:
-                cells.save(tasks[i].key, tasks[i].digest, result)
+                cells.save(tasks[i].key, tasks[i].digest, result, tasks[i].provenance)
             results[i] = result
             bar.update(1)
 

@@ -27,7 +27,7 @@ from docvo.data.atomic import prepare_output_dir, write_bytes_atomic, write_json
 from docvo.study.intervals import Interval, bootstrap_interval, paired_difference, wilson_interval
 from docvo.study.perturbations import KINDS
 from docvo.study.success import SuccessCriterion
-from docvo.study.tables import markdown_table, verdict_rows
+from docvo.study.tables import markdown_table, verdict_lines, verdict_rows
 from docvo.study.trials import TrialRecord
 from docvo.study.verdicts import RULE, Claim, judge
 from docvo.viz.study_plots import plot_convergence_frequency, plot_error_per_iteration, plot_final_errors, plot_paired_differences
@@ -264,6 +264,22 @@ def summary_markdown(doc: dict[str, Any], title: str = "") -> str:
         text += "\n" + markdown_table(*verdict_rows(doc["verdicts"], scale=100, unit=" points"))
         text += f"\nRule: {doc['verdict_rule']}\n"
     return text
+
+
+def configuration_lines(doc: dict[str, Any]) -> list[str]:
+    """The lines ``docvo study`` prints for a :func:`write_study` document: each row's pooled success
+    with its Wilson 95 % interval and its median final errors."""
+    cells = doc["cells"]
+    lines = [f"pooled over {len(cells)} cell{'s' if len(cells) != 1 else ''} ({', '.join(cells)}); success with a Wilson 95 % interval:"]
+    for label, c in doc["configurations"].items():
+        lines.append(f"  {label:<34} success {Interval.from_dict(c['success_interval']).format('.1f', scale=100, unit=' %'):<26} "
+                     f"median final error {c['median_final_rot_deg']:.3f} deg, {c['median_final_trans_m']:.4f} m")
+    return lines
+
+
+def study_lines(doc: dict[str, Any]) -> list[str]:
+    """:func:`configuration_lines`, then the verdicts of the document's claims."""
+    return configuration_lines(doc) + verdict_lines(doc["verdicts"])
 
 
 def percent_interval(d: dict[str, Any], signed: bool = False) -> str:

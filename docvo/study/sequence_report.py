@@ -8,7 +8,7 @@ from __future__ import annotations
 from typing import Any, Sequence
 
 from docvo.study.intervals import Interval, bootstrap_interval, paired_difference
-from docvo.study.tables import markdown_table
+from docvo.study.tables import markdown_table, verdict_lines
 
 #: The sequence metrics: name -> (label, format).
 SEQUENCE_METRICS: dict[str, tuple[str, str]] = {
@@ -68,3 +68,16 @@ def sequence_markdown(summary: dict[str, Any], cells: Sequence[str], title: str 
     rows = [[label] + [Interval.from_dict(s["metrics"][m]).format(fmt) for m, (_, fmt) in SEQUENCE_METRICS.items()]
             for label, s in summary.items()]
     return (f"{title}\n\n" if title else "") + f"Cells: {', '.join(cells)}.\n\n" + markdown_table(head, rows)
+
+
+def per_scene_lines(per_scene: dict[str, Any]) -> list[str]:
+    """The lines ``docvo study`` prints for a whole-sequence preset: per scene, each row's mean RTE
+    and ATE over the cells with their bootstrap intervals, then the scene's verdicts (if any)."""
+    lines = []
+    for scene, v in per_scene.items():
+        lines.append(f"{scene}: mean over {len(v['cells'])} cells with a bootstrap 95 % interval:")
+        for label, r in v["rows"].items():
+            lines.append(f"  {label:<44} RTE {Interval.from_dict(r['metrics']['rte_percent']).format('.3g', unit=' %')}  "
+                         f"ATE {Interval.from_dict(r['metrics']['ate_rmse_m']).format('.3g', unit=' m')}")
+        lines += verdict_lines(v.get("verdicts", []), indent="  ")
+    return lines

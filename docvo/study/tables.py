@@ -38,3 +38,8 @@ def verdict_rows(verdicts: Sequence[dict[str, Any]], scale: float = 1.0, unit: s
                      Interval.from_dict(v["difference"]).format("+.3g", scale=s, unit=v.get("unit", unit)),
                      f"{v['margin'] * s:.3g}" if v["margin"] else "-", f"**{v['verdict']}**"])
     return head, rows
+
+
+def verdict_lines(verdicts: Sequence[dict[str, Any]], indent: str = "") -> list[str]:
+    """One line per verdict, as ``docvo study`` prints it: ``verdict: CLAIM [METRIC]: VERDICT``."""
+    return [f"{indent}verdict: {v['statement'] or v['claim']} [{v['metric']}]: {v['verdict']}" for v in verdicts]

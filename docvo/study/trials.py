@@ -19,7 +19,7 @@ from docvo.correction.config import DOCConfig
 from docvo.correction.method_interface import MethodError, PoseCorrectionMethod, check_method, check_result, keep_initial
 from docvo.geometry.se3 import pose_exp, relative_pose_error
 from docvo.study.perturbations import PerturbationTable
-from docvo.study.problems import PairProblem, TripletProblem
+from docvo.study.cases import PairProblem, TripletProblem
 from docvo.vo.method_registry import make_method
 
 

@@ -34,7 +34,7 @@ from hypothesis import strategies as st
 
 from docvo.correction.method_interface import PairInput
 from docvo.geometry.se3 import pose_exp
-from docvo.study.problems import PairProblem, pair_from_sequence
+from docvo.study.cases import PairProblem, pair_from_sequence
 
 CACHE_ENV = "DOCVO_RENDER_CACHE"
 #: Bumped when the cached arrays change meaning.
@@ -71,9 +71,9 @@ class CachedSequence:
 
 
 def _key(scene: str, seed: int, frames: int, size: tuple[int, int]) -> str:
-    from docvo.study.campaign import code_digest
+    from docvo.study.import_closure import closure_digest
 
-    text = json.dumps([CACHE_FORMAT, scene, seed, frames, list(size), code_digest()])
+    text = json.dumps([CACHE_FORMAT, scene, seed, frames, list(size), closure_digest("sim.sequence")])
     return f"{scene}-seed{seed}-{frames}f-{size[0]}x{size[1]}-" + hashlib.sha256(text.encode()).hexdigest()[:12]
 
 

@@ -18,8 +18,8 @@ from docvo.correction.config import DOCConfig
 from docvo.correction.refine import refine_pair
 from docvo.geometry.se3 import pose_exp, relative_pose_error
 from docvo.study.perturbations import make_table
-from docvo.study.presets.settings import StudyScene, render_study_sequence
-from docvo.study.problems import pair_from_sequence
+from docvo.study.settings import StudyScene, render_study_sequence
+from docvo.study.cases import pair_from_sequence
 from docvo.study.success import SuccessCriterion
 from docvo.study.trials import run_trials
 from docvo.testing import strategies as sd
@@ -97,7 +97,7 @@ def test_masks_with_moving_cars_documented_finding(street_with_cars):
     most occluded pixels; and using both masks changes the success rate by less than 5 points
     (measured on this pair: 60.4% without, 58.3% with).  The ``street-occluders`` variant is the
     counterpart where d_m = 5 m does flag (test below)."""
-    from docvo.study.mask_quality import pair_mask_counts, rates
+    from docvo.study.mask_scoring import pair_mask_counts, rates
 
     q = pair_mask_counts(street_with_cars, 5)
     assert q["occlusion_compensated_dm5"]["truth"] > 0
@@ -121,7 +121,7 @@ def test_near_occluders_make_the_paper_occlusion_mask_fire(gl_context):
     d_m = 5 m flags a measurable share of the exactly occluded pixels (pooled over the 7 pairs of
     seed 5: recall well above 0, precision well above chance), where on the plain street it flags
     nothing (test above)."""
-    from docvo.study.mask_quality import pair_mask_counts, pool, rates
+    from docvo.study.mask_scoring import pair_mask_counts, pool, rates
 
     seq = render_study_sequence(StudyScene(scene="street-occluders", frames=8, size=(208, 64), seed=5))
     c = pool([pair_mask_counts(seq, i) for i in range(1, 8)])["occlusion_compensated_dm5"]

@@ -4,7 +4,7 @@ of fewest iterations that took at least as long, and judged on success per cell 
 import numpy as np
 
 from docvo.study.intervals import wilson_interval
-from docvo.study.presets.optimizers import ADAM_ROWS, EQUAL_TIME_ROWS, equal_time, equal_time_markdown, equal_time_pairs
+from docvo.study.presets.optimizers.report import ADAM_ROWS, EQUAL_TIME_ROWS, equal_time, equal_time_markdown, equal_time_pairs
 
 GN, LM = EQUAL_TIME_ROWS
 

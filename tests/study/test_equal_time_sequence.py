@@ -8,8 +8,10 @@ import json
 import pytest
 
 from docvo.cli import main
-from docvo.study.presets.equal_time_sequence import ADAM_ROWS, DEFAULT_SCENES, ROWS, SECOND_ORDER_ROWS, row_label
-from docvo.study.presets.optimizers_sequence import SEQUENCE_NOISE
+from docvo.study.presets.equal_time_sequence.cell import ROWS, row_label
+from docvo.study.presets.equal_time_sequence.report import ADAM_ROWS, SECOND_ORDER_ROWS
+from docvo.study.registry import PRESETS
+from docvo.study.presets.optimizers_sequence.cell import SEQUENCE_NOISE
 
 TOY = ["--size", "64x24", "--frames", "4", "--pairs", "2", "3", "--trials", "1", "--no-progress", "--workers", "0"]
 
@@ -21,7 +23,7 @@ def test_equal_time_sequence_rows_pairs_and_outputs(tmp_path, capsys, gl_context
     the CSV has one line per run and the figure and table are written."""
     assert main(["study", "--preset", "equal-time-sequence", "--sequence-frames", "4", "--out", str(tmp_path), *TOY]) == 0
     doc = json.loads((tmp_path / "equal_time_sequence.json").read_text())
-    assert list(doc["per_scene"]) == list(DEFAULT_SCENES)
+    assert list(doc["per_scene"]) == list(PRESETS["equal-time-sequence"].default_scenes)
     for v in doc["per_scene"].values():
         assert len(v["rows"]) == len(SEQUENCE_NOISE) * (1 + len(ROWS))
         for noise in SEQUENCE_NOISE:
@@ -32,7 +34,7 @@ def test_equal_time_sequence_rows_pairs_and_outputs(tmp_path, capsys, gl_context
                 assert adam is None or (adam in ADAM_ROWS and t[adam] >= t[row])
         assert {d["verdict"] for d in v["verdicts"]} <= {"inconclusive"}  # one cell per scene: no interval
     with open(tmp_path / "equal_time_sequence.csv", newline="") as f:
-        assert len(list(csv.DictReader(f))) == len(DEFAULT_SCENES) * len(SEQUENCE_NOISE) * (1 + len(ROWS))
+        assert len(list(csv.DictReader(f))) == len(PRESETS["equal-time-sequence"].default_scenes) * len(SEQUENCE_NOISE) * (1 + len(ROWS))
     assert (tmp_path / "equal_time_sequence.png").stat().st_size > 0
     assert "wall time per frame" in (tmp_path / "equal_time_sequence.md").read_text()
     out = capsys.readouterr().out

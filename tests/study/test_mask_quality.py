@@ -1,11 +1,11 @@
-"""docvo.study.mask_quality: counts, rates and pooling of mask estimates against exact masks."""
+"""docvo.study.mask_scoring: counts, rates and pooling of mask estimates against exact masks."""
 
 import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 from hypothesis.extra.numpy import arrays
 
-from docvo.study.mask_quality import counts, d_max_tag, pool, rates
+from docvo.study.mask_scoring import counts, d_max_tag, pool, rates
 
 masks = arrays(bool, (6, 9))
 

@@ -17,7 +17,7 @@ from docvo.correction.method_interface import MethodError, MethodResult, check_r
 from docvo.geometry.se3 import pose_exp
 from docvo.geometry.validation import rigid_mask
 from docvo.study.perturbations import make_table
-from docvo.study.problems import pair_from_sequence, triplet_from_sequence
+from docvo.study.cases import pair_from_sequence, triplet_from_sequence
 from docvo.study.trials import run_trials, with_methods
 from docvo.synthetic.corridor import corridor_sequence
 from docvo.vo.method_registry import list_methods, make_method, register_method, source_digest

@@ -6,7 +6,8 @@ import json
 import pytest
 
 from docvo.cli import main
-from docvo.study.presets.optimizers_sequence import DEFAULT_SCENES, SEQUENCE_NOISE, SEQUENCE_OPTIMIZERS, sequence_segment_lengths
+from docvo.study.presets.optimizers_sequence.cell import SEQUENCE_NOISE, SEQUENCE_OPTIMIZERS, sequence_segment_lengths
+from docvo.study.registry import PRESETS
 
 TOY = ["--size", "64x24", "--frames", "4", "--pairs", "2", "3", "--trials", "1", "--no-progress", "--workers", "0"]
 
@@ -20,14 +21,14 @@ def test_optimizers_sequence_rows_csv_and_plot(tmp_path, capsys, gl_context):
     assert main(["study", "--preset", "optimizers-sequence", "--sequence-frames", "4", "--out", str(tmp_path), *TOY]) == 0
     doc = json.loads((tmp_path / "optimizers_sequence.json").read_text())
     per_scene = len(SEQUENCE_NOISE) * (1 + 2 * len(SEQUENCE_OPTIMIZERS) * 2)
-    assert list(doc["per_scene"]) == list(DEFAULT_SCENES) and doc["cells"] == ["street-seed0", "room-seed0"]
+    assert list(doc["per_scene"]) == list(PRESETS["optimizers-sequence"].default_scenes) and doc["cells"] == ["street-seed0", "room-seed0"]
     for v in doc["per_scene"].values():
         assert len(v["rows"]) == per_scene
         assert all(set(r["metrics"]) == {"rte_percent", "rre_deg_per_100m", "ate_rmse_m"} for r in v["rows"].values())
     done = {(scene, r["method"], r["optimizer"], r["levels"]) for scene, v in doc["per_scene"].items() for r in v["rows"].values()}
     assert ("room", "doc+", "levenberg-marquardt", 2) in done and ("street", "doc", "adam", 1) in done
     with open(tmp_path / "optimizers_sequence.csv", newline="") as f:
-        assert len(list(csv.DictReader(f))) == len(DEFAULT_SCENES) * per_scene
+        assert len(list(csv.DictReader(f))) == len(PRESETS["optimizers-sequence"].default_scenes) * per_scene
     assert (tmp_path / "optimizers_sequence.png").stat().st_size > 0
     out = capsys.readouterr().out
     assert all(label in out for v in doc["per_scene"].values() for label in v["rows"])

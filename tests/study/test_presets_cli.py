@@ -1,12 +1,11 @@
 """Study presets end to end through ``docvo study`` at toy size (rendered scenes: needs GL)."""
 
 import json
-from importlib import import_module
 
 import pytest
 
 from docvo.cli import main
-from docvo.study.presets.learning_rate import choose_learning_rate
+from docvo.study.presets.learning_rate.report import choose_learning_rate
 from docvo.study.registry import PRESETS, run_preset
 
 TOY = ["--size", "64x24", "--frames", "4", "--pairs", "2", "3", "--trials", "1", "--no-progress", "--workers", "0"]
@@ -25,7 +24,7 @@ def test_preset_writes_csv_json_and_plots(preset, tmp_path, capsys):
         assert (tmp_path / name).stat().st_size > 0
     out = capsys.readouterr().out
     assert all(label in out for label in summary["configurations"])
-    scenes = import_module(f"docvo.study.presets.{PRESETS[preset].module}").DEFAULT_SCENES
+    scenes = PRESETS[preset].default_scenes
     assert summary["cells"] == [f"{scene}-seed0" for scene in scenes] and "Wilson" in out
     if preset == "lr":
         assert (tmp_path / "learning_rate.png").is_file() and "chosen learning rate on the tuning seeds [100]" in out

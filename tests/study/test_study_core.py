@@ -10,7 +10,7 @@ import torch
 from docvo.correction.config import DOCConfig
 from docvo.geometry.se3 import relative_pose_error
 from docvo.study.perturbations import PerturbationTable, make_table
-from docvo.study.problems import pair_from_sequence, triplet_from_sequence
+from docvo.study.cases import pair_from_sequence, triplet_from_sequence
 from docvo.study.report import write_study
 from docvo.study.success import SuccessCriterion
 from docvo.study.trials import run_trials

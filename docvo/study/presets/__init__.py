@@ -1,7 +1,9 @@
-"""The named studies, one module each (listed with one line each in :mod:`docvo.study.registry`).
+"""The named studies, one package each (listed with their default scenes and report files in
+:mod:`docvo.study.registry`): ``basin``, ``learning_rate`` (``lr``), ``masks``, ``mask_quality``,
+``ablation``, ``sweeps``, ``optimizers``, ``optimizers_sequence``, ``equal_time_sequence``.
 
-``settings`` (scene and size of a preset run, the shared perturbation grids), ``basin``,
-``learning_rate`` (``lr``), ``masks``, ``ablation``, ``sweeps``, ``optimizers``,
-``optimizers_sequence``, ``equal_time_sequence``; each module's ``run(out, settings)`` writes its outputs into ``out``.
+Each package has a ``cell`` module (the work of one (scene, seed) cell: its code's static import
+closure is the digest of a stored cell) and a ``report`` module (the outputs and the printed summary
+from the cells; it may import the cell module, never the reverse): see :mod:`docvo.study.campaign`.
 Scenes are rendered into memory with ``sim`` (this layer joins ``docvo`` and ``sim``).
 """

@@ -1,23 +1,16 @@
-"""``basin``: frequency of convergence against rotation, translation and combined perturbation size
-for DOC (paper's single rate), DOC with a separate translation rate, DOC with more iterations, and
-DOC+; plus where the energy's own minimum lies."""
+"""The ``basin`` cell: every configuration on one cell's rendered pairs and triplets, and where the
+energy's own minimum lies."""
 
 from __future__ import annotations
 
 from dataclasses import replace
-from pathlib import Path
 from typing import Any
 
 from docvo.correction.config import DOCConfig
+from docvo.study.cases import PairProblem, pair_from_sequence, triplet_from_sequence
 from docvo.study.perturbations import make_table
-from docvo.study.presets.settings import COMBINED, ROTATION_DEG, TRANSLATION_M, PresetSettings, StudyScene, render_study_sequence, settings_record
-from docvo.study.problems import PairProblem, pair_from_sequence, triplet_from_sequence
-from docvo.study.report import write_study
-from docvo.study.trials import with_methods, energy_minimum, run_configurations, tag_cell
-
-#: ``--method`` rows run beside the preset's own (:func:`docvo.study.trials.with_methods`).
-TAKES_METHODS = True
-DEFAULT_SCENES = ("street",)
+from docvo.study.settings import COMBINED, ROTATION_DEG, TRANSLATION_M, PresetSettings, StudyScene, render_study_sequence
+from docvo.study.trials import energy_minimum, run_configurations, tag_cell, with_methods
 
 
 def energy_minima(problems: list[PairProblem], config: DOCConfig) -> list[dict[str, float]]:
@@ -49,10 +42,3 @@ def cell(s: PresetSettings, scene: StudyScene) -> dict[str, Any]:
     records = run_configurations(pairs, table, with_methods(configurations(), s.methods), False, triplets)
     minima = [{"cell": scene.key, **m} for m in energy_minima(pairs, DOCConfig())]
     return {"records": tag_cell(records, scene.scene, scene.seed), "energy_minimum": minima}
-
-
-def report(out: Path, s: PresetSettings, cells: list[tuple[StudyScene, dict[str, Any]]]) -> dict[str, Any]:
-    """Write the basin study into ``out`` (:func:`docvo.study.report.write_study`) and return its summary."""
-    records = [r for _, c in cells for r in c["records"]]
-    extra = {"preset": "basin", "settings": settings_record(s), "energy_minimum": [m for _, c in cells for m in c["energy_minimum"]]}
-    return write_study(out, records, s.criterion, extra, title="basin: success over the whole perturbation table")

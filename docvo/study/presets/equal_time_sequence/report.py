@@ -1,49 +1,24 @@
-"""``equal-time-sequence``: DOC over whole rendered ``street`` and ``room`` sequences with Adam (the
-paper's 20 iterations, 60 and 100), Gauss-Newton and Levenberg-Marquardt on a 3-level pyramid: each
-row's accuracy (RTE, RRE, ATE) beside its wall time per frame, and each second-order row judged
-against the Adam row that took at least as long (the rule of
-:data:`docvo.study.presets.optimizers.EQUAL_TIME_RULE`, on sequences); writes
-``equal_time_sequence.{json,csv,md,png}``."""
+"""The ``equal-time-sequence`` report: per scene, every row's means with intervals, its wall time
+per frame, the equal-time pairing and verdicts (``equal_time_sequence.{json,csv,md,png}``)."""
 
 from __future__ import annotations
 
 import csv
 import io
-import time
-from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from docvo.correction.config import DOCConfig
-from docvo.correction.pyramid import max_pyramid_levels
-from docvo.correction.warm_up import warm_up
 from docvo.data.atomic import prepare_output_dir, write_bytes_atomic, write_json_atomic
-from docvo.metrics.trajectory import evaluate
 from docvo.study.intervals import Interval, bootstrap_interval
-from docvo.study.presets.optimizers import paired_adam_rows
-from docvo.study.presets.optimizers_sequence import SEQUENCE_NOISE, sequence_segment_lengths
-from docvo.study.presets.settings import PresetSettings, StudyScene, render_study_sequence, settings_record
-from docvo.study.sequence_report import cell_values, summarise_sequences
+from docvo.study.presets.equal_time_sequence.cell import ROWS, row_label
+from docvo.study.presets.optimizers.report import paired_adam_rows
+from docvo.study.presets.optimizers_sequence.cell import SEQUENCE_NOISE
+from docvo.study.sequence_report import cell_values, per_scene_lines, summarise_sequences
+from docvo.study.settings import PresetSettings, StudyScene, settings_record
 from docvo.study.tables import markdown_table, verdict_rows
 from docvo.study.verdicts import RULE, Claim, judge
 from docvo.viz.study_plots import plot_accuracy_against_time
-from docvo.vo.depth_sources import GroundTruthDepth
-from docvo.vo.pipeline import run_sequence
-from docvo.vo.pose_sources import NoisyGroundTruthPoses
-from docvo.vo.settings import PoseNoise
 
-DEFAULT_SCENES = ("street", "room")
-
-#: The rows (DOC): label -> DOCConfig changes.  The Adam rows come first, fewest iterations first.
-ROWS: dict[str, dict[str, Any]] = {
-    "Adam (paper)": {},
-    "Adam, 60 iterations": {"iterations": 60},
-    "Adam, 100 iterations": {"iterations": 100},
-    "Gauss-Newton, 3 levels": {"optimizer": "gauss-newton", "pyramid_levels": 3},
-    "Levenberg-Marquardt, 3 levels": {"optimizer": "levenberg-marquardt", "pyramid_levels": 3},
-}
 #: Adam with 100 iterations is there to take at least as long as the second-order rows at batch 1
 #: (with 60 it was faster than Gauss-Newton on 3 levels in every scene and noise at 1abd1d2).
 ADAM_ROWS = ("Adam (paper)", "Adam, 60 iterations", "Adam, 100 iterations")
@@ -60,42 +35,6 @@ RULE_TEXT = (
     f"beats Adam per second on a metric when the verdict on 'it improves on that Adam row' (margin "
     f"{100 * MARGIN_SHARE:g} % of the Adam row's mean) holds. Where no Adam row took that long there is no verdict."
 )
-
-
-def row_label(noise: str, row: str) -> str:
-    """A row of one scene's table, e.g. ``demo noise: Gauss-Newton, 3 levels``."""
-    return f"{noise}: {row}"
-
-
-def cell(s: PresetSettings, scene: StudyScene) -> dict[str, Any]:
-    """One (scene, seed) cell: every noise model and row on one rendered ``s.sequence_frames``-frame
-    sequence with the renderer's exact depth and explainability, every row of a noise model from the
-    same initial poses; each run's wall time per frame is recorded with its metrics."""
-    scene = replace(scene, frames=s.sequence_frames)
-    seq = render_study_sequence(scene)
-    gt = np.asarray(seq.poses, dtype=np.float64)
-    lengths = sequence_segment_lengths(gt)
-    depth = GroundTruthDepth(seq)
-    fit = max_pyramid_levels(scene.size[1], scene.size[0])
-    configs = {name: replace(DOCConfig(), **changes) for name, changes in ROWS.items()}
-    configs = {name: replace(cfg, pyramid_levels=min(cfg.pyramid_levels, fit)) for name, cfg in configs.items()}
-    # Each row's kernels loaded before the timed runs: in a 4-frame run the first row's load had
-    # doubled its time per frame.
-    warm_up(configs.values())
-    rows: dict[str, dict[str, Any]] = {}
-    for noise_name, noise in SEQUENCE_NOISE.items():
-        init = NoisyGroundTruthPoses(gt, PoseNoise(**noise), seed=scene.seed)
-        base = evaluate(gt, run_sequence(seq, "none", None, init, progress=False).poses, lengths, "se3").to_dict()
-        rows[row_label(noise_name, "initial poses")] = {**base, "noise": noise_name, "row": "initial poses", "seconds_per_frame": 0.0,
-                                                        "levels": None, "fell_back": 0}
-        for name, cfg in configs.items():
-            t0 = time.perf_counter()
-            result = run_sequence(seq, "doc", depth, init, cfg, progress=False)
-            seconds = time.perf_counter() - t0
-            rows[row_label(noise_name, name)] = {**evaluate(gt, result.poses, lengths, "se3").to_dict(), "noise": noise_name, "row": name,
-                                                 "seconds_per_frame": seconds / len(seq.poses), "levels": cfg.pyramid_levels,
-                                                 "fell_back": int(result.fell_back.sum())}
-    return {"rows": rows, "segment_lengths": list(lengths), "scene": {**asdict(scene), "size": list(scene.size)}}
 
 
 def equal_time_verdicts(summary: dict[str, Any], noise: str) -> tuple[dict[str, str | None], list[dict[str, Any]]]:
@@ -187,3 +126,8 @@ def report(out: Path, s: PresetSettings, done: list[tuple[StudyScene, dict[str, 
     write_bytes_atomic(out / "equal_time_sequence.md", text.encode())
     plot_accuracy_against_time(per_scene, out / "equal_time_sequence.png")
     return doc
+
+
+def summary_lines(doc: dict[str, Any]) -> list[str]:
+    """What ``docvo study`` prints: per scene, each row's mean RTE and ATE, then the verdicts."""
+    return per_scene_lines(doc["per_scene"])

@@ -1,50 +1,22 @@
-"""``ablation``: the paper's Table III rows (a)-(h) as whole-sequence runs (RTE, RRE, ATE) per
-(scene, seed) cell, plus a ``d_m`` sweep of row (f); per scene (or scene variant, :mod:`sim.variants`)
-each row's mean over cells with its interval, and the paper's four claims judged by the rule of
-:mod:`docvo.study.verdicts` on the paired differences by cell."""
+"""The ``ablation`` report: per scene, each row's mean over cells with its interval, the paired
+differences against row (f) and the verdicts on the paper's four claims (``ablation.{json,md}``,
+``ablation_differences.png``)."""
 
 from __future__ import annotations
 
-from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from docvo.correction.config import DOCConfig
 from docvo.data.atomic import prepare_output_dir, write_bytes_atomic, write_json_atomic
-from docvo.metrics.trajectory import default_segment_lengths, evaluate
-from docvo.study.presets.settings import PresetSettings, StudyScene, render_study_sequence, settings_record
-from docvo.study.sequence_report import SEQUENCE_METRICS, cell_values, compare_rows, sequence_markdown, summarise_sequences
+from docvo.study.presets.ablation.cell import ROWS
+from docvo.study.sequence_report import SEQUENCE_METRICS, cell_values, compare_rows, per_scene_lines, sequence_markdown, summarise_sequences
+from docvo.study.settings import PresetSettings, StudyScene, settings_record
 from docvo.study.tables import markdown_table, verdict_rows
 from docvo.study.verdicts import RULE, Claim, judge
 from docvo.viz.study_plots import plot_paired_differences
-from docvo.vo.depth_sources import GroundTruthDepth
-from docvo.vo.pipeline import run_sequence
-from docvo.vo.pose_sources import NoisyGroundTruthPoses
 
-#: The street as before (with 4 moving cars), and the variants with near occluders and with traffic.
-DEFAULT_SCENES = ("street", "street-occluders", "street-traffic")
-
-#: Table III's rows: label -> (method, DOCConfig changes).
-ABLATION_ROWS: dict[str, tuple[str, dict[str, Any]]] = {
-    "(a) DOC w/o mask": ("doc", dict(occlusion_mask=False, explainability_mask=False)),
-    "(b) w/ explainability mask": ("doc", dict(occlusion_mask=False)),
-    "(c) w/ occlusion mask": ("doc", dict(explainability_mask=False)),
-    "(d) DOC w/o truncation": ("doc", dict(loss="l1")),
-    "(e) DOC w/ SSIM": ("doc", dict(loss="ssim")),
-    "(f) DOC": ("doc", dict()),
-    "(g) DOC+ w/ SSIM": ("doc+", dict(loss="ssim")),
-    "(h) DOC+": ("doc+", dict()),
-}
+#: The row every other is compared with.
 REFERENCE = "(f) DOC"
-#: The d_m sweep: row (f) with other occlusion distances (the paper's is 5 m).
-DM_ROWS: dict[str, tuple[str, dict[str, Any]]] = {
-    "(f) d_m = 2 m": ("doc", dict(d_max=2.0)),
-    "(f) d_m = 10 m": ("doc", dict(d_max=10.0)),
-    "(f) no d_m": ("doc", dict(d_max=float("inf"))),
-}
-ROWS = {**ABLATION_ROWS, **DM_ROWS}
 
 #: "No effect" / "about as good" margin of a claim: this share of row (f)'s mean on the same scene
 #: and metric (on the street about 0.06 points of RTE, 0.25 deg/100 m of RRE, 3 mm of ATE).
@@ -67,29 +39,6 @@ def claims(summary: dict[str, Any]) -> tuple[Claim, ...]:
               margin=float(f"{RELATIVE_MARGIN * abs(summary[REFERENCE]['metrics'][m]['estimate']):.2g}"))
         for name, statement, t, b, kind in CLAIM_ROWS for m in SEQUENCE_METRICS
     )
-
-
-def scene_for(scene: StudyScene, frames: int) -> StudyScene:
-    """The cell's sequence: ``frames`` long; the plain street gets 4 moving cars unless told
-    otherwise (a variant keeps its own parameters)."""
-    params = scene.scene_params or ({"n_moving_cars": 4} if scene.scene == "street" else {})
-    return replace(scene, frames=frames, scene_params=params)
-
-
-def cell(s: PresetSettings, scene: StudyScene) -> dict[str, Any]:
-    """One cell: every row from the same seeded noisy initial poses, with the renderer's exact depth
-    and explainability."""
-    scene = scene_for(scene, s.sequence_frames)
-    seq = render_study_sequence(scene)
-    gt = np.asarray(seq.poses, dtype=np.float64)
-    lengths = default_segment_lengths(gt)
-    init = NoisyGroundTruthPoses(gt, seed=scene.seed)
-    depth = GroundTruthDepth(seq)
-    rows = {"initial poses": evaluate(gt, run_sequence(seq, "none", None, init, progress=False).poses, lengths, "se3").to_dict()}
-    for label, (method, fields) in ROWS.items():
-        result = run_sequence(seq, method, depth, init, replace(DOCConfig(), **fields), progress=False)
-        rows[label] = evaluate(gt, result.poses, lengths, "se3").to_dict()
-    return {"rows": rows, "segment_lengths": list(lengths), "scene": {**asdict(scene), "size": list(scene.size)}}
 
 
 def judge_scene(cells: list[tuple[StudyScene, dict[str, Any]]]) -> dict[str, Any]:
@@ -133,3 +82,8 @@ def report(out: Path, s: PresetSettings, done: list[tuple[StudyScene, dict[str, 
     plot_paired_differences(rte, out / "ablation_differences.png", f"RTE improvement over {REFERENCE} (points), paired by cell",
                             families={label: method for label, (method, _) in ROWS.items()})
     return doc
+
+
+def summary_lines(doc: dict[str, Any]) -> list[str]:
+    """What ``docvo study`` prints: per scene, each row's mean RTE and ATE, then the verdicts."""
+    return per_scene_lines(doc["per_scene"])

@@ -23,7 +23,7 @@ import torch
 
 from docvo.correction.config import EnergyTerms
 from docvo.correction.energy import prepare_frame, warp_term
-from docvo.study.problems import pair_from_sequence
+from docvo.study.cases import pair_from_sequence
 
 #: ``d_m`` values (m) of the occlusion masks measured; ``inf``: no ``d_m`` (the depth test alone).
 D_MAX_M = (2.0, 5.0, 10.0, float("inf"))

@@ -1,16 +1,8 @@
-"""``mask-quality``: precision and recall of every DOC mask against the renderer's exact masks, per
-scene variant, as means over (variant, seed) cells with bootstrap intervals; plus the share of pixels
-each phenomenon covers (occluded within ``d_m``, dynamic, glossy), so a reader sees it is present.
-
-Masks measured (:mod:`docvo.study.mask_quality`): the printed and compensated occlusion forms with
-``d_m`` = 2, 5, 10 m and none; the truncation ``M_std``; and the explainability output of the
-shipped Depth-CNN (``checkpoints/tiny_street``, trained on street seeds 1-3 at 416x128), when that
-file is present.  Every pair ``(i-1, i)`` of a cell's sequence counts, at the true pose.
-"""
+"""The ``mask-quality`` report: per scene variant, every mask's precision and recall and every
+phenomenon's share as means over cells with bootstrap intervals (``mask_quality.{json,md,png}``)."""
 
 from __future__ import annotations
 
-import hashlib
 from pathlib import Path
 from typing import Any
 
@@ -18,15 +10,10 @@ import numpy as np
 
 from docvo.data.atomic import prepare_output_dir, write_bytes_atomic, write_json_atomic
 from docvo.study.intervals import bootstrap_interval
-from docvo.study.mask_quality import (D_MAX_M, d_max_tag, explainability_separation, network_explainer, pair_mask_counts,
-                                      phenomenon_shares, pool, rates)
-from docvo.study.presets.settings import PresetSettings, StudyScene, render_study_sequence, settings_record
+from docvo.study.mask_scoring import D_MAX_M, d_max_tag, rates
+from docvo.study.settings import PresetSettings, StudyScene, settings_record
 from docvo.study.tables import markdown_table
 from docvo.viz.study_plots import plot_mask_quality
-
-DEFAULT_SCENES = ("street", "street-occluders", "street-traffic", "street-busy", "street-glossy", "street-exposure")
-#: The shipped networks (relative to the working directory, as for ``docvo demo``).
-CHECKPOINT = "checkpoints/tiny_street/networks.pt"
 
 #: Rows of the tables: mask key -> (label, what it is measured against, short label of the figure).
 MASKS: dict[str, tuple[str, str, str]] = {
@@ -42,24 +29,6 @@ SHARE_LABELS = {
     "dynamic": "dynamic", "glossy": "glossy (static, non-Lambertian)",
 }
 
-
-def _sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
-
-
-def cell(s: PresetSettings, scene: StudyScene) -> dict[str, Any]:
-    """One cell: the pooled mask counts over every pair of the cell's sequence, per pair too, and the
-    phenomenon shares per frame."""
-    seq = render_study_sequence(scene)
-    explainers, checkpoint = {}, Path(CHECKPOINT)
-    if checkpoint.is_file():
-        explainers["shipped"] = network_explainer(str(checkpoint))
-    frames = range(1, scene.frames)
-    per_pair = [pair_mask_counts(seq, i, D_MAX_M, explainers) for i in frames]
-    shares = [phenomenon_shares(seq, i, D_MAX_M) for i in frames]
-    separation = {name: [explainability_separation(seq, i, e) for i in frames] for name, e in explainers.items()}
-    return {"counts": pool(per_pair), "per_pair": per_pair, "shares": shares, "frames": list(frames), "separation": separation,
-            "checkpoint": {"path": CHECKPOINT, "sha256": _sha256(checkpoint)} if explainers else None}
 
 
 def _interval(values: list[float]) -> dict[str, Any]:
@@ -157,3 +126,18 @@ def report(out: Path, s: PresetSettings, done: list[tuple[StudyScene, dict[str, 
     write_bytes_atomic(out / "mask_quality.md", ("# mask quality against the exact masks\n\n" + markdown(summary)).encode())
     plot_mask_quality(summary, {k: v[2] for k, v in MASKS.items()}, out / "mask_quality.png")
     return doc
+
+
+def summary_lines(doc: dict[str, Any]) -> list[str]:
+    """What ``docvo study`` prints: per variant, the share of pixels of each phenomenon, then every
+    mask's precision and recall (means over cells)."""
+    lines = []
+    for scene, v in doc["variants"].items():
+        shares = ", ".join(f"{k.replace('_', ' ')} {100 * v['shares'][k]['estimate']:.2f} %"
+                           for k in ("occluded", "occluded_within_dm5", "dynamic", "glossy"))
+        lines.append(f"{scene} ({len(v['cells'])} cells): pixels {shares}")
+        for key, m in v["masks"].items():
+            p_, r_ = m["precision"]["estimate"], m["recall"]["estimate"]
+            lines.append(f"  {key:<42} precision {'-' if p_ is None else f'{100 * p_:.1f} %':>8}  "
+                         f"recall {'-' if r_ is None else f'{100 * r_:.1f} %':>8}")
+    return lines

@@ -1,47 +1,19 @@
-"""``optimizers``: Adam (the paper; also with 40, 60 and 80 iterations), Gauss-Newton and
-Levenberg-Marquardt (truncation and Huber IRLS weights), and each optimiser on a 3-level pyramid, on
-the basin table; the summary's ``seconds`` give the wall time of each, ``error_vs_time.png`` the
-mean error against wall time, and ``equal_time.md`` the second-order pyramid rows against Adam at
-equal wall time (:func:`equal_time`)."""
+"""The ``optimizers`` report: the study of every optimiser row, ``error_vs_time.png`` and the
+second-order pyramid rows against Adam at equal wall time (``equal_time.{json,md}``)."""
 
 from __future__ import annotations
 
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from docvo.correction.config import DOCConfig
-from docvo.correction.pyramid import max_pyramid_levels
-from docvo.study.perturbations import make_table
-from docvo.study.presets.settings import COMBINED, ROTATION_DEG, TRANSLATION_M, PresetSettings, StudyScene, render_study_sequence, settings_record
-from docvo.study.problems import pair_from_sequence
 from docvo.data.atomic import write_bytes_atomic, write_json_atomic
-from docvo.study.report import cell_values, percent_interval, timings, write_study
+from docvo.study.report import cell_values, percent_interval, study_lines, timings, write_study
+from docvo.study.settings import PresetSettings, StudyScene, settings_record
 from docvo.study.tables import markdown_table, verdict_rows
 from docvo.study.verdicts import RULE, Claim, judge
-from docvo.study.trials import with_methods, run_configurations, tag_cell
 from docvo.viz.study_plots import plot_error_per_iteration
-
-#: ``--method`` rows run beside the preset's own (:func:`docvo.study.trials.with_methods`).
-TAKES_METHODS = True
-DEFAULT_SCENES = ("street",)
-
-#: The configurations: label -> DOCConfig changes.
-OPTIMIZER_ROWS: dict[str, dict[str, Any]] = {
-    "Adam (paper)": {},
-    "Adam, 40 iterations": {"iterations": 40},
-    "Adam, 60 iterations": {"iterations": 60},
-    "Adam, 80 iterations": {"iterations": 80},
-    "Gauss-Newton": {"optimizer": "gauss-newton"},
-    "Levenberg-Marquardt": {"optimizer": "levenberg-marquardt"},
-    "Levenberg-Marquardt, Huber": {"optimizer": "levenberg-marquardt", "robust": "huber"},
-    "Adam, 3 levels": {"pyramid_levels": 3},
-    "Gauss-Newton, 3 levels": {"optimizer": "gauss-newton", "pyramid_levels": 3},
-    "Levenberg-Marquardt, 3 levels": {"optimizer": "levenberg-marquardt", "pyramid_levels": 3},
-}
-
 
 #: The Adam rows, fewest iterations first, and the second-order rows compared with them at equal
 #: wall time (:func:`equal_time`).
@@ -104,26 +76,6 @@ def equal_time_markdown(doc: dict[str, Any]) -> str:
     return text + f"\nPairing: {doc['rule']}\n\nVerdicts: {RULE}\n"
 
 
-def configurations(size: tuple[int, int]) -> dict[str, tuple[str, DOCConfig]]:
-    """The rows at image ``size`` (W, H).  Pyramid rows keep their label; on images too small for 3
-    levels they use the most that fit (the summary's config records the levels used)."""
-    fit = max_pyramid_levels(size[1], size[0])
-    configs = {}
-    for label, changes in OPTIMIZER_ROWS.items():
-        ch = {**changes, "pyramid_levels": min(changes.get("pyramid_levels", 1), fit)}
-        configs[label] = ("doc", replace(DOCConfig(), **ch))
-    return configs
-
-
-def cell(s: PresetSettings, scene: StudyScene) -> dict[str, Any]:
-    """One cell: every optimiser row on the cell's pairs and the full basin table."""
-    seq = render_study_sequence(scene)
-    pairs = [pair_from_sequence(seq, i) for i in scene.pair_frames]
-    table = make_table(ROTATION_DEG, TRANSLATION_M, COMBINED, trials=s.trials, seed=scene.seed)
-    records = run_configurations(pairs, table, with_methods(configurations(scene.size), s.methods), False)
-    return {"records": tag_cell(records, scene.scene, scene.seed)}
-
-
 def report(out: Path, s: PresetSettings, done: list[tuple[StudyScene, dict[str, Any]]]) -> dict[str, Any]:
     """Write the optimiser study, ``error_vs_time.png`` (from ``timings.json``) and the equal-time
     comparison (``equal_time.{json,md}``) into ``out``."""
@@ -137,3 +89,8 @@ def report(out: Path, s: PresetSettings, done: list[tuple[StudyScene, dict[str, 
     write_json_atomic(out / "equal_time.json", eq)
     write_bytes_atomic(out / "equal_time.md", equal_time_markdown(eq).encode())
     return {**doc, "equal_time": eq}
+
+
+def summary_lines(doc: dict[str, Any]) -> list[str]:
+    """What ``docvo study`` prints: every row's pooled success (the equal-time table is in ``equal_time.md``)."""
+    return study_lines(doc)
