@@ -26,7 +26,7 @@
 # This lesson writes an analytic corridor in both datasets' on-disk layouts
 # (`docvo.testing.dataset_layouts`), reads it back with the same loaders a real download would
 # use, runs DOC and evaluates against the dataset's own ground-truth file.  With a real download,
-# point `load_tum_rgbd` / `load_euroc` (or `docvo run DIR`) at its directory instead.
+# point `TumRgbdSequence` / `EurocSequence` (or `docvo run DIR`) at its directory instead.
 
 # %% tags=["parameters"]
 import os
@@ -50,9 +50,9 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from docvo.correction.config import DOCConfig
-from docvo.data.euroc import load_euroc
+from docvo.data.euroc import EurocSequence
 from docvo.data.trajectory_files import read_tum, write_tum
-from docvo.data.tum_rgbd import load_tum_rgbd
+from docvo.data.tum_rgbd import TumRgbdSequence
 from docvo.metrics.association import associate_timestamps
 from docvo.metrics.trajectory import default_segment_lengths, evaluate
 from docvo.synthetic.corridor import corridor_sequence
@@ -75,7 +75,7 @@ corridor = corridor_sequence(FRAMES, SIZE, seed=SEED)
 # the depth images arrive 4 ms after the colour ones, one colour frame has no depth image, and the
 # ground truth holds a wrong "decoy" pose 15 ms after every frame: a loader that paired lines
 # instead of times would take them.  TUM's `associate.py` pairs each colour image with the nearest
-# depth image and pose within 0.02 s; so does `load_tum_rgbd`.
+# depth image and pose within 0.02 s; so does `TumRgbdSequence`.
 
 # %%
 world = np.eye(4)
@@ -84,7 +84,7 @@ made = write_tum_rgbd(corridor, work / "rgbd_dataset_lesson", without_depth=(5,)
 print((work / "rgbd_dataset_lesson" / "rgb.txt").read_text().splitlines()[2:5])
 print((work / "rgbd_dataset_lesson" / "groundtruth.txt").read_text().splitlines()[:3])
 
-tum = load_tum_rgbd(work / "rgbd_dataset_lesson")
+tum = TumRgbdSequence(work / "rgbd_dataset_lesson")
 print(f"{len(tum)} of {FRAMES} colour frames kept ({tum.meta})")
 fig, ax = plt.subplots(1, 2, figsize=(9, 2))
 ax[0].imshow(tum.image(0))
@@ -125,7 +125,7 @@ for m, r in runs.items():
 #
 # EuRoC's ground truth is the pose of the IMU body $b$, at 200 Hz; the camera sits at the fixed
 # $T_{b,c}$ (`T_BS` in `cam0/sensor.yaml`).  Frames are taken between two ground-truth samples,
-# so `load_euroc` interpolates the body pose at each frame's time (positions linearly, rotations by
+# so `EurocSequence` interpolates the body pose at each frame's time (positions linearly, rotations by
 # slerp) and then moves it to the camera.  The lesson's body sits 6 cm beside the camera, rotated by
 # 86 degrees about its optical axis, as a camera mounted sideways on a drone's frame would be.
 
@@ -135,7 +135,7 @@ T_b_c[:3, :3] = Rotation.from_rotvec([0.02, -0.03, 1.5]).as_matrix()
 T_b_c[:3, 3] = [-0.02, 0.06, 0.01]
 made_e = write_euroc(corridor, work / "MH_lesson", T_b_c=T_b_c)
 print((work / "MH_lesson/mav0/cam0/sensor.yaml").read_text().splitlines()[2:6])
-euroc = load_euroc(work / "MH_lesson")
+euroc = EurocSequence(work / "MH_lesson")
 print(f"{len(euroc)} frames inside the ground truth's span (it starts at frame 1); {euroc.meta}")
 
 # Body poses used as if they were the camera's would be wrong by the lever arm and the rotation:

@@ -19,6 +19,7 @@ capture) is dropped.  Images are grey, repeated into three channels, and undisto
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -197,5 +198,8 @@ class EurocSequence:
 
 
 def load_euroc(path: str | Path, max_gap: float = MAX_GAP_S) -> EurocSequence:
-    """Open a EuRoC MAV sequence directory (lazily)."""
+    """Deprecated since docvo 0.1.0, removed in 0.2.0: use :class:`EurocSequence` (what this returns), as
+    :func:`docvo.data.layouts.open_sequence` does."""
+    warnings.warn("load_euroc() is deprecated and will be removed in docvo 0.2.0; use EurocSequence(path, max_gap), which it returns",
+                  DeprecationWarning, stacklevel=2)
     return EurocSequence(path, max_gap)

@@ -9,7 +9,8 @@ while the run works, then ``"complete"``; ``"interrupted"`` or ``"failed"`` if i
 * ``OUT`` holds a run that did not complete (its manifest says so): that partial run is deleted
   (nothing complete is lost) and the new one writes into ``OUT``;
 * ``OUT`` holds a complete run (a manifest saying so, or, for folders written before manifests, the
-  command's signature file such as ``metrics.json``): into the sibling ``OUT.new``, which replaces
+  command's signature file such as ``metrics.json``, deprecated and recognised until docvo 0.2.0,
+  with a :class:`DeprecationWarning`): into the sibling ``OUT.new``, which replaces
   ``OUT`` only once the run is complete (``OUT`` -> ``OUT.old``, ``OUT.new`` -> ``OUT``, ``OUT.old``
   deleted); a run stopped before that leaves ``OUT`` as it was and its partial output in ``OUT.new``;
 * ``OUT`` holds anything else (files no docvo command wrote): refused, nothing is touched.
@@ -30,6 +31,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import warnings
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator
@@ -57,7 +59,15 @@ def _mark(folder: Path, command: str, status: str) -> None:
 
 
 def _is_ours(folder: Path, signature: tuple[str, ...]) -> bool:
-    return _manifest(folder) is not None or any((folder / name).exists() for name in signature)
+    if _manifest(folder) is not None:
+        return True
+    found = next((name for name in signature if (folder / name).exists()), None)
+    if found is not None:  # a folder from before manifests (384ef98): recognised until 0.2.0
+        warnings.warn(f"{folder} has no {MANIFEST} (it was written before docvo's run manifests): recognising it by "
+                      f"its {found} is deprecated and will be removed in docvo 0.2.0, after which such a folder is "
+                      "refused like any folder docvo did not write; rerun once to give it a manifest",
+                      DeprecationWarning, stacklevel=4)
+    return found is not None
 
 
 def _files(folder: Path) -> list[Path]:
@@ -112,7 +122,8 @@ def owned_output(directory: str | os.PathLike[str], command: str, signature: tup
                  keep: tuple[str, ...] = ()) -> Iterator[Path]:
     """The folder a ``command`` run writes into (see the module docstring); on a clean exit the run
     is marked complete and, where it was written beside a complete earlier run, swapped in.
-    ``signature``: files that mark a folder as this command's output from before manifests;
+    ``signature``: files that mark a folder as this command's output from before manifests (deprecated:
+    recognised until docvo 0.2.0, with a :class:`DeprecationWarning`);
     ``keep``: flat sub-folders whose files every rerun starts with."""
     out = Path(os.path.abspath(directory))  # "." and "x/.." have no name to put ".new" after
     new, old = out.with_name(out.name + ".new"), out.with_name(out.name + ".old")

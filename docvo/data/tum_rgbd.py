@@ -23,6 +23,7 @@ Poses are re-based so that the first frame's pose is the identity, as for every 
 from __future__ import annotations
 
 import re
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -173,5 +174,8 @@ class TumRgbdSequence:
 
 
 def load_tum_rgbd(path: str | Path, max_diff: float = MAX_DIFF_S) -> TumRgbdSequence:
-    """Open a TUM RGB-D sequence directory (lazily)."""
+    """Deprecated since docvo 0.1.0, removed in 0.2.0: use :class:`TumRgbdSequence` (what this returns), as
+    :func:`docvo.data.layouts.open_sequence` does."""
+    warnings.warn("load_tum_rgbd() is deprecated and will be removed in docvo 0.2.0; use TumRgbdSequence(path, max_diff), which it returns",
+                  DeprecationWarning, stacklevel=2)
     return TumRgbdSequence(path, max_diff)

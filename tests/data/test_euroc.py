@@ -11,7 +11,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from docvo.cli import main
-from docvo.data.euroc import load_euroc
+from docvo.data.euroc import EurocSequence, load_euroc
 from docvo.errors import DataFormatError
 from docvo.synthetic.corridor import corridor_sequence
 from docvo.testing.dataset_layouts import euroc_groundtruth_line, euroc_sensor_yaml, write_euroc as write_layout
@@ -39,7 +39,7 @@ def write_euroc(root: Path, dist=(0.0, 0.0, 0.0, 0.0)) -> dict:
 
 def test_frames_poses_images(tmp_path):
     made = write_euroc(tmp_path / "MH_01_easy")
-    eu = load_euroc(tmp_path / "MH_01_easy")
+    eu = EurocSequence(tmp_path / "MH_01_easy")
     assert len(eu) == N - 1 and eu.size == SIZE and eu.meta["fps"] == 20.0
     np.testing.assert_allclose(eu.times, made["t"][1:] * 1e-9, rtol=0, atol=1e-9)
     np.testing.assert_allclose(eu.K, made["seq"].K)
@@ -47,7 +47,7 @@ def test_frames_poses_images(tmp_path):
     np.testing.assert_allclose(eu.poses, want, atol=1e-9)
     np.testing.assert_array_equal(eu.image(0), made["greys"][1])
     assert eu.depth(0) is None and eu.explainable_mask(0) is None and not eu.meta["undistorted"]
-    assert len(load_euroc(tmp_path / "MH_01_easy" / "mav0")) == N - 1  # mav0/ itself works too
+    assert len(EurocSequence(tmp_path / "MH_01_easy" / "mav0")) == N - 1  # mav0/ itself works too
 
 
 def test_pose_between_samples_is_interpolated(tmp_path):
@@ -59,7 +59,7 @@ def test_pose_between_samples_is_interpolated(tmp_path):
     T1[:3, 3] = [4.0, 0.0, 0.0]
     gt = tmp_path / "s/mav0/state_groundtruth_estimate0/data.csv"
     gt.write_text(euroc_groundtruth_line(int(t[0]), np.eye(4)) + "\n" + euroc_groundtruth_line(int(t[0] + 4 * DT_NS), T1) + "\n")
-    eu = load_euroc(tmp_path / "s", max_gap=1.0)
+    eu = EurocSequence(tmp_path / "s", max_gap=1.0)
     assert len(eu) == 5
     T_b_c = _T_b_c()
     T_w_b = np.eye(4)
@@ -70,7 +70,7 @@ def test_pose_between_samples_is_interpolated(tmp_path):
 
 def test_radtan_distortion_is_undone(tmp_path):
     made = write_euroc(tmp_path / "s", dist=(-0.28, 0.07, 0.0002, 0.00002))
-    eu = load_euroc(tmp_path / "s")
+    eu = EurocSequence(tmp_path / "s")
     assert eu.meta["undistorted"] and not np.array_equal(eu.image(0), made["greys"][1])
 
 
@@ -80,19 +80,19 @@ def test_errors_name_the_file(tmp_path):
     cam = root / "mav0/cam0"
     (cam / "sensor.yaml").write_text(euroc_sensor_yaml(made["seq"].K, _T_b_c(), SIZE, camera_model="omni"))
     with pytest.raises(DataFormatError, match="only pinhole cameras with radial-tangential"):
-        load_euroc(root)
+        EurocSequence(root)
     (cam / "sensor.yaml").write_text("intrinsics: [1, 2]\n")
     with pytest.raises(DataFormatError, match="sensor.yaml: not a EuRoC camera sensor.yaml"):
-        load_euroc(root)
+        EurocSequence(root)
     (cam / "sensor.yaml").write_text(euroc_sensor_yaml(made["seq"].K, _T_b_c(), SIZE))
     (cam / "data.csv").write_text("#timestamp [ns],filename\n1.5e18,a.png\n")
     with pytest.raises(DataFormatError, match=r"data.csv:2: timestamp '1.5e18' is not an integer"):
-        load_euroc(root)
+        EurocSequence(root)
     (cam / "data.csv").write_text("#timestamp [ns],filename\n1,a.png\n2,b.png\n")
     with pytest.raises(DataFormatError, match="0 camera frame.* within the ground truth's time span"):
-        load_euroc(root)
+        EurocSequence(root)
     with pytest.raises(DataFormatError, match="no mav0/cam0/data.csv"):
-        load_euroc(tmp_path)
+        EurocSequence(tmp_path)
 
 
 @pytest.mark.parametrize("defect", ["scaled", "sheared", "reflected", "last row"])
@@ -113,9 +113,9 @@ def test_a_non_rigid_T_BS_is_refused_naming_sensor_yaml(tmp_path, defect):
     cam = root / "mav0/cam0"
     (cam / "sensor.yaml").write_text(euroc_sensor_yaml(made["seq"].K, T, SIZE))
     with pytest.raises(DataFormatError, match=r"sensor.yaml: T_BS has .*it must be a rigid camera-to-body transform"):
-        load_euroc(root)
+        EurocSequence(root)
     (cam / "sensor.yaml").write_text(euroc_sensor_yaml(made["seq"].K, np.round(_T_b_c(), 7), SIZE))
-    assert len(load_euroc(root)) == N - 1
+    assert len(EurocSequence(root)) == N - 1
 
 
 def test_docvo_run_on_a_euroc_directory(tmp_path, capsys):
@@ -135,3 +135,12 @@ def test_docvo_run_on_a_euroc_directory(tmp_path, capsys):
     assert capsys.readouterr().out.startswith(f"EuRoC s cam0: {N - 1} of {N} images inside the ground truth's span")
     t_est, _ = read_tum(out / "trajectory_doc.tum.txt")
     np.testing.assert_allclose(t_est, made["t"][1:] * 1e-9, rtol=0, atol=1e-9)
+
+
+def test_load_euroc_warns_that_it_goes_and_returns_the_sequence(tmp_path):
+    """The old spelling still opens the directory, with a DeprecationWarning naming its replacement and
+    the version it goes in."""
+    write_euroc(tmp_path / "s")
+    with pytest.warns(DeprecationWarning, match=r"removed in docvo 0\.2\.0; use EurocSequence"):
+        eu = load_euroc(tmp_path / "s", max_gap=1.0)
+    assert isinstance(eu, EurocSequence) and len(eu) == len(EurocSequence(tmp_path / "s", 1.0))

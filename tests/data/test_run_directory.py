@@ -70,12 +70,16 @@ def test_a_folder_docvo_did_not_write_is_refused_and_untouched(tmp_path):
     assert [p.name for p in out.iterdir()] == ["thesis.tex"]
 
 
-def test_a_folder_from_before_manifests_is_recognised_by_its_signature(tmp_path):
+def test_a_folder_from_before_manifests_is_recognised_by_its_signature_with_a_deprecation_warning(tmp_path):
+    """A folder without a manifest but with the command's signature file is replaced like a complete
+    run, and the warning names the file, the manifest and the version that ends it."""
     out = tmp_path / "out"
     out.mkdir()
     (out / "metrics.json").write_text("old")
     (out / "trajectory_doc+.txt").write_text("old")
-    write_run(out, {"metrics.json": "new"})
+    with pytest.warns(DeprecationWarning, match=r"no \.docvo-run\.json .* its metrics\.json is deprecated and will be removed in docvo 0\.2\.0") as caught:
+        write_run(out, {"metrics.json": "new"})
+    assert caught[0].filename == __file__  # stacklevel: the line that opened the folder
     assert sorted(p.name for p in out.iterdir()) == [MANIFEST, "metrics.json"]
 
 

@@ -14,7 +14,7 @@ from docvo.cli import main
 from docvo.synthetic.corridor import corridor_sequence
 from docvo.testing.dataset_layouts import write_tum_rgbd as write_layout
 from docvo.data.trajectory_files import read_tum
-from docvo.data.tum_rgbd import FREIBURG_CALIBRATION, load_tum_rgbd
+from docvo.data.tum_rgbd import FREIBURG_CALIBRATION, TumRgbdSequence, load_tum_rgbd
 from docvo.errors import DataFormatError
 
 N, SIZE = 7, (64, 48)
@@ -33,7 +33,7 @@ def write_tum_rgbd(root: Path, calibration: bool = True) -> dict:
 
 def test_frames_depth_poses_and_times(tmp_path):
     made = write_tum_rgbd(tmp_path / "seq")
-    tum = load_tum_rgbd(tmp_path / "seq")
+    tum = TumRgbdSequence(tmp_path / "seq")
     keep = made["keep"]
     assert len(tum) == N - 1 and tum.size == SIZE
     np.testing.assert_array_equal(tum.times, made["t"][keep])
@@ -53,7 +53,7 @@ def test_freiburg1_calibration_and_undistortion(tmp_path):
     cv2.undistort does; depth remapped without blending (every value is one of the raw ones)."""
     root = tmp_path / "rgbd_dataset_freiburg1_test"
     made = write_tum_rgbd(root, calibration=False)
-    tum = load_tum_rgbd(root)
+    tum = TumRgbdSequence(root)
     (fx, fy, cx, cy), dist = FREIBURG_CALIBRATION["freiburg1"]
     np.testing.assert_allclose(tum.K, [[fx, 0, cx], [0, fy, cy], [0, 0, 1]])
     assert tum.meta["calibration"] == "freiburg1" and tum.meta["undistorted"]
@@ -84,19 +84,19 @@ def test_errors_name_the_file(tmp_path):
     root = tmp_path / "plain"
     write_tum_rgbd(root, calibration=False)
     with pytest.raises(DataFormatError, match="names no Freiburg camera"):
-        load_tum_rgbd(root)
+        TumRgbdSequence(root)
     (root / "calibration.txt").write_text("500 500 32\n")
     with pytest.raises(DataFormatError, match="calibration.txt: expected 'fx fy cx cy"):
-        load_tum_rgbd(root)
+        TumRgbdSequence(root)
     (root / "calibration.txt").write_text("500 500 32 24\n")
     (root / "rgb.txt").write_text("# ok\n1.0 rgb/a.png extra\n")
     with pytest.raises(DataFormatError, match=r"rgb.txt:2: expected 'timestamp filename'"):
-        load_tum_rgbd(root)
+        TumRgbdSequence(root)
     (root / "rgb.txt").write_text("999.0 rgb/a.png\n999.1 rgb/b.png\n")
     with pytest.raises(DataFormatError, match="0 colour image.* within 0.02 s; need at least 2"):
-        load_tum_rgbd(root)
+        TumRgbdSequence(root)
     with pytest.raises(DataFormatError, match="no rgb.txt"):
-        load_tum_rgbd(tmp_path)
+        TumRgbdSequence(tmp_path)
 
 
 def test_docvo_run_on_a_tum_directory_writes_real_timestamps(tmp_path, capsys):
@@ -113,3 +113,12 @@ def test_docvo_run_on_a_tum_directory_writes_real_timestamps(tmp_path, capsys):
     assert main(["eval", str(tmp_path / "seq" / "groundtruth.txt"), str(out / "trajectory_doc.tum.txt"),
                  "--lengths", "0.5"]) == 0
     assert f"associated {N - 1} of at most {N - 1} poses" in capsys.readouterr().out
+
+
+def test_load_tum_rgbd_warns_that_it_goes_and_returns_the_sequence(tmp_path):
+    """The old spelling still opens the directory, with a DeprecationWarning naming its replacement and
+    the version it goes in."""
+    write_tum_rgbd(tmp_path / "seq")
+    with pytest.warns(DeprecationWarning, match=r"removed in docvo 0\.2\.0; use TumRgbdSequence"):
+        tum = load_tum_rgbd(tmp_path / "seq", max_diff=0.01)
+    assert isinstance(tum, TumRgbdSequence) and len(tum) == len(TumRgbdSequence(tmp_path / "seq", 0.01))
