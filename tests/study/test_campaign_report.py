@@ -139,3 +139,32 @@ def test_reliable_basin_stops_at_the_first_size_whose_wilson_bound_falls_short()
     assert reliable_basin(config((40, 30, 40)), "rotation") == "1 deg"
     assert reliable_basin(config((20, 40, 40)), "rotation") == "-"
     assert reliable_basin(config((40, 40, 40)), "translation") == "-"
+
+
+def test_configuration_lines_are_what_docvo_study_prints():
+    """One header and one line per row (the format of ``docvo study``'s output), then the verdicts."""
+    from docvo.study.report import study_lines
+
+    doc = {"cells": ["street-seed0", "street-seed1"], "configurations": {"DOC lr=0.005": {
+        "success_interval": wilson_interval(52, 128).to_dict(), "median_final_rot_deg": 0.1101, "median_final_trans_m": 0.02372}},
+        "verdicts": [{"statement": "", "claim": "masks help", "metric": "success_rate", "verdict": "holds"}]}
+    assert study_lines(doc) == [
+        "pooled over 2 cells (street-seed0, street-seed1); success with a Wilson 95 % interval:",
+        "  DOC lr=0.005                       success 40.6 % [32.5, 49.3]        median final error 0.110 deg, 0.0237 m",
+        "verdict: masks help [success_rate]: holds",
+    ]
+
+
+def test_per_scene_lines_give_each_row_s_rte_and_ate_then_the_verdicts():
+    from docvo.study.sequence_report import per_scene_lines
+
+    iv = lambda e, lo, hi: Interval(estimate=e, low=lo, high=hi, n=2, method="BCa bootstrap").to_dict()  # noqa: E731
+    per_scene = {"street": {"cells": ["street-seed0", "street-seed1"],
+                            "rows": {"(f) DOC": {"metrics": {"rte_percent": iv(1.54, 1.43, 1.64), "ate_rmse_m": iv(0.0194, 0.0148, 0.024)}}},
+                            "verdicts": [{"statement": "three frames (DOC+) beat two (DOC)", "claim": "x", "metric": "ate_rmse_m",
+                                          "verdict": "inconclusive"}]}}
+    assert per_scene_lines(per_scene) == [
+        "street: mean over 2 cells with a bootstrap 95 % interval:",
+        "  (f) DOC                                      RTE 1.54 % [1.43, 1.64]  ATE 0.0194 m [0.0148, 0.024]",
+        "  verdict: three frames (DOC+) beat two (DOC) [ate_rmse_m]: inconclusive",
+    ]
