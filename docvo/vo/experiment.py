@@ -13,7 +13,7 @@ formats the table shaped like the paper's Table II. The run owns its output fold
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable, Mapping
 
 import numpy as np
 
@@ -120,30 +120,52 @@ def run_experiment(
             write_ground_truth(out, gt, seq.meta, times)
         else:
             log(f"no ground-truth poses: {NO_GROUND_TRUTH}")
-        samples = _sample_frames(n, settings.error_map_frames)
         labels = method_labels(settings.methods, settings.config)
         runs: dict[str, RunResult] = {}
         evaluations: dict[str, EvaluationResult] = {}
         for method in settings.methods:
-            runs[method] = run_sequence(
-                seq, method, depth, init, settings.config, n_frames=n, working_size=settings.working_size,
-                sample_frames=samples, checkpoint=TrajectoryCheckpoint(out, method, seq.meta, times),
-                checkpoint_every=settings.checkpoint_every, progress=settings.progress,
-            )
+            runs[method] = _run_method(seq, method, depth, init, n, settings, TrajectoryCheckpoint(out, method, seq.meta, times))
             if gt is not None:
                 evaluations[method] = evaluate(gt, runs[method].poses, lengths, settings.alignment)
-                log(f"{labels[method]}: {evaluations[method]}  [{runs[method].fps:.1f} frames/s]")
-            else:
-                log(f"{labels[method]}: {n} frames, not evaluated  [{runs[method].fps:.1f} frames/s]")
-        per_frame = _camera_points(seq, depth, n, settings)
+            log(_run_line(labels[method], runs[method], evaluations.get(method)))
         result = ExperimentResult(
             runs, evaluations, tuple(lengths), Path(out_dir), settings, labels, gt,
-            parameters={**settings.to_dict(), "segment_lengths": list(lengths), "depth_source": depth.describe(),
-                        "init_source": init.describe(), "frames": n},
-            sequence_meta=seq.meta, maps={m: assemble_map(per_frame, r.poses) for m, r in runs.items()},
+            parameters=_parameters(settings, lengths, depth, init, n), sequence_meta=seq.meta,
+            maps=_maps(seq, depth, n, settings, runs),
         )
         write_run(out, result)
     return result
+
+
+def _run_method(seq: Sequence, method: str, depth: DepthSource, init: PoseSource, n: int, settings: ExperimentSettings,
+                checkpoint: TrajectoryCheckpoint) -> RunResult:
+    """One method over the first ``n`` frames, with the settings' correction, working size, sample
+    frames for the error maps, checkpoints and progress bar."""
+    return run_sequence(
+        seq, method, depth, init, settings.config, n_frames=n, working_size=settings.working_size,
+        sample_frames=_sample_frames(n, settings.error_map_frames), checkpoint=checkpoint,
+        checkpoint_every=settings.checkpoint_every, progress=settings.progress,
+    )
+
+
+def _run_line(label: str, run: RunResult, evaluation: EvaluationResult | None) -> str:
+    """The line logged after a method's run: its metrics (or that it was not evaluated) and speed."""
+    found = evaluation if evaluation is not None else f"{len(run.poses)} frames, not evaluated"
+    return f"{label}: {found}  [{run.fps:.1f} frames/s]"
+
+
+def _parameters(settings: ExperimentSettings, lengths: tuple[float, ...], depth: DepthSource, init: PoseSource,
+                n: int) -> dict[str, Any]:
+    """metrics.json's parameters: the settings, and what the segment lengths and sources resolved to."""
+    return {**settings.to_dict(), "segment_lengths": list(lengths), "depth_source": depth.describe(),
+            "init_source": init.describe(), "frames": n}
+
+
+def _maps(seq: Sequence, depth: DepthSource, n: int, settings: ExperimentSettings,
+          runs: Mapping[str, RunResult]) -> dict[str, PointCloud]:
+    """Each method's point-cloud map: the same camera-frame points of every frame, moved by its poses."""
+    per_frame = _camera_points(seq, depth, n, settings)
+    return {m: assemble_map(per_frame, r.poses) for m, r in runs.items()}
 
 
 def _camera_points(seq: Sequence, depth: DepthSource, n: int, settings: ExperimentSettings) -> list[PointCloud]:
