@@ -1,7 +1,7 @@
 """The layering rules of docs/CONVENTIONS.md ("Layers"), checked on the source of every module.
 
-Read with ``ast`` (nothing is imported), so a violation anywhere fails here even if no test imports
-the module. Imports under ``if TYPE_CHECKING:`` are checked like any other: an annotation is a
+Read with ``ast`` (no checked module is imported), so a violation anywhere fails here even if no
+test imports the module. Imports under ``if TYPE_CHECKING:`` are checked like any other: an annotation is a
 dependency of the design. The rule itself is :mod:`docvo.layers`; the texts that state it (the
 CONVENTIONS table, :mod:`docvo`'s docstring) are checked against it too.
 """
