@@ -39,11 +39,11 @@ from docvo.geometry.se3 import pose_exp, pose_log
 from docvo.geometry.validation import (
     broadcast_batch,
     check_depth,
+    check_explainability,
     check_image,
     check_intrinsics,
     check_pose,
     check_same_device_dtype,
-    check_tensor,
 )
 
 
@@ -63,11 +63,9 @@ def _check_frames(images: Sequence[Tensor], depths: Sequence[Tensor], explains: 
         if d.shape[-2:] != img.shape[-2:]:
             raise ValueError(f"depth_{n} is {tuple(d.shape[-2:])} (H, W) but image_{n} is {tuple(img.shape[-2:])}")
         if m is not None:
-            check_tensor(f"explain_{n}", m, ndim=4, channels=1)
+            check_explainability(f"explain_{n}", m)
             if m.shape[-2:] != img.shape[-2:]:
                 raise ValueError(f"explain_{n} is {tuple(m.shape[-2:])} (H, W) but image_{n} is {tuple(img.shape[-2:])}")
-            if (m < 0).any() or (m > 1).any():
-                raise ValueError(f"explain_{n}: explainability must lie in [0, 1]")
 
 
 def _frames(

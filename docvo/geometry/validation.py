@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import TypeVar
+
 import numpy as np
 import torch
 from torch import Tensor
@@ -45,11 +47,44 @@ def check_image(name: str, x: object) -> Tensor:
     return check_tensor(name, x, ndim=4)
 
 
-def check_depth(name: str, x: object) -> Tensor:
-    """A depth batch ``(B, 1, H, W)`` in metres; 0 marks invalid pixels, negative values are errors."""
-    x = check_tensor(name, x, ndim=4, channels=1)
+#: A shape pattern, kornia's ``KORNIA_CHECK_SHAPE`` style: an ``int`` is a fixed size, a string
+#: (``"B"``, ``"H"``, ``"W"``) any size.
+Shape = tuple[int | str, ...]
+#: The correction's map layout, and a single map's (a depth source's, a pipeline frame's).
+BATCH_MAP: Shape = ("B", 1, "H", "W")
+MAP: Shape = ("H", "W")
+Map = TypeVar("Map", Tensor, np.ndarray)
+
+
+def _check_map(name: str, x: object, shape: Shape) -> None:
+    """``x`` a float tensor (:func:`check_tensor`: dtype, non-empty, finite) or numpy array of finite
+    values, with ``len(shape)`` dims and the fixed sizes of ``shape``."""
+    if isinstance(x, Tensor):
+        fixed = [(d, n) for d, n in enumerate(shape) if isinstance(n, int)]
+        check_tensor(name, x, ndim=len(shape), channels=dict(fixed).get(1))
+        return
+    a = np.asarray(x)
+    if a.ndim != len(shape) or any(a.shape[d] != n for d, n in enumerate(shape) if isinstance(n, int)):
+        raise ValueError(f"{name}: expected an ({', '.join(map(str, shape))}) map, got shape {a.shape}")
+    if not np.isfinite(a).all():
+        raise ValueError(f"{name}: contains {int((~np.isfinite(a)).sum())} non-finite value(s) (NaN or inf)")
+
+
+def check_depth(name: str, x: Map, shape: Shape = BATCH_MAP) -> Map:
+    """Planar depth in metres, 0 marking invalid pixels: finite, ``>= 0``, of ``shape``
+    (``(B, 1, H, W)`` tensors for the correction; a numpy ``(H, W)`` map with ``shape=MAP``)."""
+    _check_map(name, x, shape)
     if (x < 0).any():
         raise ValueError(f"{name}: depth must be >= 0 (0 marks invalid pixels), found negative values")
+    return x
+
+
+def check_explainability(name: str, x: Map, shape: Shape = BATCH_MAP) -> Map:
+    """An explainability map ``M_e``, a per-pixel weight: finite, in ``[0, 1]``, of ``shape`` (as
+    :func:`check_depth`)."""
+    _check_map(name, x, shape)
+    if (x < 0).any() or (x > 1).any():
+        raise ValueError(f"{name}: explainability must lie in [0, 1]")
     return x
 
 

@@ -29,6 +29,7 @@ from docvo.data.frame_files import frame_files
 from docvo.data.images import ImageFileError, read_depth_png
 from docvo.data.sequence import Sequence
 from docvo.errors import DataFormatError
+from docvo.geometry.validation import MAP, check_depth, check_explainability
 
 
 class DepthSourceError(DataFormatError):
@@ -46,13 +47,17 @@ class DepthSource(Protocol):
     def describe(self) -> dict[str, Any]: ...
 
 
+def _check_map(check: Callable[..., NDArray[np.float32]], x: Any, what: str) -> NDArray[np.float32]:
+    """``x`` as a float32 ``(H, W)`` map passed by ``check`` (depth or explainability, the
+    correction's own rules), or a :class:`DepthSourceError` with its message."""
+    try:
+        return check(what, np.asarray(x, dtype=np.float32), MAP)
+    except ValueError as e:
+        raise DepthSourceError(str(e)) from None
+
+
 def _check_depth(d: Any, what: str) -> NDArray[np.float32]:
-    d = np.asarray(d, dtype=np.float32)
-    if d.ndim != 2:
-        raise DepthSourceError(f"{what}: expected an (H, W) depth map, got shape {d.shape}")
-    if not np.isfinite(d).all() or (d < 0).any():
-        raise DepthSourceError(f"{what}: depth must be finite and >= 0 (0 = invalid)")
-    return d
+    return _check_map(check_depth, d, what)
 
 
 class GroundTruthDepth:
@@ -176,9 +181,7 @@ class NetworkDepth:
                 return np.asarray(x, dtype=np.float32).reshape(x.shape[-2:])
 
             d = _check_depth(to_numpy(depth), f"{self.name} depth of frame {i}")
-            m = None if explain is None else to_numpy(explain)
-            if m is not None and not (np.isfinite(m).all() and m.min() >= 0 and m.max() <= 1):
-                raise DepthSourceError(f"{self.name} explainability of frame {i}: values must be finite and in [0, 1]")
+            m = None if explain is None else _check_map(check_explainability, to_numpy(explain), f"{self.name} explainability of frame {i}")
             self._last = (i, d, m)
         return self._last[1], self._last[2]
 

@@ -45,7 +45,7 @@ from docvo.correction.method_interface import (
 from docvo.data.resize import at_resolution, resize_nearest
 from docvo.data.sequence import Sequence, check_frame_image
 from docvo.geometry.trajectory import check_poses
-from docvo.geometry.validation import check_intrinsics
+from docvo.geometry.validation import MAP, check_depth, check_explainability, check_intrinsics
 from docvo.vo.depth_sources import DepthSource, image_batch
 from docvo.correction.error_maps import ErrorMaps, error_maps
 from docvo.vo.method_registry import make_method
@@ -114,16 +114,12 @@ class _FrameCache:
             image = image_batch(img)
             depth = explain = None
             if self.depth_source is not None:
-                d = np.asarray(self.depth_source.depth(i, image), dtype=np.float32)
-                if d.ndim != 2 or not np.isfinite(d).all() or (d < 0).any():
-                    raise ValueError(f"depth of frame {i}: expected a finite (H, W) map >= 0 (0 = invalid), got shape {d.shape}")
+                d = check_depth(f"depth of frame {i}", np.asarray(self.depth_source.depth(i, image), dtype=np.float32), MAP)
                 d = resize_nearest(d, size)
                 depth = torch.from_numpy(np.ascontiguousarray(d, dtype=np.float32))[None, None]
                 m = self.depth_source.explainability(i, image) if self.explainability else None
                 if m is not None:
-                    m = np.asarray(m, dtype=np.float32)
-                    if m.ndim != 2 or not np.isfinite(m).all() or m.min() < 0 or m.max() > 1:
-                        raise ValueError(f"explainability of frame {i}: expected a finite (H, W) map in [0, 1], got shape {m.shape}")
+                    m = check_explainability(f"explainability of frame {i}", np.asarray(m, dtype=np.float32), MAP)
                     m = resize_nearest(m, size)
                     explain = torch.from_numpy(np.ascontiguousarray(m, dtype=np.float32))[None, None]
             self._frames = {k: v for k, v in self._frames.items() if k >= i - 2}

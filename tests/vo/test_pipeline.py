@@ -233,3 +233,55 @@ def test_a_triplet_method_runs_like_doc_plus(corridor):
     assert bare.fell_back[0] and np.isnan(bare.loss_initial[0]) and not bare.fell_back[1:].any()
     assert not np.array_equal(bare.poses, plus.poses)
     assert np.isfinite(bare.loss_final[1:]).all() and (bare.loss_final[1:] <= bare.loss_initial[1:]).all()
+
+
+class _FallsBack:
+    """Reports a fall-back on every frame but returns a different (rigid, float32) pose."""
+
+    name, kind = "falls-back", "pair"
+
+    def __call__(self, p):
+        import torch
+
+        from docvo.correction.method_interface import MethodResult
+        from docvo.geometry.se3 import pose_exp
+
+        nudge = pose_exp(torch.tensor([[0.01, 0.0, 0.0, 0.05, 0.0, 0.0]]))
+        return MethodResult(T=p.T_init @ nudge, fell_back=torch.ones(1, dtype=torch.bool))
+
+
+class _SlightlyScaled:
+    """Returns its start with the rotation block scaled by 1 + 3e-4: over the one tolerance (1e-4),
+    under the 1e-3 the method interface used to allow."""
+
+    name, kind = "slightly-scaled", "pair"
+
+    def __call__(self, p):
+        from docvo.correction.method_interface import MethodResult
+
+        T = p.T_init.double().clone()
+        T[:, :3, :3] *= 1 + 3e-4
+        return MethodResult(T=T)
+
+
+@pytest.mark.parametrize("method", [_FallsBack(), "doc+"])
+def test_on_fall_back_the_run_keeps_the_callers_matrix_bit_for_bit(corridor, method):
+    """Where a method falls back, the run's relative pose is the pose source's float64 matrix itself
+    (not the float32 copy the method was given, nor what the method returned), and the trajectory
+    is its chain."""
+    init = NoisyGroundTruthPoses(corridor.poses, PoseNoise(), seed=0)
+    depth = ZeroDepth(corridor) if method == "doc+" else GroundTruthDepth(corridor)
+    r = run_sequence(corridor, method, depth, init, n_frames=5, progress=False)
+    assert r.fell_back.all()
+    assert np.array_equal(r.relative, r.relative_initial)
+    assert np.array_equal(r.relative_initial, np.stack([init.relative_pose(i) for i in range(1, 5)]))
+    assert np.array_equal(r.poses, chain_poses(r.relative_initial))
+
+
+def test_a_pose_over_the_one_rigidity_tolerance_is_refused(corridor):
+    """A plug-in's pose is checked by the same rule and tolerance as every other pose."""
+    from docvo.correction.method_interface import MethodError
+
+    init = NoisyGroundTruthPoses(corridor.poses, PoseNoise(), seed=0)
+    with pytest.raises(MethodError, match="'slightly-scaled' returned a non-finite or non-rigid pose at frame 1"):
+        run_sequence(corridor, _SlightlyScaled(), GroundTruthDepth(corridor), init, n_frames=3, progress=False)
