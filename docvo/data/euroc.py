@@ -28,7 +28,7 @@ import yaml
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation, Slerp
 
-from docvo.data.images import image_size, read_rgb
+from docvo.data.images import image_file_size, read_rgb
 from docvo.data.sequence import check_frame_index
 from docvo.geometry.trajectory import rebase_to_first
 from docvo.data.undistortion import Undistorter
@@ -160,7 +160,7 @@ class EurocSequence:
         self.times = t_cam[keep] * 1e-9
         self._files = [mav0 / "cam0" / "data" / names[i] for i in keep.tolist()]
         self.K = cam["K"]
-        self.size = image_size(self._files[0])
+        self.size = image_file_size(self._files[0])
         if self.size != cam["size"]:
             raise DataFormatError(f"{self._files[0]}: size {self.size[0]}x{self.size[1]}, sensor.yaml says "
                                   f"{cam['size'][0]}x{cam['size'][1]}")

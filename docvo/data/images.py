@@ -43,7 +43,7 @@ def _read(path: Path, flags: int, size: tuple[int, int] | None) -> np.ndarray:
     return img
 
 
-def image_size(path: Path) -> tuple[int, int]:
+def image_file_size(path: Path) -> tuple[int, int]:
     """``(W, H)`` of an image file."""
     img = _read(path, cv2.IMREAD_UNCHANGED, None)
     return img.shape[1], img.shape[0]

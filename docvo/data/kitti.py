@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from docvo.data.frame_files import frame_files
-from docvo.data.images import image_size, read_depth_png, read_mask, read_rgb
+from docvo.data.images import image_file_size, read_depth_png, read_mask, read_rgb
 from docvo.data.sequence import check_frame_index
 from docvo.geometry.trajectory import rebase_to_first
 from docvo.data.trajectory_files import read_kitti
@@ -149,7 +149,7 @@ class KittiSequence:
         self.K = P2[:, :3].copy()
         t2, t3 = _camera_offset(P2), _camera_offset(P3)
         self.baseline = float(t2[0] - t3[0]) if (self.path / "image_3").is_dir() and t2[0] != t3[0] else None
-        self.size = image_size(self._frames[0])
+        self.size = image_file_size(self._frames[0])
         self._poses = self._load_poses(t2)
         times_path = self.path / "times.txt"
         self.times = read_times(times_path) if times_path.is_file() else None

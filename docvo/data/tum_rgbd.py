@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from docvo.data.images import image_size, read_depth_png, read_rgb
+from docvo.data.images import image_file_size, read_depth_png, read_rgb
 from docvo.data.sequence import check_frame_index
 from docvo.geometry.trajectory import rebase_to_first
 from docvo.data.trajectory_files import check_increasing_stamps, read_tum
@@ -137,7 +137,7 @@ class TumRgbdSequence:
         self._rgb = [rgb_names[i] for i in keep.tolist()]
         self._depth = None if depth_of is None else [depth_of[i] for i in keep.tolist()]
         self.K, distortion, calibration = _calibration(self.path)
-        self.size = image_size(self.path / self._rgb[0])
+        self.size = image_file_size(self.path / self._rgb[0])
         self._undistort = Undistorter(self.K, distortion, self.size)
         self.meta: dict[str, Any] = {
             "source": "tum-rgbd", "path": str(self.path), "calibration": calibration,

@@ -2,7 +2,7 @@
 
 They are module-level functions of an installed package, so a Dask worker imports them by
 reference, as it does the real cells.  Nothing here imports torch or numba except
-:func:`thread_counts`, which reports the thread settings a task runs under.
+:func:`thread_settings`, which reports the thread settings a task runs under.
 """
 
 from __future__ import annotations
@@ -56,7 +56,7 @@ def kill_own_process() -> None:
     os.kill(os.getpid(), signal.SIGKILL)
 
 
-def thread_counts() -> dict[str, Any]:
+def thread_settings() -> dict[str, Any]:
     """The thread settings the task runs under: ``{"torch": int, "numba": int, "environment":
     {variable: value or None}}`` for the variables of :data:`THREAD_VARIABLES`."""
     import numba

@@ -29,7 +29,7 @@ from docvo.study.execution import (
     run_tasks,
     task_digest,
 )
-from docvo.testing.campaign_tasks import failing_task, kill_own_process, seeded_eigenvalues, thread_counts
+from docvo.testing.campaign_tasks import failing_task, kill_own_process, seeded_eigenvalues, thread_settings
 
 #: Sleeps of the toy tasks: the slow first task finishes after later ones on two workers.
 SLEEPS = (0.8, 0.05, 0.3, 0.05, 0.2, 0.05)
@@ -176,7 +176,7 @@ def test_tasks_run_with_one_thread_in_process_and_on_workers(monkeypatch):
     import numba
     import torch
 
-    task = [Task("threads", thread_counts, (), "d")]
+    task = [Task("threads", thread_settings, (), "d")]
     torch_before, numba_before = torch.get_num_threads(), numba.get_num_threads()
     numba_caller = min(2, numba.config.NUMBA_NUM_THREADS)
     try:
