@@ -15,13 +15,14 @@ import torch
 from torch import Tensor
 
 from docvo.correction.method_interface import PairInput, TripletInput
+from docvo.geometry.trajectory import relative_poses
 from docvo.vo.depth_sources import DepthSource, GroundTruthDepth, image_batch
 
 ExplainSource = Literal["none", "gt", "network"]
 
 
 @dataclass(frozen=True)
-class PairProblem:
+class PairCase:
     """Frames ``i-1`` (prev) and ``i`` (cur): images ``(1, 3, H, W)``, depths ``(1, 1, H, W)``,
     ``K (3, 3)``, the true ``T_gt = T_prev_cur (4, 4)`` and optional explainability ``(1, 1, H, W)``.
     A method is given :meth:`method_input`, which holds everything but the truth."""
@@ -43,7 +44,7 @@ class PairProblem:
 
 
 @dataclass(frozen=True)
-class TripletProblem:
+class TripletCase:
     """Frames ``i-2, i-1, i``; ``T_pp_prev_gt = T_{i-2<-i-1}``, ``T_prev_cur_gt = T_{i-1<-i}``."""
 
     name: str
@@ -81,12 +82,12 @@ def _frame(seq: Any, depth: DepthSource, explain: ExplainSource, i: int) -> tupl
     return img, d, m
 
 
-def _relative(seq: Any, a: int, b: int) -> Tensor:
-    """``T_a_b = inv(T_w_a) @ T_w_b`` from the sequence's poses."""
+def _relative(seq: Any, i: int) -> Tensor:
+    """The true ``T_{i-1<-i}`` (:func:`docvo.geometry.trajectory.relative_poses`) from the sequence's
+    poses, in float32 as a method is given it."""
     if seq.poses is None:
         raise ValueError("convergence trials need ground-truth poses; the sequence has none")
-    P = np.asarray(seq.poses, dtype=np.float64)
-    return torch.from_numpy(np.linalg.inv(P[a]) @ P[b]).float()
+    return torch.from_numpy(relative_poses(np.asarray(seq.poses, dtype=np.float64)[i - 1 : i + 1])[0]).float()
 
 
 def _check_index(seq: Any, i: int, first: int) -> None:
@@ -94,28 +95,28 @@ def _check_index(seq: Any, i: int, first: int) -> None:
         raise IndexError(f"frame {i} out of range: need {first} <= i < {len(seq)}")
 
 
-def pair_from_sequence(seq: Any, i: int, depth: DepthSource | None = None, explain: ExplainSource = "none") -> PairProblem:
+def pair_from_sequence(seq: Any, i: int, depth: DepthSource | None = None, explain: ExplainSource = "none") -> PairCase:
     """The pair ``(i-1, i)`` of ``seq``; ``depth`` defaults to the sequence's exact depth."""
     _check_index(seq, i, 1)
     depth = depth or GroundTruthDepth(seq)
     ip, dp, mp = _frame(seq, depth, explain, i - 1)
     ic, dc, mc = _frame(seq, depth, explain, i)
     K = torch.as_tensor(np.asarray(seq.K), dtype=torch.float32)
-    return PairProblem(f"pair{i}", ip, ic, dp, dc, K, _relative(seq, i - 1, i), mp, mc)
+    return PairCase(f"pair{i}", ip, ic, dp, dc, K, _relative(seq, i), mp, mc)
 
 
-def triplet_from_sequence(seq: Any, i: int, depth: DepthSource | None = None, explain: ExplainSource = "none") -> TripletProblem:
+def triplet_from_sequence(seq: Any, i: int, depth: DepthSource | None = None, explain: ExplainSource = "none") -> TripletCase:
     """The triplet ``(i-2, i-1, i)`` of ``seq``."""
     _check_index(seq, i, 2)
     depth = depth or GroundTruthDepth(seq)
     frames = [_frame(seq, depth, explain, j) for j in (i - 2, i - 1, i)]
     K = torch.as_tensor(np.asarray(seq.K), dtype=torch.float32)
-    return TripletProblem(
+    return TripletCase(
         f"triplet{i}",
         tuple(f[0] for f in frames),
         tuple(f[1] for f in frames),
         K,
-        _relative(seq, i - 2, i - 1),
-        _relative(seq, i - 1, i),
+        _relative(seq, i - 1),
+        _relative(seq, i),
         tuple(f[2] for f in frames),
     )

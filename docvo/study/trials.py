@@ -17,9 +17,9 @@ from tqdm.auto import tqdm
 from docvo.correction.doc_methods import DOCMethod, DOCPlusMethod
 from docvo.correction.config import DOCConfig
 from docvo.correction.method_interface import MethodError, PoseCorrectionMethod, check_method, check_result, keep_initial
-from docvo.geometry.se3 import pose_exp, relative_pose_error
+from docvo.geometry.se3 import relative_pose_error
 from docvo.study.perturbations import PerturbationTable
-from docvo.study.cases import PairProblem, TripletProblem
+from docvo.study.cases import PairCase, TripletCase
 from docvo.vo.method_registry import make_method
 
 
@@ -70,7 +70,7 @@ def _errors_of_history(history: torch.Tensor, T_gt: torch.Tensor) -> tuple[np.nd
     return np.degrees(r.numpy()), t.numpy()
 
 
-def _call(method: PoseCorrectionMethod, problem: PairProblem | TripletProblem, T0: torch.Tensor, first: int,
+def _call(method: PoseCorrectionMethod, problem: PairCase | TripletCase, T0: torch.Tensor, first: int,
           failures: list[str]) -> tuple[torch.Tensor, torch.Tensor, dict[str, Any], torch.Tensor]:
     """``(history (N + 1, b, 4, 4) float64, T (b, 4, 4), diagnostics, ok (b,))`` of hypotheses ``T0``
     (rows ``first...`` of the table).  A raising chunk is retried hypothesis by hypothesis, so that
@@ -101,7 +101,7 @@ def _call(method: PoseCorrectionMethod, problem: PairProblem | TripletProblem, T
 
 
 def run_trials(
-    problem: PairProblem | TripletProblem,
+    problem: PairCase | TripletCase,
     table: PerturbationTable,
     config: DOCConfig = DOCConfig(),
     label: str = "",
@@ -109,7 +109,7 @@ def run_trials(
     method: PoseCorrectionMethod | None = None,
 ) -> TrialRecord:
     """Correct ``T_gt @ exp(delta)`` for every row of ``table`` with ``method`` (default: DOC with
-    ``config`` for a pair, DOC+ for a :class:`TripletProblem`).
+    ``config`` for a pair, DOC+ for a :class:`TripletCase`).
 
     For a triplet the previous pose starts at its truth (as if refined at the previous frame) and
     the table perturbs the current one; errors are those of the current pose.  A method without an
@@ -119,7 +119,7 @@ def run_trials(
     """
     if chunk < 1:
         raise ValueError(f"chunk must be >= 1, got {chunk}")
-    triplet = isinstance(problem, TripletProblem)
+    triplet = isinstance(problem, TripletCase)
     if method is None:
         method = DOCPlusMethod(config) if triplet else DOCMethod(config)
     method = check_method(method)
@@ -185,11 +185,11 @@ def with_methods(configs: dict[str, tuple[str, DOCConfig]], specs: tuple[str, ..
 
 
 def run_configurations(
-    pairs: list[PairProblem],
+    pairs: list[PairCase],
     table: PerturbationTable,
     configs: dict[str, tuple[str, DOCConfig]],
     progress: bool = True,
-    triplets: list[TripletProblem] | None = None,
+    triplets: list[TripletCase] | None = None,
 ) -> list[TrialRecord]:
     """``table`` under every labelled configuration ``label -> (method spec, config)`` on every
     problem (:func:`docvo.vo.method_registry.make_method`): the pair ``pairs[i]`` for a pair method,
@@ -220,7 +220,7 @@ def tag_cell(records: list[TrialRecord], scene: str, seed: int) -> list[TrialRec
     return [replace(r, scene=scene, seed=seed) for r in records]
 
 
-def energy_minimum(problem: PairProblem | TripletProblem, config: DOCConfig = DOCConfig(), iterations: int = 300) -> tuple[float, float]:
+def energy_minimum(problem: PairCase | TripletCase, config: DOCConfig = DOCConfig(), iterations: int = 300) -> tuple[float, float]:
     """Where the energy's own minimum lies: rotation (deg) and translation (m) error of the pose that
     Adam reaches from the *true* pose in ``iterations`` steps at a fifth of the configured rate.
 

@@ -34,7 +34,7 @@ from hypothesis import strategies as st
 
 from docvo.correction.method_interface import PairInput
 from docvo.geometry.se3 import pose_exp
-from docvo.study.cases import PairProblem, pair_from_sequence
+from docvo.study.cases import PairCase, pair_from_sequence
 
 CACHE_ENV = "DOCVO_RENDER_CACHE"
 #: Bumped when the cached arrays change meaning.
@@ -114,7 +114,7 @@ class RenderedPair:
     scene: str
     seed: int
     frame: int
-    problem: PairProblem
+    problem: PairCase
     delta: tuple[float, ...]
 
     @property

@@ -1,7 +1,8 @@
 """``docvo study`` campaigns end to end at toy size (rendered scenes: needs GL): outputs
 byte-identical whether the cells ran in this process or on two real Dask workers one of which is
 killed mid-campaign, reruns compute only missing cells, pooled figures printed with their
-intervals, and one clear line when the scheduler cannot be reached."""
+intervals, ``--report-only`` printing and writing what the run did from the stored cells alone
+(missing cells one clear line), and one clear line when the scheduler cannot be reached."""
 
 import contextlib
 import io
@@ -92,6 +93,22 @@ def test_a_rerun_computes_only_the_missing_cells(in_process, tmp_path):
     assert outputs(out) == outputs(in_process[0])
     again = study_here(out)
     assert "2 of 2 reused" in again.stderr and outputs(out) == outputs(in_process[0])
+
+
+def test_report_only_prints_and_writes_what_the_run_did(in_process, tmp_path):
+    """``--report-only`` on a copy of the run: the same summary lines and output bytes, no cell
+    computed (the cell files are untouched); a seed never computed is one line naming its key."""
+    out = tmp_path / "out"
+    shutil.copytree(in_process[0], out)
+    cells = {f.name: f.read_bytes() for f in (out / "cells").iterdir()}
+    run = study_here(out, "--report-only")
+    assert run.returncode == 0, run.stderr[-3000:]
+    lines = lambda text: [line for line in text.splitlines() if not line.startswith("outputs in")]  # noqa: E731
+    assert lines(run.stdout) == lines(in_process[1].stdout) and run.stderr == ""
+    assert outputs(out) == outputs(in_process[0]) and {f.name: f.read_bytes() for f in (out / "cells").iterdir()} == cells
+    missing = study_here(out, "--report-only", "--seeds", "0-2")
+    assert missing.returncode == 1 and missing.stderr.strip().splitlines() == [
+        f"docvo study: error: 1 of 3 cells are not stored in {out / 'cells'}: street-seed2"]
 
 
 def test_a_rerun_with_fewer_seeds_replaces_the_report_and_keeps_every_cell(in_process, tmp_path):

@@ -1,4 +1,5 @@
-"""The cell store: one atomic pickle a key, loaded only under the same key and digest."""
+"""The cell store: one atomic pickle a key, loaded only under the same key and digest; read with
+its digest and provenance (None for cells stored before provenance was recorded)."""
 
 import os
 import pickle
@@ -6,7 +7,7 @@ import pickle
 import numpy as np
 import pytest
 
-from docvo.study.cell_store import MISSING, CellStore, validate_key
+from docvo.study.cell_store import MISSING, CellStore, StoredCell, validate_key
 
 
 def test_saved_cell_loads_back_only_with_its_digest(tmp_path):
@@ -60,3 +61,22 @@ def test_keys_that_cannot_name_a_file_are_refused(key):
     """A key with a separator, a space, a leading dot or no characters is a ValueError naming it."""
     with pytest.raises(ValueError, match="bad cell key"):
         validate_key(key)
+
+
+def test_a_cell_keeps_its_provenance_and_read_returns_it_whatever_the_digest(tmp_path):
+    """``read`` gives the stored digest, provenance and result (``load`` would refuse the digest)."""
+    store = CellStore(tmp_path)
+    provenance = {"preset": "basin", "settings": {"trials": 2}, "cell": {"scene": "street", "seed": 0}, "code": "c0de", "methods": ""}
+    store.save("street-seed0", "abc", [1, 2], provenance)
+    cell = store.read("street-seed0")
+    assert cell == StoredCell("street-seed0", "abc", provenance, [1, 2])
+    assert store.load("street-seed0", "other") is MISSING and store.read("room-seed0") is MISSING
+
+
+def test_cells_stored_before_provenance_read_with_none(tmp_path):
+    """The format of cells stored before provenance was recorded (``{"key", "digest", "result"}``)
+    still loads, and reads with no provenance."""
+    store = CellStore(tmp_path)
+    store.file("street-seed0").write_bytes(pickle.dumps({"key": "street-seed0", "digest": "abc", "result": 7}, protocol=5))
+    assert store.load("street-seed0", "abc") == 7
+    assert store.read("street-seed0") == StoredCell("street-seed0", "abc", None, 7)

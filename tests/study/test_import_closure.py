@@ -83,9 +83,10 @@ def test_no_cell_closure_holds_report_code(name):
 
 
 #: Runs one toy cell of every preset in a fresh process; prints, per preset, the docvo and sim
-#: modules imported while its cell ran (the machinery that runs a cell, imported first, excluded).
+#: modules imported while its cell ran (the machinery that runs a cell, imported first, excluded)
+#: and the docvo classes its pickled result names.
 RUN_CELLS = """
-import json, sys
+import io, json, pickle, sys
 from docvo.study.campaign import campaign_cells, cell_settings, compute_cell
 from docvo.study.registry import PRESETS
 from docvo.study.settings import PresetSettings, StudyScene
@@ -93,27 +94,60 @@ from docvo.study.settings import PresetSettings, StudyScene
 s = PresetSettings(scene=StudyScene(scene="plane", frames=3, size=(32, 16), pair_frames=(2,)), trials=1, sequence_frames=3,
                    tuning_seeds=(100,), progress=False)
 ours = lambda: {m for m in sys.modules if m.split(".")[0] in ("docvo", "sim")}
-imported = {}
+
+class Recorder(pickle.Unpickler):
+    def find_class(self, module, name):
+        self.names.add(f"{module}.{name}")
+        return super().find_class(module, name)
+
+def classes(data):
+    r = Recorder(io.BytesIO(data))
+    r.names = set()
+    r.load()
+    return sorted(n for n in r.names if n.startswith(("docvo.", "sim.")))
+
+imported, pickled = {}, {}
 for name, p in PRESETS.items():
     before = ours()
-    compute_cell(p.package, cell_settings(s), campaign_cells(name, s)[0])
+    result = compute_cell(p.package, cell_settings(s), campaign_cells(name, s)[0])
     imported[name] = sorted(ours() - before)
-print(json.dumps(imported))
+    pickled[name] = classes(pickle.dumps(result, protocol=5))
+print(json.dumps({"imported": imported, "pickled": pickled}))
 """
 
 
-@pytest.mark.gl
-def test_every_module_a_cell_imports_is_in_its_static_closure():
-    """Run a toy cell of every preset in a fresh process (in the repository, so that mask-quality
-    loads the shipped networks): each docvo or sim module it imported (by statement, function-level
-    import or string) is in the static closure of its cell module."""
-    repository = Path(__file__).resolve().parents[2]
-    done = subprocess.run([sys.executable, "-c", RUN_CELLS], capture_output=True, text=True, cwd=repository, timeout=900)
+@pytest.fixture(scope="module")
+def toy_cells():
+    """What a toy cell of every preset imported and pickled, run in a fresh process in the repository
+    (so that mask-quality loads the shipped networks)."""
+    done = subprocess.run([sys.executable, "-c", RUN_CELLS], capture_output=True, text=True, cwd=REPOSITORY, timeout=900)
     assert done.returncode == 0, done.stderr[-3000:]
-    imported = json.loads(done.stdout.strip().splitlines()[-1])
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+REPOSITORY = Path(__file__).resolve().parents[2]
+
+
+@pytest.mark.gl
+def test_every_module_a_cell_imports_is_in_its_static_closure(toy_cells):
+    """Each docvo or sim module a toy cell imported (by statement, function-level import or string)
+    is in the static closure of its cell module."""
+    imported = toy_cells["imported"]
     assert imported["basin"], "the first cell imports its preset and the correction"
-    if (repository / "checkpoints" / "tiny_street" / "networks.pt").is_file():
+    if (REPOSITORY / "checkpoints" / "tiny_street" / "networks.pt").is_file():
         assert "docvo.networks.checkpoint" in imported["mask-quality"]  # a function-level import
     for name, modules in imported.items():
         closure = import_closure(f"docvo.study.presets.{PRESETS[name].package}.cell")
         assert set(modules) <= set(closure), (name, sorted(set(modules) - set(closure)))
+
+
+#: The docvo classes stored cells pickle (the same at d8eaaad, whose stored cells report-only reads):
+#: moving one of them makes every cell stored before unreadable.
+PICKLED_CLASSES = {"docvo.correction.config.DOCConfig", "docvo.study.perturbations.PerturbationTable", "docvo.study.trials.TrialRecord"}
+
+
+@pytest.mark.gl
+def test_stored_cells_pickle_only_classes_whose_paths_stay(toy_cells):
+    pickled = toy_cells["pickled"]
+    assert set().union(*map(set, pickled.values())) <= PICKLED_CLASSES, pickled
+    assert set(pickled["basin"]) == PICKLED_CLASSES

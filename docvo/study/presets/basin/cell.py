@@ -7,13 +7,13 @@ from dataclasses import replace
 from typing import Any
 
 from docvo.correction.config import DOCConfig
-from docvo.study.cases import PairProblem, pair_from_sequence, triplet_from_sequence
+from docvo.study.cases import PairCase, pair_from_sequence, triplet_from_sequence
 from docvo.study.perturbations import make_table
 from docvo.study.settings import COMBINED, ROTATION_DEG, TRANSLATION_M, PresetSettings, StudyScene, render_study_sequence
 from docvo.study.trials import energy_minimum, run_configurations, tag_cell, with_methods
 
 
-def energy_minima(problems: list[PairProblem], config: DOCConfig) -> list[dict[str, float]]:
+def energy_minima(problems: list[PairCase], config: DOCConfig) -> list[dict[str, float]]:
     """:func:`docvo.study.trials.energy_minimum` of each problem, named."""
     out = []
     for p in problems:
