@@ -13,10 +13,14 @@ Methods (:data:`docvo.vo.default_rows.METHODS` names the built-in rows):
   exactly as DOC and DOC+: there is no private path for the built-ins.
 
 Poses chain as ``T_w_cur = T_w_prev @ T_prev_cur`` from ``T_w_0 = I`` (the estimate's world frame is
-the first camera frame).  Every pose is finite: the correction returns its initial pose where it
-cannot improve on it (``fell_back``).  The correction runs in float32 on the working-resolution
-images; DOC and DOC+ return float64 matrices (``pose_exp`` of the refined pose vector) for
-chaining, so every written pose is rigid to float64 precision.
+the first camera frame).  Every pose is finite: where a method cannot improve on its initial pose
+it says so (``fell_back``) and the run keeps the pose source's own float64 matrix, bit for bit
+(:func:`docvo.correction.method_interface.keep_initial`, the one place of that rule).  The
+correction runs in float32 on the working-resolution images; DOC and DOC+ return float64 matrices
+(``pose_exp`` of the refined pose vector) for chaining, so every written pose is rigid to float64
+precision.  Each pose is checked where it enters: from the pose source (:func:`_initial_pose`), by
+the correction's own argument checks, and from the method (``check_result``), by docvo's one
+rigidity rule (:mod:`docvo.geometry.rigidity`).
 """
 
 from __future__ import annotations

@@ -3,6 +3,8 @@ made, by the one rigidity rule; relative poses, chaining and re-basing are each 
 float64, for rotations near 0 and near pi too."""
 
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -101,3 +103,11 @@ def test_a_checked_trajectory_stays_checked():
         traj.poses = caller
     assert as_trajectory(traj) is traj and len(traj) == 3 and traj.stamps.tolist() == [0.0, 0.1, 0.2]
     assert np.array_equal(traj.rebased().stamps, traj.stamps)
+
+
+def test_pose_arrays_need_no_torch():
+    """The trajectory type, the metrics and the trajectory files import without torch (a file
+    reader or an evaluation on a machine without it)."""
+    code = ("import sys, docvo.geometry.trajectory, docvo.metrics.trajectory, docvo.data.trajectory_files; "
+            "assert 'torch' not in sys.modules")
+    subprocess.run([sys.executable, "-c", code], check=True)
