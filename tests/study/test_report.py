@@ -1,20 +1,23 @@
-"""Pooled study reports over several (scene, seed) cells, on hand-made trial records (no
-rendering): pooled Wilson intervals, per-cell figures, comparisons paired by cell, verdicts by
-the rule, and outputs that depend on the cells' results only."""
+"""The perturbation-table reports (docvo.study.report): on hand-made trial records over several
+(scene, seed) cells, pooled Wilson intervals, per-cell figures, comparisons paired by cell,
+verdicts by the rule, outputs that depend on the cells' results only, and the lines ``docvo
+study`` prints; on real trials of a corridor, every output file of ``write_study``."""
 
+import csv
 import json
 
 import numpy as np
 import pytest
 
 from docvo.correction.config import DOCConfig
-from docvo.study.intervals import Interval, bootstrap_interval, paired_difference, wilson_interval
+from docvo.study.cases import pair_from_sequence
+from docvo.study.intervals import Interval, bootstrap_interval, wilson_interval
 from docvo.study.perturbations import make_table
 from docvo.study.report import summarise, write_study
-from docvo.study.sequence_report import compare_rows, summarise_sequences
 from docvo.study.success import SuccessCriterion
-from docvo.study.trials import TrialRecord
+from docvo.study.trials import TrialRecord, run_trials
 from docvo.study.verdicts import Claim
+from docvo.synthetic.corridor import corridor_sequence
 
 CRITERION = SuccessCriterion()
 
@@ -97,28 +100,6 @@ def test_a_reference_that_is_no_configuration_is_refused(tmp_path):
         write_study(tmp_path, campaign(), CRITERION, reference="C")
 
 
-def sequence_rows(rte_a, rte_b):
-    return {"A": {"rte_percent": rte_a, "rre_deg_per_100m": 3.0, "ate": {"rmse": 0.05}},
-            "B": {"rte_percent": rte_b, "rre_deg_per_100m": 3.0, "ate": {"rmse": 0.05}}}
-
-
-def test_sequence_rows_are_means_over_cells_and_differences_are_paired_lower_is_better():
-    """A row's metric is the mean over cells with a bootstrap interval; B - A is paired by cell and
-    oriented so that positive = B lower (better)."""
-    cells = [(f"street-seed{i}", sequence_rows(1.0 + 0.3 * i, 0.9 + 0.3 * i)) for i in range(5)]
-    summary = summarise_sequences(cells)
-    a = [1.0 + 0.3 * i for i in range(5)]
-    assert Interval.from_dict(summary["A"]["metrics"]["rte_percent"]) == bootstrap_interval(a)
-    rte = next(c for c in compare_rows(summary, [("B", "A")]) if c["metric"] == "rte_percent")
-    assert Interval.from_dict(rte["difference"]) == paired_difference(a, [0.9 + 0.3 * i for i in range(5)])
-    assert rte["difference"]["estimate"] == pytest.approx(0.1) and rte["difference"]["low"] > 0
-
-
-def test_sequence_cells_must_have_the_same_rows():
-    with pytest.raises(ValueError, match="cell street-seed1 has rows"):
-        summarise_sequences([("street-seed0", sequence_rows(1, 1)), ("street-seed1", {"A": sequence_rows(1, 1)["A"]})])
-
-
 def test_summary_json_is_strict():
     """No NaN reaches the JSON (a missing interval is null)."""
     s = summarise(campaign(seeds=[0]), CRITERION)
@@ -155,16 +136,22 @@ def test_configuration_lines_are_what_docvo_study_prints():
     ]
 
 
-def test_per_scene_lines_give_each_row_s_rte_and_ate_then_the_verdicts():
-    from docvo.study.sequence_report import per_scene_lines
-
-    iv = lambda e, lo, hi: Interval(estimate=e, low=lo, high=hi, n=2, method="BCa bootstrap").to_dict()  # noqa: E731
-    per_scene = {"street": {"cells": ["street-seed0", "street-seed1"],
-                            "rows": {"(f) DOC": {"metrics": {"rte_percent": iv(1.54, 1.43, 1.64), "ate_rmse_m": iv(0.0194, 0.0148, 0.024)}}},
-                            "verdicts": [{"statement": "three frames (DOC+) beat two (DOC)", "claim": "x", "metric": "ate_rmse_m",
-                                          "verdict": "inconclusive"}]}}
-    assert per_scene_lines(per_scene) == [
-        "street: mean over 2 cells with a bootstrap 95 % interval:",
-        "  (f) DOC                                      RTE 1.54 % [1.43, 1.64]  ATE 0.0194 m [0.0148, 0.024]",
-        "  verdict: three frames (DOC+) beat two (DOC) [ate_rmse_m]: inconclusive",
-    ]
+def test_write_study_outputs(tmp_path):
+    """CSV has one row per trial with its cell's scene and seed, the summary names the criterion and
+    the perturbation seeds, the tables, timings and plots exist."""
+    p = pair_from_sequence(corridor_sequence(n_frames=3, size=(96, 32)), 1)
+    table = make_table(rotation_deg=(0.5, 1.0), trials=2, seed=0)
+    recs = [run_trials(p, table, DOCConfig(iterations=2, lr=lr), label=f"lr={lr}") for lr in (1e-3, 1e-2)]
+    doc = write_study(tmp_path, recs, SuccessCriterion())
+    rows = list(csv.DictReader((tmp_path / "trials.csv").open()))
+    assert len(rows) == 8 and {r["label"] for r in rows} == {"lr=0.001", "lr=0.01"}
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert {r["scene"] for r in rows} == {""} and {r["seed"] for r in rows} == {"0"}
+    assert summary["criterion"] == {"rot_deg": 0.1, "trans_m": 0.02} and summary["perturbation_seeds"] == [0]
+    assert set(summary["configurations"]) == {"lr=0.001", "lr=0.01"}
+    assert "seconds" not in summary["configurations"]["lr=0.01"]  # timings are measurements: timings.json
+    assert json.loads((tmp_path / "timings.json").read_text())["configurations"]["lr=0.01"]["seconds"] > 0
+    for name in ("convergence_frequency.png", "error_per_iteration.png", "final_errors.png", "paired_differences.png",
+                 "perturbations/seed0.csv", "summary.md"):
+        assert (tmp_path / name).stat().st_size > 0
+    assert doc["configurations"]["lr=0.01"]["config"]["lr"] == 0.01
