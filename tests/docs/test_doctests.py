@@ -1,6 +1,11 @@
-"""The doctests ``make test`` runs: pytest's ``--doctest-modules`` over the ``testpaths`` of
-pyproject.toml, which must cover every public-API module (``docvo._API``) that has examples, and
-docvo/geometry, whose public functions each show one."""
+"""The examples in the docstrings of docvo/geometry and of the public API (the modules named in
+``docvo._API``) run, one test per docstring, so ``make test`` runs them.
+
+They run here, through :mod:`doctest`, rather than through pytest's ``--doctest-modules``: that
+option collects every ``conftest.py`` as a module too, and with the suite's several ``conftest.py``
+(no ``__init__.py``, pytest's default import mode) a run over some test folders fails to collect
+("import file mismatch").  The modules are found from ``docvo._API`` and the geometry package, so a
+new public module's examples run without a list to keep."""
 
 from __future__ import annotations
 
@@ -8,47 +13,39 @@ import doctest
 import importlib
 import inspect
 import pkgutil
-import tomllib
-from pathlib import Path
+
+import pytest
 
 import docvo
 import docvo.geometry
 
-ROOT = Path(__file__).resolve().parents[2]
-PYTEST = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["pytest"]["ini_options"]
+GEOMETRY = sorted(f"docvo.geometry.{m.name}" for m in pkgutil.iter_modules(docvo.geometry.__path__))
+MODULES = sorted(set(docvo._API.values()) | set(GEOMETRY))
+FLAGS = doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE
 
 
-def _has_examples(module_name: str) -> bool:
-    module = importlib.import_module(module_name)
-    return any(test.examples for test in doctest.DocTestFinder().find(module, module_name))
+def _examples() -> list[doctest.DocTest]:
+    finder = doctest.DocTestFinder()
+    tests = [t for name in MODULES for t in finder.find(importlib.import_module(name), name) if t.examples]
+    return sorted(tests, key=lambda t: t.name)
 
 
-def _under_testpaths(module_name: str) -> bool:
-    path = Path(importlib.import_module(module_name).__file__).resolve()
-    return any(path.is_relative_to(ROOT / p) for p in PYTEST["testpaths"])
+EXAMPLES = _examples()
 
 
-def _geometry_modules() -> list[str]:
-    return [f"docvo.geometry.{m.name}" for m in pkgutil.iter_modules(docvo.geometry.__path__)]
+@pytest.mark.parametrize("example", EXAMPLES, ids=[t.name for t in EXAMPLES])
+def test_docstring_examples_run(example: doctest.DocTest) -> None:
+    """Every example of the docstring gives the output it shows."""
+    report: list[str] = []
+    runner = doctest.DocTestRunner(optionflags=FLAGS)
+    example.globs = dict(example.globs)  # each docstring starts from its module's names alone
+    result = runner.run(example, out=report.append, clear_globs=True)
+    assert result.failed == 0, "".join(report)
 
 
-def test_make_test_collects_doctests():
-    """``--doctest-modules`` is among pytest's default options, so ``make test`` runs the examples."""
-    assert "--doctest-modules" in PYTEST["addopts"].split()
-
-
-def test_every_public_module_with_examples_is_run():
-    """A module of the public API (or of docvo/geometry) whose docstrings hold examples lies under a
-    testpath, so its examples cannot go stale unrun; tests/ stays the first testpath."""
-    assert PYTEST["testpaths"][0] == "tests"
-    modules = sorted(set(docvo._API.values()) | set(_geometry_modules()))
-    unrun = [m for m in modules if _has_examples(m) and not _under_testpaths(m)]
-    assert not unrun, f"add these to [tool.pytest.ini_options] testpaths in pyproject.toml: {unrun}"
-
-
-def test_every_public_geometry_function_has_an_example():
+def test_every_public_geometry_function_has_an_example() -> None:
     """Each public function of docvo/geometry's torch modules (so3, se3, camera, warp) shows a
-    runnable example in its docstring."""
+    runnable example in its docstring, and they are among the examples run here."""
     missing = []
     for name in ("so3", "se3", "camera", "warp"):
         module = importlib.import_module(f"docvo.geometry.{name}")
@@ -56,3 +53,13 @@ def test_every_public_geometry_function_has_an_example():
             if fn.__module__ == module.__name__ and not fname.startswith("_") and ">>>" not in (fn.__doc__ or ""):
                 missing.append(f"{module.__name__}.{fname}")
     assert not missing, missing
+    assert {"docvo.geometry.se3.pose_exp", "docvo.geometry.warp.inverse_warp"} <= {t.name for t in EXAMPLES}
+
+
+def test_a_wrong_example_fails() -> None:
+    """The runner reports an example whose output differs from the one shown (so a stale example
+    cannot pass)."""
+    stale = doctest.DocTestParser().get_doctest(">>> 1 + 1\n3\n", {}, "stale", None, 0)
+    report: list[str] = []
+    assert doctest.DocTestRunner(optionflags=FLAGS).run(stale, out=report.append).failed == 1
+    assert "Expected:\n    3\nGot:\n    2" in "".join(report)

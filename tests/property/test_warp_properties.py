@@ -6,7 +6,6 @@ import numpy as np
 import torch
 from hypothesis import assume, given, settings, strategies as st
 
-from docvo.geometry.camera import project
 from docvo.geometry.se3 import pose_exp
 from docvo.geometry.warp import EDGE_TOL, inverse_warp, project_to_source, unproject_target
 from docvo.testing import strategies as sd
