@@ -234,9 +234,10 @@ for key, c in q.items():
 
 # %%
 import docvo
+from docvo.networks.config import SHIPPED_CHECKPOINT
 
 # the shipped networks live in the repository's checkpoints/ (an editable install's parent)
-CHECKPOINT = str(Path(docvo.__file__).resolve().parents[1] / "checkpoints" / "tiny_street" / "networks.pt")
+CHECKPOINT = str(Path(docvo.__file__).resolve().parents[1] / SHIPPED_CHECKPOINT)
 vseq = generate_sequence(VARIANT, FRAMES, VARIANT_SIZE, VARIANT_SEED, progress=False)
 i = PAIR
 vp = pair_from_sequence(vseq, i, explain="gt")

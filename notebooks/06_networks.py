@@ -209,8 +209,9 @@ for name, T in cases.items():
 
 # %%
 import docvo
+from docvo.networks.config import SHIPPED_CHECKPOINT
 
-shipped = Path(docvo.__file__).resolve().parents[1] / "checkpoints" / "tiny_street" / "networks.pt"
+shipped = Path(docvo.__file__).resolve().parents[1] / SHIPPED_CHECKPOINT
 if not shipped.is_file():
     print(f"no shipped checkpoint at {shipped} (an installed, non-editable docvo has none): skipping")
 else:
