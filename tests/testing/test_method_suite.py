@@ -65,8 +65,10 @@ def test_the_example_method_runs_through_the_basin_preset(tmp_path):
 
 
 def test_a_preset_without_methods_refuses_one(tmp_path, capsys):
+    """--method on a preset that runs no extra methods is a user error naming the presets that do."""
     assert main(["study", "--preset", "lr", "--method", LBFGS, "--out", str(tmp_path), "--workers", "0"]) == 1
-    assert "--method works with the presets basin, masks and optimizers" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "--method works with the presets" in err and all(p in err for p in ("basin", "masks", "optimizers"))
 
 
 def test_the_example_method_runs_a_sequence(tmp_path):
