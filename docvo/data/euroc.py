@@ -165,6 +165,7 @@ class EurocSequence:
             raise DataFormatError(f"{self._files[0]}: size {self.size[0]}x{self.size[1]}, sensor.yaml says "
                                   f"{cam['size'][0]}x{cam['size'][1]}")
         self._undistort = Undistorter(self.K, cam["distortion"], self.size)
+        self.baseline: float | None = None  # cam0 alone is read: no stereo partner (training reads this)
         self.meta: dict[str, Any] = {
             "source": "euroc", "path": str(self.path), "camera": "cam0", "frames": len(self._files),
             "camera_images": int(t_cam.size), "undistorted": self._undistort.active,
@@ -182,6 +183,11 @@ class EurocSequence:
     def image(self, i: int) -> np.ndarray:
         """Frame ``i``: ``(H, W, 3)`` float32 in [0, 1], the grey image in every channel, undistorted."""
         return self._undistort.image(read_rgb(self._files[check_frame_index(i, len(self))], self.size))
+
+    def image_right(self, i: int) -> None:
+        """None: this loader reads cam0 only (EuRoC's cam1 is not used)."""
+        check_frame_index(i, len(self))
+        return None
 
     def depth(self, i: int) -> None:
         check_frame_index(i, len(self))

@@ -139,6 +139,7 @@ class TumRgbdSequence:
         self.K, distortion, calibration = _calibration(self.path)
         self.size = image_file_size(self.path / self._rgb[0])
         self._undistort = Undistorter(self.K, distortion, self.size)
+        self.baseline: float | None = None  # one camera: no stereo partner (training reads this)
         self.meta: dict[str, Any] = {
             "source": "tum-rgbd", "path": str(self.path), "calibration": calibration,
             "frames": len(self._rgb), "colour_images": int(t_rgb.size), "max_diff_s": max_diff,
@@ -155,6 +156,11 @@ class TumRgbdSequence:
     def image(self, i: int) -> np.ndarray:
         """Colour image of frame ``i``: ``(H, W, 3)`` float32 RGB in [0, 1], undistorted."""
         return self._undistort.image(read_rgb(self.path / self._rgb[check_frame_index(i, len(self))], self.size))
+
+    def image_right(self, i: int) -> None:
+        """None: TUM RGB-D has one colour camera."""
+        check_frame_index(i, len(self))
+        return None
 
     def depth(self, i: int) -> np.ndarray | None:
         """Planar depth of frame ``i`` in metres, ``(H, W)`` float32, 0 = no data; None without depth.txt."""

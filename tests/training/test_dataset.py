@@ -7,9 +7,12 @@ import torch
 from torch.utils.data import default_collate
 
 from docvo.correction.photometric import l1_error
+from docvo.data.layouts import open_sequence
 from docvo.data.resize import resize_image, resize_nearest, scaled_intrinsics
 from docvo.geometry.warp import inverse_warp
+from docvo.synthetic.corridor import corridor_sequence
 from docvo.synthetic.stereo_corridor import StereoCorridor
+from docvo.testing.dataset_layouts import write_euroc, write_tum_rgbd
 from docvo.training.dataset import FrameTriplets
 from docvo.training.losses import stereo_transform
 
@@ -60,3 +63,14 @@ def test_dataset_resizes_by_the_pipelines_rules() -> None:
         assert torch.equal(item["cur"], torch.from_numpy(resize_image(sequence.image(1), (w, h))).permute(2, 0, 1))
         assert torch.equal(item["depth"][0], torch.from_numpy(resize_nearest(sequence.depth(1), (w, h))))
         assert torch.equal(item["K"], torch.from_numpy(scaled_intrinsics(sequence.K, (96, 32), (w, h))).float())
+
+
+@pytest.mark.parametrize("layout", ["tum-rgbd", "euroc"])
+def test_a_monocular_dataset_directory_gives_items_without_a_stereo_partner(tmp_path, layout) -> None:
+    """TUM RGB-D and EuRoC (cam0) directories, as open_sequence reads them, train monocularly: no
+    right image (has_right False, zeros), their depth where they have it, their poses."""
+    seq = corridor_sequence(6, (96, 32))
+    (write_tum_rgbd if layout == "tum-rgbd" else write_euroc)(seq, tmp_path / "s")
+    item = FrameTriplets([open_sequence(tmp_path / "s")], 32, 96)[0]
+    assert not item["has_right"] and not item["right"].any() and item["baseline"] == 0
+    assert bool(item["has_depth"]) == (layout == "tum-rgbd") and item["has_pose"]
