@@ -17,6 +17,7 @@ from types import SimpleNamespace
 import pytest
 
 from docvo.cli import main
+from docvo.data.run_directory import MANIFEST
 
 # Its module-scoped fixture is built once per test process: keep the module's tests on one (make test's --dist loadgroup).
 pytestmark = pytest.mark.xdist_group("campaign_cli")
@@ -81,10 +82,12 @@ def test_two_workers_one_killed_give_the_outputs_of_one_process(in_process, tmp_
 
 
 def test_a_rerun_computes_only_the_missing_cells(in_process, tmp_path):
-    """With one of the two cells already stored, a rerun reuses it and computes the other; a
-    complete rerun computes nothing; the outputs stay identical."""
+    """With one of the two cells already stored by a run that was stopped (its manifest says
+    so), a rerun reuses it and computes the other; a complete rerun computes nothing; the outputs
+    stay identical."""
     out = tmp_path / "out"
     (out / "cells").mkdir(parents=True)
+    (out / MANIFEST).write_text(json.dumps({"command": "study", "status": "interrupted"}))
     for f in sorted((in_process[0] / "cells").glob("street-seed0*")):
         (out / "cells" / f.name).write_bytes(f.read_bytes())
     run = study_here(out)
