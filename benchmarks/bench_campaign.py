@@ -27,8 +27,8 @@ from pathlib import Path
 from docvo.correction.config import DOCConfig
 from docvo.study.campaign import CELLS_DIR, campaign_cells, cell_settings
 from docvo.study.execution import Execution
-from docvo.study.settings import PresetSettings, StudyScene
 from docvo.study.registry import run_preset
+from docvo.study.settings import PresetSettings, StudyScene
 
 COMPARED = ("summary.json", "trials.csv", "summary.md", "convergence_frequency.png", "final_errors.png")
 

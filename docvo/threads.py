@@ -21,7 +21,6 @@ import importlib.util
 from contextlib import contextmanager
 from typing import Any, Iterator
 
-
 #: The environment variables that size OpenMP's, MKL's, OpenBLAS's and numba's pools when each loads:
 #: set in a child's environment before it imports numpy (the study's Dask workers, the test tasks).
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMBA_NUM_THREADS")

@@ -243,7 +243,6 @@ def damped_iterations(
         e = torch.where(nonfinite, torch.full_like(e, float("inf")), e)
         losses, history = [e.clone()], [x.clone()]
         lam = torch.full((B,), lambda0 if marquardt else 0.0, dtype=x.dtype, device=x.device)
-        eye = torch.eye(P, dtype=x.dtype, device=x.device)
         H = g = None
         moved = torch.ones(B, dtype=torch.bool, device=x.device)
         for _ in range(iterations):

@@ -30,10 +30,10 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from docvo.data.images import image_file_size, read_rgb
 from docvo.data.sequence import check_frame_index
-from docvo.geometry.trajectory import rebase_to_first
 from docvo.data.undistortion import Undistorter
 from docvo.errors import DataFormatError
 from docvo.geometry.rigidity import find_invalid_pose
+from docvo.geometry.trajectory import rebase_to_first
 from docvo.metrics.association import nearest_within
 
 MAX_GAP_S = 0.02  # ground truth runs at 200 Hz: 4 samples missing

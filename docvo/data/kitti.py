@@ -25,9 +25,9 @@ from numpy.typing import NDArray
 from docvo.data.frame_files import frame_files
 from docvo.data.images import image_file_size, read_depth_png, read_mask, read_rgb
 from docvo.data.sequence import check_frame_index
-from docvo.geometry.trajectory import rebase_to_first
 from docvo.data.trajectory_files import read_kitti
 from docvo.errors import DataFormatError
+from docvo.geometry.trajectory import rebase_to_first
 
 #: The ground-truth folders of a render that wrote every channel (renders before ``channels``).
 _ALL_CHANNELS = ("depth", "dynamic", "explainable", "occlusion", "flow")

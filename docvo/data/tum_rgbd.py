@@ -32,10 +32,10 @@ from numpy.typing import NDArray
 
 from docvo.data.images import image_file_size, read_depth_png, read_rgb
 from docvo.data.sequence import check_frame_index
-from docvo.geometry.trajectory import rebase_to_first
 from docvo.data.trajectory_files import check_increasing_stamps, read_tum
 from docvo.data.undistortion import Undistorter
 from docvo.errors import DataFormatError
+from docvo.geometry.trajectory import rebase_to_first
 from docvo.metrics.association import nearest_within
 
 DEPTH_UNITS_PER_METRE = 5000.0

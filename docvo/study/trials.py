@@ -14,12 +14,12 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
-from docvo.correction.doc_methods import DOCMethod, DOCPlusMethod
 from docvo.correction.config import DOCConfig
+from docvo.correction.doc_methods import DOCMethod, DOCPlusMethod
 from docvo.correction.method_interface import MethodError, PoseCorrectionMethod, check_method, check_result, keep_initial
 from docvo.geometry.se3 import relative_pose_error
-from docvo.study.perturbations import PerturbationTable
 from docvo.study.cases import PairCase, TripletCase
+from docvo.study.perturbations import PerturbationTable
 from docvo.vo.method_registry import make_method
 
 

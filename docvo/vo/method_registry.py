@@ -22,8 +22,8 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any, Callable
 
-from docvo.correction.doc_methods import DOCMethod, DOCPlusMethod
 from docvo.correction.config import DOCConfig
+from docvo.correction.doc_methods import DOCMethod, DOCPlusMethod
 from docvo.correction.method_interface import MethodError, PoseCorrectionMethod, check_method
 
 Factory = Callable[[DOCConfig], PoseCorrectionMethod]

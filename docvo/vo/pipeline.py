@@ -36,6 +36,7 @@ from torch import Tensor
 from tqdm import tqdm
 
 from docvo.correction.config import DOCConfig
+from docvo.correction.error_maps import ErrorMaps, error_maps
 from docvo.correction.method_interface import (
     MethodError,
     MethodResult,
@@ -51,7 +52,6 @@ from docvo.data.sequence import Sequence, check_frame_image
 from docvo.geometry.trajectory import check_poses
 from docvo.geometry.validation import MAP, check_depth, check_explainability, check_intrinsics
 from docvo.vo.depth_sources import DepthSource, image_batch
-from docvo.correction.error_maps import ErrorMaps, error_maps
 from docvo.vo.method_registry import make_method
 from docvo.vo.pose_sources import PoseSource
 

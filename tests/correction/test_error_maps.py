@@ -4,8 +4,8 @@ import numpy as np
 import torch
 
 from docvo.correction.config import DOCConfig
-from docvo.correction.error_maps import ErrorMaps, error_maps
 from docvo.correction.energy import prepare_frame, warp_term
+from docvo.correction.error_maps import ErrorMaps, error_maps
 from docvo.geometry.se3 import pose_exp
 from docvo.synthetic.planes import sliding_plane_frames
 

@@ -3,7 +3,8 @@
 
 import numpy as np
 import torch
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
 from docvo.geometry.camera import backproject, project, scale_intrinsics
 from docvo.testing import strategies as sd

@@ -4,7 +4,8 @@ resolution, and it keeps the batch and fall-back contracts."""
 
 import pytest
 import torch
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
 from docvo.correction.config import OPTIMIZERS, DOCConfig
 from docvo.correction.energy import doc_energy, prepare_frame

@@ -1,15 +1,16 @@
 """The DOC energy: exact gradients (float64 gradcheck) and its minimum at the true pose."""
 
 import torch
-from hypothesis import assume, given, strategies as st
+from hypothesis import assume, given
+from hypothesis import strategies as st
 
 from docvo.correction.config import EnergyTerms
 from docvo.correction.energy import doc_energy, prepare_frame, warp_term
 from docvo.correction.problem import pair_problem, triplet_problem
 from docvo.geometry.se3 import pose_exp, pose_inverse, pose_log
+from docvo.geometry.warp import project_to_source
 from docvo.synthetic.planes import Plane, Texture, default_intrinsics, render_planes, two_planes
 from docvo.testing import strategies as sd
-from docvo.geometry.warp import project_to_source
 
 
 def _pair(H, W, xi_gt, planes):

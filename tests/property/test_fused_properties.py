@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 import torch
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
 from docvo.correction.config import DOCConfig, EnergyTerms
 from docvo.correction.energy import doc_energy, prepare_frame, warp_term
@@ -17,8 +18,8 @@ from docvo.correction.fused.warp_losses import fused_valid_counts
 from docvo.correction.problem import pair_problem, triplet_problem
 from docvo.correction.refine import refine_pair, refine_triplet
 from docvo.geometry.se3 import pose_exp, pose_inverse, pose_log
-from docvo.synthetic.planes import default_intrinsics, render_planes, two_planes
 from docvo.geometry.warp import project_to_source
+from docvo.synthetic.planes import default_intrinsics, render_planes, two_planes
 from docvo.testing import strategies as sd
 
 pytestmark = pytest.mark.skipif(not NUMBA_AVAILABLE, reason="numba not installed")

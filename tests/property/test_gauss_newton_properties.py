@@ -2,17 +2,17 @@
 
 import pytest
 import torch
-from hypothesis import assume, given, strategies as st
+from hypothesis import assume, given
+from hypothesis import strategies as st
 
-from docvo.correction.config import DOCConfig
-from docvo.correction.config import EnergyTerms
+from docvo.correction.config import DOCConfig, EnergyTerms
 from docvo.correction.energy import doc_energy, prepare_frame, warp_term
 from docvo.correction.gauss_newton import IRLS_EPS, linearise_warp, normal_equations, normal_equations_A, warps_jacobian
 from docvo.correction.problem import pair_problem, triplet_problem
 from docvo.correction.refine import refine_pair, refine_triplet
 from docvo.geometry.se3 import pose_exp, pose_inverse, relative_pose_error
-from docvo.testing import strategies as sd
 from docvo.synthetic.planes import default_intrinsics, render_planes, two_planes
+from docvo.testing import strategies as sd
 
 SECOND_ORDER = ["gauss-newton", "levenberg-marquardt"]
 

@@ -1,13 +1,13 @@
 """The occlusion masks (docvo.correction.masks), checked against the analytic occlusion of two planes."""
 
 import torch
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
-from docvo.geometry.se3 import pose_exp, pose_inverse
 from docvo.correction.masks import occlusion_mask
-from docvo.synthetic.planes import default_intrinsics, render_planes, two_planes
+from docvo.geometry.se3 import pose_exp, pose_inverse
 from docvo.geometry.warp import clamp_to_image, project_to_source, sample_bilinear, unproject_target
-
+from docvo.synthetic.planes import default_intrinsics, render_planes, two_planes
 
 H, W = 48, 160
 NEAR, FAR, STRIP = 2.0, 4.5, (-0.3, 0.1)

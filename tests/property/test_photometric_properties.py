@@ -3,7 +3,8 @@ checked against direct computations."""
 
 import numpy as np
 import torch
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
 from docvo.correction.photometric import erode_valid, masked_mean_std, truncation_mask
 

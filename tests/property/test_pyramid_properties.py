@@ -3,12 +3,13 @@ halves the images and scales K, and bad pyramid settings are rejected."""
 
 import pytest
 import torch
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
-from docvo.geometry.camera import scale_intrinsics
 from docvo.correction.config import DOCConfig
-from docvo.correction.refine import refine_pair
 from docvo.correction.pyramid import DEPTH_RATIO, build_pyramid, downsample_depth, downsample_image
+from docvo.correction.refine import refine_pair
+from docvo.geometry.camera import scale_intrinsics
 from docvo.synthetic.planes import default_intrinsics, render_planes, textured_plane
 
 

@@ -2,7 +2,8 @@
 
 import pytest
 import torch
-from hypothesis import example, given, strategies as st
+from hypothesis import example, given
+from hypothesis import strategies as st
 
 from docvo.correction.config import DOCConfig
 from docvo.correction.energy import doc_energy, prepare_frame

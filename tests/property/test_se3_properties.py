@@ -3,7 +3,8 @@
 import math
 
 import torch
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
 from docvo.geometry.se3 import pose_compose, pose_exp, pose_inverse, pose_log
 from docvo.testing import strategies as sd

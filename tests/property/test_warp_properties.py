@@ -4,7 +4,8 @@ import math
 
 import numpy as np
 import torch
-from hypothesis import assume, given, settings, strategies as st
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
 from docvo.geometry.se3 import pose_exp
 from docvo.geometry.warp import EDGE_TOL, inverse_warp, project_to_source, unproject_target

@@ -11,13 +11,13 @@ import numpy as np
 import pytest
 import torch
 
-from docvo.correction.doc_methods import DOCMethod
 from docvo.correction.config import DOCConfig
+from docvo.correction.doc_methods import DOCMethod
 from docvo.correction.method_interface import MethodError, MethodResult, check_result
 from docvo.geometry.se3 import pose_exp
 from docvo.geometry.validation import rigid_mask
-from docvo.study.perturbations import make_table
 from docvo.study.cases import pair_from_sequence, triplet_from_sequence
+from docvo.study.perturbations import make_table
 from docvo.study.trials import run_trials, with_methods
 from docvo.synthetic.corridor import corridor_sequence
 from docvo.vo.method_registry import list_methods, make_method, register_method, source_digest

@@ -6,13 +6,12 @@ import pytest
 
 from docvo.correction.config import DOCConfig
 from docvo.data.resize import ResizedSequence
-from docvo.geometry.trajectory import rebase_to_first
 from docvo.data.trajectory_files import read_kitti, read_tum
+from docvo.geometry.trajectory import chain_poses, rebase_to_first
 from docvo.metrics.trajectory import ate_rmse, frame_to_frame_errors
 from docvo.vo.depth_sources import GroundTruthDepth, NoisyGroundTruthDepth
 from docvo.vo.outputs import TrajectoryCheckpoint, trajectory_paths
 from docvo.vo.pipeline import run_sequence
-from docvo.geometry.trajectory import chain_poses
 from docvo.vo.pose_sources import NetworkPoses, NoisyGroundTruthPoses
 from docvo.vo.settings import PoseNoise
 

@@ -3,10 +3,9 @@
 import numpy as np
 import pytest
 
-from docvo.geometry.trajectory import rebase_to_first
 from docvo.data.trajectory_files import TrajectoryFileError, write_kitti, write_tum
+from docvo.geometry.trajectory import chain_poses, rebase_to_first, relative_poses
 from docvo.vo.pipeline import run_sequence
-from docvo.geometry.trajectory import chain_poses, relative_poses
 from docvo.vo.pose_sources import NoisyGroundTruthPoses, TrajectoryFilePoses, pose_source_from_spec
 from docvo.vo.settings import PoseNoise
 

@@ -10,8 +10,8 @@ import pytest
 from docvo.cli import main
 from docvo.study.presets.equal_time_sequence.cell import ROWS, row_label
 from docvo.study.presets.equal_time_sequence.report import ADAM_ROWS, SECOND_ORDER_ROWS
-from docvo.study.registry import PRESETS
 from docvo.study.presets.optimizers_sequence.cell import SEQUENCE_NOISE
+from docvo.study.registry import PRESETS
 
 TOY = ["--size", "64x24", "--frames", "4", "--pairs", "2", "3", "--trials", "1", "--no-progress", "--workers", "0"]
 
