@@ -1,12 +1,12 @@
 """The method interface's testbed rules (docvo.correction.method_interface): a result's poses are
 checked by docvo's one rigidity rule, and where a method falls back the caller's own matrices are
-put back bit for bit (keep_initial, the rule of docvo.correction.results.keep_initial_pose)."""
+put back bit for bit (keep_initial, the rule of docvo.correction.results.keep_initial_pose, whose own
+tests are in tests/correction/test_results.py)."""
 
 import pytest
 import torch
 
 from docvo.correction.method_interface import MethodResult, check_result, keep_initial
-from docvo.correction.results import keep_initial_pose
 from docvo.geometry.rigidity import RIGID_TOLERANCE
 from docvo.geometry.se3 import pose_exp
 
@@ -26,12 +26,6 @@ def test_keep_initial_puts_the_callers_float64_matrices_back_where_the_method_fe
 def test_a_result_without_fell_back_is_returned_as_it_is():
     r = MethodResult(T=pose_exp(XI))
     assert keep_initial(r, pose_exp(XI + 0.1)) is r
-
-
-def test_keep_initial_pose_is_the_start_itself_not_its_round_trip():
-    T0 = pose_exp(XI.float())
-    T = keep_initial_pose(pose_exp(XI.float() + 0.02), T0, torch.tensor([True, True]))
-    assert torch.equal(T, T0)
 
 
 @pytest.mark.parametrize("excess, valid", [(0.5, True), (3.0, False), (9.0, False)])
