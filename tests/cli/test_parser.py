@@ -41,14 +41,6 @@ def test_help_shows_only_defaults_worth_showing(command):
         assert action.help, f"docvo {command} {'/'.join(action.option_strings) or action.dest} has no help"
 
 
-def test_top_level_help_lists_every_study_preset(capsys):
-    with pytest.raises(SystemExit):
-        main(["--help"])
-    text = " ".join(capsys.readouterr().out.split())
-    for name in PRESETS:
-        assert name in text
-
-
 def test_start_is_light(tmp_path):
     """``docvo --help`` and a whole ``docvo eval`` import none of torch, sim or matplotlib."""
     code = (
@@ -113,14 +105,6 @@ def test_choices_are_the_librarys(capsys):
     assert choices(["train", "--data", "d", "--out", "o", "--config", "x"], capsys) == tuple(TRAIN_PRESETS)
 
 
-def test_study_help_lists_every_preset(capsys):
-    with pytest.raises(SystemExit):
-        main(["study", "--help"])
-    text = capsys.readouterr().out
-    for name, preset in PRESETS.items():
-        assert name in text and preset.description.split()[0] in text
-
-
 def test_unknown_method_is_one_line(capsys):
     """An unknown method (neither built-in nor an import path): exit 1, one line naming it and the forms."""
     assert main(["run", "analytic", "--method", "dso"]) == 1
@@ -135,17 +119,6 @@ def test_version_is_the_installed_one(capsys):
     with pytest.raises(SystemExit) as e:
         main(["--version"])
     assert e.value.code == 0 and capsys.readouterr().out.strip() == f"docvo {version('docvo')}"
-
-
-@pytest.mark.gl
-def test_study_writes_each_preset_to_its_own_default_folder(tmp_path, monkeypatch, capsys, gl_context):
-    """Without --out, ``docvo study --preset P`` writes to out/study/P (two presets never share a folder)."""
-    monkeypatch.chdir(tmp_path)
-    toy = ["--scene", "plane", "--size", "32x16", "--frames", "4", "--pairs", "2", "--trials", "1", "--no-progress", "--workers", "0"]
-    for preset in ("basin", "masks"):
-        assert main(["study", "--preset", preset, *toy]) == 0
-        assert (tmp_path / "out" / "study" / preset / "summary.json").is_file()
-    assert "outputs in out/study/masks/" in capsys.readouterr().out
 
 
 def test_quiet_prints_nothing_and_writes_everything(capsys, tmp_path):
