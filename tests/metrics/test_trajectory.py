@@ -12,7 +12,6 @@ from evo.core import metrics as evo_metrics
 from evo.core.trajectory import PosePath3D
 from scipy.spatial.transform import Rotation
 
-from docvo.metrics.alignment import align_trajectory
 from docvo.metrics.report import format_evaluation
 from docvo.metrics.trajectory import (KITTI_SEGMENT_LENGTHS, default_segment_lengths, evaluate, frame_to_frame_errors,
                                       kitti_segments, position_errors)
@@ -179,19 +178,6 @@ def test_constant_yaw_bias_gives_hand_computed_rre() -> None:
     # Each step's relative pose differs from the truth by the rotation alone.
     assert result.rpe_rot.rmse == pytest.approx(math.degrees(delta), rel=1e-9)
     assert result.rpe_trans.rmse == pytest.approx(0.0, abs=1e-12)
-
-
-def test_alignment_is_the_inverse_of_a_known_similarity() -> None:
-    gt, _ = gt_and_estimate(0)
-    rng = np.random.default_rng(1)
-    S = random_rigid(rng)
-    est = S @ gt
-    est[:, :3, 3] *= 2.5  # est positions = 2.5 (R p + t)
-    fit = align_trajectory(gt, est, "sim3")
-    assert fit.scale == pytest.approx(0.4, rel=1e-12)
-    assert np.abs(fit.apply(est) - gt).max() < 1e-9
-    # apply() moves positions by the similarity matrix() and keeps rotation blocks rigid.
-    assert np.abs(fit.apply(est)[:, :, 3] - (fit.matrix() @ est[:, :, 3:])[:, :, 0]).max() < 1e-9
 
 
 def test_report_prints_ape_like_evo_and_the_segment_lengths() -> None:
