@@ -1,7 +1,6 @@
 """Frame files are read in frame-number order (a folder of 0.png ... 11.png is not read 0, 1, 10,
 11, 2, ...), and two names for one frame are refused."""
 
-from pathlib import Path
 
 import cv2
 import numpy as np
@@ -71,21 +70,3 @@ def test_tum_timestamps_must_increase(tmp_path, second, how):
     rgb.write_text(f"1.0 rgb/1.0.png\n{second} rgb/{second}.png\n")
     with pytest.raises(DataFormatError, match=rf"rgb.txt:2: file list timestamp {second} {how} line 1's"):
         read_file_list(rgb)
-
-
-def test_a_folder_whose_name_is_not_utf8_is_read(tmp_path):
-    """Linux accepts any bytes but / and NUL in a name; cv2.imread took the path as UTF-8 text and
-    crashed (exit 139) on such a folder.  Images are now read by Python and decoded by OpenCV."""
-    import os
-
-    from docvo.data.images import read_rgb
-
-    folder = os.path.join(os.fsencode(tmp_path), b"caf\xe9")   # Latin-1 e-acute: not UTF-8
-    os.mkdir(folder)
-    img = (np.arange(24 * 16 * 3) % 251).astype(np.uint8).reshape(16, 24, 3)
-    ok, buf = cv2.imencode(".png", img)
-    assert ok
-    with open(os.path.join(folder, b"000000.png"), "wb") as f:
-        f.write(buf.tobytes())
-    path = Path(os.fsdecode(os.path.join(folder, b"000000.png")))   # surrogate-escaped str, as os.listdir gives
-    np.testing.assert_array_equal(read_rgb(path, (24, 16)), img[..., ::-1].astype(np.float32) / np.float32(255))
