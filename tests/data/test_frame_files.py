@@ -1,7 +1,6 @@
 """Frame files are read in frame-number order (a folder of 0.png ... 11.png is not read 0, 1, 10,
 11, 2, ...), and two names for one frame are refused."""
 
-
 import cv2
 import numpy as np
 import pytest
