@@ -1,7 +1,12 @@
-"""Shared fixtures of the pipeline tests: a tiny analytic corridor (no GL needed)."""
+"""Shared fixtures of the pipeline tests: a tiny analytic corridor (no GL needed) and a checkpoint
+of untrained tiny networks."""
 
 import pytest
 
+from docvo.networks.checkpoint import save_checkpoint
+from docvo.networks.config import DepthNetConfig, PoseNetConfig
+from docvo.networks.depth_net import DepthNet
+from docvo.networks.pose_net import PoseNet
 from docvo.synthetic.corridor import AnalyticSequence, warmed_corridor
 
 
@@ -14,3 +19,13 @@ def corridor() -> AnalyticSequence:
 @pytest.fixture(autouse=True)
 def _one_thread(one_torch_thread):
     """Every test here runs with one torch thread (tests/conftest.py)."""
+
+
+@pytest.fixture(scope="module")
+def checkpoint(tmp_path_factory):
+    """Untrained tiny networks: the test checks the plumbing, not their accuracy."""
+    path = tmp_path_factory.mktemp("nets") / "networks.pt"
+    depth = DepthNet(DepthNetConfig(width=0.25, num_stages=2, num_scales=2, height=32, width_px=96))
+    pose = PoseNet(PoseNetConfig(width=0.25, num_stages=2, height=32, width_px=96))
+    save_checkpoint(path, depth, pose)
+    return path
