@@ -34,10 +34,10 @@ def test_poses_start_at_the_identity_and_move_step_forward(seq):
 
 
 def test_the_ground_lies_1_5_m_below_the_first_camera(seq):
-    """Every bottom-row pixel of frame 0 back-projects to y = 1.5 m (image y points down; pixel
-    centres at integer coordinates)."""
+    """The middle of frame 0's bottom row (the outer columns see the side walls) back-projects to
+    y = 1.5 m (image y points down; pixel centres at integer coordinates)."""
     K, v = seq.K, 23
-    y = seq.depth(0)[v] * (v - K[1, 2]) / K[1, 1]
+    y = seq.depth(0)[v, 16:48] * (v - K[1, 2]) / K[1, 1]
     np.testing.assert_allclose(y, 1.5, atol=1e-4)
 
 
