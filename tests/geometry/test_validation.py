@@ -8,6 +8,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from docvo.geometry.rigidity import RIGID_TOLERANCE, rigid_mask
+from docvo.geometry.se3 import pose_exp
 from docvo.geometry.validation import MAP, check_depth, check_explainability
 from docvo.geometry.validation import rigid_mask as rigid_mask_tensor
 
@@ -54,3 +55,13 @@ def test_a_tensor_pose_meets_the_rule_of_the_files(dtype, defect):
     T[0, :3, :3] *= 1 + defect * RIGID_TOLERANCE / 3
     t = torch.from_numpy(T).to(dtype)
     assert bool(rigid_mask_tensor(t)[0]) == bool(rigid_mask(t.double().numpy())[0]) == (defect < 1.0)
+
+
+def test_rigidity_check():
+    """Rigid poses pass; scaled, sheared, non-finite or wrong-bottom-row ones do not."""
+    T = pose_exp(torch.tensor([[0.3, -0.2, 0.1, 1.0, 2.0, -3.0]], dtype=torch.float64)).repeat(5, 1, 1)
+    T[1, :3, :3] *= 1.01
+    T[2, 0, 1] += 0.01
+    T[3, 0, 3] = float("nan")
+    T[4, 3, 0] = 0.5
+    assert rigid_mask_tensor(T).tolist() == [True, False, False, False, False]

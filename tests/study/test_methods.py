@@ -1,11 +1,9 @@
 """The method interface in studies: any object with ``name``, ``kind`` and ``__call__`` runs through
 ``run_trials`` like DOC; DOC itself goes through the interface unchanged; a method that raises or
-returns a bad pose fails only the hypotheses it fails on, with a message naming it and the row;
-import paths (module and file) resolve, and bad ones say what is wrong."""
+returns a bad pose fails only the hypotheses it fails on, with a message naming it and the row.
+(Method specs and import paths: tests/vo/test_method_registry.py.)"""
 
 from __future__ import annotations
-
-import textwrap
 
 import numpy as np
 import pytest
@@ -14,13 +12,10 @@ import torch
 from docvo.correction.config import DOCConfig
 from docvo.correction.doc_methods import DOCMethod
 from docvo.correction.method_interface import MethodError, MethodResult, check_result
-from docvo.geometry.se3 import pose_exp
-from docvo.geometry.validation import rigid_mask
 from docvo.study.cases import pair_from_sequence, triplet_from_sequence
 from docvo.study.perturbations import make_table
 from docvo.study.trials import run_trials, with_methods
 from docvo.synthetic.corridor import corridor_sequence
-from docvo.vo.method_registry import list_methods, make_method, register_method, source_digest
 
 
 @pytest.fixture(scope="module")
@@ -100,66 +95,6 @@ def test_kind_and_shape_errors(problems):
         check_result("m", MethodResult(T=torch.eye(4).expand(3, 4, 4)), 2)
     with pytest.raises(MethodError, match="not a MethodResult"):
         check_result("m", torch.eye(4), 1)
-
-
-def test_rigidity_check():
-    """Rigid poses pass; scaled, sheared, non-finite or wrong-bottom-row ones do not."""
-    T = pose_exp(torch.tensor([[0.3, -0.2, 0.1, 1.0, 2.0, -3.0]], dtype=torch.float64)).repeat(5, 1, 1)
-    T[1, :3, :3] *= 1.01
-    T[2, 0, 1] += 0.01
-    T[3, 0, 3] = float("nan")
-    T[4, 3, 0] = 0.5
-    assert rigid_mask(T).tolist() == [True, False, False, False, False]
-
-
-def test_registry_builtins_and_registration():
-    assert {"doc", "doc+", "gauss-newton", "levenberg-marquardt"} <= set(list_methods())
-    gn = make_method("gauss-newton", DOCConfig(iterations=4))
-    assert gn.kind == "pair" and gn.config.optimizer == "gauss-newton" and gn.config.iterations == 4
-    register_method("test-oracle", lambda config: Truth())
-    assert make_method("test-oracle").name == "oracle"
-    with pytest.raises(ValueError, match="built-in"):
-        register_method("doc", lambda c: Truth())
-    with pytest.raises(ValueError, match="unknown method 'nope'.*import path"):
-        make_method("nope")
-
-
-def test_import_paths(tmp_path, monkeypatch):
-    """``file.py:Name`` and ``module:Name`` resolve (a class is instantiated); a missing file,
-    module, attribute or a non-method say which."""
-    f = tmp_path / "my_method.py"
-    f.write_text(textwrap.dedent('''
-        from docvo.correction.method_interface import MethodResult
-        class Mine:
-            name, kind = "mine", "pair"
-            def __call__(self, p):
-                return MethodResult(T=p.T_init)
-        not_a_method = 3
-    '''))
-    assert make_method(f"{f}:Mine").name == "mine"
-    monkeypatch.syspath_prepend(str(tmp_path))
-    assert make_method("my_method:Mine").name == "mine"
-    assert len(source_digest(f"{f}:Mine")) == 64 and source_digest("doc") == ""
-    with pytest.raises(MethodError, match="no file"):
-        make_method(f"{tmp_path}/missing.py:Mine")
-    with pytest.raises(MethodError, match="cannot import module 'no_such_module_xyz'"):
-        make_method("no_such_module_xyz:Mine")
-    with pytest.raises(MethodError, match="has no 'Other'.*Mine"):
-        make_method(f"{f}:Other")
-    with pytest.raises(MethodError, match="not a pose-correction method"):
-        make_method(f"{f}:not_a_method")
-
-
-def test_an_edited_method_file_is_imported_afresh(tmp_path):
-    """A file-path method reflects the file as it is now (a notebook edits its method and resolves it
-    again): an added class resolves and a changed one runs its new code."""
-    f = tmp_path / "edited.py"
-    body = 'from docvo.correction.method_interface import MethodResult\nclass A:\n    name, kind = "{}", "pair"\n' \
-           '    def __call__(self, p):\n        return MethodResult(T=p.T_init)\n'
-    f.write_text(body.format("first"))
-    assert make_method(f"{f}:A").name == "first"
-    f.write_text(body.format("second") + body.replace("class A", "class B").format("b"))
-    assert make_method(f"{f}:A").name == "second" and make_method(f"{f}:B").name == "b"
 
 
 def test_with_methods_labels():
