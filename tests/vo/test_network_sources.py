@@ -4,8 +4,6 @@ tests/vo/test_network_rows.py."""
 
 import json
 
-import pytest
-
 from docvo.cli import main
 
 
