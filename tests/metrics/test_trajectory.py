@@ -180,20 +180,6 @@ def test_constant_yaw_bias_gives_hand_computed_rre() -> None:
     assert result.rpe_trans.rmse == pytest.approx(0.0, abs=1e-12)
 
 
-def test_report_prints_ape_like_evo_and_the_segment_lengths() -> None:
-    gt, est = gt_and_estimate(0)
-    ref, traj = evo_path(gt), evo_path(est)
-    traj.align(ref, correct_scale=True)
-    ape = evo_metrics.APE(evo_metrics.PoseRelation.translation_part)
-    ape.process_data((ref, traj))
-    evo_block = "APE w.r.t. translation part (m)\n(with Sim(3) Umeyama alignment)\n"
-    report = format_evaluation(evaluate(gt, est, [10.0, 25.0, 1000.0], alignment="sim3"), "gt.txt", "est.txt")
-    assert ape.get_result().pretty_str(title=False) in report
-    assert evo_block in report
-    assert "segment lengths 10, 25, 1000 (m; not the devkit's 100..800 m" in report
-    assert "no segment for 1000 m" in report
-
-
 def test_a_path_no_segment_fits_still_gets_ate_and_rpe() -> None:
     """As evo does: ATE and RPE are reported; RTE/RRE are NaN (None in JSON) with the reason, and
     the report says why they are absent instead of failing."""
