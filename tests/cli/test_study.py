@@ -1,7 +1,9 @@
 """``docvo study`` as a command (docvo.cli.study): its help lists every preset, presets it does not
 know and pairs outside the sequence are refused, and without ``--out`` each preset writes to its own
-folder. Campaigns through the command (reruns, workers, ``--report-only``) are in
+folder, and an unreachable Dask scheduler is one line. Campaigns through the command (reruns, workers, ``--report-only``) are in
 ``tests/study/test_campaign_cli.py``."""
+
+import socket
 
 import pytest
 
@@ -45,3 +47,14 @@ def test_study_writes_each_preset_to_its_own_default_folder(tmp_path, monkeypatc
         assert main(["study", "--preset", preset, *toy]) == 0
         assert (tmp_path / "out" / "study" / preset / "summary.json").is_file()
     assert "outputs in out/study/masks/" in capsys.readouterr().out
+
+
+def test_an_unreachable_scheduler_is_one_clear_line(tmp_path, capsys):
+    """A scheduler address nobody listens on: exit 1 and one line naming the address."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    address = f"tcp://127.0.0.1:{port}"
+    assert main(["study", "--preset", "basin", "--scene", "plane", "--no-progress", "--scheduler", address, "--out", str(tmp_path)]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"cannot reach the Dask scheduler at {address}" in err[0], err

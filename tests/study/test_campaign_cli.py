@@ -2,14 +2,13 @@
 byte-identical whether the cells ran in this process or on two real Dask workers one of which is
 killed mid-campaign, reruns compute only missing cells, pooled figures printed with their
 intervals, ``--report-only`` printing and writing what the run did from the stored cells alone
-(missing cells one clear line), and one clear line when the scheduler cannot be reached."""
+(missing cells one clear line). (An unreachable scheduler: tests/cli/test_study.py.)"""
 
 import contextlib
 import io
 import json
 import os
 import shutil
-import socket
 import subprocess
 import sys
 from types import SimpleNamespace
@@ -128,14 +127,3 @@ def test_a_rerun_with_fewer_seeds_replaces_the_report_and_keeps_every_cell(in_pr
     assert not (tmp_path / "out.new").exists() and not (tmp_path / "out.old").exists()
     both = study_here(out)
     assert "2 of 2 reused" in both.stderr and outputs(out) == outputs(in_process[0])
-
-
-def test_an_unreachable_scheduler_is_one_clear_line(tmp_path, capsys):
-    """A scheduler address nobody listens on: exit 1 and one line naming the address."""
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
-    address = f"tcp://127.0.0.1:{port}"
-    assert main(["study", *TOY, "--scheduler", address, "--out", str(tmp_path)]) == 1
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and f"cannot reach the Dask scheduler at {address}" in err[0], err
