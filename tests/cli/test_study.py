@@ -27,6 +27,18 @@ def test_study_help_lists_every_preset(capsys):
         assert name in text and preset.description.split()[0] in text
 
 
+def test_study_help_gives_each_presets_scenes_and_document_from_the_registry(capsys):
+    """The description lists, per preset, its default scenes and its document as the registry has them,
+    and ``--scene``'s help groups the presets by their default scenes (nothing typed per preset)."""
+    with pytest.raises(SystemExit):
+        main(["study", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    for preset in PRESETS.values():
+        assert f"scenes: {' '.join(preset.default_scenes)}; document: {preset.document}" in text
+    street = [name for name, p in PRESETS.items() if p.default_scenes == ("street",)]
+    assert len(street) > 1 and f"{', '.join(street)}: street;" in text
+
+
 def test_unknown_preset_and_bad_pairs(tmp_path, capsys):
     """Unknown preset names are refused by the parser; pairs outside the sequence give one error line."""
     with pytest.raises(SystemExit) as e:
