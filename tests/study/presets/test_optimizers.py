@@ -1,12 +1,26 @@
-"""The optimizers study's equal-time rule: each second-order pyramid row is paired with the Adam row
+"""The optimizers study (docvo.study.presets.optimizers): its rows, with pyramid depths capped at what
+the image allows, and the equal-time rule: each second-order pyramid row is paired with the Adam row
 of fewest iterations that took at least as long, and judged on success per cell by the verdict rule."""
 
 import numpy as np
 
+from docvo.correction.pyramid import max_pyramid_levels
 from docvo.study.intervals import wilson_interval
+from docvo.study.presets.optimizers.cell import OPTIMIZER_ROWS, configurations
 from docvo.study.presets.optimizers.report import ADAM_ROWS, EQUAL_TIME_ROWS, equal_time, equal_time_markdown, equal_time_pairs
 
 GN, LM = EQUAL_TIME_ROWS
+
+
+def test_rows_cap_the_pyramid_at_what_the_image_allows_and_name_the_paired_rows():
+    """Every row runs DOC; a 3-level row keeps its label but uses at most the levels the image fits;
+    the equal-time and Adam rows of the report are rows of the cell."""
+    small, large = (64, 24), (416, 128)
+    assert max_pyramid_levels(24, 64) < 3 <= max_pyramid_levels(128, 416)
+    rows = configurations(small)
+    assert list(rows) == list(OPTIMIZER_ROWS) and {m for m, _ in rows.values()} == {"doc"}
+    assert rows[GN][1].pyramid_levels == max_pyramid_levels(24, 64) and configurations(large)[GN][1].pyramid_levels == 3
+    assert rows["Adam (paper)"][1].pyramid_levels == 1 and set(ADAM_ROWS + EQUAL_TIME_ROWS) <= set(rows)
 
 
 def test_pairs_take_the_cheapest_adam_row_that_took_at_least_as_long():
