@@ -1,7 +1,7 @@
 """DOC and DOC+ on the method interface (docvo.correction.doc_methods): each is refine_pair /
 refine_triplet with its config, its poses re-evaluated in float64 from the refined pose vectors, the
 fall-back flags passed on for the runner (which alone puts the caller's matrix back), and DOC+'s
-first pair refined by DOC under DOC+'s name. (Through studies: tests/study/test_methods.py; through
+first pair refined by DOC under DOC+'s name. (Through studies: tests/study/test_trials.py; through
 a sequence run: tests/vo/test_pipeline.py.)"""
 
 import torch

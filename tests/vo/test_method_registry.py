@@ -1,7 +1,7 @@
 """Method specs -> method objects (docvo.vo.method_registry): built-in names with the caller's
 config, names registered in this process, and import paths (``module:Name``, ``file.py:Name``)
 that resolve, say what is wrong when they do not, and follow an edited file. (Methods run through
-studies: tests/study/test_methods.py.)"""
+studies: tests/study/test_trials.py.)"""
 
 from __future__ import annotations
 
