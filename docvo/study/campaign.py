@@ -123,10 +123,15 @@ def check_methods(name: str, p: StudyPreset, specs: tuple[str, ...]) -> str:
     return hashlib.sha256("".join(source_digest(spec) for spec in specs).encode()).hexdigest()[:16]
 
 
-def cell_provenance(p: StudyPreset, record: dict[str, Any], scene: StudyScene, code: str, methods: str) -> dict[str, Any]:
-    """What a stored cell was computed from, in plain values: the preset package, the cell settings'
-    record, the cell, the digest of the code the cell ran and of the extra methods' sources."""
-    return {"preset": p.package, "settings": record, "cell": {**asdict(scene), "size": list(scene.size)}, "code": code, "methods": methods}
+def cell_provenances(name: str, s: PresetSettings, cells: list[StudyScene]) -> list[dict[str, Any]]:
+    """What each cell of preset ``name`` for ``s`` is computed from, in plain values: the preset
+    package, the cell settings' record, the cell, the digest of the code the cell runs and of the
+    extra methods' sources (checked here: :func:`check_methods`)."""
+    p = preset(name)
+    methods = check_methods(name, p, s.methods)
+    record, code = settings_record(cell_settings(s)), cell_code_digest(p.package)
+    return [{"preset": p.package, "settings": record, "cell": {**asdict(c), "size": list(c.size)}, "code": code, "methods": methods}
+            for c in cells]
 
 
 def _cell_digest(provenance: dict[str, Any]) -> str:
@@ -142,14 +147,9 @@ def run_campaign(name: str, out: str | Path, s: PresetSettings, execution: Execu
     check_memory(f"trials={s.trials}", s.trials * BYTES_PER_TRIAL)
     cells = campaign_cells(name, s)
     check_scenes(cells)
-    methods = check_methods(name, p, s.methods)
     per_cell = cell_settings(s)
-    record, code = settings_record(per_cell), cell_code_digest(p.package)
-    tasks = []
-    for c in cells:
-        provenance = cell_provenance(p, record, c, code, methods)
-        tasks.append(Task(key=c.key, function=compute_cell, args=(p.package, per_cell, c), digest=_cell_digest(provenance),
-                          provenance=provenance))
+    tasks = [Task(key=c.key, function=compute_cell, args=(p.package, per_cell, c), digest=_cell_digest(provenance), provenance=provenance)
+             for c, provenance in zip(cells, cell_provenances(name, s, cells))]
     # the campaign owns OUT (docvo.data.run_directory): a rerun with fewer seeds leaves none of the
     # earlier report's files, and the finished cells are carried into every rerun
     with owned_output(out, "study", STUDY_SIGNATURE, keep=(CELLS_DIR,)) as target:
@@ -163,17 +163,14 @@ def stored_results(name: str, out: str | Path, s: PresetSettings) -> list[tuple[
     settings or another cell; one line on stderr when some were computed by other code than this
     (their results are used: only a rerun recomputes them) or were stored without provenance (by
     docvo before provenance was recorded)."""
-    p = preset(name)
     cells = campaign_cells(name, s)
-    record, code = settings_record(cell_settings(s)), cell_code_digest(p.package)
-    methods = check_methods(name, p, s.methods)
+    provenances = cell_provenances(name, s, cells)
     folder = Path(out) / CELLS_DIR
     if not folder.is_dir():
         raise ValueError(f"no stored cells in {folder}: run the campaign first (without --report-only)")
     store = CellStore(folder)
     missing, foreign, other_code, unrecorded, results = [], [], [], [], []
-    for c in cells:
-        expected = cell_provenance(p, record, c, code, methods)
+    for c, expected in zip(cells, provenances):
         stored = store.read(c.key)
         if stored is MISSING:
             missing.append(c.key)

@@ -3,7 +3,7 @@
 A cell is stored as ``DIRECTORY/KEY.pkl`` holding ``{"key": KEY, "digest": DIGEST, "provenance":
 PROVENANCE, "result": RESULT}`` (pickle protocol :data:`PICKLE_PROTOCOL`, fixed so that the bytes do
 not depend on the Python version's default); ``PROVENANCE`` is what the digest hashes, in plain
-values (:func:`docvo.study.campaign.cell_provenance`), or None.  Cells stored before provenance was
+values (:func:`docvo.study.campaign.cell_provenances`), or None.  Cells stored before provenance was
 recorded hold ``{"key", "digest", "result"}`` and are read as cells with no provenance.  Each file is
 written with :func:`docvo.data.atomic.write_bytes_atomic`, so a killed run leaves whole cells or
 none, never half a file.  :meth:`CellStore.load` returns :data:`MISSING` for a cell that is absent,

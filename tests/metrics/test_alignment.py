@@ -9,27 +9,9 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
-from scipy.spatial.transform import Rotation
 
 from docvo.metrics.alignment import align_trajectory, umeyama
-
-
-def random_rigid(rng: np.random.Generator, t_scale: float = 10.0) -> np.ndarray:
-    T = np.eye(4)
-    T[:3, :3] = Rotation.random(random_state=rng).as_matrix()
-    T[:3, 3] = rng.normal(scale=t_scale, size=3)
-    return T
-
-
-def random_walk(rng: np.random.Generator, n: int, step_noise: float) -> np.ndarray:
-    """Poses ``T_w_c`` chained from ``I`` by forward steps (~1 m along z) with random turns."""
-    poses = [np.eye(4)]
-    for _ in range(n - 1):
-        step = np.eye(4)
-        step[:3, :3] = Rotation.from_rotvec(rng.normal(scale=0.1, size=3)).as_matrix()
-        step[:3, 3] = np.array([0.0, 0.0, 1.0]) + rng.normal(scale=step_noise, size=3)
-        poses.append(poses[-1] @ step)
-    return np.stack(poses)
+from docvo.testing.poses import random_rigid, random_walk
 
 
 def test_alignment_is_the_inverse_of_a_known_similarity() -> None:

@@ -13,29 +13,12 @@ from evo.core.trajectory import PosePath3D
 from scipy.spatial.transform import Rotation
 
 from docvo.metrics.report import format_evaluation
+from docvo.testing.poses import random_rigid, random_walk
 from docvo.metrics.trajectory import (KITTI_SEGMENT_LENGTHS, default_segment_lengths, evaluate, frame_to_frame_errors,
                                       kitti_segments, position_errors)
 
 SEEDS = range(8)
 TOL = 1e-6
-
-
-def random_rigid(rng: np.random.Generator, t_scale: float = 10.0) -> np.ndarray:
-    T = np.eye(4)
-    T[:3, :3] = Rotation.random(random_state=rng).as_matrix()
-    T[:3, 3] = rng.normal(scale=t_scale, size=3)
-    return T
-
-
-def random_walk(rng: np.random.Generator, n: int, step_noise: float) -> np.ndarray:
-    """Poses ``T_w_c`` chained from ``I`` by forward steps (~1 m along z) with random turns."""
-    poses = [np.eye(4)]
-    for _ in range(n - 1):
-        step = np.eye(4)
-        step[:3, :3] = Rotation.from_rotvec(rng.normal(scale=0.1, size=3)).as_matrix()
-        step[:3, 3] = np.array([0.0, 0.0, 1.0]) + rng.normal(scale=step_noise, size=3)
-        poses.append(poses[-1] @ step)
-    return np.stack(poses)
 
 
 def gt_and_estimate(seed: int, n: int = 80) -> tuple[np.ndarray, np.ndarray]:

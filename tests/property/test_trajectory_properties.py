@@ -9,19 +9,13 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from docvo.metrics.alignment import align_trajectory, umeyama
+from docvo.testing.poses import random_rigid
 from docvo.metrics.trajectory import ate_rmse, evaluate, frame_to_frame_errors, kitti_segments
 
 # A quarter of the active profile's examples (25 under the default profile): the suite has a time
 # budget, and a deeper profile registered in tests/conftest.py still scales these up.
 EXAMPLES = max(10, settings().max_examples // 4)
 LENGTHS = (5.0, 10.0, 20.0)
-
-
-def _rigid(rng: np.random.Generator, t_scale: float) -> np.ndarray:
-    T = np.eye(4)
-    T[:3, :3] = Rotation.random(random_state=rng).as_matrix()
-    T[:3, 3] = rng.normal(scale=t_scale, size=3)
-    return T
 
 
 @st.composite
@@ -44,7 +38,7 @@ def trajectory_pairs(draw: st.DrawFn) -> tuple[np.ndarray, np.ndarray]:
     return np.stack(gt), np.stack(est)
 
 
-rigid_motions = st.integers(0, 2**32 - 1).map(lambda seed: _rigid(np.random.default_rng(seed), 50.0))
+rigid_motions = st.integers(0, 2**32 - 1).map(lambda seed: random_rigid(np.random.default_rng(seed), 50.0))
 
 
 @settings(max_examples=EXAMPLES, deadline=None)

@@ -30,3 +30,14 @@ def make_summary():
 def make_interval():
     """:func:`interval`."""
     return interval
+
+
+@pytest.fixture
+def capture_figures(monkeypatch):
+    """Called with a plotting module (``docvo.viz.run_plots``, ``docvo.viz.study_plots``): the list
+    that the figures its functions save go into, instead of files."""
+    def capture(module):
+        figures = []
+        monkeypatch.setattr(module, "save_figure", lambda fig, path, dpi=120: figures.append(fig))
+        return figures
+    return capture

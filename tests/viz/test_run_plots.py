@@ -17,11 +17,9 @@ PNG = b"\x89PNG\r\n\x1a\n"
 
 
 @pytest.fixture
-def drawn(monkeypatch):
+def drawn(capture_figures):
     """The figures the plot functions save, instead of files."""
-    figures = []
-    monkeypatch.setattr(run_plots, "save_figure", lambda fig, path, dpi=120: figures.append(fig))
-    return figures
+    return capture_figures(run_plots)
 
 
 def _path(n: int, bend: float = 0.0, start_x: float = 0.0) -> np.ndarray:

@@ -10,11 +10,9 @@ PNG = b"\x89PNG\r\n\x1a\n"
 
 
 @pytest.fixture
-def drawn(monkeypatch):
+def drawn(capture_figures):
     """The figures the plot functions save, instead of files."""
-    figures = []
-    monkeypatch.setattr(study_plots, "save_figure", lambda fig, path, dpi=120: figures.append(fig))
-    return figures
+    return capture_figures(study_plots)
 
 
 @pytest.mark.parametrize("kinds", [("rotation", "translation", "combined"), ("translation",)])
