@@ -1,14 +1,27 @@
-"""Seed sets of a campaign, and the split of seeds into tuning and held-out sets.
+"""Seed sets of a campaign: reserved, tuning and confirmatory seeds, and the seed a cell draws from.
 
-A value a study chooses (the default learning rate first) is chosen on :data:`TUNING_SEEDS` and
-reported on held-out seeds; :func:`check_split` refuses a split whose tuning set overlaps the
-held-out set or uses a :data:`RESERVED_SEEDS` seed (the demo's evaluation scene, the shipped
-networks' training and validation scenes: see the Makefile's ``checkpoint`` target and
-``docvo/cli/demo.py``).
+Three roles, kept apart:
+
+- :data:`RESERVED_SEEDS` (0-4): the demo's evaluation scene and the shipped networks' training and
+  validation scenes (see the Makefile's ``checkpoint`` target and ``docvo/cli/demo.py``);
+- :data:`TUNING_SEEDS` (100-103 by default): where a study *chooses* a value (the default learning
+  rate first) or a threshold is set; exploration and pilot runs use seeds below
+  :data:`CONFIRMATORY_FIRST` too;
+- the **confirmatory range**, seeds :data:`CONFIRMATORY_FIRST` (1000) and up: the seeds verdicts are
+  judged on.  No exploration, tuning, threshold choice, network training or demo has used them;
+  :func:`check_split` refuses them as tuning seeds, and a report calls its verdicts confirmatory only
+  when every judged cell lies in this range (:func:`is_confirmatory`).
+
+A cell ``(scene, seed)`` renders its scene and draws every noise from :func:`stream_seed`: the seed
+itself for a plain scene (so ``docvo render --scene street --seed N`` renders cell
+``street-seedN``), a seed mixed with the variant's name for a variant (``sim.variants``), so that the
+variants' replications are independent of one another and of the plain scene's instead of sharing
+its trajectory and pose noise.
 """
 
 from __future__ import annotations
 
+import hashlib
 import re
 from numbers import Integral
 from collections.abc import Iterable, Sequence
@@ -25,6 +38,9 @@ RESERVED_SEEDS: dict[int, str] = {
 #: Where values are tuned: far from the evaluation seeds (0-15 and the like), so that a held-out
 #: range written as "0-N" never meets them by accident.
 TUNING_SEEDS: tuple[int, ...] = (100, 101, 102, 103)
+
+#: The first seed of the confirmatory range (every seed from it on).
+CONFIRMATORY_FIRST = 1000
 
 #: The most seeds one range token may name (a mistyped "0-1000000000" fails instead of hanging).
 MAX_RANGE = 100_000
@@ -81,9 +97,35 @@ def parse_seeds(items: str | int | Sequence[str | int]) -> tuple[int, ...]:
     return tuple(seeds)
 
 
+def is_confirmatory(seeds: Iterable[int]) -> bool:
+    """True when every seed lies in the confirmatory range (:data:`CONFIRMATORY_FIRST` and up) and
+    there is at least one."""
+    seeds = tuple(seeds)
+    return bool(seeds) and all(s >= CONFIRMATORY_FIRST for s in seeds)
+
+
+def stream_seed(scene: str, seed: int) -> int:
+    """The seed cell ``(scene, seed)`` renders with and draws its noise from: ``seed`` for a plain
+    scene, for a variant the first 31 bits of ``sha256("VARIANT/SEED")`` (independent replications
+    per variant, the same number on every machine).
+
+    >>> stream_seed("street", 1000)
+    1000
+    >>> stream_seed("street-occluders", 1000) != stream_seed("street-traffic", 1000)
+    True
+    """
+    from sim.variants import is_variant  # sim is imported only where a scene name is read
+
+    if not is_variant(scene):
+        return seed
+    digest = hashlib.sha256(f"{scene}/{seed}".encode()).digest()
+    return int.from_bytes(digest[:4], "little") & 0x7FFF_FFFF
+
+
 def check_split(tuning: Iterable[int], held_out: Iterable[int]) -> None:
     """Refuse (ValueError) an empty tuning set, a tuning seed in :data:`RESERVED_SEEDS` (naming it
-    and its role), or tuning and held-out sets that share seeds (naming them)."""
+    and its role) or in the confirmatory range, or tuning and held-out sets that share seeds
+    (naming them)."""
     tune, held = tuple(tuning), tuple(held_out)
     for s in tune + held:
         if isinstance(s, bool) or not isinstance(s, Integral) or s < 0:
@@ -94,6 +136,11 @@ def check_split(tuning: Iterable[int], held_out: Iterable[int]) -> None:
     if reserved:
         why = "; ".join(f"seed {s} is {RESERVED_SEEDS[s]}" for s in reserved)
         raise ValueError(f"tuning seeds must not be reserved: {why}")
+    confirmatory = [s for s in tune if s >= CONFIRMATORY_FIRST]
+    if confirmatory:
+        raise ValueError(f"tuning seeds must lie below the confirmatory range ({CONFIRMATORY_FIRST} and up), which "
+                         f"nothing may tune on; got {', '.join(map(str, confirmatory))} (the default tuning seeds are "
+                         f"{TUNING_SEEDS[0]}-{TUNING_SEEDS[-1]})")
     shared = sorted(set(tune) & set(held))
     if shared:
         raise ValueError(f"tuning and held-out seeds overlap: {', '.join(map(str, shared))}")

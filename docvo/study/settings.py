@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
-from docvo.study.seeds import TUNING_SEEDS
+from docvo.study.seeds import TUNING_SEEDS, stream_seed
 from docvo.study.success import SuccessCriterion
 
 #: Rotation-only (deg) and translation-only (m) perturbation magnitudes of the full basin table,
@@ -37,6 +37,11 @@ class StudyScene:
     def key(self) -> str:
         """The cell's name in outputs and on disk, e.g. ``street-seed3``."""
         return f"{self.scene}-seed{self.seed}"
+
+    @property
+    def stream_seed(self) -> int:
+        """The seed the cell renders with and draws every noise from (:func:`docvo.study.seeds.stream_seed`)."""
+        return stream_seed(self.scene, self.seed)
 
 
 @dataclass(frozen=True)
@@ -88,7 +93,7 @@ def render_study_sequence(s: StudyScene) -> Any:
     """Render ``s`` into memory (a ``sim.sequence`` sequence; ``sim`` is imported only here)."""
     from sim.sequence import generate_sequence
 
-    return generate_sequence(s.scene, s.frames, s.size, seed=s.seed, scene_params=s.scene_params or None, progress=False, **s.options)
+    return generate_sequence(s.scene, s.frames, s.size, seed=s.stream_seed, scene_params=s.scene_params or None, progress=False, **s.options)
 
 
 def settings_record(s: PresetSettings) -> dict[str, Any]:

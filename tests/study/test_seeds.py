@@ -1,10 +1,13 @@
 """Seed sets of docvo.study.seeds: the accepted spellings, the refused ones with messages that
-quote them, the reserved seeds and the tuning / held-out split."""
+quote them, the reserved seeds, the tuning / held-out split, the confirmatory range and the seed
+each cell draws from."""
+
+import hashlib
 
 import numpy as np
 import pytest
 
-from docvo.study.seeds import RESERVED_SEEDS, TUNING_SEEDS, check_split, parse_seeds
+from docvo.study.seeds import CONFIRMATORY_FIRST, RESERVED_SEEDS, TUNING_SEEDS, check_split, is_confirmatory, parse_seeds, stream_seed
 
 
 @pytest.mark.parametrize(
@@ -97,3 +100,44 @@ def test_check_split_refuses_non_seeds():
         check_split((100, -1), (10,))
     with pytest.raises(ValueError):
         check_split((100,), (1.5,))
+
+
+@pytest.mark.parametrize("seed", [CONFIRMATORY_FIRST, CONFIRMATORY_FIRST + 15, 5000])
+def test_check_split_refuses_confirmatory_tuning_seeds(seed):
+    """Property: nothing tunes on the confirmatory range; the refusal names the seed and the range."""
+    with pytest.raises(ValueError, match=rf"confirmatory range \({CONFIRMATORY_FIRST} and up\).*{seed}"):
+        check_split((100, seed), (CONFIRMATORY_FIRST + 100,))
+
+
+def test_is_confirmatory_needs_every_seed_in_the_range():
+    """Property: a verdict is confirmatory only when every judged cell's seed is 1000 or more."""
+    assert is_confirmatory(range(CONFIRMATORY_FIRST, CONFIRMATORY_FIRST + 16))
+    assert not is_confirmatory((CONFIRMATORY_FIRST, 999))
+    assert not is_confirmatory(())
+    assert all(s < CONFIRMATORY_FIRST for s in TUNING_SEEDS) and all(s < CONFIRMATORY_FIRST for s in RESERVED_SEEDS)
+
+
+@pytest.mark.parametrize("scene", ["street", "room", "plane", "boxes"])
+def test_stream_seed_of_a_plain_scene_is_its_seed(scene):
+    """Property: a plain scene's cell renders with its own seed (``docvo render --seed N`` reproduces it)."""
+    assert stream_seed(scene, 1007) == 1007
+
+
+def test_stream_seeds_of_variants_are_distinct_per_variant_and_seed():
+    """Property: each variant's cells draw from their own seeds, distinct from every other variant's
+    and from the plain street's over a confirmatory range, and stable (a pinned value)."""
+    from sim.variants import list_variants
+
+    seeds = range(CONFIRMATORY_FIRST, CONFIRMATORY_FIRST + 64)
+    drawn = [stream_seed(v, s) for v in list_variants() for s in seeds]
+    assert len(set(drawn) | set(seeds)) == len(drawn) + len(seeds)
+    assert all(0 <= d < 2**31 for d in drawn)
+    assert stream_seed("street-occluders", 1000) == int.from_bytes(hashlib.sha256(b"street-occluders/1000").digest()[:4], "little") & 0x7FFFFFFF
+
+
+def test_study_scene_renders_and_draws_from_its_stream_seed():
+    """Property: a cell's scene carries its stream seed, so presets seed renders and noise by it."""
+    from docvo.study.settings import StudyScene
+
+    assert StudyScene(scene="street-traffic", seed=1001).stream_seed == stream_seed("street-traffic", 1001)
+    assert StudyScene(scene="street", seed=1001).stream_seed == 1001

@@ -49,7 +49,7 @@ def cell(s: PresetSettings, scene: StudyScene) -> dict[str, Any]:
     seq = render_study_sequence(scene)
     gt = np.asarray(seq.poses, dtype=np.float64)
     lengths = default_segment_lengths(gt)
-    init = NoisyGroundTruthPoses(gt, seed=scene.seed)
+    init = NoisyGroundTruthPoses(gt, seed=scene.stream_seed)
     depth = GroundTruthDepth(seq)
     rows = {"initial poses": evaluate(gt, run_sequence(seq, "none", None, init, progress=False).poses, lengths, "se3").to_dict()}
     for label, (method, fields) in ROWS.items():

@@ -38,7 +38,7 @@ def cell(s: PresetSettings, scene: StudyScene) -> dict[str, Any]:
     seq = render_study_sequence(scene)
     pairs = [pair_from_sequence(seq, i) for i in scene.pair_frames]
     triplets = [triplet_from_sequence(seq, i) for i in scene.pair_frames]
-    table = make_table(ROTATION_DEG, TRANSLATION_M, COMBINED, trials=s.trials, seed=scene.seed)
+    table = make_table(ROTATION_DEG, TRANSLATION_M, COMBINED, trials=s.trials, seed=scene.stream_seed)
     records = run_configurations(pairs, table, with_methods(configurations(), s.methods), False, triplets)
     minima = [{"cell": scene.key, **m} for m in energy_minima(pairs, DOCConfig())]
     return {"records": tag_cell(records, scene.scene, scene.seed), "energy_minimum": minima}

@@ -52,7 +52,7 @@ def cell(s: PresetSettings, scene: StudyScene) -> dict[str, Any]:
     warm_up(configs.values())
     rows: dict[str, dict[str, Any]] = {}
     for noise_name, noise in SEQUENCE_NOISE.items():
-        init = NoisyGroundTruthPoses(gt, PoseNoise(**noise), seed=scene.seed)
+        init = NoisyGroundTruthPoses(gt, PoseNoise(**noise), seed=scene.stream_seed)
         base = evaluate(gt, run_sequence(seq, "none", None, init, progress=False).poses, lengths, "se3").to_dict()
         rows[row_label(noise_name, "initial poses")] = {**base, "noise": noise_name, "row": "initial poses", "seconds_per_frame": 0.0,
                                                         "levels": None, "fell_back": 0}

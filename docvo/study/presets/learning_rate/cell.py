@@ -29,6 +29,6 @@ def cell(s: PresetSettings, scene: StudyScene) -> dict[str, Any]:
     """One cell: every rate of the grid on the cell's pairs and table."""
     seq = render_study_sequence(scene)
     pairs = [pair_from_sequence(seq, i) for i in scene.pair_frames]
-    table = make_table((0.5, 1.0, 2.0, 4.0), (0.02, 0.05, 0.1, 0.2), COMBINED, trials=s.trials, seed=scene.seed)
+    table = make_table((0.5, 1.0, 2.0, 4.0), (0.02, 0.05, 0.1, 0.2), COMBINED, trials=s.trials, seed=scene.stream_seed)
     configs = {label: ("doc", DOCConfig(lr=lr)) for label, lr in rates().items()}
     return {"records": tag_cell(run_configurations(pairs, table, configs, False), scene.scene, scene.seed)}

@@ -41,6 +41,6 @@ def cell(s: PresetSettings, scene: StudyScene) -> dict[str, Any]:
     scene = scene_for(scene)
     seq = render_study_sequence(scene)
     pairs = [pair_from_sequence(seq, i, explain="gt") for i in scene.pair_frames]
-    table = make_table((0.5, 1.0, 2.0, 4.0), (0.02, 0.05, 0.1, 0.2), COMBINED, trials=s.trials, seed=scene.seed)
+    table = make_table((0.5, 1.0, 2.0, 4.0), (0.02, 0.05, 0.1, 0.2), COMBINED, trials=s.trials, seed=scene.stream_seed)
     records = run_configurations(pairs, table, with_methods(configurations(), s.methods), False)
     return {"records": tag_cell(records, scene.scene, scene.seed), "scene_params": scene.scene_params}

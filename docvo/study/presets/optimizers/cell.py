@@ -42,6 +42,6 @@ def cell(s: PresetSettings, scene: StudyScene) -> dict[str, Any]:
     """One cell: every optimiser row on the cell's pairs and the full basin table."""
     seq = render_study_sequence(scene)
     pairs = [pair_from_sequence(seq, i) for i in scene.pair_frames]
-    table = make_table(ROTATION_DEG, TRANSLATION_M, COMBINED, trials=s.trials, seed=scene.seed)
+    table = make_table(ROTATION_DEG, TRANSLATION_M, COMBINED, trials=s.trials, seed=scene.stream_seed)
     records = run_configurations(pairs, table, with_methods(configurations(scene.size), s.methods), False)
     return {"records": tag_cell(records, scene.scene, scene.seed)}

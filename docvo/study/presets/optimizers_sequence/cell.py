@@ -72,7 +72,7 @@ def cell(s: PresetSettings, scene: StudyScene) -> dict[str, Any]:
     rows: dict[str, dict[str, Any]] = {}
     seconds: dict[str, float] = {}
     for noise_name, noise in SEQUENCE_NOISE.items():
-        init = NoisyGroundTruthPoses(gt, PoseNoise(**noise), seed=scene.seed)
+        init = NoisyGroundTruthPoses(gt, PoseNoise(**noise), seed=scene.stream_seed)
         base = evaluate(gt, run_sequence(seq, "none", None, init, progress=False).poses, lengths, "se3").to_dict()
         rows[row_label(noise_name, "none", None, None)] = {**base, "noise": noise_name, "method": "none", "optimizer": None, "levels": None, "fell_back": 0}
         for method in ("doc", "doc+"):

@@ -31,7 +31,7 @@ SWEEP_ROWS: dict[str, tuple[dict[str, Any], tuple[float, float] | None, dict[str
 def cell(s: PresetSettings, scene: StudyScene) -> dict[str, Any]:
     """One cell: every sweep row on the cell's table; each scene variant rendered once, with the
     cell's seed (which also seeds the depth noise)."""
-    table = make_table((0.5, 1.0, 2.0), (0.02, 0.05, 0.1), COMBINED[:2], trials=s.trials, seed=scene.seed)
+    table = make_table((0.5, 1.0, 2.0), (0.02, 0.05, 0.1), COMBINED[:2], trials=s.trials, seed=scene.stream_seed)
     sequences: dict[str, Any] = {}
     records = []
     for label, (scene_changes, noise, config_changes) in SWEEP_ROWS.items():
@@ -40,7 +40,7 @@ def cell(s: PresetSettings, scene: StudyScene) -> dict[str, Any]:
         if key not in sequences:
             sequences[key] = render_study_sequence(variant)
         seq = sequences[key]
-        depth = None if noise is None else NoisyGroundTruthDepth(seq, sigma=noise[0], scale_bias=noise[1], seed=scene.seed)
+        depth = None if noise is None else NoisyGroundTruthDepth(seq, sigma=noise[0], scale_bias=noise[1], seed=scene.stream_seed)
         cfg = replace(DOCConfig(), **config_changes)
         for i in variant.pair_frames:
             records.append(run_trials(pair_from_sequence(seq, i, depth=depth), table, cfg, label=label))
