@@ -70,17 +70,16 @@ def test_a_folder_docvo_did_not_write_is_refused_and_untouched(tmp_path):
     assert [p.name for p in out.iterdir()] == ["thesis.tex"]
 
 
-def test_a_folder_from_before_manifests_is_recognised_by_its_signature_with_a_deprecation_warning(tmp_path):
-    """A folder without a manifest but with the command's signature file is replaced like a complete
-    run, and the warning names the file, the manifest and the version that ends it."""
+def test_a_folder_from_before_manifests_is_refused_and_untouched(tmp_path):
+    """A folder without a manifest is not adopted by its files any more, even the command's own
+    signature file: refused, the message names that file, nothing is touched."""
     out = tmp_path / "out"
     out.mkdir()
     (out / "metrics.json").write_text("old")
     (out / "trajectory_doc+.txt").write_text("old")
-    with pytest.warns(DeprecationWarning, match=r"no \.docvo-run\.json .* its metrics\.json is deprecated and will be removed in docvo 0\.2\.0") as caught:
+    with pytest.raises(OutputFolderError, match=r"no \.docvo-run\.json\) \(its metrics\.json may be a docvo run's from before"):
         write_run(out, {"metrics.json": "new"})
-    assert caught[0].filename == __file__  # stacklevel: the line that opened the folder
-    assert sorted(p.name for p in out.iterdir()) == [MANIFEST, "metrics.json"]
+    assert {p.name: p.read_text() for p in out.iterdir()} == {"metrics.json": "old", "trajectory_doc+.txt": "old"}
 
 
 @pytest.mark.parametrize("killed_after", ["first rename", "second rename"])
@@ -93,10 +92,9 @@ def test_a_swap_killed_half_way_is_finished_or_undone_by_the_next_run(tmp_path, 
     if killed_after == "first rename":      # OUT -> OUT.old done, OUT.new -> OUT not
         out.rename(old)
         new.mkdir()
-        (new / MANIFEST).write_text(json.dumps({"status": "complete"}))
+        (new / MANIFEST).write_text(json.dumps({"command": "run", "status": "complete", "keep": [], "files": []}))
     else:                                   # both renames done, OUT.old not deleted
-        old.mkdir()
-        (old / "metrics.json").write_text("0")
+        shutil.copytree(out, old)
     write_run(out, {"metrics.json": "3"})
     assert (out / "metrics.json").read_text() == "3" and not old.exists() and not new.exists()
 
@@ -108,6 +106,7 @@ def write_campaign(out, cells: dict[str, str], report: str, fail: BaseException 
         for name, text in cells.items():
             (target / "cells" / name).write_text(text)
         if fail is not None:
+            (target / "partial.png").write_text("partial")
             raise fail
         (target / report).write_text("report")
 
@@ -138,7 +137,7 @@ def test_kept_files_a_stopped_run_finished_survive_it(tmp_path, earlier):
         write_campaign(out, {"a.pkl": "A"}, "summary.json")
     with pytest.raises(KeyboardInterrupt):
         write_campaign(out, {"b.pkl": "B"}, "summary.json", fail=KeyboardInterrupt())
-    (out if earlier == "none" else tmp_path / "out.new").joinpath("partial.png").write_text("partial")
+    assert (out if earlier == "none" else tmp_path / "out.new").joinpath("partial.png").exists()
     with owned_output(out, "study", ("summary.json",), keep=("cells",)) as target:
         assert sorted(p.name for p in (target / "cells").iterdir()) == (["a.pkl", "b.pkl"] if earlier == "complete" else ["b.pkl"])
         assert not (target / "partial.png").exists()
