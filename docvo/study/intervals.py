@@ -1,16 +1,28 @@
-"""Confidence intervals for the figures a study prints: success rates, means over seeds, and paired
-differences between rows.
+"""Confidence intervals and tests over cells, the unit of replication of a study.
 
-- :func:`wilson_interval`: a success rate ``k / n`` with the Wilson score interval (equal to
-  ``scipy.stats.binomtest(k, n).proportion_ci(method="wilson")``).
-- :func:`bootstrap_interval`: the mean of per-seed values (RTE, RRE, ATE, ...) with a BCa bootstrap
-  interval (Efron & Tibshirani 1993, 14.3: bias correction from the bootstrap distribution,
-  acceleration from the jackknife), as ``scipy.stats.bootstrap(method="BCa")`` computes it.
-- :func:`paired_difference`: the bootstrap interval of the mean of ``treatment - baseline`` paired
-  by index (by seed), which removes the between-seed spread that two separate intervals carry.
+A study's cell is one (scene, seed): every trial of a cell shares one rendered scene, so trials are
+not independent and every interval here is over per-cell values (a cell's mean error, its success
+rate), never over trials pooled across cells.
 
-Every interval is an :class:`Interval`; ``low`` and ``high`` are NaN when no interval exists (a
-bootstrap of fewer than two values).  No file I/O here; :meth:`Interval.to_dict` gives strict JSON.
+- :func:`t_interval`: the mean of per-cell values with Student's t interval; with ``strata`` (the
+  scene of each cell) the stratified mean, its variance summed over strata and Welch-Satterthwaite
+  degrees of freedom, so that a difference between scenes does not count as noise.
+- :func:`paired_difference`: :func:`t_interval` of ``treatment - baseline`` paired by cell, which
+  removes the between-cell spread that two separate intervals carry.
+- :func:`sign_flip_test`: the p-value of "the per-cell differences are symmetric about 0" by the
+  exact sign-flip permutation test (``scipy.stats.permutation_test`` over all ``2^n`` sign patterns
+  up to :data:`EXACT_SIGN_FLIP_CELLS` cells, a seeded Monte Carlo beyond); exact zeros (tied cells)
+  are handled as what they are, differences whose sign cannot flip.
+- :func:`t_test`: the two-sided p-value of "the mean difference equals ``null``" by the t statistic
+  of :func:`t_interval` (the test behind a shifted null such as a non-inferiority margin, where a
+  sign flip has no exchangeability to rest on).
+
+Coverage was measured by simulation (``tests/study/test_intervals.py``): the nominal 95 % t
+interval covers the true mean at 8 and 16 cells on normal and t(3) differences at least 94 % of the
+time, where the BCa bootstrap this replaced covered 85-93 %.
+
+Every interval is an :class:`Interval`; ``low`` and ``high`` are NaN when no interval exists (one
+cell).  No file I/O here; :meth:`Interval.to_dict` gives strict JSON.
 """
 
 from __future__ import annotations
@@ -20,22 +32,23 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.special import ndtr, ndtri
+from scipy import stats
 
 #: The confidence level of every interval a study prints.
 CONFIDENCE = 0.95
 
-#: Bootstrap resamples are drawn in blocks of at most this many indices (memory, not results:
-#: the random stream and hence the interval do not depend on the block size).
-_BLOCK_ELEMENTS = 1 << 20
+#: Up to this many cells the sign-flip test enumerates every sign pattern (2^20 = 1 048 576).
+EXACT_SIGN_FLIP_CELLS = 20
 
+#: Sign patterns drawn by the Monte Carlo sign-flip test beyond :data:`EXACT_SIGN_FLIP_CELLS` cells.
+SIGN_FLIP_RESAMPLES = 99_999
 
 @dataclass(frozen=True)
 class Interval:
     """A point estimate with its two-sided confidence interval.
 
-    ``n`` is the number of observations behind it (trials for a rate, seeds for a mean); ``method``
-    names how the interval was made ("wilson", "bca bootstrap"). ``low`` and ``high`` are both NaN
+    ``n`` is the number of cells behind it; ``method`` names how the interval was made ("t",
+    "stratified t"). ``low`` and ``high`` are both NaN
     when no interval exists, otherwise ``low <= high``.
     """
 
@@ -124,28 +137,6 @@ def _check_count(name: str, v: object) -> int:
     return int(v)
 
 
-def wilson_interval(successes: int, trials: int, confidence: float = CONFIDENCE) -> Interval:
-    """The success rate ``successes / trials`` with its Wilson score interval.
-
-    The formula and its exact 0 / 1 ends at ``k = 0`` / ``k = n`` are scipy's (Newcombe 1998), so
-    that the bounds equal ``binomtest(k, n).proportion_ci(confidence, method="wilson")``.
-    """
-    k, n = _check_count("successes", successes), _check_count("trials", trials)
-    c = _check_confidence(confidence)
-    if n < 1:
-        raise ValueError(f"trials must be at least 1, got {n}")
-    if not 0 <= k <= n:
-        raise ValueError(f"successes must lie in [0, trials] = [0, {n}], got {k}")
-    p = k / n
-    z = float(ndtri(0.5 + 0.5 * c))
-    denom = 2 * (n + z**2)
-    center = (2 * n * p + z**2) / denom
-    delta = z / denom * math.sqrt(4 * n * p * (1 - p) + z**2)
-    low = 0.0 if k == 0 else center - delta
-    high = 1.0 if k == n else center + delta
-    return Interval(estimate=p, low=low, high=high, n=n, method="wilson", confidence=c)
-
-
 def as_values(values: Sequence[float] | np.ndarray, name: str = "values") -> np.ndarray:
     """``values`` as a float64 array of shape ``(n,)``, ``n >= 1``, all finite; a ValueError naming
     ``name`` and the problem otherwise."""
@@ -163,65 +154,138 @@ def as_values(values: Sequence[float] | np.ndarray, name: str = "values") -> np.
     return x
 
 
-def bootstrap_interval(
-    values: Sequence[float] | np.ndarray,
-    confidence: float = CONFIDENCE,
-    resamples: int = 9999,
-    seed: int = 0,
-) -> Interval:
-    """The mean of ``values`` (shape ``(n,)``) with a BCa bootstrap interval.
+def as_strata(strata: Sequence[str] | None, n: int) -> np.ndarray | None:
+    """``strata`` (one label per cell) as an array of shape ``(n,)``, or None; a ValueError naming
+    the problem otherwise."""
+    if strata is None:
+        return None
+    labels = np.asarray(list(strata), dtype=object)
+    if labels.shape != (n,):
+        raise ValueError(f"strata must give one label per cell: {n} cells, {labels.size} labels")
+    return labels
 
-    ``resamples`` bootstrap samples are drawn by ``np.random.default_rng(seed).integers(0, n,
-    (resamples, n))`` (the same stream as ``scipy.stats.bootstrap`` with that generator), so a seed
-    gives the same interval every time. ``n == 1`` has no interval (NaN bounds); equal values give
-    ``low == high == the value``. Where the mean lies outside every bootstrap mean (only possible
-    with very few resamples) the bias correction is clipped to the nearest attainable percentile
-    ``1 / (2 resamples)`` instead of becoming infinite.
+
+def _spread(x: np.ndarray, strata: np.ndarray | None) -> tuple[float, float, str]:
+    """``(standard error of the mean, degrees of freedom, method)`` of ``x`` (n >= 2).
+
+    Stratified (every stratum with at least two cells, at least two strata): the variance of the
+    mean is ``sum_s (n_s / n)^2 var_s / n_s`` with Welch-Satterthwaite degrees of freedom; the mean
+    itself, with weights ``n_s / n``, is the plain mean.  Otherwise the plain ``s / sqrt(n)``,
+    ``n - 1``."""
+    n = x.size
+    if strata is not None:
+        labels = list(dict.fromkeys(strata.tolist()))
+        sizes = [int(np.count_nonzero(strata == lab)) for lab in labels]
+        if len(labels) > 1 and min(sizes) >= 2:
+            parts = np.array([(k / n) ** 2 * np.var(x[strata == lab], ddof=1) / k for lab, k in zip(labels, sizes)])
+            var = float(parts.sum())
+            if var == 0.0:
+                return 0.0, float(n - len(labels)), "stratified t"
+            df = var**2 / float(np.sum(parts**2 / (np.array(sizes) - 1)))
+            return math.sqrt(var), df, "stratified t"
+    return float(np.std(x, ddof=1)) / math.sqrt(n), float(n - 1), "t"
+
+
+def t_interval(
+    values: Sequence[float] | np.ndarray,
+    strata: Sequence[str] | None = None,
+    confidence: float = CONFIDENCE,
+) -> Interval:
+    """The mean of per-cell ``values`` (shape ``(n,)``) with its two-sided t interval.
+
+    ``strata`` (one label per cell, e.g. its scene) makes it the stratified interval of
+    :func:`_spread`; a stratum with a single cell falls back to the unstratified interval (its
+    variance cannot be estimated).  One cell has no interval (NaN bounds); equal values give
+    ``low == high == the value``.
+
+    >>> t_interval([1.0, 2.0, 3.0]).format(".3g")
+    '2 [-0.484, 4.48]'
     """
     x = as_values(values)
     c = _check_confidence(confidence)
-    B, seed = _check_count("resamples", resamples), _check_count("seed", seed)
-    if B < 1:
-        raise ValueError(f"resamples must be at least 1, got {B}")
-    if seed < 0:
-        raise ValueError(f"seed must be non-negative, got {seed}")
-    n, mean = x.size, float(np.mean(x))
-    if n == 1:
-        return Interval(estimate=mean, low=math.nan, high=math.nan, n=1, method="bca bootstrap", confidence=c)
-    if np.all(x == x[0]):
-        # every resample mean is the value: the interval is that point (the BCa formulas are 0/0)
-        return Interval(estimate=mean, low=mean, high=mean, n=n, method="bca bootstrap", confidence=c)
-
-    rng = np.random.default_rng(seed)
-    block = max(1, _BLOCK_ELEMENTS // n)
-    theta_b = np.concatenate(
-        [np.mean(x[rng.integers(0, n, (min(block, B - s), n))], axis=-1) for s in range(0, B, block)]
-    )
-
-    # bias correction: where the sample mean falls in the bootstrap distribution (mid-rank)
-    share = (np.count_nonzero(theta_b < mean) + np.count_nonzero(theta_b <= mean)) / (2 * B)
-    z0 = float(ndtri(min(max(share, 0.5 / B), 1 - 0.5 / B)))
-    # acceleration: skewness of the jackknife means (leave-one-out)
-    jack = (x.sum() - x) / (n - 1)
-    d = jack.mean() - jack
-    a = float(np.sum(d**3) / (6.0 * np.sum(d**2) ** 1.5))
-
-    z_lo = float(ndtri((1 - c) / 2))
-    levels = [float(ndtr(z0 + (z0 + z) / (1 - a * (z0 + z)))) for z in (z_lo, -z_lo)]
-    low, high = np.quantile(theta_b, levels)
-    return Interval(estimate=mean, low=float(low), high=float(high), n=n, method="bca bootstrap", confidence=c)
+    groups = as_strata(strata, x.size)
+    mean = float(np.mean(x))
+    if x.size == 1:
+        return Interval(estimate=mean, low=math.nan, high=math.nan, n=1, method="t", confidence=c)
+    se, df, method = _spread(x, groups)
+    half = float(stats.t.ppf(0.5 + 0.5 * c, df)) * se if se > 0 else 0.0
+    return Interval(estimate=mean, low=mean - half, high=mean + half, n=x.size, method=method, confidence=c)
 
 
 def paired_difference(
     treatment: Sequence[float] | np.ndarray,
     baseline: Sequence[float] | np.ndarray,
+    strata: Sequence[str] | None = None,
     confidence: float = CONFIDENCE,
-    resamples: int = 9999,
-    seed: int = 0,
 ) -> Interval:
-    """The mean of ``treatment - baseline`` (both shape ``(n,)``, paired by index, i.e. by seed)
-    with the BCa bootstrap interval of :func:`bootstrap_interval` over the ``n`` differences."""
+    """The mean of ``treatment - baseline`` (both shape ``(n,)``, paired by index, i.e. by cell)
+    with the t interval of :func:`t_interval` over the ``n`` differences."""
+    return t_interval(differences(treatment, baseline), strata=strata, confidence=confidence)
+
+
+def differences(treatment: Sequence[float] | np.ndarray, baseline: Sequence[float] | np.ndarray) -> np.ndarray:
+    """``treatment - baseline`` (both shape ``(n,)``, paired by index); a ValueError naming both
+    lengths when they differ."""
     t, b = as_values(treatment, "treatment"), as_values(baseline, "baseline")
     if t.size != b.size:
         raise ValueError(f"paired values need equal lengths: treatment has {t.size}, baseline has {b.size}")
-    return bootstrap_interval(t - b, confidence=confidence, resamples=resamples, seed=seed)
+    return t - b
+
+
+def t_test(
+    values: Sequence[float] | np.ndarray,
+    null: float = 0.0,
+    strata: Sequence[str] | None = None,
+    alternative: str = "two-sided",
+) -> float:
+    """The p-value of "the mean of ``values`` is ``null``" against ``alternative`` ("two-sided",
+    "greater": above ``null``, "less") by the t statistic with the spread and degrees of freedom of
+    :func:`t_interval`; 1.0 for one cell; for equal values (no spread) 0.0 or 1.0 by which side of
+    ``null`` they lie (1.0 on it)."""
+    x = as_values(values)
+    if alternative not in ("two-sided", "greater", "less"):
+        raise ValueError(f"alternative must be 'two-sided', 'greater' or 'less', got {alternative!r}")
+    if x.size == 1:
+        return 1.0
+    se, df, _ = _spread(x, as_strata(strata, x.size))
+    delta = float(np.mean(x)) - float(null)
+    if se == 0.0:
+        side = {"two-sided": delta != 0.0, "greater": delta > 0.0, "less": delta < 0.0}[alternative]
+        return 0.0 if side else 1.0
+    t = delta / se
+    if alternative == "greater":
+        return float(stats.t.sf(t, df))
+    if alternative == "less":
+        return float(stats.t.cdf(t, df))
+    return float(min(1.0, 2.0 * stats.t.sf(abs(t), df)))
+
+
+def _sum_statistic(x: np.ndarray, axis: int = -1) -> np.ndarray:
+    # the sum ranks sign patterns exactly as the mean does, without a division per pattern
+    return np.sum(x, axis=axis)
+
+
+def sign_flip_test(values: Sequence[float] | np.ndarray, alternative: str = "two-sided", seed: int = 0) -> float:
+    """The p-value of "each per-cell difference is as likely positive as negative" (symmetric
+    about 0) against ``alternative`` ("two-sided", "greater": the mean is above 0, "less").
+
+    The null distribution of the sum is every ``2^n`` sign pattern up to
+    :data:`EXACT_SIGN_FLIP_CELLS` cells (exact), otherwise :data:`SIGN_FLIP_RESAMPLES` patterns
+    drawn with ``seed``; ``scipy.stats.permutation_test`` computes it, p-values counting the
+    observed pattern (never 0).  Zero differences (tied cells) flip to themselves.  With every
+    difference 0 the p-value is 1.
+
+    >>> round(sign_flip_test([0.1, 0.2, 0.3, 0.4, 0.5, 0.6]), 6)  # 2 of 64 patterns are as extreme
+    0.03125
+    """
+    x = as_values(values)
+    if alternative not in ("two-sided", "greater", "less"):
+        raise ValueError(f"alternative must be 'two-sided', 'greater' or 'less', got {alternative!r}")
+    if not np.any(x):
+        return 1.0
+    exact = x.size <= EXACT_SIGN_FLIP_CELLS
+    result = stats.permutation_test(
+        (x,), _sum_statistic, permutation_type="samples", vectorized=True, alternative=alternative,
+        n_resamples=np.inf if exact else SIGN_FLIP_RESAMPLES, rng=None if exact else np.random.default_rng(seed),
+    )
+    return float(min(1.0, result.pvalue))

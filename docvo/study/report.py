@@ -2,11 +2,13 @@
 trial, a summary JSON with intervals, paired comparisons and verdicts, a Markdown table, the
 timings, and the study's PNG plots, all written atomically.
 
-Every figure carries its uncertainty (:mod:`docvo.study.intervals`): a pooled success rate has a
-Wilson 95 % interval over its trials; a comparison between two rows is the *paired* difference of
-their per-cell success rates (the same cell, hence the same scene, seed and perturbations, under
-both rows) with a BCa bootstrap interval over the cells.  With one cell there is no interval over
-cells, and every comparison is *inconclusive*.
+Every figure carries its uncertainty (:mod:`docvo.study.intervals`), and the cell is the unit: a
+success rate is the mean of the per-cell success rates with its t interval over cells (stratified
+by scene); a comparison between two rows is the *paired* difference of their per-cell success rates
+(the same cell, hence the same scene, seed and perturbations, under both rows) with its t interval;
+claims are judged as one family by :func:`docvo.study.verdicts.judge_family`.  Trials of one cell
+share its rendered scene, so they are never counted as independent.  With one cell there is no
+interval over cells, and every verdict is *inconclusive*.
 
 Wall times are measurements, not results: they go to ``timings.json`` (and ``error_vs_time.png``),
 so that ``summary.json``, ``trials.csv`` and the other figures are byte-identical however many
@@ -24,12 +26,13 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 
 from docvo.data.atomic import prepare_output_dir, write_bytes_atomic, write_json_atomic
-from docvo.study.intervals import Interval, bootstrap_interval, paired_difference, wilson_interval
+from docvo.study.intervals import Interval, paired_difference, t_interval
 from docvo.study.perturbations import KINDS
 from docvo.study.success import SuccessCriterion
 from docvo.study.tables import markdown_table, verdict_lines, verdict_rows
 from docvo.study.trials import TrialRecord
-from docvo.study.verdicts import RULE, Claim, judge
+from docvo.study.seeds import is_confirmatory
+from docvo.study.verdicts import RULE, Claim, claim_tests, judge_family
 from docvo.viz.study_plots import plot_convergence_frequency, plot_error_per_iteration, plot_final_errors, plot_paired_differences
 
 CSV_COLUMNS = (
@@ -58,58 +61,71 @@ def _cell_figures(recs: list[TrialRecord], criterion: SuccessCriterion) -> dict[
     fr = np.concatenate([r.final_rot_deg for r in recs])
     ft = np.concatenate([r.final_trans_m for r in recs])
     ok = criterion(fr, ft)
-    return {"trials": int(len(ok)), "successes": int(ok.sum()), "success_rate": float(ok.mean()),
+    return {"scene": recs[0].scene, "trials": int(len(ok)), "successes": int(ok.sum()), "success_rate": float(ok.mean()),
             "median_final_rot_deg": float(np.median(fr)), "median_final_trans_m": float(np.median(ft))}
 
 
+def _over_cells(rates: dict[str, float], scenes: dict[str, str]) -> dict[str, Any]:
+    """The t interval (stratified by scene) of per-cell ``rates`` (cell key -> rate)."""
+    return t_interval(list(rates.values()), strata=[scenes[k] for k in rates]).to_dict()
+
+
 def summarise(records: list[TrialRecord], criterion: SuccessCriterion) -> dict[str, Any]:
-    """Per configuration label, pooled over every cell: success frequency with its Wilson interval
-    and median final errors, for the whole table and every ``(kind, magnitude)``; the mean error per
-    iteration; per scene (``scenes``, pooled over its seeds, with Wilson intervals) and per cell
-    (``cells``: ``key -> figures``) the same headline figures, with the
-    bootstrap interval of the per-cell success rate over cells (``success_rate_over_cells``)."""
+    """Per configuration label: the success rate (mean of the per-cell rates; every cell runs the
+    same table) with its t interval over cells (``success_interval``, stratified by scene), the
+    median final errors (pooled, descriptive), per ``(kind, magnitude)`` the same over cells, per
+    scene the same over that scene's cells, per cell (``cells``: ``key -> figures``) its own
+    figures, and the mean error per iteration."""
     by_label: dict[str, list[TrialRecord]] = defaultdict(list)
     for r in records:
         by_label[r.label].append(r)
     out: dict[str, Any] = {}
     for label, recs in by_label.items():
-        kind = np.concatenate([r.table.kind for r in recs])
-        mag = np.concatenate([r.table.magnitude() for r in recs])
-        rot = np.concatenate([r.table.rot_deg for r in recs])
-        trans = np.concatenate([r.table.trans_m for r in recs])
-        fr = np.concatenate([r.final_rot_deg for r in recs])
-        ft = np.concatenate([r.final_trans_m for r in recs])
-        ok = criterion(fr, ft)
-        rows = []
-        for k in KINDS:
-            for m in sorted(set(mag[kind == k].tolist())):
-                sel = (kind == k) & (mag == m)
-                rows.append({
-                    "kind": k, "magnitude": m, "unit": "deg" if k == "rotation" else "m", "trials": int(sel.sum()),
-                    "rot_deg": float(rot[sel][0]), "trans_m": float(trans[sel][0]),
-                    "success_rate": float(ok[sel].mean()),
-                    "success_interval": wilson_interval(int(ok[sel].sum()), int(sel.sum())).to_dict(),
-                    "median_final_rot_deg": float(np.median(fr[sel])), "median_final_trans_m": float(np.median(ft[sel])),
-                })
         by_cell: dict[str, list[TrialRecord]] = defaultdict(list)
         for r in recs:
             by_cell[r.cell].append(r)
         cells = {key: _cell_figures(rs, criterion) for key, rs in by_cell.items()}
-        by_scene: dict[str, list[TrialRecord]] = defaultdict(list)
-        for r in recs:
-            by_scene[r.scene].append(r)
+        scene_of = {key: c["scene"] for key, c in cells.items()}
+        fr = np.concatenate([r.final_rot_deg for r in recs])
+        ft = np.concatenate([r.final_trans_m for r in recs])
+        rows = []
+        for k in KINDS:
+            sizes = sorted({m for r in recs for m in r.table.magnitude()[r.table.kind == k].tolist()})
+            for m in sizes:
+                per_cell, rot, trans, finals_r, finals_t = {}, None, None, [], []
+                for key, rs in by_cell.items():
+                    ok, n = 0, 0
+                    for r in rs:
+                        sel = (r.table.kind == k) & (r.table.magnitude() == m)
+                        ok += int(criterion(r.final_rot_deg[sel], r.final_trans_m[sel]).sum())
+                        n += int(sel.sum())
+                        finals_r.append(r.final_rot_deg[sel])
+                        finals_t.append(r.final_trans_m[sel])
+                        if rot is None and sel.any():
+                            rot, trans = float(r.table.rot_deg[sel][0]), float(r.table.trans_m[sel][0])
+                    per_cell[key] = ok / n
+                rows.append({
+                    "kind": k, "magnitude": m, "unit": "deg" if k == "rotation" else "m",
+                    "trials": int(sum(a.size for a in finals_r)), "rot_deg": rot, "trans_m": trans,
+                    "success_rate": float(np.mean(list(per_cell.values()))),
+                    "success_interval": _over_cells(per_cell, scene_of),
+                    "median_final_rot_deg": float(np.median(np.concatenate(finals_r))),
+                    "median_final_trans_m": float(np.median(np.concatenate(finals_t))),
+                })
         scenes = {}
-        for scene, rs in by_scene.items():
-            f = _cell_figures(rs, criterion)
-            scenes[scene] = {**f, "success_interval": wilson_interval(f["successes"], f["trials"]).to_dict()}
+        for scene in dict.fromkeys(scene_of.values()):
+            mine = {key: c["success_rate"] for key, c in cells.items() if c["scene"] == scene}
+            f = _cell_figures([r for r in recs if r.scene == scene], criterion)
+            scenes[scene] = {**f, "cells": len(mine), "success_rate": float(np.mean(list(mine.values()))),
+                             "success_interval": t_interval(list(mine.values())).to_dict()}
+        rates = {key: c["success_rate"] for key, c in cells.items()}
         out[label] = {
             "method": recs[0].method,
             "config": recs[0].config.to_dict(),
             "problems": list(dict.fromkeys(r.problem for r in recs)),
             "trials": int(len(fr)),
-            "success_rate": float(ok.mean()),
-            "success_interval": wilson_interval(int(ok.sum()), int(len(ok))).to_dict(),
-            "success_rate_over_cells": bootstrap_interval([c["success_rate"] for c in cells.values()]).to_dict(),
+            "success_rate": float(np.mean(list(rates.values()))),
+            "success_interval": _over_cells(rates, scene_of),
             "median_final_rot_deg": float(np.median(fr)),
             "median_final_trans_m": float(np.median(ft)),
             "by_magnitude": rows,
@@ -148,17 +164,37 @@ def cell_values(summary: dict[str, Any], metric: str = "success_rate") -> dict[s
     return {label: [summary[label]["cells"][k][metric] for k in keys] for label in labels}
 
 
+def cell_strata(summary: dict[str, Any]) -> list[str]:
+    """The scene of each cell, in the order of :func:`cell_values`."""
+    return [c["scene"] for c in next(iter(summary.values()))["cells"].values()]
+
+
+def cell_seeds(summary: dict[str, Any]) -> list[int]:
+    """The seed of each cell (from its key ``SCENE-seedN``), in the order of :func:`cell_values`."""
+    return [int(key.rsplit("-seed", 1)[1]) for key in next(iter(summary.values()))["cells"]]
+
+
 def compare_to(summary: dict[str, Any], reference: str, metric: str = "success_rate") -> list[dict[str, Any]]:
     """Every other label against ``reference``: the paired difference (label - reference) of the
-    per-cell ``metric`` with its bootstrap interval over cells (higher is better)."""
+    per-cell ``metric`` with its t interval over cells, stratified by scene (higher is better)."""
     values = cell_values(summary, metric)
+    strata = cell_strata(summary)
     out = []
     for label in values:
         if label == reference:
             continue
         out.append({"treatment": label, "baseline": reference, "metric": metric,
-                    "difference": paired_difference(values[label], values[reference]).to_dict()})
+                    "difference": paired_difference(values[label], values[reference], strata).to_dict()})
     return out
+
+
+def judge_claims(summary: dict[str, Any], claims: Sequence[Claim]) -> list[dict[str, Any]]:
+    """The verdicts on ``claims`` (per-cell success rates of ``summary``), as one family, labelled
+    confirmatory when every cell's seed lies in the confirmatory range."""
+    if not claims:
+        return []
+    values = cell_values(summary)
+    return judge_family(claim_tests(claims, values, cell_strata(summary)), confirmatory=is_confirmatory(cell_seeds(summary)))
 
 
 def _nanmean_rows(a: np.ndarray) -> list[float]:
@@ -184,19 +220,18 @@ def write_study(
         raise ValueError("write_study: no trial records")
     out = prepare_output_dir(out)
     write_bytes_atomic(out / "trials.csv", trials_csv(records, criterion).encode())
-    tables = {r.seed: r.table for r in records}
+    tables = {r.cell: r.table for r in records}
     prepare_output_dir(out / "perturbations")
-    for seed, table in sorted(tables.items()):
-        table.save(out / "perturbations" / f"seed{seed}.csv")
+    for key, table in tables.items():
+        table.save(out / "perturbations" / f"{key}.csv")
     summary = summarise(records, criterion)
     reference = reference or next(iter(summary))
     if reference not in summary:
         raise ValueError(f"write_study: reference {reference!r} is none of the configurations {list(summary)}")
     comparisons = compare_to(summary, reference)
-    values = cell_values(summary)
-    verdicts = [judge(c, values) for c in claims]
+    verdicts = judge_claims(summary, claims)
     cells = list(next(iter(summary.values()))["cells"])
-    doc = {"criterion": criterion.to_dict(), "cells": cells, "reference": reference, "perturbation_seeds": sorted(tables), "configurations": summary,
+    doc = {"criterion": criterion.to_dict(), "cells": cells, "reference": reference, "perturbation_tables": list(tables), "configurations": summary,
            "comparisons": comparisons, "verdicts": verdicts, "verdict_rule": RULE,
            "method_failures": [f for r in records for f in r.failures], **(extra or {})}
     write_json_atomic(out / "summary.json", doc)
@@ -214,20 +249,22 @@ def write_study(
     return doc
 
 
-#: A perturbation size is inside a configuration's *reliable basin* when the Wilson lower bound of
-#: its success rate, and of every smaller size of its kind, is at least this.
+#: A perturbation size is inside a configuration's *reliable basin* when the lower bound of the t
+#: interval over cells of its per-cell success rate, and of every smaller size of its kind, is at
+#: least this.
 RELIABLE_SUCCESS = 0.8
 
 
 def reliable_basin(configuration: dict[str, Any], kind: str, floor: float = RELIABLE_SUCCESS) -> str:
-    """The largest perturbation of ``kind`` up to which every size's Wilson lower bound is at least
-    ``floor`` (``"-"`` if the smallest already falls short), as text: ``2 deg``, ``10 cm``,
+    """The largest perturbation of ``kind`` up to which every size's lower bound (t interval of the
+    per-cell success rates) is at least ``floor`` (``"-"`` if the smallest already falls short), as text: ``2 deg``, ``10 cm``,
     ``1 deg + 10 cm``."""
     reached = None
     for r in configuration["by_magnitude"]:
         if r["kind"] != kind:
             continue
-        if r["success_interval"]["low"] < floor:
+        low = r["success_interval"]["low"]
+        if low is None or low < floor:
             break
         reached = r
     if reached is None:
@@ -240,25 +277,25 @@ def reliable_basin(configuration: dict[str, Any], kind: str, floor: float = RELI
 
 
 def summary_markdown(doc: dict[str, Any], title: str = "") -> str:
-    """The summary's headline table (success with its Wilson interval, paired difference with the
-    first row), then the verdicts, as Markdown: the README's study tables are pasted from it."""
+    """The summary's headline table (success over cells with its t interval, the paired difference
+    with the reference row, the reliable basin), the per-scene table, then the verdicts and the
+    rule, as Markdown: the README's study tables are pasted from it."""
     summary = doc["configurations"]
     n_cells = len(doc["cells"])
     diffs = {c["treatment"]: c["difference"] for c in doc["comparisons"]}
     reference = doc["reference"]
     rows = []
     for label, c in summary.items():
-        rows.append([label, f"{c['trials']}", percent_interval(c["success_interval"]), percent_interval(c["success_rate_over_cells"]),
+        rows.append([label, percent_interval(c["success_interval"]),
                      "reference" if label == reference else percent_interval(diffs[label], signed=True),
                      f"{c['median_final_rot_deg']:.3f} deg, {100 * c['median_final_trans_m']:.2f} cm",
                      " / ".join(reliable_basin(c, k) for k in KINDS)])
-    head = ["configuration", "trials", "success (Wilson 95 %)", f"mean over {n_cells} cells (bootstrap 95 %)",
-            f"paired difference vs {reference}", "median final error",
-            f"reliable basin: rotation / translation / combined (Wilson low >= {RELIABLE_SUCCESS:.0%})"]
+    head = ["configuration", f"success, mean over {n_cells} cells (95 % t)", f"paired difference vs {reference} (points)",
+            "median final error (pooled)", f"reliable basin: rotation / translation / combined (lower bound >= {RELIABLE_SUCCESS:.0%})"]
     text = (f"{title}\n\n" if title else "") + f"Cells: {', '.join(doc['cells'])}.\n\n" + markdown_table(head, rows)
     scenes = list(next(iter(summary.values()))["scenes"])
     if len(scenes) > 1:
-        text += "\n" + markdown_table(["configuration"] + [f"success, {sc} (Wilson 95 %)" for sc in scenes],
+        text += "\n" + markdown_table(["configuration"] + [f"success, {sc} ({summary[reference]['scenes'][sc]['cells']} cells, 95 % t)" for sc in scenes],
                                       [[label] + [percent_interval(c["scenes"][sc]["success_interval"]) for sc in scenes] for label, c in summary.items()])
     if doc.get("verdicts"):
         text += "\n" + markdown_table(*verdict_rows(doc["verdicts"], scale=100, unit=" points"))
@@ -267,10 +304,10 @@ def summary_markdown(doc: dict[str, Any], title: str = "") -> str:
 
 
 def configuration_lines(doc: dict[str, Any]) -> list[str]:
-    """The lines ``docvo study`` prints for a :func:`write_study` document: each row's pooled success
-    with its Wilson 95 % interval and its median final errors."""
+    """The lines ``docvo study`` prints for a :func:`write_study` document: each row's success over
+    cells with its 95 % t interval and its median final errors."""
     cells = doc["cells"]
-    lines = [f"pooled over {len(cells)} cell{'s' if len(cells) != 1 else ''} ({', '.join(cells)}); success with a Wilson 95 % interval:"]
+    lines = [f"over {len(cells)} cell{'s' if len(cells) != 1 else ''} ({', '.join(cells)}); success, mean over cells (95 % t):"]
     for label, c in doc["configurations"].items():
         lines.append(f"  {label:<34} success {Interval.from_dict(c['success_interval']).format('.1f', scale=100, unit=' %'):<26} "
                      f"median final error {c['median_final_rot_deg']:.3f} deg, {c['median_final_trans_m']:.4f} m")

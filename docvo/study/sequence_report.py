@@ -1,5 +1,5 @@
 """Outputs of the whole-sequence presets (``ablation``, ``optimizers-sequence``) over a campaign:
-every row's RTE, RRE and ATE as the mean over cells with a BCa bootstrap 95 % interval, and paired
+every row's RTE, RRE and ATE as the mean over cells with its 95 % t interval, and paired
 differences between rows by cell (lower is better for every metric, so a positive oriented
 difference means the treatment row is better)."""
 
@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from typing import Any, Sequence
 
-from docvo.study.intervals import Interval, bootstrap_interval, paired_difference
+from docvo.study.intervals import Interval, paired_difference, t_interval
 from docvo.study.tables import markdown_table, verdict_lines
 
 #: The sequence metrics: name -> (label, format).
@@ -27,7 +27,7 @@ def metric_value(row: dict[str, Any], metric: str) -> float:
 
 def summarise_sequences(cells: Sequence[tuple[str, dict[str, dict[str, Any]]]]) -> dict[str, Any]:
     """``[(cell key, {row label: evaluation dict})]`` -> per row: the per-cell metrics and their mean
-    with a bootstrap interval over cells.  Every cell must have the same rows."""
+    with its t interval over cells (one scene: no strata).  Every cell must have the same rows."""
     if not cells:
         raise ValueError("summarise_sequences: no cells")
     labels = list(cells[0][1])
@@ -38,7 +38,7 @@ def summarise_sequences(cells: Sequence[tuple[str, dict[str, dict[str, Any]]]]) 
     for label in labels:
         per_cell = {key: {m: metric_value(rows[label], m) for m in SEQUENCE_METRICS} for key, rows in cells}
         out[label] = {
-            "metrics": {m: bootstrap_interval([v[m] for v in per_cell.values()]).to_dict() for m in SEQUENCE_METRICS},
+            "metrics": {m: t_interval([v[m] for v in per_cell.values()]).to_dict() for m in SEQUENCE_METRICS},
             "cells": per_cell,
         }
     return out
@@ -58,13 +58,13 @@ def compare_rows(summary: dict[str, Any], pairs: Sequence[tuple[str, str]]) -> l
 
 
 def cell_values(summary: dict[str, Any], metric: str) -> dict[str, list[float]]:
-    """``row -> [metric per cell]`` (for :func:`docvo.study.verdicts.judge`)."""
+    """``row -> [metric per cell]`` (for :func:`docvo.study.verdicts.claim_tests`)."""
     return {label: [v[metric] for v in s["cells"].values()] for label, s in summary.items()}
 
 
 def sequence_markdown(summary: dict[str, Any], cells: Sequence[str], title: str = "") -> str:
     """Each row's mean metrics with their intervals, as a Markdown table."""
-    head = ["row"] + [f"{name}, mean over {len(cells)} cells (95 %)" for name, _ in SEQUENCE_METRICS.values()]
+    head = ["row"] + [f"{name}, mean over {len(cells)} cells (95 % t)" for name, _ in SEQUENCE_METRICS.values()]
     rows = [[label] + [Interval.from_dict(s["metrics"][m]).format(fmt) for m, (_, fmt) in SEQUENCE_METRICS.items()]
             for label, s in summary.items()]
     return (f"{title}\n\n" if title else "") + f"Cells: {', '.join(cells)}.\n\n" + markdown_table(head, rows)
@@ -72,10 +72,10 @@ def sequence_markdown(summary: dict[str, Any], cells: Sequence[str], title: str 
 
 def per_scene_lines(per_scene: dict[str, Any]) -> list[str]:
     """The lines ``docvo study`` prints for a whole-sequence preset: per scene, each row's mean RTE
-    and ATE over the cells with their bootstrap intervals, then the scene's verdicts (if any)."""
+    and ATE over the cells with their t intervals, then the scene's verdicts (if any)."""
     lines = []
     for scene, v in per_scene.items():
-        lines.append(f"{scene}: mean over {len(v['cells'])} cells with a bootstrap 95 % interval:")
+        lines.append(f"{scene}: mean over {len(v['cells'])} cells (95 % t):")
         for label, r in v["rows"].items():
             lines.append(f"  {label:<44} RTE {Interval.from_dict(r['metrics']['rte_percent']).format('.3g', unit=' %')}  "
                          f"ATE {Interval.from_dict(r['metrics']['ate_rmse_m']).format('.3g', unit=' m')}")

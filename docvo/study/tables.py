@@ -27,19 +27,35 @@ METRIC_LABELS = {
 }
 
 
+def _p(v: float) -> str:
+    return f"{v:.2g}" if v >= 1e-4 else "< 1e-4"
+
+
 def verdict_rows(verdicts: Sequence[dict[str, Any]], scale: float = 1.0, unit: str = "") -> tuple[list[str], list[list[str]]]:
-    """Head and rows of a verdict table: claim, metric, the paired difference oriented so that
-    positive favours the paper (times ``scale``, with ``unit``), the margin, and the verdict."""
-    head = ["claim (paper)", "metric", "treatment vs baseline", "difference, positive = as the paper says (95 %)", "margin", "verdict"]
+    """Head and rows of a verdict table (records of :func:`docvo.study.verdicts.judge_family`):
+    claim, where it was tested, metric and role, the paired difference oriented so that positive
+    favours the paper (times ``scale``, with ``unit``) with its 95 % interval, the margin, the
+    adjusted p-value and the verdict (exploratory verdicts are marked so)."""
+    head = ["claim (paper)", "where", "metric (role)", "treatment vs baseline", "difference, positive = as the paper says (95 %)",
+            "margin", "p (adjusted)", "verdict"]
     rows = []
     for v in verdicts:
         s = v.get("scale", scale)
-        rows.append([v["statement"] or v["claim"], METRIC_LABELS.get(v["metric"], v["metric"]), f"{v['treatment']} vs {v['baseline']}",
+        label = f"**{v['verdict']}**" if v["confirmatory"] else f"{v['verdict']} (exploratory)"
+        rows.append([v["statement"] or v["claim"], v["where"] or "-", f"{METRIC_LABELS.get(v['metric'], v['metric'])} ({v['role']})",
+                     f"{v['treatment']} vs {v['baseline']}",
                      Interval.from_dict(v["difference"]).format("+.3g", scale=s, unit=v.get("unit", unit)),
-                     f"{v['margin'] * s:.3g}" if v["margin"] else "-", f"**{v['verdict']}**"])
+                     f"{v['margin'] * s:.3g}", f"{_p(v['p_adjusted'])} ({v['adjustment']}, {v['family_size']})", label])
     return head, rows
 
 
 def verdict_lines(verdicts: Sequence[dict[str, Any]], indent: str = "") -> list[str]:
-    """One line per verdict, as ``docvo study`` prints it: ``verdict: CLAIM [METRIC]: VERDICT``."""
-    return [f"{indent}verdict: {v['statement'] or v['claim']} [{v['metric']}]: {v['verdict']}" for v in verdicts]
+    """One line per verdict, as ``docvo study`` prints it:
+    ``verdict: CLAIM [METRIC, ROLE, WHERE]: VERDICT (p adj P)``, exploratory ones marked."""
+    lines = []
+    for v in verdicts:
+        where = f", {v['where']}" if v["where"] else ""
+        mark = "" if v["confirmatory"] else " (exploratory: seeds below the confirmatory range)"
+        lines.append(f"{indent}verdict: {v['statement'] or v['claim']} [{v['metric']}, {v['role']}{where}]: {v['verdict']} "
+                     f"(p adj {_p(v['p_adjusted'])}){mark}")
+    return lines

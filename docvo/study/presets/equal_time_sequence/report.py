@@ -9,14 +9,14 @@ from pathlib import Path
 from typing import Any
 
 from docvo.data.atomic import prepare_output_dir, write_bytes_atomic, write_json_atomic
-from docvo.study.intervals import Interval, bootstrap_interval
+from docvo.study.intervals import Interval, t_interval
 from docvo.study.presets.equal_time_sequence.cell import ROWS, row_label
 from docvo.study.presets.optimizers.report import paired_adam_rows
 from docvo.study.presets.optimizers_sequence.cell import SEQUENCE_NOISE
 from docvo.study.sequence_report import cell_values, per_scene_lines, summarise_sequences
 from docvo.study.settings import PresetSettings, StudyScene, settings_record
 from docvo.study.tables import markdown_table, verdict_rows
-from docvo.study.verdicts import RULE, Claim, judge
+from docvo.study.verdicts import RULE, Claim, ClaimTest
 from docvo.viz.study_plots import plot_accuracy_against_time
 
 #: Adam with 100 iterations is there to take at least as long as the second-order rows at batch 1
@@ -51,7 +51,7 @@ def equal_time_verdicts(summary: dict[str, Any], noise: str) -> tuple[dict[str, 
             margin = MARGIN_SHARE * summary[row_label(noise, adam)]["metrics"][m]["estimate"]
             claim = Claim(name=f"{row} beats Adam per second", statement=f"{noise}: {row} beats Adam at equal wall time",
                           metric=m, treatment=row_label(noise, row), baseline=row_label(noise, adam), better="lower", margin=float(margin))
-            verdicts.append(judge(claim, values[m]))
+            verdicts.append(ClaimTest(claim, values[m][claim.treatment], values[m][claim.baseline], where=noise))
     return pairs, verdicts
 
 
@@ -61,7 +61,7 @@ def summarise_scene(cells: list[tuple[str, dict[str, Any]]]) -> dict[str, Any]:
     summary = summarise_sequences(cells)
     for label in summary:
         per_cell = [rows[label]["seconds_per_frame"] for _, rows in cells]
-        summary[label]["seconds_per_frame"] = bootstrap_interval(per_cell).to_dict() if len(per_cell) > 1 else \
+        summary[label]["seconds_per_frame"] = t_interval(per_cell).to_dict() if len(per_cell) > 1 else \
             Interval(estimate=float(per_cell[0]), low=float("nan"), high=float("nan"), n=1, method="one value").to_dict()
         summary[label].update({k: cells[0][1][label][k] for k in ("noise", "row")})
     return summary

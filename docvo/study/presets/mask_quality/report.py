@@ -1,5 +1,5 @@
 """The ``mask-quality`` report: per scene variant, every mask's precision and recall and every
-phenomenon's share as means over cells with bootstrap intervals (``mask_quality.{json,md,png}``)."""
+phenomenon's share as means over cells with t intervals (``mask_quality.{json,md,png}``)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from docvo.data.atomic import prepare_output_dir, write_bytes_atomic, write_json_atomic
-from docvo.study.intervals import bootstrap_interval
+from docvo.study.intervals import t_interval
 from docvo.study.mask_scoring import D_MAX_M, d_max_tag, rates
 from docvo.study.settings import PresetSettings, StudyScene, settings_record
 from docvo.study.tables import markdown_table
@@ -35,7 +35,7 @@ def _interval(values: list[float]) -> dict[str, Any]:
     finite = [v for v in values if np.isfinite(v)]
     if not finite:
         return {"estimate": None, "low": None, "high": None, "n": 0, "cells_defined": 0, "cells": len(values)}
-    return {**bootstrap_interval(finite).to_dict(), "cells_defined": len(finite), "cells": len(values)}
+    return {**t_interval(finite).to_dict(), "cells_defined": len(finite), "cells": len(values)}
 
 
 def summarise(done: list[tuple[StudyScene, dict[str, Any]]]) -> dict[str, Any]:

@@ -17,7 +17,7 @@ CLAIMS = (
     Claim(name="truncation helps", statement="truncation helps (Table III: (d) -> (f))", metric="success_rate",
           treatment="truncated L1 (default)", baseline="loss: L1", better="higher", margin=0.02),
     Claim(name="SSIM about as good", statement="SSIM is about as good as truncated L1 (Table III: (e) vs (f))", metric="success_rate",
-          treatment="loss: SSIM + L1", baseline="truncated L1 (default)", better="higher", kind="equivalent", margin=0.05),
+          treatment="loss: SSIM + L1", baseline="truncated L1 (default)", better="higher", kind="non-inferiority", margin=0.05),
 )
 
 
