@@ -64,6 +64,9 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--report-only", action="store_true",
                    help="compute nothing: write the report again from the cells stored in OUT/cells/ by a run with the same settings "
                         "(an error lists the cells that are missing)")
+    p.add_argument("--plan", action="store_true",
+                   help="as --report-only, then print how many cells each claim needs for 80 %% power at its margin, from "
+                        "these (pilot) cells' per-cell differences")
     p.add_argument("--out", default=None, help="output directory (default: out/study/PRESET)")
 
 
@@ -80,11 +83,17 @@ def run(args: argparse.Namespace) -> int:
                               sequence_frames=args.sequence_frames, methods=tuple(args.method), progress=not args.no_progress)
     execution = Execution(workers=args.workers, scheduler=args.scheduler, progress=not args.no_progress)
     out = args.out or f"out/study/{args.preset}"
-    if args.report_only:
+    if args.report_only or args.plan:
         doc = report_preset(args.preset, out, settings)
     else:
         doc = run_preset(args.preset, out, settings, execution)
     print_summary(args.preset, doc)
+    if args.plan:
+        from docvo.study.plan import plan_lines
+
+        print("plan (cells for 80 % power at each claim's margin, two-sided t at the family's Bonferroni level):")
+        for line in plan_lines(doc):
+            print(line)
     print(f"outputs in {out}/ (wall time {time.perf_counter() - started:.0f} s)")
     failures = doc.get("method_failures", [])
     for f in failures[:20]:
