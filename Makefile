@@ -11,7 +11,7 @@ PIP := $(PY) -m pip
 TORCH_INDEX_URL ?=
 VENV_FLAGS ?=
 
-.PHONY: demo test notebooks bench checkpoint clean-venv
+.PHONY: demo test notebooks bench checkpoint confirmatory clean-venv
 
 define make_venv
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV_FLAGS) $(VENV)
@@ -64,6 +64,27 @@ checkpoint: $(VENV)/.runtime
 		--val $(CKPT_DATA)/street_s4 --config tiny --steps 1000 --seed 0 --threads 1 --out $(CKPT_RUN)
 	mkdir -p checkpoints/tiny_street
 	for f in networks.pt config.json history.json; do cp $(CKPT_RUN)/$$f checkpoints/tiny_street/$$f.tmp && mv checkpoints/tiny_street/$$f.tmp checkpoints/tiny_street/$$f; done
+
+# The README's verdicts: every study on the confirmatory seeds (1000 and up, which nothing else
+# uses), one campaign each into $(CONFIRM_OUT)/PRESET. Hours on two cores: run it in the
+# background; cells are kept in each OUT/cells/, so rerunning `make confirmatory` continues where a
+# stopped run left off, and `docvo study ... --report-only` redraws a report from them.
+# `make -k confirmatory` goes on past a study whose hypotheses failed (exit 1).
+CONFIRM_SEEDS ?= 1000-1015
+CONFIRM_OUT ?= out/confirmatory
+WORKERS ?= 2
+STUDY := $(VENV)/bin/docvo study --seeds $(CONFIRM_SEEDS) --workers $(WORKERS) --no-progress
+confirmatory: $(VENV)/.runtime
+	$(STUDY) --preset basin --scene street room --out $(CONFIRM_OUT)/basin
+	$(STUDY) --preset sweeps --out $(CONFIRM_OUT)/sweeps
+	$(STUDY) --preset masks --out $(CONFIRM_OUT)/masks
+	$(STUDY) --preset lr --tuning-seeds 100-107 --out $(CONFIRM_OUT)/lr
+	$(STUDY) --preset optimizers --out $(CONFIRM_OUT)/optimizers
+	$(STUDY) --preset mask-quality --size 416x128 --out $(CONFIRM_OUT)/mask-quality
+	$(STUDY) --preset equal-time-sequence --out $(CONFIRM_OUT)/equal-time-sequence
+	$(STUDY) --preset ablation --scene street street-occluders street-traffic street-busy street-glossy street-exposure \
+		--out $(CONFIRM_OUT)/ablation
+	$(STUDY) --preset optimizers-sequence --out $(CONFIRM_OUT)/optimizers-sequence
 
 clean-venv:
 	rm -rf $(VENV)
