@@ -16,8 +16,9 @@ from typing import Any
 from docvo.cli import render
 from docvo.cli.options import (
     add_correction_options, add_output_options, add_render_options, add_source_options, experiment_settings, print_result,
-    set_threads,
+    set_threads, source_inputs,
 )
+from docvo.data.run_directory import check_apart, sub_run
 from docvo.networks.config import SHIPPED_CHECKPOINT
 from docvo.vo.default_rows import METHODS
 
@@ -75,6 +76,8 @@ def run(args: argparse.Namespace) -> int:
 
     started = time.perf_counter()
     set_threads(args.threads)
+    networks = None if args.no_networks else args.network_checkpoint
+    check_apart(args.out, [("--data", args.data), ("--network-checkpoint", networks), *source_inputs(args).items()])
     settings = experiment_settings(args, METHODS)
     if args.frames < 3:  # checked before rendering: DOC+ needs three frames
         raise ValueError(f"--frames must be >= 3 for the demo (DOC+ uses three frames), got {args.frames}")
@@ -93,7 +96,9 @@ def run(args: argparse.Namespace) -> int:
 
     started = time.perf_counter()
     print(f"\nrunning the Pose-CNN alone, then DOC and DOC+ from its poses on Depth-CNN and exact depth ({checkpoint})")
-    rows = run_network_rows(seq, settings, checkpoint, Path(args.out) / "networks")
+    # the rows are a run of their own in OUT/networks, which the demo's next run replaces (docvo.data.run_directory)
+    with sub_run(args.out, "networks", "network-rows") as target:
+        rows = run_network_rows(seq, settings, checkpoint, target)
     print()
     print(rows.table())
     print(f"\noutputs in {Path(args.out) / 'networks'}/ (wall time {time.perf_counter() - started:.0f} s)")

@@ -194,6 +194,15 @@ def add_source_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--depth-scale-bias", type=float, default=run["depth_scale_bias"], help="noisy depth: maps scaled by 1 + this")
 
 
+def source_inputs(args: argparse.Namespace) -> dict[str, str | None]:
+    """The files and folders that :func:`add_source_options`' options read (option -> path, None when
+    unused), which the output folder must stay apart from."""
+    def path(spec: str, prefix: str) -> str | None:
+        return spec[len(prefix):] if spec.startswith(prefix) else None
+
+    return {"--checkpoint": args.checkpoint, "--depth": path(args.depth, "dir:"), "--init": path(args.init, "file:")}
+
+
 def add_lengths_and_align(p: argparse.ArgumentParser) -> None:
     """KITTI segment lengths and the ATE alignment (``docvo run``, ``demo`` and ``eval``)."""
     p.add_argument("--lengths", type=float, nargs="+", default=None,

@@ -26,7 +26,7 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
-#: Files that mark a folder as a render, for renders written before run manifests.
+#: The files of a render written before run manifests, named when such a folder is refused.
 RENDER_SIGNATURE = ("meta.json", "poses.txt")
 
 

@@ -8,7 +8,8 @@ from pathlib import Path
 from typing import Any
 
 from docvo.cli.options import (add_correction_options, add_output_options, add_source_options, experiment_settings,
-                               non_negative_int, positive_int, print_result, set_threads)
+                               non_negative_int, positive_int, print_result, set_threads, source_inputs)
+from docvo.data.run_directory import check_apart
 from docvo.vo.default_rows import METHODS
 
 HELP = "run none / DOC / DOC+ over a sequence"
@@ -53,6 +54,7 @@ def run(args: argparse.Namespace) -> int:
 
     started = time.perf_counter()
     set_threads(args.threads)
+    check_apart(args.out, [("DATA", None if args.data == ANALYTIC else args.data), *source_inputs(args).items()])
     settings = experiment_settings(args, args.method)
     seq = load(args.data, args.frames, args.working_size, args.seed)
     if "summary" in seq.meta:  # the real-data loaders say what they kept

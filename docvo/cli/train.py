@@ -38,6 +38,7 @@ def run(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
     from docvo.data.layouts import open_sequence
+    from docvo.data.run_directory import check_apart
     from docvo.training.config import preset
     from docvo.training.trainer import train
 
@@ -45,6 +46,7 @@ def run(args: argparse.Namespace) -> int:
                  "num_threads": args.threads}
     config = replace(preset(args.config), **{k: v for k, v in overrides.items() if v is not None})
     metadata = {"preset": args.config, "data": [str(p) for p in args.data], "val": [str(p) for p in (args.val or [])]}
+    check_apart(args.out, [*(("--data", p) for p in args.data), *(("--val", p) for p in args.val or ())])
     sequences = [open_sequence(p) for p in args.data]
     val = [open_sequence(p) for p in args.val] if args.val else None
     result = train(config, sequences, args.out, val_sequences=val, resume=args.resume, progress=not args.no_progress,

@@ -32,8 +32,10 @@ Given ``OUT``, :func:`owned_output` decides where the run writes:
 
 ``OUT.old`` and ``OUT.new`` are docvo's only when their own manifest says so (a complete run of this
 command for ``OUT.old``, a run of this command for ``OUT.new``); a user's ``res.old/`` is refused,
-never renamed or removed.  A sub-folder with a manifest of its own (``docvo demo``'s ``networks/``)
-is judged and deleted by that manifest.  Hidden temporaries of :mod:`docvo.data.atomic`
+never renamed or removed.  A run that adds a run of its own to a complete one (``docvo demo``'s
+network rows in ``OUT/networks``, :func:`sub_run`) names it in the parent's manifest (``"runs"``:
+folder -> command) first; such a sub-folder is judged and deleted by its own manifest, any other
+one (a render put into a run's folder) is foreign.  Hidden temporaries of :mod:`docvo.data.atomic`
 (``.NAME.XXXXXXXX.tmp``) are docvo's.  :func:`check_apart` refuses an output folder that is, lies
 inside, or contains one of the command's inputs.
 
@@ -57,7 +59,7 @@ import sys
 import threading
 from contextlib import contextmanager
 from pathlib import Path
-from typing import IO, Any, Iterator, Mapping
+from typing import IO, Any, Iterable, Iterator, Mapping
 
 from docvo.data.atomic import prepare_output_dir, write_json_atomic
 
@@ -103,24 +105,32 @@ def _parents(listed: set[str]) -> set[str]:
     return out
 
 
-def _walk(folder: Path, listed: set[str], keep: tuple[str, ...], prefix: str = "") -> Iterator[tuple[Path, bool]]:
+def _sub_runs(manifest: dict[str, Any]) -> dict[str, str]:
+    """The sub-runs a manifest names (folder name -> command), with the ``.new``/``.old`` siblings they make."""
+    runs = manifest.get("runs")
+    named = {k: v for k, v in runs.items() if isinstance(k, str) and isinstance(v, str)} if isinstance(runs, dict) else {}
+    return {f"{name}{suffix}": command for name, command in named.items() for suffix in ("", ".new", ".old")}
+
+
+def _walk(folder: Path, manifest: dict[str, Any], listed: set[str], keep: tuple[str, ...],
+          prefix: str = "") -> Iterator[tuple[Path, bool]]:
     """``(entry, ours)`` for each entry of ``folder`` (sorted, depth first, a folder after what it
     holds): ``ours`` when the manifest lists it, it is a temporary of an atomic write, or it lies in a
-    sub-folder docvo wrote; a sub-folder with its own manifest is judged by that one.  Kept
-    sub-folders and the manifest and journal themselves are not visited."""
-    parents = _parents(listed)
+    sub-folder docvo wrote; a sub-run the manifest names (:func:`sub_run`) is judged by its own
+    manifest.  Kept sub-folders and the manifest and journal themselves are not visited."""
+    parents, runs = _parents(listed), _sub_runs(manifest) if not prefix else {}
     for entry in sorted(folder.iterdir()):
         rel = prefix + entry.name
         if not prefix and entry.name in (MANIFEST, JOURNAL, *keep):
             continue
         if entry.is_dir() and not entry.is_symlink():
             if rel + "/" in parents:
-                yield from _walk(entry, listed, keep, rel + "/")
+                yield from _walk(entry, manifest, listed, keep, rel + "/")
                 yield entry, True
                 continue
-            nested = _manifest(entry)
-            if nested is not None:
-                yield from _walk(entry, _listed(entry, nested), tuple(nested.get("keep") or ()))
+            nested = _manifest(entry) if rel in runs else None
+            if nested is not None and nested["command"] == runs[rel]:
+                yield from _walk(entry, nested, _listed(entry, nested), tuple(nested.get("keep") or ()))
                 yield entry, True
                 continue
             yield entry, False
@@ -128,13 +138,13 @@ def _walk(folder: Path, listed: set[str], keep: tuple[str, ...], prefix: str = "
             yield entry, rel in listed or bool(_TEMPORARY.fullmatch(entry.name))
 
 
-def _first_foreign(folder: Path, listed: set[str], keep: tuple[str, ...]) -> Path | None:
-    return next((entry for entry, ours in _walk(folder, listed, keep) if not ours), None)
+def _first_foreign(folder: Path, manifest: dict[str, Any], keep: tuple[str, ...]) -> Path | None:
+    return next((entry for entry, ours in _walk(folder, manifest, _listed(folder, manifest), keep) if not ours), None)
 
 
-def _delete_listed(folder: Path, listed: set[str], keep: tuple[str, ...]) -> None:
+def _delete_listed(folder: Path, manifest: dict[str, Any], keep: tuple[str, ...]) -> None:
     """Delete what ``_walk`` calls ours (files, then the folders they leave empty); the rest stays."""
-    for entry, ours in list(_walk(folder, listed, keep)):
+    for entry, ours in list(_walk(folder, manifest, _listed(folder, manifest), keep)):
         if not ours:
             continue
         if entry.is_dir() and not entry.is_symlink():
@@ -151,8 +161,7 @@ def _remove_run(folder: Path, keep: tuple[str, ...]) -> None:
     """Delete the run in ``folder`` (kept folders already moved out): what its manifest lists, then
     the manifest and the folder once nothing else is left (anything else stays, and the next run
     names it)."""
-    manifest = _manifest(folder) or {}
-    _delete_listed(folder, _listed(folder, manifest), keep)
+    _delete_listed(folder, _manifest(folder) or {}, keep)
     if all(p.name in (MANIFEST, JOURNAL) for p in folder.iterdir()):
         shutil.rmtree(folder)
 
@@ -169,12 +178,13 @@ def _foreign_message(folder: Path, manifest: dict[str, Any] | None, command: str
     if manifest["command"] != command:
         return (f"{folder} holds the output of docvo {manifest['command']}, not of docvo {command}; "
                 f"a {command} does not replace it: choose another folder")
-    foreign = _first_foreign(folder, _listed(folder, manifest), keep)
+    foreign = _first_foreign(folder, manifest, keep)
     if foreign is None:
         return None
     older = "" if "files" in manifest else f" (its {MANIFEST} lists no files: it was written by an older docvo)"
-    return (f"{folder} holds {foreign.relative_to(folder)}, which docvo {command} did not write{older}; "
-            f"move that file away or choose another folder (docvo deletes only what it wrote)")
+    name = foreign.relative_to(folder)
+    return (f"{folder} holds {name}, which docvo {command} did not write{older}; move {name} away or choose another "
+            "folder (docvo deletes only what it wrote)")
 
 
 def _link_or_copy(source: str, target: str) -> None:
@@ -294,9 +304,11 @@ def _recording(root: Path, keep: tuple[str, ...]) -> Iterator[_Recorder]:
         recorder.close()
 
 
-def _mark(folder: Path, command: str, status: str, keep: tuple[str, ...], files: list[str]) -> None:
+def _mark(folder: Path, command: str, status: str, keep: tuple[str, ...], files: list[str],
+          runs: Mapping[str, str] | None = None) -> None:
     # no time or process id: two identical runs must write identical folders
-    write_json_atomic(folder / MANIFEST, {"command": command, "status": status, "keep": list(keep), "files": files})
+    write_json_atomic(folder / MANIFEST, {"command": command, "status": status, "keep": list(keep), "files": files,
+                                          **({"runs": dict(sorted(runs.items()))} if runs else {})})
 
 
 def _recover_swap(out: Path, new: Path, old: Path, command: str, keep: tuple[str, ...]) -> None:
@@ -329,12 +341,12 @@ def _recover_swap(out: Path, new: Path, old: Path, command: str, keep: tuple[str
         _remove_run(new, keep)    # a rerun that never completed
 
 
-def check_apart(out: str | os.PathLike[str], inputs: Mapping[str, str | os.PathLike[str] | None]) -> None:
+def check_apart(out: str | os.PathLike[str], inputs: Iterable[tuple[str, str | os.PathLike[str] | None]]) -> None:
     """:class:`OutputFolderError` when output folder ``out`` is, lies inside or contains one of
-    ``inputs`` (what names it, e.g. ``"DATA"`` or ``"--checkpoint"`` -> its path; None is skipped), naming both
-    paths: a run would write into its own input, or replace it with its output."""
+    ``inputs`` (``(what names it, its path)``, e.g. ``("DATA", "seq")``, ``("--checkpoint", None)``: None is
+    skipped), naming both paths: a run would write into its own input, or replace it with its output."""
     o = Path(os.path.realpath(out))
-    for name, path in inputs.items():
+    for name, path in inputs:
         if path is None:
             continue
         i = Path(os.path.realpath(path))
@@ -365,7 +377,7 @@ def owned_output(directory: str | os.PathLike[str], command: str, signature: tup
         if manifest.get("status") == "complete":
             target = new
         else:                     # an earlier run that did not finish: nothing complete to keep
-            _delete_listed(out, _listed(out, manifest), keep)
+            _delete_listed(out, manifest, keep)
     prepare_output_dir(target)
     if target == new:
         for name in keep:
@@ -386,3 +398,19 @@ def owned_output(directory: str | os.PathLike[str], command: str, signature: tup
         for name in keep:
             _merge(old / name, out / name, replace=False)
         _remove_run(old, keep)
+
+
+@contextmanager
+def sub_run(parent: str | os.PathLike[str], name: str, command: str) -> Iterator[Path]:
+    """:func:`owned_output` of ``parent/name`` for a ``command`` run that belongs to the complete run in
+    ``parent`` (``docvo demo``'s network rows in ``OUT/networks``): named in the parent's manifest
+    (``"runs"``) before it starts, so that the parent's rerun replaces it, judged by its own manifest,
+    while a folder put there by anyone else stays foreign to the parent."""
+    folder = Path(os.path.abspath(parent))
+    manifest = _manifest(folder)
+    if manifest is None or manifest.get("status") != "complete":
+        raise OutputFolderError(f"{folder} holds no complete docvo run to add a {command} run to")
+    runs = {**manifest.get("runs", {}), name: command}
+    _mark(folder, manifest["command"], "complete", tuple(manifest.get("keep") or ()), list(manifest.get("files") or []), runs)
+    with owned_output(folder / name, command) as target:
+        yield target

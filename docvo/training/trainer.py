@@ -33,6 +33,7 @@ from torch.utils.data import default_collate
 from tqdm import tqdm
 
 from docvo.data.atomic import prepare_output_dir, write_json_atomic
+from docvo.data.run_directory import OutputFolderError
 from docvo.errors import DataFormatError
 from docvo.memory import BYTES_PER_PIXEL_TRAINING, check_memory
 from docvo.networks.checkpoint import load_checkpoint, save_checkpoint
@@ -134,9 +135,13 @@ def _train(
         limit_threads(config.num_threads)
     ckpt_path = out / CHECKPOINT
     if info.is_main:
-        prepare_output_dir(out)
         if ckpt_path.exists() and not resume:
             raise FileExistsError(f"{ckpt_path} exists: pass resume=True or choose another output directory")
+        found = next(iter(sorted(out.iterdir())), None) if out.is_dir() else None
+        if found is not None and not resume:  # a new training writes config.json and history.json: never over a user's
+            raise OutputFolderError(f"{out} is not empty (it holds {found.name}): a new training needs a new or empty "
+                                    "output directory; choose another one, or move its files away")
+        prepare_output_dir(out)
         if resume and not ckpt_path.exists():
             raise FileNotFoundError(f"nothing to resume: {ckpt_path} does not exist")
     barrier(info)
