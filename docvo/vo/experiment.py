@@ -35,7 +35,7 @@ from docvo.vo.pipeline import RunResult, run_sequence
 from docvo.vo.pose_sources import NetworkPoses, PoseSource, pose_source_from_spec
 from docvo.vo.settings import ExperimentSettings
 
-#: The file that marks a folder as a run's output, for folders written before run manifests.
+#: The file of a run's output written before run manifests, named when such a folder is refused.
 RUN_SIGNATURE = ("metrics.json",)
 
 
@@ -124,7 +124,7 @@ def run_experiment(
         runs: dict[str, RunResult] = {}
         evaluations: dict[str, EvaluationResult] = {}
         for method in settings.methods:
-            runs[method] = _run_method(seq, method, depth, init, n, settings, TrajectoryCheckpoint(out, method, seq.meta, times))
+            runs[method] = _run_method(seq, method, depth, init, n, settings, TrajectoryCheckpoint(out, method, seq.meta, times, settings.methods))
             if gt is not None:
                 evaluations[method] = evaluate(gt, runs[method].poses, lengths, settings.alignment)
             log(_run_line(labels[method], runs[method], evaluations.get(method)))

@@ -1,7 +1,7 @@
 """What a run leaves in its output directory (file names are fixed so scripts can find them):
 
 * ``trajectory_<method>.kitti.txt`` and ``trajectory_<method>.tum.txt`` (``<method>`` = ``none``,
-  ``doc``, ``doc_plus``): the estimate ``T_e_c``, rewritten atomically during the run (checkpoints)
+  ``doc``, ``doc_plus``, a plug-in's ``mod_Name``: :func:`method_slug`): the estimate ``T_e_c``, rewritten atomically during the run (checkpoints)
   and once at the end; ``ground_truth.kitti.txt`` / ``.tum.txt`` in the same first-camera frame.
 * ``metrics.json``: per method RTE, RRE, ATE, RPE (:meth:`EvaluationResult.to_dict`) with speed and
   fallback counts, the segment lengths, every parameter and the seed (atomic).
@@ -17,9 +17,10 @@ has them, else ``i / fps`` with ``fps`` from the sequence metadata, else 10 Hz.
 
 from __future__ import annotations
 
+import hashlib
 import re
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -36,9 +37,7 @@ from docvo.vo.pipeline import RunResult
 DEFAULT_FPS = 10.0
 
 
-def method_slug(method: str) -> str:
-    """File-name form of a method: ``doc+`` -> ``doc_plus``; an import path ``dir/mod.py:Name`` or
-    ``pkg.mod:Name`` -> ``mod_Name`` (characters outside ``[A-Za-z0-9_.-]`` become ``_``)."""
+def _plain_slug(method: str) -> str:
     if ":" in method:
         module, name = method.rsplit(":", 1)
         stem = module.replace("\\", "/").rsplit("/", 1)[-1]
@@ -47,10 +46,22 @@ def method_slug(method: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", method.replace("+", "_plus"))
 
 
-def trajectory_paths(out_dir: str | Path, name: str) -> tuple[Path, Path]:
-    """``(kitti, tum)`` paths of trajectory ``name`` (a method or ``ground_truth``)."""
+def method_slug(method: str, methods: Sequence[str] = ()) -> str:
+    """File-name form of ``method`` among the run's ``methods``: ``doc+`` -> ``doc_plus``; an import path
+    ``dir/mod.py:Name`` or ``pkg.mod:Name`` -> ``mod_Name`` (characters outside ``[A-Za-z0-9_.-]``
+    become ``_``), with ``_`` and 8 hex digits of the spec's SHA-256 appended when another of ``methods``
+    has the same form (``a/m.py:M`` and ``b/m.py:M``), so that no two methods share a file.  A
+    built-in's name never changes."""
+    slug = _plain_slug(method)
+    if ":" in method and any(m != method and _plain_slug(m) == slug for m in methods):
+        slug += "_" + hashlib.sha256(method.encode("utf-8")).hexdigest()[:8]
+    return slug
+
+
+def trajectory_paths(out_dir: str | Path, name: str, methods: Sequence[str] = ()) -> tuple[Path, Path]:
+    """``(kitti, tum)`` paths of trajectory ``name`` (a method of the run's ``methods``, or ``ground_truth``)."""
     out = Path(out_dir)
-    stem = name if name == "ground_truth" else f"trajectory_{method_slug(name)}"
+    stem = name if name == "ground_truth" else f"trajectory_{method_slug(name, methods)}"
     return out / f"{stem}.kitti.txt", out / f"{stem}.tum.txt"
 
 
@@ -70,8 +81,9 @@ def timestamps(n: int, meta: Mapping[str, Any], times: ArrayLike | None = None) 
 class TrajectoryCheckpoint:
     """A pipeline checkpoint: writes the poses done so far as KITTI and TUM (atomic rewrites)."""
 
-    def __init__(self, out_dir: str | Path, name: str, meta: Mapping[str, Any], times: ArrayLike | None = None) -> None:
-        self.kitti, self.tum = trajectory_paths(out_dir, name)
+    def __init__(self, out_dir: str | Path, name: str, meta: Mapping[str, Any], times: ArrayLike | None = None,
+                 methods: Sequence[str] = ()) -> None:
+        self.kitti, self.tum = trajectory_paths(out_dir, name, methods)
         self.meta = meta
         self.times = times
 
@@ -134,10 +146,11 @@ def write_run(out_dir: str | Path, result: ExperimentResult) -> None:
     plot_top_view(out / "top_view.png", gt, estimates)
     if gt is not None:
         plot_frame_errors(out / "frame_errors.png", gt, estimates, result.settings.alignment)
+    slug = {m: method_slug(m, tuple(result.runs)) for m in result.runs}
     for m, r in result.runs.items():
         for maps in r.samples:
-            plot_error_maps(out / f"error_maps_{method_slug(m)}_{maps.frame:04d}.png", maps, result.labels[m])
+            plot_error_maps(out / f"error_maps_{slug[m]}_{maps.frame:04d}.png", maps, result.labels[m])
     for m, cloud in result.maps.items():
-        write_ply(out / f"map_{method_slug(m)}.ply", cloud.points, cloud.colors, "docvo point-cloud map (estimate's world frame)")
-        plot_point_cloud_map(out / f"map_{method_slug(m)}.png", cloud, gt, result.runs[m].poses, result.labels[m],
+        write_ply(out / f"map_{slug[m]}.ply", cloud.points, cloud.colors, "docvo point-cloud map (estimate's world frame)")
+        plot_point_cloud_map(out / f"map_{slug[m]}.png", cloud, gt, result.runs[m].poses, result.labels[m],
                              seed=result.settings.seed)
