@@ -1,7 +1,23 @@
-"""Intervals of docvo.study.intervals: Wilson and BCa bootstrap equal scipy.stats', the bootstrap
-covers the true mean at about its nominal rate, pairing by seed narrows a difference, and the
-Interval record round-trips through strict JSON."""
+"""Intervals and tests of docvo.study.intervals: the t interval equals scipy's, the stratified one
+the Welch-Satterthwaite formula, the sign-flip test a brute-force enumeration of every sign pattern,
+the t test scipy's; by simulation the nominal 95 % interval covers the true mean at 8 and 16 cells
+(where the old BCa bootstrap, kept in ``old_rule.py``, does not); the Interval record round-trips
+through strict JSON.
 
+Measured coverage of the nominal 95 % interval (4000 seeded simulations per setting; the binomial sd
+of a rate near 95 % is 0.34 %), true mean 0:
+
+============================  ==========  ==========  ==========  ==========
+interval                      8 normal    8 t(3)      16 normal   16 t(3)
+============================  ==========  ==========  ==========  ==========
+t                             95.1 %      96.2 %      95.5 %      95.1 %
+stratified t (2 strata, sd 1  94.5 %      97.0 %      95.4 %      95.7 %
+and 3)
+old BCa bootstrap (2000 sims) 87.1 %      85.2 %      92.4 %      88.0 %
+============================  ==========  ==========  ==========  ==========
+"""
+
+import itertools
 import json
 import math
 import warnings
@@ -9,211 +25,166 @@ import warnings
 import numpy as np
 import pytest
 import scipy.stats as st
-from hypothesis import given, settings
+from hypothesis import assume, given
 from hypothesis import strategies as hs
+from old_rule import bootstrap_interval
+from stats_simulation import SIMULATIONS, draw, sign_flip_p, stratified_t_bounds, t_bounds
 
 from docvo.study.intervals import (
     CONFIDENCE,
+    EXACT_SIGN_FLIP_CELLS,
     Interval,
-    bootstrap_interval,
+    differences,
     paired_difference,
-    wilson_interval,
+    sign_flip_test,
+    t_interval,
+    t_test,
 )
 
-# ---------------------------------------------------------------------------------------- Wilson
+ALTERNATIVES = ("two-sided", "greater", "less")
+
+values = hs.lists(hs.floats(-1e3, 1e3, allow_nan=False), min_size=2, max_size=60)
+
+# ------------------------------------------------------------------------------------ t interval
 
 
-@pytest.mark.parametrize("confidence", [0.5, 0.9, 0.95, 0.99])
-def test_wilson_equals_scipy_on_a_grid(confidence):
-    """Every k of every n <= 25 (k = 0, k = n and n = 1 included): bounds equal scipy's to 1e-12."""
-    for n in range(1, 26):
-        for k in range(n + 1):
-            ours = wilson_interval(k, n, confidence)
-            ref = st.binomtest(k, n).proportion_ci(confidence_level=confidence, method="wilson")
-            assert ours.estimate == k / n and ours.n == n and ours.method == "wilson"
-            assert abs(ours.low - ref.low) <= 1e-12 and abs(ours.high - ref.high) <= 1e-12, (k, n)
-            assert ours.confidence == confidence
-
-
-@settings(max_examples=200, deadline=None)
-@given(n=hs.integers(1, 5000), frac=hs.floats(0, 1), confidence=hs.floats(0.01, 0.999))
-def test_wilson_equals_scipy_anywhere(n, frac, confidence):
-    """Any n up to 5000, any k, any level: bounds equal scipy's to 1e-12 and contain k / n."""
-    k = round(frac * n)
-    ours = wilson_interval(k, n, confidence)
-    ref = st.binomtest(k, n).proportion_ci(confidence_level=confidence, method="wilson")
-    assert abs(ours.low - ref.low) <= 1e-12 and abs(ours.high - ref.high) <= 1e-12
-    assert 0.0 <= ours.low <= ours.estimate <= ours.high <= 1.0
-
-
-@pytest.mark.parametrize(
-    "args, error",
-    [
-        ((3, 2), ValueError),
-        ((-1, 2), ValueError),
-        ((0, 0), ValueError),
-        ((1.0, 2), TypeError),
-        ((1, 2.5), TypeError),
-        ((True, 2), TypeError),
-        ((1, 2, 1.0), ValueError),
-        ((1, 2, 0.0), ValueError),
-    ],
-)
-def test_wilson_rejects_bad_counts_and_levels(args, error):
-    """Counts outside 0 <= k <= n, n < 1, non-integers and levels outside (0, 1) are refused."""
-    with pytest.raises(error):
-        wilson_interval(*args)
-
-
-# ------------------------------------------------------------------------------------- bootstrap
-
-
-@pytest.mark.parametrize("n", [2, 3, 5, 16, 50, 300])
-def test_bootstrap_equals_scipy_bca_on_the_same_random_stream(n):
-    """Given scipy the same generator (default_rng(seed)), scipy draws the same resamples: the BCa
-    bounds then agree to rounding (1e-12 of the spread), whatever the block size of the draws."""
-    x = np.random.default_rng(n).lognormal(size=n)
-    ours = bootstrap_interval(x, confidence=0.9, resamples=4999, seed=7)
-    ref = st.bootstrap(
-        (x,), np.mean, method="BCa", confidence_level=0.9, n_resamples=4999, rng=np.random.default_rng(7)
-    ).confidence_interval
-    tol = 1e-12 * (x.max() - x.min())
+@given(x=values, confidence=hs.sampled_from([0.5, 0.9, 0.95, 0.99]))
+def test_t_interval_equals_scipy_ttest_1samp(x, confidence):
+    """Any n >= 2 (n = 2 included), any level: the unstratified interval is
+    ``scipy.stats.ttest_1samp(x, 0).confidence_interval(confidence)`` to 1e-12 of the data's scale,
+    the estimate is the mean, the method "t"."""
+    x = np.asarray(x)
+    assume(np.ptp(x) > 1e-6 * (1 + np.abs(x).max()))  # equal values: scipy gives NaN, see the test below
+    ours = t_interval(x, confidence=confidence)
+    ref = st.ttest_1samp(x, 0.0).confidence_interval(confidence)
+    tol = 1e-12 * (1 + np.abs(x).max())
     assert abs(ours.low - ref.low) <= tol and abs(ours.high - ref.high) <= tol
-    assert ours.estimate == pytest.approx(x.mean(), abs=1e-15 * abs(x).max()) and ours.n == n
+    assert ours.estimate == pytest.approx(np.mean(x), abs=tol) and ours.n == x.size and ours.method == "t"
+    assert ours.confidence == confidence
 
 
-@pytest.mark.parametrize("dist", ["normal", "lognormal"])
-@pytest.mark.parametrize("n", [4, 8, 16, 50])
-def test_bootstrap_agrees_with_scipy_bca_within_monte_carlo_error(dist, n):
-    """With independent random streams, each interval endpoint is a Monte-Carlo estimate.
-
-    For a near-normal bootstrap distribution of sd ``s`` (width ``3.92 s`` at 95 %), the 2.5 %
-    quantile of ``B`` resamples has sd ``sqrt(0.025 * 0.975 / B) / phi(1.96) * s = 2.67 s / sqrt(B)``,
-    and the estimated bias correction ``z0`` (sd ``0.5 / sqrt(B) / phi(0)``) moves it by about
-    ``1.25 s / sqrt(B)`` more: ``2.95 s / sqrt(B)``, 0.17 % of the width at ``B = 200000``. The
-    skewed samples' upper endpoints sit where the bootstrap density is thinner: measured over 10
-    seeds at ``B = 100000``, their sd reaches 0.65 % of the width (0.46 % at ``B = 200000``), so
-    the difference of two independent estimates has sd of at most 0.65 %. The tolerance, 3 % of
-    scipy's width, is over 4.5 of those sd; the BCa corrections themselves move the endpoints of
-    the skewed samples by 5-24 % of the width from the plain percentile interval (and the
-    same-stream test above checks them to rounding). At n = 4 the bootstrap means are atoms and
-    both endpoints usually fall on the same one.
-    """
-    x = getattr(np.random.default_rng(100 + n), dist)(size=n)
-    ours = bootstrap_interval(x, resamples=200_000, seed=1)
-    ref = st.bootstrap(
-        (x,), np.mean, method="BCa", n_resamples=200_000, rng=np.random.default_rng(12345)
-    ).confidence_interval
-    width = ref.high - ref.low
-    assert abs(ours.low - ref.low) <= 0.03 * width and abs(ours.high - ref.high) <= 0.03 * width
+@pytest.mark.parametrize("n", [2, 3, 8, 16, 32])
+def test_t_interval_equals_scipy_at_study_sizes(n):
+    """The sizes studies use (2 to 32 cells): bounds equal scipy's to 1e-12."""
+    x = np.random.default_rng(n).normal(size=n)
+    ours, ref = t_interval(x), st.ttest_1samp(x, 0.0).confidence_interval(CONFIDENCE)
+    assert abs(ours.low - ref.low) <= 1e-12 and abs(ours.high - ref.high) <= 1e-12
 
 
-def test_bca_differs_from_the_percentile_interval_on_skewed_data():
-    """On a skewed sample the BCa upper bound moves away from the plain percentile bound by far more
-    than the 3 % tolerance above (about half the width here): the corrections are not negligible."""
-    x = np.random.default_rng(3).lognormal(sigma=1.2, size=16)
-    ours = bootstrap_interval(x, resamples=100_000, seed=1)
-    pct = st.bootstrap(
-        (x,), np.mean, method="percentile", n_resamples=100_000, rng=np.random.default_rng(1)
-    ).confidence_interval
-    width = pct.high - pct.low
-    assert abs(ours.high - pct.high) > 0.05 * width
+def stratified_by_hand(x: np.ndarray, strata: list[str], confidence: float) -> tuple[float, float, float]:
+    """``(mean, low, high)`` of the stratified t interval, written out: weights ``w_s = n_s / n``,
+    ``var = sum_s w_s^2 s_s^2 / n_s``, ``df = var^2 / sum_s (w_s^2 s_s^2 / n_s)^2 / (n_s - 1)``."""
+    n = len(x)
+    var, denom = 0.0, 0.0
+    for lab in sorted(set(strata)):
+        xs = np.array([v for v, s in zip(x, strata) if s == lab])
+        k = len(xs)
+        part = (k / n) ** 2 * (np.sum((xs - xs.mean()) ** 2) / (k - 1)) / k
+        var += part
+        denom += part**2 / (k - 1)
+    df = var**2 / denom
+    half = st.t.ppf(0.5 + confidence / 2, df) * math.sqrt(var)
+    mean = float(np.mean(x))
+    return mean, mean - half, mean + half
 
 
-def test_bootstrap_covers_the_true_mean_at_about_its_level():
-    """400 normal samples of n = 16 (fixed seeds): the 95 % BCa interval covers the true mean in
-    88-99 % of them (BCa undercovers a little at n = 16, about 92 %; 400 draws give a binomial sd
-    of 1.3 %)."""
-    rng = np.random.default_rng(2024)
-    covered = 0
-    for i in range(400):
-        x = rng.normal(loc=3.0, scale=2.0, size=16)
-        iv = bootstrap_interval(x, resamples=2000, seed=i)
-        covered += iv.low <= 3.0 <= iv.high
-    assert 0.88 <= covered / 400 <= 0.99
+@given(sizes=hs.lists(hs.integers(2, 9), min_size=2, max_size=4), seed=hs.integers(0, 2**31),
+       confidence=hs.sampled_from([0.9, 0.95]))
+def test_stratified_t_interval_is_the_welch_satterthwaite_formula(sizes, seed, confidence):
+    """Two to four strata of 2-9 cells each, of different spreads and means, cells interleaved:
+    the stratified interval equals the formula computed by hand, to 1e-12, and says "stratified t"."""
+    rng = np.random.default_rng(seed)
+    strata = [f"scene{i}" for i, k in enumerate(sizes) for _ in range(k)]
+    x = np.concatenate([rng.normal(loc=i, scale=1 + i, size=k) for i, k in enumerate(sizes)])
+    order = rng.permutation(x.size)
+    x, strata = x[order], [strata[i] for i in order]
+    ours = t_interval(x, strata, confidence)
+    mean, low, high = stratified_by_hand(x, strata, confidence)
+    tol = 1e-12 * (1 + np.abs(x).max())
+    assert ours.method == "stratified t" and ours.n == x.size
+    assert abs(ours.estimate - mean) <= tol and abs(ours.low - low) <= tol and abs(ours.high - high) <= tol
 
 
-@pytest.mark.parametrize("n, lo, hi", [(3, 0.62, 0.80), (4, 0.73, 0.89), (8, 0.83, 0.95)])
-def test_bootstrap_undercovers_on_few_cells_as_documented(n, lo, hi):
-    """The README's figures for campaigns of few cells: 300 normal samples (fixed seeds) of n = 3,
-    4 and 8 give a 95 % BCa coverage of 71 %, 82 % and 89 % (binomial sd about 2.5 %; the
-    bounds are about 3 sd wide), so verdicts over 2-4 seeds are weak evidence."""
-    rng = np.random.default_rng(1)
-    covered = sum(bool(bootstrap_interval(rng.normal(0.0, 1.0, n), resamples=1999, seed=k).excludes(0.0)) is False
-                  for k in range(300))
-    assert lo <= covered / 300 <= hi, covered / 300
+def test_stratification_removes_the_difference_between_scenes():
+    """Two scenes whose values differ by 10 but vary little within: the stratified interval is far
+    narrower than the unstratified one, whose spread is mostly the scene difference."""
+    rng = np.random.default_rng(5)
+    x = np.concatenate([rng.normal(0.0, 0.1, 8), rng.normal(10.0, 0.1, 8)])
+    strata = ["a"] * 8 + ["b"] * 8
+    plain, strat = t_interval(x), t_interval(x, strata)
+    assert strat.estimate == plain.estimate
+    assert (strat.high - strat.low) < 0.1 * (plain.high - plain.low)
 
 
-def test_bootstrap_is_deterministic_for_a_seed():
-    """The same seed gives the same interval; another seed gives other bounds."""
-    x = np.random.default_rng(0).normal(size=12)
-    a, b = bootstrap_interval(x, seed=5), bootstrap_interval(x, seed=5)
-    c = bootstrap_interval(x, seed=6)
-    assert a == b and (a.low, a.high) != (c.low, c.high)
+@pytest.mark.parametrize("strata", [["a", "a", "a", "b"], ["a"] * 4])
+def test_a_single_cell_stratum_or_a_single_stratum_falls_back_to_the_plain_interval(strata):
+    """A stratum with one cell has no variance to estimate, one stratum is no stratification: the
+    interval is then the unstratified one (method "t")."""
+    x = [0.3, 1.2, -0.4, 2.0]
+    assert t_interval(x, strata) == t_interval(x)
 
 
-def test_bootstrap_of_one_value_has_no_interval():
-    """n = 1: the mean is the value, the bounds are NaN, and the record says so."""
-    iv = bootstrap_interval([2.5])
-    assert iv.estimate == 2.5 and iv.n == 1 and math.isnan(iv.low) and math.isnan(iv.high)
-    assert not iv.has_interval and iv.format() == "2.5 (n=1, no interval)"
+def test_strata_must_give_one_label_per_cell():
+    """A strata list of another length is a ValueError giving both counts."""
+    with pytest.raises(ValueError, match="4 cells, 3 labels"):
+        t_interval([1.0, 2.0, 3.0, 4.0], ["a", "a", "b"])
 
 
-def test_bootstrap_of_equal_values_is_that_point_without_warnings():
-    """All values equal: low == high == the value, no NaN and no warning."""
+def test_one_cell_has_no_interval_and_equal_cells_give_the_point():
+    """n = 1: the value with NaN bounds; all cells equal: low == high == the value, without warnings,
+    also stratified."""
+    one = t_interval([2.5])
+    assert one.estimate == 2.5 and one.n == 1 and not one.has_interval and one.format() == "2.5 (n=1, no interval)"
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        iv = bootstrap_interval([0.25] * 9)
-    assert iv.estimate == iv.low == iv.high == 0.25 and iv.n == 9
+        same = t_interval([0.25] * 9)
+        strat = t_interval([0.25] * 6, ["a", "a", "a", "b", "b", "b"])
+    assert same.estimate == same.low == same.high == 0.25 and same.n == 9
+    assert strat.low == strat.high == 0.25
 
 
 @pytest.mark.parametrize(
     "values, words",
-    [
-        ([], "empty"),
-        ([[1.0, 2.0], [3.0, 4.0]], "1-D"),
-        ([1.0, float("nan")], "finite; index 1"),
-        ([1.0, 2.0, float("inf")], "finite; index 2"),
-        (["a", "b"], "numbers"),
-    ],
+    [([], "empty"), ([[1.0, 2.0], [3.0, 4.0]], "1-D"), ([1.0, float("nan")], "finite; index 1"),
+     ([1.0, 2.0, float("inf")], "finite; index 2"), (["a", "b"], "numbers")],
 )
-def test_bootstrap_rejects_bad_values_naming_the_problem(values, words):
+def test_t_interval_rejects_bad_values_naming_the_problem(values, words):
     """Empty, multi-dimensional, non-finite or non-numeric values: a ValueError that says which."""
     with pytest.raises(ValueError, match=words):
-        bootstrap_interval(values)
+        t_interval(values)
 
 
-@pytest.mark.parametrize("kwargs", [{"resamples": 0}, {"seed": -1}, {"confidence": 1.5}])
-def test_bootstrap_rejects_bad_options(kwargs):
-    """No resamples, a negative seed or a level outside (0, 1) are refused."""
-    with pytest.raises(ValueError):
-        bootstrap_interval([1.0, 2.0, 3.0], **kwargs)
+@pytest.mark.parametrize("confidence, error", [(1.5, ValueError), (0.0, ValueError), (True, TypeError), ("0.9", TypeError)])
+def test_t_interval_rejects_bad_levels(confidence, error):
+    """A level outside (0, 1) or not a number is refused."""
+    with pytest.raises(error):
+        t_interval([1.0, 2.0, 3.0], confidence=confidence)
 
 
 # ------------------------------------------------------------------------------ paired difference
 
 
-def test_paired_difference_is_the_bootstrap_of_the_differences():
-    """paired_difference(t, b) is bootstrap_interval(t - b) with the same options."""
+def test_paired_difference_is_the_t_interval_of_the_differences():
+    """paired_difference(t, b, strata) is t_interval(t - b, strata) at the same level."""
     rng = np.random.default_rng(9)
     t, b = rng.normal(size=10), rng.normal(size=10)
-    assert paired_difference(t, b, confidence=0.9, resamples=999, seed=4) == bootstrap_interval(
-        t - b, confidence=0.9, resamples=999, seed=4
-    )
+    strata = ["a"] * 5 + ["b"] * 5
+    assert paired_difference(t, b, strata, confidence=0.9) == t_interval(t - b, strata, confidence=0.9)
+    assert np.array_equal(differences(t, b), t - b)
 
 
-def test_pairing_by_seed_finds_an_effect_that_separate_intervals_hide():
-    """The seed moves both rows by ~1 while the treatment gains 0.1: the rows' own intervals
-    overlap almost entirely, the paired difference excludes 0."""
+def test_pairing_by_cell_finds_an_effect_that_separate_intervals_hide():
+    """The cell moves both rows by ~1 while the treatment gains 0.1: the rows' own intervals overlap
+    almost entirely, the paired difference excludes 0."""
     rng = np.random.default_rng(11)
     scene = rng.normal(scale=1.0, size=16)
     baseline = scene + rng.normal(scale=0.02, size=16)
     treatment = scene + 0.1 + rng.normal(scale=0.02, size=16)
-    bt, bb = bootstrap_interval(treatment), bootstrap_interval(baseline)
+    bt, bb = t_interval(treatment), t_interval(baseline)
     overlap = min(bt.high, bb.high) - max(bt.low, bb.low)
     assert overlap > 0.8 * min(bt.high - bt.low, bb.high - bb.low)
     d = paired_difference(treatment, baseline)
-    assert d.excludes(0.0) and d.low > 0 and d.estimate == pytest.approx(np.mean(treatment - baseline))
+    assert d.low > 0 and d.estimate == pytest.approx(np.mean(treatment - baseline))
 
 
 def test_paired_difference_rejects_unequal_lengths_naming_both():
@@ -222,17 +193,180 @@ def test_paired_difference_rejects_unequal_lengths_naming_both():
         paired_difference([1.0, 2.0, 3.0], [1.0, 2.0])
 
 
+# -------------------------------------------------------------------------------- sign-flip test
+
+
+def brute_force_sign_flip(x: list[float], alternative: str) -> float:
+    """The exact sign-flip p-value by enumerating all 2^n sign patterns of the sum: the share of
+    patterns at least as extreme as the observed one (observed included); two-sided is twice the
+    smaller one-sided share, capped at 1."""
+    obs = sum(x)
+    sums = [sum(s * v for s, v in zip(signs, x)) for signs in itertools.product((-1, 1), repeat=len(x))]
+    greater = sum(s >= obs for s in sums) / len(sums)
+    less = sum(s <= obs for s in sums) / len(sums)
+    return {"greater": greater, "less": less, "two-sided": min(1.0, 2 * min(greater, less))}[alternative]
+
+
+@given(x=hs.lists(hs.integers(-4, 4), min_size=2, max_size=12), alternative=hs.sampled_from(ALTERNATIVES))
+def test_sign_flip_test_equals_brute_force_enumeration(x, alternative):
+    """2 to 12 cells of small integer differences (so ties, zeros and equal sums are frequent, and
+    every sum is exact in floating point), every alternative: the p-value equals the brute-force
+    enumeration of all 2^n sign patterns exactly (all-zero differences: 1)."""
+    assert sign_flip_test([float(v) for v in x], alternative) == brute_force_sign_flip(x, alternative)
+
+
+@pytest.mark.parametrize("x", [0.3, -0.3, 0.0])
+@pytest.mark.parametrize("alternative", ALTERNATIVES)
+def test_sign_flip_test_of_one_cell_is_its_two_patterns(x, alternative):
+    """One cell has two sign patterns: the p-value is the enumeration's (two-sided 1, one-sided 1/2
+    on the cell's side), not an error (a one-cell study must judge "inconclusive", not crash)."""
+    assert sign_flip_test([x], alternative) == brute_force_sign_flip([x], alternative)
+
+
+def test_thirteen_ties_and_three_small_wins_are_not_significant():
+    """The issue's tie example: 16 cells, 13 exact zero differences and 3 small positive ones. Only
+    the 2^3 signs of the non-zero cells matter; 1 of 8 is as large: p = 2 * 1/8 = 0.25 two-sided
+    (the old BCa interval, [0.0031, 0.0425], excluded 0 and the claim read "holds")."""
+    x = [0.0] * 13 + [0.01, 0.02, 0.03]
+    assert sign_flip_test(x) == 0.25
+    assert sign_flip_test(x, "greater") == 0.125
+    assert t_interval(x).low < 0  # and the t interval does not exclude 0 either
+    low, _ = bootstrap_interval(np.array(x), resamples=9999, seed=0)
+    assert low > 0  # the old rule's interval did
+
+
+def test_sign_flip_test_of_all_zeros_is_one_and_of_n_wins_is_its_floor():
+    """Every difference 0: p = 1 for every alternative; n cells all positive: the smallest p there
+    is, 2 * 2^-n two-sided, 2^-n one-sided."""
+    for alt in ALTERNATIVES:
+        assert sign_flip_test([0.0] * 8, alt) == 1.0
+    assert sign_flip_test([0.5] * 6) == 2 / 64 and sign_flip_test([0.5] * 6, "greater") == 1 / 64
+    assert sign_flip_test([0.5] * 6, "less") == 1.0
+
+
+def test_sign_flip_test_beyond_the_exact_size_is_a_seeded_monte_carlo():
+    """Above EXACT_SIGN_FLIP_CELLS cells the patterns are drawn: the same seed gives the same p, and
+    it is close to the t test's (a large sample of symmetric differences)."""
+    x = np.random.default_rng(3).normal(0.4, 1.0, EXACT_SIGN_FLIP_CELLS + 10)
+    a, b = sign_flip_test(x, seed=1), sign_flip_test(x, seed=1)
+    assert a == b and 0 < a <= 1
+    assert a == pytest.approx(t_test(x), abs=0.02)
+
+
+def test_sign_flip_test_rejects_an_unknown_alternative():
+    """Only "two-sided", "greater" and "less"."""
+    with pytest.raises(ValueError, match="alternative must be"):
+        sign_flip_test([1.0, 2.0], "bigger")
+
+
+@pytest.mark.parametrize("alternative", ALTERNATIVES)
+def test_vectorised_sign_flip_equals_the_core(alternative):
+    """The simulation's vectorised exact test (stats_simulation.sign_flip_p) gives the p-value of
+    sign_flip_test on 16 continuous cells, on 16 cells with ties and zeros and on 8 cells."""
+    rng = np.random.default_rng(4)
+    rows = [rng.normal(0.3, 1.0, 16), rng.standard_t(3, 16), np.round(rng.normal(0.2, 1.0, 16)), rng.normal(size=8)]
+    for x in rows:
+        assert sign_flip_p(x[None, :], alternative)[0] == pytest.approx(sign_flip_test(x, alternative), abs=1e-12)
+
+
+# ------------------------------------------------------------------------------------------ t test
+
+
+@given(x=values, null=hs.floats(-10, 10), alternative=hs.sampled_from(ALTERNATIVES))
+def test_t_test_equals_scipy(x, null, alternative):
+    """Unstratified, any null and alternative: ``scipy.stats.ttest_1samp(x, popmean=null,
+    alternative=...)``'s p-value, to 1e-9."""
+    x = np.asarray(x)
+    assume(np.std(x) > 1e-6 * (1 + np.abs(x).max()))
+    ref = st.ttest_1samp(x, popmean=null, alternative=alternative).pvalue
+    assert t_test(x, null, alternative=alternative) == pytest.approx(ref, abs=1e-9)
+
+
+@given(seed=hs.integers(0, 2**31), confidence=hs.sampled_from([0.9, 0.95]))
+def test_t_test_rejects_at_the_interval_bounds(seed, confidence):
+    """The test and the interval are one construction, stratified too: at the interval's lower
+    bound the one-sided p ("greater") is (1 - confidence) / 2, at its upper bound ("less") the same,
+    and the two-sided p at either bound is 1 - confidence."""
+    rng = np.random.default_rng(seed)
+    x = np.concatenate([rng.normal(0, 1, 5), rng.normal(2, 3, 7)])
+    strata = ["a"] * 5 + ["b"] * 7
+    for s in (None, strata):
+        iv = t_interval(x, s, confidence)
+        half = (1 - confidence) / 2
+        assert t_test(x, iv.low, s, "greater") == pytest.approx(half, abs=1e-9)
+        assert t_test(x, iv.high, s, "less") == pytest.approx(half, abs=1e-9)
+        assert t_test(x, iv.low, s) == pytest.approx(1 - confidence, abs=1e-9)
+
+
+def test_t_test_of_one_cell_or_no_spread():
+    """One cell: p = 1; equal values: p 0 or 1 by which side of the null they lie (1 on it)."""
+    assert t_test([3.0]) == 1.0
+    assert t_test([1.0] * 5, 0.0) == 0.0 and t_test([1.0] * 5, 1.0) == 1.0
+    assert t_test([1.0] * 5, 0.0, alternative="greater") == 0.0 and t_test([1.0] * 5, 0.0, alternative="less") == 1.0
+    with pytest.raises(ValueError, match="alternative must be"):
+        t_test([1.0, 2.0], alternative="up")
+
+
+# ---------------------------------------------------------------------------- coverage by simulation
+
+
+def test_vectorised_intervals_equal_the_core():
+    """The simulation's vectorised t and stratified t bounds (stats_simulation) equal t_interval's on
+    a few data sets, to 1e-12."""
+    rng = np.random.default_rng(8)
+    x = rng.standard_t(3, (5, 8))
+    strata = np.array(["a"] * 4 + ["b"] * 4)
+    lo, hi = t_bounds(x)
+    slo, shi = stratified_t_bounds(x, strata)
+    for i, row in enumerate(x):
+        iv, sv = t_interval(row), t_interval(row, strata.tolist())
+        assert abs(lo[i] - iv.low) <= 1e-12 and abs(hi[i] - iv.high) <= 1e-12
+        assert abs(slo[i] - sv.low) <= 1e-12 and abs(shi[i] - sv.high) <= 1e-12
+
+
+@pytest.mark.parametrize("n", [8, 16])
+@pytest.mark.parametrize("dist", ["normal", "t3"])
+def test_t_interval_covers_at_least_93_percent(n, dist):
+    """SIMULATIONS seeded studies of n cells with true mean 0, normal or t(3) differences: the nominal
+    95 % t interval covers 0 at least 93 % of the time (measured: 95.1 / 96.2 % at 8 cells, 95.5 /
+    95.1 % at 16, normal / t(3); 93 % is 6 binomial sd below 95 %)."""
+    x = draw(np.random.default_rng(100 * n + len(dist)), dist, (SIMULATIONS, n))
+    low, high = t_bounds(x)
+    assert np.mean((low <= 0) & (0 <= high)) >= 0.93
+
+
+@pytest.mark.parametrize("n", [8, 16])
+@pytest.mark.parametrize("dist", ["normal", "t3"])
+def test_stratified_t_interval_covers_at_least_93_percent(n, dist):
+    """Two scenes of n/2 cells each, the second's differences three times as spread: the nominal 95 %
+    stratified interval (Welch-Satterthwaite df) covers 0 at least 93 % of the time (measured: 94.5 /
+    97.0 % at 8 cells, 95.4 / 95.7 % at 16, normal / t(3))."""
+    x = draw(np.random.default_rng(100 * n + len(dist)), dist, (SIMULATIONS, n))
+    x[:, n // 2 :] *= 3.0
+    low, high = stratified_t_bounds(x, np.array(["a"] * (n // 2) + ["b"] * (n // 2)))
+    assert np.mean((low <= 0) & (0 <= high)) >= 0.93
+
+
+def test_the_old_bca_bootstrap_fails_the_coverage_check():
+    """The check can fail: the old BCa bootstrap (old_rule.bootstrap_interval, 1999 resamples), on
+    2000 seeded studies of 8 normal cells, covers the true mean less than 93 % of the time (measured:
+    87.1 %; the issue measured 88.9 % on 800 with 9999 resamples; at 16 cells 92.4 %, t(3) 85.2 / 88.0 %)."""
+    x = draw(np.random.default_rng(15), "normal", (2000, 8))
+    bounds = np.array([bootstrap_interval(row, resamples=1999, seed=i) for i, row in enumerate(x)])
+    assert np.mean((bounds[:, 0] <= 0) & (0 <= bounds[:, 1])) < 0.93
+
+
 # ------------------------------------------------------------------------------------- Interval
 
 
 def test_interval_round_trips_through_strict_json():
     """to_dict writes None for missing bounds (strict JSON), from_dict restores the same record."""
-    for iv in (wilson_interval(3, 10), bootstrap_interval([1.0]), bootstrap_interval([1.0, 4.0, 2.0])):
+    for iv in (t_interval([1.0]), t_interval([1.0, 4.0, 2.0]), t_interval([1.0, 4.0, 2.0, 3.0], ["a", "a", "b", "b"])):
         d = json.loads(json.dumps(iv.to_dict(), allow_nan=False))
         assert set(d) == {"estimate", "low", "high", "n", "confidence", "method"}
         back = Interval.from_dict(d)
         assert back.to_dict() == iv.to_dict() and back.has_interval == iv.has_interval
-    assert bootstrap_interval([1.0]).to_dict()["low"] is None
+    assert t_interval([1.0]).to_dict()["low"] is None
 
 
 def test_interval_from_dict_names_missing_keys():
@@ -244,38 +378,30 @@ def test_interval_from_dict_names_missing_keys():
 def test_interval_excludes_and_within():
     """excludes(x): x outside [low, high]; within(lo, hi): [low, high] inside [lo, hi]; both False
     without an interval."""
-    iv = Interval(estimate=0.5, low=0.2, high=0.8, n=10, method="test")
+    iv = Interval(estimate=0.5, low=0.2, high=0.8, n=10, method="t")
     assert iv.excludes(0.1) and iv.excludes(0.9) and not iv.excludes(0.2) and not iv.excludes(0.5)
     assert iv.within(0.2, 0.8) and iv.within(0.0, 1.0) and not iv.within(0.3, 1.0) and not iv.within(0.0, 0.7)
-    none = Interval(estimate=0.5, low=math.nan, high=math.nan, n=1, method="test")
+    none = Interval(estimate=0.5, low=math.nan, high=math.nan, n=1, method="t")
     assert not none.excludes(100.0) and not none.within(-1e9, 1e9)
     assert iv.confidence == CONFIDENCE
 
 
 def test_interval_format():
     """format(spec, scale, unit): the scaled estimate with its unit, then the bracketed bounds."""
-    iv = Interval(estimate=0.34, low=0.281, high=0.403, n=100, method="wilson")
+    iv = Interval(estimate=0.34, low=0.281, high=0.403, n=100, method="t")
     assert iv.format(".1f", 100, " %") == "34.0 % [28.1, 40.3]"
     assert iv.format() == "0.34 [0.281, 0.403]"
-    none = Interval(estimate=3.21, low=math.nan, high=math.nan, n=1, method="bca bootstrap")
+    none = Interval(estimate=3.21, low=math.nan, high=math.nan, n=1, method="t")
     assert none.format(".2f", unit=" m") == "3.21 m (n=1, no interval)"
 
 
 @pytest.mark.parametrize(
     "kwargs",
-    [
-        {"low": 0.8, "high": 0.2},
-        {"low": math.nan, "high": 0.8},
-        {"estimate": math.nan},
-        {"low": -math.inf},
-        {"n": -1},
-        {"n": 2.0},
-        {"confidence": 1.0},
-        {"method": ""},
-    ],
+    [{"low": 0.8, "high": 0.2}, {"low": math.nan, "high": 0.8}, {"estimate": math.nan}, {"low": -math.inf}, {"n": -1},
+     {"n": 2.0}, {"confidence": 1.0}, {"method": ""}],
 )
 def test_interval_rejects_inconsistent_records(kwargs):
     """Reversed or half-missing bounds, a non-finite estimate, a bad n, level or method are refused."""
-    fields = {"estimate": 0.5, "low": 0.2, "high": 0.8, "n": 10, "method": "test"} | kwargs
+    fields = {"estimate": 0.5, "low": 0.2, "high": 0.8, "n": 10, "method": "t"} | kwargs
     with pytest.raises(ValueError):
         Interval(**fields)

@@ -1,0 +1,70 @@
+"""Vectorised forms of the statistics core for the simulation tests (thousands of simulated studies
+at once): the t interval and the exact sign-flip test of :mod:`docvo.study.intervals`, and the
+simulated per-cell differences.  Each is checked against the core's own function on a few data
+sets before a simulation relies on it (``test_intervals.py``, ``test_verdicts.py``)."""
+
+import itertools
+
+import numpy as np
+from scipy import stats
+
+#: Simulated studies per setting; ``HYPOTHESIS_PROFILE=deep`` (tests/conftest.py) runs five times as many.
+import os
+
+SIMULATIONS = 20_000 if os.environ.get("HYPOTHESIS_PROFILE") == "deep" else 4000
+
+
+def draw(rng: np.random.Generator, dist: str, size: tuple[int, ...], scale: float = 1.0) -> np.ndarray:
+    """Per-cell differences with true mean 0: ``"normal"`` or ``"t3"`` (Student's t with 3 degrees of
+    freedom, heavy tails, finite variance), times ``scale``."""
+    if dist == "normal":
+        return scale * rng.standard_normal(size)
+    if dist == "t3":
+        return scale * rng.standard_t(3, size)
+    raise ValueError(f"unknown distribution {dist!r}")
+
+
+def t_bounds(x: np.ndarray, confidence: float = 0.95) -> tuple[np.ndarray, np.ndarray]:
+    """``(low, high)`` of the unstratified t interval of each row of ``x`` (shape ``(S, n)``)."""
+    n = x.shape[1]
+    mean = x.mean(1)
+    half = stats.t.ppf(0.5 + 0.5 * confidence, n - 1) * x.std(1, ddof=1) / np.sqrt(n)
+    return mean - half, mean + half
+
+
+def stratified_t_bounds(x: np.ndarray, strata: np.ndarray, confidence: float = 0.95) -> tuple[np.ndarray, np.ndarray]:
+    """``(low, high)`` of the stratified t interval of each row of ``x`` (shape ``(S, n)``), cells
+    labelled by ``strata`` (shape ``(n,)``): variance ``sum_s (n_s/n)^2 var_s / n_s``,
+    Welch-Satterthwaite degrees of freedom ``var^2 / sum_s (part_s^2 / (n_s - 1))``."""
+    n = x.shape[1]
+    parts, dfs = [], []
+    for lab in dict.fromkeys(strata.tolist()):
+        sel = strata == lab
+        k = int(sel.sum())
+        parts.append((k / n) ** 2 * x[:, sel].var(1, ddof=1) / k)
+        dfs.append(k - 1)
+    parts = np.stack(parts)
+    var = parts.sum(0)
+    df = var**2 / np.sum(parts**2 / np.array(dfs)[:, None], axis=0)
+    half = stats.t.ppf(0.5 + 0.5 * confidence, df) * np.sqrt(var)
+    mean = x.mean(1)
+    return mean - half, mean + half
+
+
+def sign_flip_p(x: np.ndarray, alternative: str = "two-sided", chunk: int = 250) -> np.ndarray:
+    """The exact sign-flip p-value of each row of ``x`` (shape ``(S, n)``, n <= 16), by enumerating
+    all ``2^n`` sign patterns of the sum, with scipy.stats.permutation_test's tolerance (a null
+    statistic within ``100 eps |observed|`` of the observed one counts as equal)."""
+    s, n = x.shape
+    patterns = np.array(list(itertools.product((-1.0, 1.0), repeat=n)))  # (2^n, n)
+    out = np.empty(s)
+    for a in range(0, s, chunk):
+        xs = x[a : a + chunk]
+        null = patterns @ xs.T  # (2^n, chunk)
+        obs = xs.sum(1)
+        gamma = np.abs(100 * np.finfo(np.float64).eps * obs)
+        greater = np.count_nonzero(null >= obs - gamma, axis=0) / patterns.shape[0]
+        less = np.count_nonzero(null <= obs + gamma, axis=0) / patterns.shape[0]
+        p = {"greater": greater, "less": less, "two-sided": np.minimum(1.0, 2 * np.minimum(greater, less))}[alternative]
+        out[a : a + chunk] = np.where(np.any(xs != 0, axis=1), p, 1.0)
+    return out
