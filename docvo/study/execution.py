@@ -57,7 +57,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterator, Sequence
 
-from docvo.study.cell_store import MISSING, PICKLE_PROTOCOL, CellStore, validate_key
+from docvo.study.cell_store import MISSING, CellStore, validate_key
 from docvo.threads import THREAD_VARIABLES, limit_threads, threads_limited
 
 #: The environment variable of the fault injection described in the module docstring.
@@ -360,7 +360,7 @@ def run_tasks(tasks: Sequence[Task], store: str | Path | None, execution: Execut
                 try:
                     result = _run_task(tasks[i].function, tasks[i].args, on_worker=False)
                     # A pickled copy, as a worker's result is: it shares no object with the others
-                    result = pickle.loads(pickle.dumps(result, protocol=PICKLE_PROTOCOL))
+                    result = pickle.loads(pickle.dumps(result, protocol=pickle.HIGHEST_PROTOCOL))
                 except Exception as exc:
                     raise _failure(tasks[i].key, exc) from exc
                 finished(i, result)

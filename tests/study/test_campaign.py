@@ -4,7 +4,6 @@ closure holds is unchanged (a report edit keeps every cell, a correction edit re
 ``report_campaign`` (``docvo study --report-only``) redraws a normal run's reports byte for byte
 from the stored cells, and refuses cells that are missing or were stored for other settings."""
 
-import pickle
 import shutil
 from dataclasses import replace
 from pathlib import Path
@@ -13,6 +12,7 @@ import pytest
 
 from docvo.study import campaign
 from docvo.study.campaign import CELLS_DIR, campaign_cells, cell_settings, check_scenes, report_campaign, run_campaign, summary_lines
+from docvo.study.cell_store import CellStore
 from docvo.study.execution import Execution
 from docvo.study.import_closure import package_roots
 from docvo.study.settings import PresetSettings, StudyScene
@@ -67,10 +67,10 @@ def test_a_report_edit_keeps_every_cell_and_a_correction_edit_recomputes(tmp_pat
     assert report_files(out) == reports
     with open(tmp_path / "src" / "docvo" / "correction" / "refine.py", "a") as f:
         f.write("# a comment\n")
-    stored = (out / CELLS_DIR / "plane-seed0.pkl").read_bytes()
+    stored = (out / CELLS_DIR / "plane-seed0.cell.json").read_bytes()
     run_campaign("basin", out, TOY, HERE)
     assert "reused" not in capsys.readouterr().err
-    assert (out / CELLS_DIR / "plane-seed0.pkl").read_bytes() != stored  # stored again, under the new digest
+    assert (out / CELLS_DIR / "plane-seed0.cell.json").read_bytes() != stored  # stored again, under the new digest
 
 
 @pytest.fixture(scope="module")
@@ -122,14 +122,14 @@ def test_report_only_says_when_cells_were_computed_by_other_code(toy_run, tmp_pa
 
 @pytest.mark.gl
 def test_report_only_reads_cells_stored_without_provenance(toy_run, tmp_path, capsys):
-    """Cells in the format before provenance (``{"key", "digest", "result"}``) are reported, with a
-    note that their provenance was not recorded."""
+    """Cells stored without provenance (None) are reported, with a note that their provenance was
+    not recorded."""
     out, _, reports = toy_run
     copy = tmp_path / "basin"
     shutil.copytree(out, copy)
-    for f in (copy / CELLS_DIR).glob("*.pkl"):
-        cell = pickle.loads(f.read_bytes())
-        f.write_bytes(pickle.dumps({"key": cell["key"], "digest": "from older code", "result": cell["result"]}, protocol=5))
+    store = CellStore(copy / CELLS_DIR)
+    for key in store.keys():
+        store.save(key, "from older code", store.read(key).result)
     report_campaign("basin", copy, TOY)
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "2 of 2 stored cells do not record their provenance" in err[0]

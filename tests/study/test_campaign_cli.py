@@ -123,7 +123,7 @@ def test_a_rerun_with_fewer_seeds_replaces_the_report_and_keeps_every_cell(in_pr
     assert "1 of 1 reused" in run.stderr
     assert json.loads((out / "summary.json").read_text())["cells"] == ["street-seed0"]
     assert sorted(p.name for p in (out / "perturbations").iterdir()) == ["seed0.csv"]
-    assert {p.name.split(".")[0] for p in (out / "cells").glob("*.pkl")} == {"street-seed0", "street-seed1"}
+    assert {p.name.split(".")[0] for p in (out / "cells").glob("*.cell.json")} == {"street-seed0", "street-seed1"}
     assert not (tmp_path / "out.new").exists() and not (tmp_path / "out.old").exists()
     both = study_here(out)
     assert "2 of 2 reused" in both.stderr and outputs(out) == outputs(in_process[0])
