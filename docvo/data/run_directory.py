@@ -66,8 +66,9 @@ from docvo.data.atomic import prepare_output_dir, write_json_atomic
 MANIFEST = ".docvo-run.json"
 JOURNAL = ".docvo-run.journal"
 
-#: The temporaries of :func:`docvo.data.atomic.atomic_file` (and ``sim.writer``): ``.NAME.XXXXXXXX.tmp``.
-_TEMPORARY = re.compile(r"\..+\.tmp")
+#: The temporaries of :func:`docvo.data.atomic.atomic_file` (and ``sim.writer``): ``.NAME.XXXXXXXX.tmp``,
+#: the eight characters ``tempfile.mkstemp``'s (a user's ``.notes.tmp`` is not one).
+_TEMPORARY = re.compile(r"\..+\.[a-z0-9_]{8}\.tmp")
 
 _WRITE_FLAGS = os.O_WRONLY | os.O_RDWR | os.O_CREAT | os.O_APPEND | os.O_TRUNC
 

@@ -14,6 +14,7 @@ import json
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from docvo.cli import main
@@ -271,4 +272,23 @@ def test_a_named_sub_run_is_replaced_with_its_parent_and_any_other_docvo_folder_
         (target / "poses.txt").write_text("my render")
     before = snapshot(finished_run)
     refused([*RUN, "--out", str(finished_run)], capsys, "holds seq, which docvo run did not write")
+    assert snapshot(finished_run) == before
+
+
+def test_a_users_hidden_tmp_file_in_a_finished_run_is_not_taken_for_a_temporary(finished_run, capsys):
+    """Only the atomic writer's own temporaries (``.NAME.XXXXXXXX.tmp``) are docvo's, not any ``.*.tmp``."""
+    (finished_run / ".notes.tmp").write_text("mine")
+    before = snapshot(finished_run)
+    refused([*RUN, "--out", str(finished_run)], capsys, "holds .notes.tmp, which docvo run did not write")
+    assert snapshot(finished_run) == before
+
+
+def test_run_refuses_an_output_holding_its_depth_folder(finished_run, capsys):
+    """A depth folder kept in a finished run's folder is an input of the rerun: refused, not replaced."""
+    depth = finished_run / "depth"
+    depth.mkdir()
+    for i in range(3):
+        np.save(depth / f"{i:06d}.npy", np.full((16, 32), 2.0, np.float32))
+    before = snapshot(finished_run)
+    refused([*RUN, "--depth", f"dir:{depth}", "--out", str(finished_run)], capsys, f"contains the input --depth {depth}")
     assert snapshot(finished_run) == before
