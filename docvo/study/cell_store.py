@@ -20,7 +20,8 @@ a JSON object with one tag:
   bytes, so every value (NaN payloads, ``-0.0``) comes back bit for bit; ``{"numpy": {"dtype",
   "data"}}``: a numpy scalar.  Dtypes: bool, integers, floats, complex, fixed-size ``S``/``U``;
 * ``{"dataclass": ["TrialRecord", [[field, value], ...]]}``: an instance of a class of
-  :func:`cell_dataclasses`, rebuilt through its constructor (fields with ``init=False`` set after).
+  :func:`cell_dataclasses`, each field checked against its declared type, then rebuilt through its
+  constructor (fields with ``init=False`` set after), so a class's own checks refuse a forged one.
 
 Arrays live inside the document (base64, a third larger than raw) rather than in an ``.npz`` beside
 it: one file a cell is one atomic write, so a killed writer leaves a whole cell or none and no JSON
@@ -40,6 +41,8 @@ import math
 import re
 import struct
 import sys
+import types
+import typing
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -215,6 +218,10 @@ def decode(data: Any, where: str = "result") -> Any:
         fields = dataclasses.fields(cls)
         if list(values) != [f.name for f in fields]:
             raise _Malformed(f"{where}: {name} has fields {[f.name for f in fields]}, the file gives {list(values)}")
+        hints = _field_types(cls)
+        for f in fields:
+            if not _conforms(values[f.name], hints[f.name]):
+                raise _Malformed(f"{where}.{f.name}: {name} declares {hints[f.name]}, the file gives {_short(values[f.name])}")
         try:
             obj = cls(**{f.name: values[f.name] for f in fields if f.init})
         except (TypeError, ValueError) as exc:
@@ -224,6 +231,40 @@ def decode(data: Any, where: str = "result") -> Any:
                 object.__setattr__(obj, f.name, values[f.name])
         return obj
     raise _Malformed(f"{where}: unknown tag {tag!r}")
+
+
+@lru_cache(maxsize=None)
+def _field_types(cls: type) -> dict[str, Any]:
+    """The declared field types of a dataclass of :func:`cell_dataclasses` (its own annotations,
+    evaluated in its own module: never text from a file)."""
+    return typing.get_type_hints(cls)
+
+
+def _conforms(value: Any, hint: Any) -> bool:
+    """Whether ``value`` has the declared type ``hint`` (numpy scalars count as their Python kind; an
+    int as a float; a hint this does not know, as satisfied)."""
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if hint is float:
+        return type(value) in (int, float) or isinstance(value, (np.floating, np.integer))
+    if hint is int:
+        return type(value) is int or isinstance(value, np.integer)
+    if hint is bool:
+        return type(value) is bool or isinstance(value, np.bool_)
+    if origin is typing.Literal:
+        return any(type(value) is type(a) and value == a for a in args)
+    if origin in (typing.Union, types.UnionType):
+        return any(_conforms(value, a) for a in args)
+    if origin is tuple:
+        if type(value) is not tuple:
+            return False
+        if len(args) == 2 and args[1] is Ellipsis:
+            return all(_conforms(v, args[0]) for v in value)
+        return len(value) == len(args) and all(_conforms(v, a) for v, a in zip(value, args))
+    if hint is type(None):
+        return value is None
+    if isinstance(hint, type):
+        return isinstance(value, hint)
+    return True
 
 
 def _short(x: Any) -> str:

@@ -134,6 +134,12 @@ def forge(store, **changes):
     store.file("k").write_text(json.dumps(doc))
 
 
+def forged_record(name, value):
+    """The encoded :func:`trial_record` with its field ``name`` holding ``value``."""
+    tag, fields = encode(trial_record())["dataclass"]
+    return {"dataclass": [tag, [[f, encode(value) if f == name else v] for f, v in fields]]}
+
+
 @pytest.mark.parametrize("damage", [
     lambda s: s.file("k").write_bytes(s.file("k").read_bytes()[:20]),
     lambda s: s.file("k").write_bytes(b"\x80\x05not json"),
@@ -151,12 +157,17 @@ def forge(store, **changes):
     lambda s: forge(s, result={"dataclass": ["DOCConfig", [["iterations", -1]]]}),
     lambda s: forge(s, result={"dataclass": ["DOCConfig", [[name, -1 if name == "iterations" else value]
                                                            for name, value in encode(DOCConfig())["dataclass"][1]]]}),
+    lambda s: forge(s, result=forged_record("rot_err_deg", "not an array")),
+    lambda s: forge(s, result=forged_record("failures", ["a list, not a tuple"])),
+    lambda s: forge(s, result=forged_record("seed", True)),
+    lambda s: forge(s, result=forged_record("config", {"iterations": 20})),
     lambda s: forge(s, result={"float": "3ff0000000000000"}),
     lambda s: forge(s, result={"set": [1]}),
     lambda s: forge(s, result={"tuple": [], "dict": []}),
 ])
 def test_a_damaged_cell_is_named_by_read_and_recomputed_by_load(damage, tmp_path, capsys):
-    """Truncated, non-JSON, non-strict, wrong-field, wrong-type and undecodable cell files: ``read``
+    """Truncated, non-JSON, non-strict, wrong-field, wrong-type (a dataclass field against its
+    declared type) and undecodable cell files: ``read``
     raises a CellFileError (a ValueError) naming the file, ``load`` says so in one stderr line and
     returns MISSING."""
     store = CellStore(tmp_path)
