@@ -56,7 +56,7 @@ PRESETS: dict[str, StudyPreset] = {
                                 (*MASK_SCENES, "street-busy", "street-glossy", "street-exposure"),
                                 ("mask_quality.json", "mask_quality.md", "mask_quality.png")),
     "ablation": StudyPreset("the paper's Table III rows (a)-(h) as whole-sequence runs (RTE, RRE, ATE), with verdicts on its claims",
-                            "ablation", MASK_SCENES, ("ablation.json", "ablation.md", "ablation_differences.png")),
+                            "ablation", (*MASK_SCENES, "street-busy", "street-glossy", "street-exposure"), ("ablation.json", "ablation.md", "ablation_differences.png")),
     "sweeps": StudyPreset("loss, depth noise, photometric nuisances and scene on one basin table", "sweeps", ("street",), STUDY_FILES),
     "optimizers": StudyPreset("Adam, Gauss-Newton and Levenberg-Marquardt, with and without a pyramid, on the basin table",
                               "optimizers", ("street",), (*STUDY_FILES, "error_vs_time.png", "equal_time.json", "equal_time.md"),

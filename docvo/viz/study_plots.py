@@ -153,7 +153,7 @@ def plot_learning_rate_choice(path: str | os.PathLike[str], choice: Mapping[str,
 
 
 def plot_sequence_accuracy(per_scene: Mapping[str, Mapping[str, Any]], path: str | os.PathLike[str]) -> None:
-    """Mean RTE (%) and ATE (m) over a scene's cells with bootstrap 95 % intervals: one panel per
+    """Mean RTE (%) and ATE (m) over a scene's cells with 95 % t intervals: one panel per
     (scene, noise) and metric, one bar group per method and optimiser (in the optimiser's colour),
     pyramid depths side by side (solid, then hatched), the initial poses' mean as a dashed line.  ``per_scene``: scene -> ``{"rows": label -> row}``
     with each row's ``noise``, ``method``, ``optimizer``, ``levels`` and ``metrics`` (intervals)."""
@@ -203,12 +203,14 @@ def plot_sequence_accuracy(per_scene: Mapping[str, Mapping[str, Any]], path: str
 HATCHES = ("", "///", "xx", "..")
 
 
-def plot_accuracy_against_time(per_scene: Mapping[str, Mapping[str, Any]], path: str | os.PathLike[str]) -> None:
+def plot_accuracy_against_time(per_scene: Mapping[str, Mapping[str, Any]], path: str | os.PathLike[str], curve: Sequence[str] = ()) -> None:
     """Mean RTE (%) and ATE (m) of each row against its mean wall time per frame, both with their
-    bootstrap 95 % intervals: one panel per (scene, noise) and metric, one marker per row in its
-    method's colour, the initial poses' mean as a dashed line.  ``per_scene``: scene ->
-    ``{"cells", "rows": label -> row}`` with each row's ``noise``, ``row`` (the row's name across
-    noises), ``seconds_per_frame`` and ``metrics`` (intervals)."""
+    95 % t intervals: one panel per (scene, noise) and metric, one marker per row in its method's
+    colour, the rows named in ``curve`` (Adam's iteration budgets) joined in order of time by a thin
+    line of their colour (the curve an equal-time comparison reads), the initial poses' mean as a
+    dashed line.  ``per_scene``: scene -> ``{"cells", "rows": label -> row}`` with each row's
+    ``noise``, ``row`` (the row's name across noises), ``seconds_per_frame`` and ``metrics``
+    (intervals)."""
     from matplotlib.ticker import LogLocator, NullFormatter
 
     groups = [(scene, noise) for scene, v in per_scene.items() for noise in dict.fromkeys(r["noise"] for r in v["rows"].values())]
@@ -229,6 +231,9 @@ def plot_accuracy_against_time(per_scene: Mapping[str, Mapping[str, Any]], path:
                 st = styles[name]
                 ax.errorbar([x], [y], xerr=[[x - xl], [xh - x]], yerr=[[y - yl], [yh - y]], color=st["color"], marker=st["marker"],
                             ms=6, ls="none", capsize=2, lw=0.9, label=name)
+            joined = sorted((1e3 * sel[n]["seconds_per_frame"]["estimate"], sel[n]["metrics"][metric]["estimate"]) for n in curve if n in sel)
+            if len(joined) > 1:
+                ax.plot(*zip(*joined), color=styles[curve[0]]["color"], lw=0.7, ls=":", zorder=1)
             ax.axhline(sel["initial poses"]["metrics"][metric]["estimate"], color="k", ls="--", lw=0.8, label="initial poses")
             ax.set(xlabel="wall time per frame (ms, log)", ylabel=label, xscale="log", yscale="log")
             for axis in (ax.xaxis, ax.yaxis):  # labels at 1, 2 and 5 of each decade only: the minor ones crowd
@@ -248,19 +253,25 @@ def _finite_or(v: float | None, default: float) -> float:
 
 def plot_paired_differences(comparisons: Sequence[Mapping[str, Any]] | Mapping[str, Sequence[Mapping[str, Any]]],
                             path: str | os.PathLike[str], xlabel: str,
-                            families: Mapping[str, str] | None = None) -> None:
+                            families: Mapping[str, str] | None = None, margin: float | None = None) -> None:
     """Each comparison's paired difference (``difference``: an interval dict) as a point with its 95 %
-    interval, one line per comparison labelled ``treatment`` (a forest plot), zero marked; a
+    t interval, one line per comparison labelled ``treatment`` (a forest plot), zero marked; a
     comparison without an interval (one cell) is drawn as a hollow point.  A mapping ``panel title
-    -> comparisons`` (the same treatments in each) draws one panel per entry, side by side.  Each row
-    is in its method family's colour (:func:`docvo.viz.style.row_colours`; ``families`` names the
-    family of rows whose label does not)."""
+    -> comparisons`` (the same treatments in each) draws one panel per entry, three to a row.  Each
+    row is in its method family's colour (:func:`docvo.viz.style.row_colours`; ``families`` names
+    the family of rows whose label does not).  ``margin`` (> 0, in the differences' units) shades
+    ``[-margin, margin]``: a difference inside it is too small to count."""
     panels = dict(comparisons) if isinstance(comparisons, Mapping) else {"": comparisons}
     labels = list(dict.fromkeys(c["treatment"] for cs in panels.values() for c in cs))
     colours = row_colours(labels, families)
-    fig = new_figure(figsize=(3.0 + 3.2 * len(panels) if len(panels) > 1 else 7.5, 0.8 + 0.32 * max(len(labels), 1)))
-    axes = fig.subplots(1, len(panels), sharey=True, squeeze=False)[0]
+    ncols = min(len(panels), 3)
+    nrows = -(-len(panels) // ncols)
+    fig = new_figure(figsize=(3.0 + 3.2 * ncols if len(panels) > 1 else 7.5, nrows * (0.8 + 0.32 * max(len(labels), 1)) + 0.3))
+    grid = fig.subplots(nrows, ncols, sharey=True, squeeze=False)
+    axes = grid.ravel()
     for ax, (title, cs) in zip(axes, panels.items()):
+        if margin is not None:
+            ax.axvspan(-margin, margin, color="0.85", lw=0, zorder=0)
         for c in cs:
             d = c["difference"]
             y = len(labels) - 1 - labels.index(c["treatment"])
@@ -274,9 +285,14 @@ def plot_paired_differences(comparisons: Sequence[Mapping[str, Any]] | Mapping[s
             ax.set_title(title, fontsize=8)
         ax.grid(alpha=0.3, axis="x")
         ax.tick_params(axis="x", labelsize=7)
-    axes[0].set_yticks(range(len(labels)), labels[::-1], fontsize=7)
+    for ax in axes[len(panels):]:
+        ax.set_visible(False)
+    for row in grid:
+        row[0].set_yticks(range(len(labels)), labels[::-1], fontsize=7)
     if len(panels) > 1:
-        fig.supxlabel(xlabel, fontsize=8)
+        fig.supxlabel(xlabel + (f"; shaded: within the margin (+-{margin:g})" if margin is not None else ""), fontsize=8)
+    elif margin is not None:
+        axes[0].set_xlabel(f"{xlabel}; shaded: within the margin (+-{margin:g})", fontsize=8)
     fig.tight_layout()
     save_figure(fig, path, dpi=110)
 
@@ -314,7 +330,7 @@ def plot_mask_quality(summary: Mapping[str, Any], labels: Mapping[str, str], pat
     handles, names_drawn = axes[1].get_legend_handles_labels()
     unique = dict(zip(names_drawn, handles))
     fig.legend(unique.values(), unique.keys(), loc="lower center", ncol=min(len(unique), 6), fontsize=7, frameon=False)
-    fig.suptitle("masks against the renderer's exact masks (mean over cells, BCa 95 %)", fontsize=9)
+    fig.suptitle("masks against the renderer's exact masks (mean over cells, 95 % t interval)", fontsize=9)
     fig.tight_layout(rect=(0, 0.07, 1, 1))
     save_figure(fig, path, dpi=110)
 
