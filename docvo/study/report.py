@@ -32,7 +32,7 @@ from docvo.study.success import SuccessCriterion
 from docvo.study.tables import markdown_table, verdict_lines, verdict_rows
 from docvo.study.trials import TrialRecord
 from docvo.study.seeds import is_confirmatory
-from docvo.study.verdicts import RULE, Claim, claim_tests, judge_family
+from docvo.study.verdicts import RULE, Claim, ClaimTest, claim_tests, judge_family
 from docvo.viz.study_plots import plot_convergence_frequency, plot_error_per_iteration, plot_final_errors, plot_paired_differences
 
 CSV_COLUMNS = (
@@ -188,13 +188,15 @@ def compare_to(summary: dict[str, Any], reference: str, metric: str = "success_r
     return out
 
 
-def judge_claims(summary: dict[str, Any], claims: Sequence[Claim]) -> list[dict[str, Any]]:
-    """The verdicts on ``claims`` (per-cell success rates of ``summary``), as one family, labelled
+def judge_claims(summary: dict[str, Any], claims: Sequence[Claim], tests: Sequence[ClaimTest] = ()) -> list[dict[str, Any]]:
+    """The verdicts on ``claims`` (per-cell success rates of ``summary``) and on a preset's own
+    ``tests`` (evidence it derives itself, e.g. at equal wall time), as one family, labelled
     confirmatory when every cell's seed lies in the confirmatory range."""
-    if not claims:
+    if not claims and not tests:
         return []
     values = cell_values(summary)
-    return judge_family(claim_tests(claims, values, cell_strata(summary)), confirmatory=is_confirmatory(cell_seeds(summary)))
+    family = [*claim_tests(claims, values, cell_strata(summary)), *tests]
+    return judge_family(family, confirmatory=is_confirmatory(cell_seeds(summary)))
 
 
 def _nanmean_rows(a: np.ndarray) -> list[float]:
@@ -211,11 +213,12 @@ def write_study(
     claims: Sequence[Claim] = (),
     title: str = "",
     reference: str | None = None,
+    tests: Sequence[ClaimTest] = (),
 ) -> dict[str, Any]:
     """Write ``trials.csv``, ``summary.json``, ``summary.md``, ``timings.json``, one
     ``perturbations/seedN.csv`` per seed and the plots into ``out``; the summary compares every
-    configuration with ``reference`` (default: the first) and judges ``claims`` (success rate per cell) by the rule of
-    :mod:`docvo.study.verdicts`."""
+    configuration with ``reference`` (default: the first) and judges ``claims`` (success rate per cell) and the preset's
+    own ``tests`` as one family by the rule of :mod:`docvo.study.verdicts`."""
     if not records:
         raise ValueError("write_study: no trial records")
     out = prepare_output_dir(out)
@@ -229,7 +232,7 @@ def write_study(
     if reference not in summary:
         raise ValueError(f"write_study: reference {reference!r} is none of the configurations {list(summary)}")
     comparisons = compare_to(summary, reference)
-    verdicts = judge_claims(summary, claims)
+    verdicts = judge_claims(summary, claims, tests)
     cells = list(next(iter(summary.values()))["cells"])
     doc = {"criterion": criterion.to_dict(), "cells": cells, "reference": reference, "perturbation_tables": list(tables), "configurations": summary,
            "comparisons": comparisons, "verdicts": verdicts, "verdict_rule": RULE,
