@@ -101,7 +101,7 @@ def train(
     Args:
         config: the run's configuration (``steps``, ``seed``, loss weights, network sizes).
         train_sequences: sequences with the :class:`~docvo.training.dataset.SequenceLike` interface (at least 3 frames each).
-        out_dir: output directory; without ``resume`` it must not hold a checkpoint yet.
+        out_dir: output directory; without ``resume`` it must be new or empty (a user's files are never overwritten).
         val_sequences: held-out sequences for validation (none: no validation).
         resume: continue from ``out_dir/checkpoint.pt``.
         progress: show a tqdm bar (rank 0 only) with the loss and images per second.
@@ -141,9 +141,9 @@ def _train(
         if found is not None and not resume:  # a new training writes config.json and history.json: never over a user's
             raise OutputFolderError(f"{out} is not empty (it holds {found.name}): a new training needs a new or empty "
                                     "output directory; choose another one, or move its files away")
-        prepare_output_dir(out)
         if resume and not ckpt_path.exists():
             raise FileNotFoundError(f"nothing to resume: {ckpt_path} does not exist")
+        prepare_output_dir(out)
     barrier(info)
 
     torch.manual_seed(config.seed)
