@@ -207,3 +207,32 @@ def test_docvo_render_refuses_bad_arguments_before_touching_the_output_folder(tm
     out = tmp_path / "r"
     assert main(["render", "--scene", "street", "--frames", "4", "--size", "32x16", "--no-progress", *bad, "--out", str(out)]) != 0
     assert not out.exists() and "docvo render:" in capsys.readouterr().err
+
+
+def test_a_killed_run_names_what_it_wrote_and_only_that_is_cleared(tmp_path):
+    """A run killed without a chance to clean up (os._exit, as SIGKILL) leaves its journal: it lists
+    every file the run created, before the file appeared, so the rerun clears exactly those; a file
+    the user added after the kill is named and kept."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "out"
+    code = ("import os, sys\n"
+            "from pathlib import Path\n"
+            "from docvo.data.atomic import write_bytes_atomic\n"
+            "from docvo.data.run_directory import owned_output\n"
+            "with owned_output(sys.argv[1], 'run') as target:\n"
+            "    write_bytes_atomic(target / 'trajectory_doc.kitti.txt', b'1')\n"
+            "    (target / 'maps').mkdir()\n"
+            "    (target / 'maps' / 'a.ply').write_bytes(b'2')\n"
+            "    os._exit(9)\n")
+    assert subprocess.run([sys.executable, "-c", code, str(out)]).returncode == 9
+    assert status(out) == "incomplete"
+    assert sorted((out / ".docvo-run.journal").read_text().splitlines()) == ["maps/", "maps/a.ply", "trajectory_doc.kitti.txt"]
+    (out / "mine.txt").write_text("mine")
+    with pytest.raises(OutputFolderError, match="holds mine.txt, which docvo run did not write"):
+        write_run(out, {"metrics.json": "1"})
+    (out / "mine.txt").unlink()
+    write_run(out, {"metrics.json": "1"})
+    assert sorted(p.name for p in out.iterdir()) == [MANIFEST, "metrics.json"]
+    assert json.loads((out / MANIFEST).read_text())["files"] == ["metrics.json"]
