@@ -1,58 +1,105 @@
 """The optimizers study (docvo.study.presets.optimizers): its rows, with pyramid depths capped at what
-the image allows, and the equal-time rule: each second-order pyramid row is paired with the Adam row
-of fewest iterations that took at least as long, and judged on success per cell by the verdict rule."""
+the image allows, and the equal-time rule: per cell, Adam's success interpolated at each
+second-order pyramid row's own time between the two Adam rows that bracket it in that cell,
+unusable cells counted, both neighbouring Adam rows reported, and every verdict in the preset's one
+family."""
 
-import numpy as np
+import pytest
 
 from docvo.correction.pyramid import max_pyramid_levels
-from docvo.study.intervals import wilson_interval
 from docvo.study.presets.optimizers.cell import OPTIMIZER_ROWS, configurations
-from docvo.study.presets.optimizers.report import ADAM_ROWS, EQUAL_TIME_ROWS, equal_time, equal_time_markdown, equal_time_pairs
+from docvo.study.presets.optimizers.report import (
+    ADAM_ROWS, CLAIMS, EQUAL_TIME_ROWS, MIN_USABLE_CELLS, equal_time, equal_time_markdown, equal_time_tests, interpolate_at,
+)
+from docvo.study.report import judge_claims
 
 GN, LM = EQUAL_TIME_ROWS
+A20, A40, A60, A80 = ADAM_ROWS
 
 
 def test_rows_cap_the_pyramid_at_what_the_image_allows_and_name_the_paired_rows():
     """Every row runs DOC; a 3-level row keeps its label but uses at most the levels the image fits;
-    the equal-time and Adam rows of the report are rows of the cell."""
+    the equal-time, Adam and claimed rows of the report are rows of the cell."""
     small, large = (64, 24), (416, 128)
     assert max_pyramid_levels(24, 64) < 3 <= max_pyramid_levels(128, 416)
     rows = configurations(small)
     assert list(rows) == list(OPTIMIZER_ROWS) and {m for m, _ in rows.values()} == {"doc"}
     assert rows[GN][1].pyramid_levels == max_pyramid_levels(24, 64) and configurations(large)[GN][1].pyramid_levels == 3
     assert rows["Adam (paper)"][1].pyramid_levels == 1 and set(ADAM_ROWS + EQUAL_TIME_ROWS) <= set(rows)
+    assert all({c.treatment, c.baseline} <= set(rows) for c in CLAIMS)
+    assert [c.kind for c in CLAIMS] == ["superiority", "superiority"] and {c.margin for c in CLAIMS} == {0.02}
 
 
-def test_pairs_take_the_cheapest_adam_row_that_took_at_least_as_long():
-    """The pairing reads wall times only: the first Adam row (fewest iterations) whose time is >= the
-    row's, equal times included, and None when every Adam row was faster."""
-    seconds = dict(zip(ADAM_ROWS, (1.0, 2.0, 3.0, 4.0)))
-    assert equal_time_pairs({**seconds, GN: 2.0, LM: 3.5}) == {GN: ADAM_ROWS[1], LM: ADAM_ROWS[3]}
-    assert equal_time_pairs({**seconds, GN: 0.5, LM: 4.5}) == {GN: ADAM_ROWS[0], LM: None}
+def test_interpolation_between_the_bracketing_points():
+    """Linear between the nearest time at or below and the nearest at or above (whatever their
+    order), a point's own value at its exact time, and None outside the points' range."""
+    assert interpolate_at(2.5, [1.0, 2.0, 3.0, 4.0], [0.2, 0.4, 0.6, 0.8]) == (pytest.approx(0.5), (1, 2))
+    assert interpolate_at(2.5, [1.0, 3.0, 2.0, 4.0], [0.1, 0.3, 0.5, 0.7]) == (pytest.approx(0.4), (2, 1))
+    assert interpolate_at(3.0, [1.0, 2.0, 3.0, 4.0], [0.2, 0.4, 0.6, 0.8]) == (0.6, (2, 2))
+    assert interpolate_at(5.0, [1.0, 2.0, 3.0, 4.0], [0.2, 0.4, 0.6, 0.8]) is None
+    assert interpolate_at(0.5, [1.0, 2.0], [0.2, 0.4]) is None
 
 
-def _summary(rates: dict[str, list[float]], trials: int = 100) -> dict:
-    out = {}
-    for label, per_cell in rates.items():
-        n = int(round(sum(per_cell) * trials))
-        out[label] = {"trials": trials * len(per_cell), "success_interval": wilson_interval(n, trials * len(per_cell)).to_dict(),
-                      "success_rate_over_cells": wilson_interval(n, trials * len(per_cell)).to_dict(),
-                      "cells": {f"street-seed{i}": {"success_rate": v} for i, v in enumerate(per_cell)}}
-    return out
+#: Four cells, hand-computed.  Adam's success per cell is 0.2 / 0.4 / 0.6 / 0.8 for 20-80 iterations
+#: (cell 3: its 40- and 60-iteration times swapped, success 0.1 / 0.3 / 0.5 / 0.7).
+ADAM_SECONDS = [(1.0, 2.0, 3.0, 4.0)] * 3 + [(1.0, 3.0, 2.0, 4.0)]
+ADAM_SUCCESS = [(0.2, 0.4, 0.6, 0.8)] * 3 + [(0.1, 0.3, 0.5, 0.7)]
+#: GN: 2.5 s (-> 0.5), 5 s (beyond every Adam row: unusable), exactly 3 s (-> 0.6), 2.5 s in the
+#: swapped cell (between the 60-iteration row at 2 s, 0.5, and the 40 at 3 s, 0.3: -> 0.4).
+GN_SECONDS, GN_SUCCESS = (2.5, 5.0, 3.0, 2.5), (0.9, 0.9, 0.8, 0.7)
+#: LM beyond Adam in every cell but one: no verdict.
+LM_SECONDS, LM_SUCCESS = (9.0, 9.0, 9.0, 2.0), (0.5, 0.5, 0.5, 0.5)
 
 
-def test_verdicts_follow_the_paired_rule():
-    """A row better than its paired Adam row in every cell by 10 points holds; one 10 points worse
-    is reversed; the table names each pairing and every row's time per trial."""
-    rng = np.random.default_rng(0)
-    base = list(0.5 + 0.05 * rng.random(8))
-    rates = {ADAM_ROWS[0]: [b - 0.2 for b in base], ADAM_ROWS[1]: base, ADAM_ROWS[2]: base, ADAM_ROWS[3]: base,
-             GN: [b + 0.1 for b in base], LM: [b - 0.1 for b in base]}
-    seconds = {ADAM_ROWS[0]: 1.0, ADAM_ROWS[1]: 2.0, ADAM_ROWS[2]: 3.0, ADAM_ROWS[3]: 4.0, GN: 1.5, LM: 2.5}
-    doc = equal_time(_summary(rates), seconds)
-    verdicts = {v["treatment"]: v for v in doc["verdicts"]}
-    assert verdicts[GN]["baseline"] == ADAM_ROWS[1] and verdicts[GN]["verdict"] == "holds"
-    assert verdicts[LM]["baseline"] == ADAM_ROWS[2] and verdicts[LM]["verdict"] == "reversed"
-    assert doc["rows"][GN]["ms_per_trial"] == 1e3 * 1.5 / 800
-    text = equal_time_markdown(doc)
-    assert f"| {GN} | 1.9 | 1.50 |" in text and ADAM_ROWS[1] in text and "holds" in text
+def _campaign():
+    keys = [f"street-seed{i}" for i in range(4)]
+    rates = {a: [ADAM_SUCCESS[i][j] for i in range(4)] for j, a in enumerate(ADAM_ROWS)}
+    rates.update({GN: list(GN_SUCCESS), LM: list(LM_SUCCESS), "Gauss-Newton": [0.3, 0.35, 0.4, 0.45]})
+    seconds = {a: {k: ADAM_SECONDS[i][j] for i, k in enumerate(keys)} for j, a in enumerate(ADAM_ROWS)}
+    seconds.update({GN: dict(zip(keys, GN_SECONDS)), LM: dict(zip(keys, LM_SECONDS)), "Gauss-Newton": dict.fromkeys(keys, 1.5)})
+    summary = {label: {"trials": 400, "success_interval": {"estimate": sum(v) / 4, "low": 0.0, "high": 1.0, "n": 4, "confidence": 0.95, "method": "t"},
+                       "cells": {k: {"scene": "street", "success_rate": x} for k, x in zip(keys, v)}} for label, v in rates.items()}
+    return summary, seconds
+
+
+def test_equal_time_interpolates_per_cell_and_counts_unusable_cells():
+    """GN's test is on its 3 usable cells against Adam interpolated at its own time in each (0.5,
+    0.6, 0.4 by hand); LM, usable in 1 cell, gives no test (fewer than 2)."""
+    summary, seconds = _campaign()
+    (test,) = equal_time_tests(summary, seconds)
+    assert test.claim.treatment == GN and MIN_USABLE_CELLS == 2
+    assert list(test.treatment_values) == [0.9, 0.8, 0.7]
+    assert list(test.baseline_values) == pytest.approx([0.5, 0.6, 0.4])
+    assert dict(test.extra) == {"usable_cells": 3, "cells": 4}
+    doc = equal_time(summary, seconds, [])
+    gn = doc["comparisons"][GN]
+    assert [c["bracket"] for c in gn["cells"]] == [[A40, A60], None, [A60, A60], [A60, A40]]
+    assert gn["usable_cells"] == 3 and gn["difference"]["estimate"] == pytest.approx((0.4 + 0.2 + 0.3) / 3)
+    assert doc["comparisons"][LM]["usable_cells"] == 1 and doc["comparisons"][LM]["verdict"] is None
+
+
+def test_both_neighbouring_adam_rows_by_total_time_with_their_time_ratios():
+    """GN's total time (13 s) lies between Adam 60's (11 s) and Adam 80's (16 s); each neighbour
+    carries GN's paired difference with it and the mean of the per-cell time ratios; the table
+    names both and says which row has too few usable cells for a verdict."""
+    summary, seconds = _campaign()
+    gn = equal_time(summary, seconds, [])["comparisons"][GN]["neighbours"]
+    assert gn["below"]["row"] == A60 and gn["above"]["row"] == A80
+    ratios = [g / a for g, a in zip(GN_SECONDS, [s[2] for s in ADAM_SECONDS])]
+    assert gn["below"]["time_ratio"]["estimate"] == pytest.approx(sum(ratios) / 4)
+    assert gn["below"]["difference"]["estimate"] == pytest.approx(sum(g - a[2] for g, a in zip(GN_SUCCESS, ADAM_SUCCESS)) / 4)
+    text = equal_time_markdown(equal_time(summary, seconds, []))
+    assert f"| {GN} | 3 of 4 |" in text and A60 in text and A80 in text
+    assert f"No verdict (fewer than 2 usable cells): {LM}." in text and "Equal time: In each cell" in text
+
+
+def test_equal_time_verdicts_share_the_family_of_the_presets_claims():
+    """The per-iteration claims and the equal-time test are judged as one family (Holm over 3), and
+    the equal-time table shows the family's verdict."""
+    summary, seconds = _campaign()
+    verdicts = judge_claims(summary, CLAIMS, equal_time_tests(summary, seconds))
+    assert [v["claim"] for v in verdicts] == [c.name for c in CLAIMS] + [f"{GN} beats Adam at equal wall time"]
+    assert {v["family_size"] for v in verdicts} == {3} and verdicts[-1]["usable_cells"] == 3
+    doc = equal_time(summary, seconds, verdicts)
+    assert doc["comparisons"][GN]["verdict"] == verdicts[-1]
+    assert "(holm, 3)" in equal_time_markdown(doc)
