@@ -11,8 +11,10 @@ from docvo.study.report import study_lines, write_study
 from docvo.study.settings import PresetSettings, StudyScene, settings_record
 from docvo.study.verdicts import Claim
 
-#: The paper's claims this preset tests, on the success rate per cell.  "About as good" is an
-#: equivalence within 5 points; an improvement smaller than 2 points is "no effect".
+#: The paper's claims this preset tests, declared before the confirmatory run, on the success rate
+#: per cell, judged as one family.  2 points is the smallest gain in success that counts (a smaller
+#: real one reads "holds, below margin"); "about as good" is non-inferiority: SSIM may be at most 5
+#: points worse (better reads "holds, better", never "reversed").
 CLAIMS = (
     Claim(name="truncation helps", statement="truncation helps (Table III: (d) -> (f))", metric="success_rate",
           treatment="truncated L1 (default)", baseline="loss: L1", better="higher", margin=0.02),
@@ -30,5 +32,5 @@ def report(out: Path, s: PresetSettings, done: list[tuple[StudyScene, dict[str, 
 
 
 def summary_lines(doc: dict[str, Any]) -> list[str]:
-    """What ``docvo study`` prints: every row's pooled success, then the verdicts."""
+    """What ``docvo study`` prints: every row's success over cells, then the verdicts."""
     return study_lines(doc)
