@@ -1,10 +1,11 @@
 """The ``lr`` preset (docvo.study.presets.learning_rate): the rule that chooses the rate on the tuning
-cells, and the split of its cells into tuning and held-out seeds."""
+cells, the held-out claim that no rate beats the chosen one, and the split of its cells into
+tuning and held-out seeds."""
 
 import pytest
 
 from docvo.study.presets.learning_rate.cell import LR_GRID, cells, rates
-from docvo.study.presets.learning_rate.report import choose_learning_rate
+from docvo.study.presets.learning_rate.report import CHOICE_MARGIN, choice_claims, choose_learning_rate
 from docvo.study.settings import PresetSettings
 
 
@@ -33,3 +34,14 @@ def test_cells_are_the_tuning_cells_then_the_held_out_ones():
     assert [c.key for c in cells(s, ("street",))] == ["street-seed100", "street-seed0", "street-seed1"]
     with pytest.raises(ValueError):
         cells(PresetSettings(seeds=(0, 1), tuning_seeds=(1,)), ("street",))
+
+
+def test_the_held_out_claim_is_the_chosen_rate_not_worse_than_each_other_rate():
+    """One non-inferiority claim per other rate of the grid, the chosen rate the treatment, at the
+    declared 2-point margin, all on success per cell."""
+    labels = list(rates())
+    claims = choice_claims("lr=0.005", labels)
+    assert [c.baseline for c in claims] == [label for label in labels if label != "lr=0.005"]
+    assert {(c.treatment, c.kind, c.margin, c.metric, c.better) for c in claims} == {
+        ("lr=0.005", "non-inferiority", CHOICE_MARGIN, "success_rate", "higher")}
+    assert CHOICE_MARGIN == 0.02
