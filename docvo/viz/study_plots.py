@@ -19,8 +19,10 @@ from docvo.viz.style import OTHER_COLOURS, family_colour, legend_outside, plain_
 
 def plot_convergence_frequency(summary: Mapping[str, Any], path: str | os.PathLike[str], success_rot_deg: float, success_trans_m: float) -> None:
     """Frequency of convergence against perturbation magnitude: one panel per perturbation kind, one
-    line per configuration of ``summary`` (:func:`docvo.study.report.summarise`) with its Wilson 95 %
-    interval as error bars; the title states the success thresholds."""
+    line per configuration of ``summary`` (:func:`docvo.study.report.summarise`): the mean of the
+    per-cell success rates at each size with its 95 % t interval over cells (``success_interval``)
+    as error bars, drawn inside [0, 1] (a rate cannot leave it; the t interval of few cells can); the
+    title states the success thresholds."""
     # summaries list their rows kind by kind in the table's order (rotation, translation, combined)
     kinds = list(dict.fromkeys(r["kind"] for s in summary.values() for r in s["by_magnitude"]))
     fig = new_figure(figsize=(4.2 * len(kinds), 3.4))
@@ -33,8 +35,9 @@ def plot_convergence_frequency(summary: Mapping[str, Any], path: str | os.PathLi
             # a small multiplicative x offset per configuration keeps equal rates apart on the log axis
             x = np.array([r["magnitude"] for r in rows]) * 1.06 ** (j - (n - 1) / 2)
             y = np.array([r["success_rate"] for r in rows])
-            lo, hi = _interval_bounds([r.get("success_interval") for r in rows], y)
-            ax.errorbar(x, y, yerr=[y - lo, hi - y], ms=4, capsize=2, label=label, **styles[label])
+            lo, hi = _rate_bounds([r.get("success_interval") for r in rows], y)
+            # thin bars: the t interval of few cells is long, and thick ones would hide the lines
+            ax.errorbar(x, y, yerr=[y - lo, hi - y], ms=4, capsize=2, elinewidth=0.9, label=label, **styles[label])
         rows = [r for r in next(iter(summary.values()))["by_magnitude"] if r["kind"] == k]
         ax.set_xscale("log")
         ax.minorticks_off()
@@ -48,7 +51,8 @@ def plot_convergence_frequency(summary: Mapping[str, Any], path: str | os.PathLi
         ax.set(xlabel=xlabel, ylabel="frequency of convergence", title=k, ylim=(-0.03, 1.03))
         ax.grid(alpha=0.3)
     legend_outside(axes[0][-1])
-    fig.suptitle(f"success (95 % Wilson intervals): rotation < {success_rot_deg} deg and translation < {success_trans_m} m", fontsize=9)
+    fig.suptitle(f"success, mean over cells (95 % t intervals): rotation < {success_rot_deg} deg and translation < {success_trans_m} m",
+                 fontsize=9)
     fig.tight_layout()
     save_figure(fig, path, dpi=110)
 
@@ -121,8 +125,9 @@ def plot_final_errors(final_errors: Mapping[str, tuple[np.ndarray, np.ndarray]],
 
 
 def plot_learning_rate_choice(path: str | os.PathLike[str], choice: Mapping[str, Any]) -> None:
-    """Success rate (Wilson 95 % intervals) and median final rotation error against the Adam rate,
-    on the tuning seeds and (where ``choice`` has them) the held-out seeds (``choice`` of
+    """Success rate (mean over cells, 95 % t intervals drawn inside [0, 1]) and median final
+    rotation error against the Adam rate, on the tuning seeds and (where ``choice`` has them) the
+    held-out seeds (``choice`` of
     :func:`docvo.study.presets.learning_rate.choose_learning_rate`), the chosen rate dotted; both
     splits in DOC's colour (the second a shade of it)."""
     lrs = np.array([float(k) for k in choice["per_rate"]])
@@ -135,7 +140,7 @@ def plot_learning_rate_choice(path: str | os.PathLike[str], choice: Mapping[str,
         colour = family_colour("doc", j)  # both splits are DOC's Adam, told apart by marker and dashes
         vals = [get(v) for v in choice["per_rate"].values()]
         y = np.array([v["success_rate"] for v in vals])
-        lo, hi = _interval_bounds([v.get("success_interval") for v in vals], y)
+        lo, hi = _rate_bounds([v.get("success_interval") for v in vals], y)
         x = lrs * 1.05 ** (j - (len(splits) - 1) / 2)
         a.errorbar(x, y, yerr=[y - lo, hi - y], fmt=style, ms=4, capsize=2, label=name, color=colour)
         b.plot(x, [v["median_final_rot_deg"] for v in vals], style, ms=4, label=name, color=colour)
@@ -333,6 +338,12 @@ def plot_mask_quality(summary: Mapping[str, Any], labels: Mapping[str, str], pat
     fig.suptitle("masks against the renderer's exact masks (mean over cells, 95 % t interval)", fontsize=9)
     fig.tight_layout(rect=(0, 0.07, 1, 1))
     save_figure(fig, path, dpi=110)
+
+
+def _rate_bounds(intervals: Sequence[Mapping[str, Any] | None], estimate: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_interval_bounds` of success rates, clipped to [0, 1] for drawing."""
+    lo, hi = _interval_bounds(intervals, estimate)
+    return np.clip(lo, 0.0, 1.0), np.clip(hi, 0.0, 1.0)
 
 
 def _interval_bounds(intervals: Sequence[Mapping[str, Any] | None], estimate: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

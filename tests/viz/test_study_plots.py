@@ -22,10 +22,21 @@ def test_convergence_frequency_has_a_panel_per_kind_and_a_line_per_configuration
     (fig,) = drawn
     assert [ax.get_title() for ax in fig.axes] == list(kinds)
     assert all(len(ax.containers) == 2 for ax in fig.axes)  # one error-bar series per configuration
-    # the Wilson interval is drawn: the bars of the first series span [0.1, 0.9]
+    # the t interval over cells is drawn: the bars of the first series span [0.1, 0.9]
     (segments,) = [c.get_segments() for c in fig.axes[0].containers[0].lines[2]]
     assert all(np.allclose(sorted(seg[:, 1]), [0.1, 0.9]) for seg in segments)
-    assert "rotation < 0.1 deg and translation < 0.02 m" in fig.get_suptitle()
+    assert "95 % t intervals" in fig.get_suptitle() and "rotation < 0.1 deg and translation < 0.02 m" in fig.get_suptitle()
+
+
+def test_convergence_frequency_draws_a_rates_interval_inside_0_and_1(drawn, make_summary):
+    """A t interval of few cells may reach below 0 or above 1; a success rate cannot, so its bar
+    stops at 0 and 1."""
+    summary = make_summary()
+    for s in summary.values():
+        s["by_magnitude"] = [{**r, "success_interval": {"estimate": 0.5, "low": -0.4, "high": 1.4}} for r in s["by_magnitude"]]
+    study_plots.plot_convergence_frequency(summary, "unused.png", 0.1, 0.02)
+    (segments,) = [c.get_segments() for c in drawn[0].axes[0].containers[0].lines[2]]
+    assert all(np.allclose(sorted(seg[:, 1]), [0.0, 1.0]) for seg in segments)
 
 
 def test_error_per_iteration_against_time_spreads_iterations_over_the_seconds(drawn, make_summary):
