@@ -214,7 +214,9 @@ def decode(data: Any, where: str = "result") -> Any:
         cls = cell_dataclasses().get(name)
         if cls is None:
             raise _Malformed(f"{where}: {name!r} is not a dataclass a cell may hold ({', '.join(cell_dataclasses())})")
-        values = decode({"dict": stored}, f"{where}")
+        if type(stored) is not list or not all(type(p) is list and len(p) == 2 and type(p[0]) is str for p in stored):
+            raise _Malformed(f"{where}: the fields of {name} must be [name, value] pairs, got {_short(stored)}")
+        values = {field: decode(value, f"{where}.{field}") for field, value in stored}
         fields = dataclasses.fields(cls)
         if list(values) != [f.name for f in fields]:
             raise _Malformed(f"{where}: {name} has fields {[f.name for f in fields]}, the file gives {list(values)}")
@@ -327,8 +329,8 @@ class CellStore:
         pickles = [p for p in self.path.glob(f"*{PICKLE_SUFFIX}") if p.is_file()]
         if pickles:
             print(f"docvo: ignoring {len(pickles)} pickled cell file(s) (*{PICKLE_SUFFIX}) from an older docvo in {self.path}: "
-                  "pickles can run code when loaded, so they are never opened; their cells are recomputed "
-                  "(the files are left in place)", file=sys.stderr)
+                  "loading a pickle can run code, so they are never opened and left in place; their cells count as not stored "
+                  "and a run recomputes them", file=sys.stderr)
 
     def file(self, key: str) -> Path:
         """Where the cell ``key`` is stored."""

@@ -230,7 +230,7 @@ def test_pickled_cells_of_an_older_docvo_are_never_opened(tmp_path, capsys):
         (tmp_path / "cells" / f"{key}.pkl").write_bytes(pickle.dumps(RunsCode(str(marker))))
     store = CellStore(tmp_path / "cells")
     err = capsys.readouterr().err.splitlines()
-    assert len(err) == 1 and "ignoring 2 pickled cell file(s)" in err[0] and "recomputed" in err[0]
+    assert len(err) == 1 and "ignoring 2 pickled cell file(s)" in err[0] and "a run recomputes them" in err[0]
     assert store.read("street-seed0") is MISSING and store.load("street-seed0", "d") is MISSING and store.keys() == []
     assert not marker.exists() and len(list((tmp_path / "cells").glob("*.pkl"))) == 2
 
