@@ -1,16 +1,15 @@
 """Vectorised forms of the statistics core for the simulation tests (thousands of simulated studies
 at once): the t interval and the exact sign-flip test of :mod:`docvo.study.intervals`, and the
-simulated per-cell differences.  Each is checked against the core's own function on a few data
+simulated per-cell differences, and the directional verdicts of many simulated claims.  Each is checked against the core's own function on a few data
 sets before a simulation relies on it (``test_intervals.py``, ``test_verdicts.py``)."""
 
 import itertools
+import os
 
 import numpy as np
 from scipy import stats
 
 #: Simulated studies per setting; ``HYPOTHESIS_PROFILE=deep`` (tests/conftest.py) runs five times as many.
-import os
-
 SIMULATIONS = 20_000 if os.environ.get("HYPOTHESIS_PROFILE") == "deep" else 4000
 
 
@@ -68,3 +67,29 @@ def sign_flip_p(x: np.ndarray, alternative: str = "two-sided", chunk: int = 250)
         p = {"greater": greater, "less": less, "two-sided": np.minimum(1.0, 2 * np.minimum(greater, less))}[alternative]
         out[a : a + chunk] = np.where(np.any(xs != 0, axis=1), p, 1.0)
     return out
+
+
+def holm_rows(p: np.ndarray) -> np.ndarray:
+    """Holm's adjusted p-values of each row of ``p`` (shape ``(S, m)``): the i-th smallest times
+    ``m - i + 1``, running maximum along the sorted order, capped at 1, back in the input order."""
+    s, m = p.shape
+    order = np.argsort(p, axis=1, kind="stable")
+    stepped = np.maximum.accumulate(np.minimum(1.0, (m - np.arange(m)) * np.take_along_axis(p, order, 1)), axis=1)
+    out = np.empty_like(p)
+    np.put_along_axis(out, order, stepped, 1)
+    return out
+
+
+def directional(x: np.ndarray, family: int = 1, alpha: float = 0.05) -> np.ndarray:
+    """Whether each simulated superiority claim reads "holds" or "reversed" (any "below margin"
+    variant included) by the rule of docvo.study.verdicts: ``x`` has shape ``(S * family, n)``, one
+    row a claim's oriented per-cell differences, ``family`` consecutive rows one family (Holm over
+    it); directional iff the Holm-adjusted exact sign-flip p is at most ``alpha`` and the 95 % t
+    interval excludes 0.  Returns shape ``(S, family)``.  The sign-flip test runs only in families
+    with a claim whose t interval excludes 0 (elsewhere no claim can be directional)."""
+    low, high = t_bounds(x)
+    excludes = ((low > 0) | (high < 0)).reshape(-1, family)
+    relevant = np.repeat(excludes.any(1), family)
+    p = np.ones(x.shape[0])
+    p[relevant] = sign_flip_p(x[relevant])
+    return excludes & (holm_rows(p.reshape(-1, family)) <= alpha)

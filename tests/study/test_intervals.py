@@ -13,8 +13,12 @@ interval                      8 normal    8 t(3)      16 normal   16 t(3)
 t                             95.1 %      96.2 %      95.5 %      95.1 %
 stratified t (2 strata, sd 1  94.5 %      97.0 %      95.4 %      95.7 %
 and 3)
-old BCa bootstrap (2000 sims) 87.1 %      85.2 %      92.4 %      88.0 %
+old BCa bootstrap (2000 sims, 88.8 %      85.2 %      92.4 %      88.0 %
+1999 resamples)
 ============================  ==========  ==========  ==========  ==========
+
+(The old bootstrap's t(3) and 16-cell figures were measured once, with other seeds, by the same
+code; only the 8-cell normal one is a test.)
 """
 
 import itertools
@@ -350,7 +354,7 @@ def test_stratified_t_interval_covers_at_least_93_percent(n, dist):
 def test_the_old_bca_bootstrap_fails_the_coverage_check():
     """The check can fail: the old BCa bootstrap (old_rule.bootstrap_interval, 1999 resamples), on
     2000 seeded studies of 8 normal cells, covers the true mean less than 93 % of the time (measured:
-    87.1 %; the issue measured 88.9 % on 800 with 9999 resamples; at 16 cells 92.4 %, t(3) 85.2 / 88.0 %)."""
+    88.8 %, 4 binomial sd below 93 %; the issue measured 88.9 % on 800 with 9999 resamples)."""
     x = draw(np.random.default_rng(15), "normal", (2000, 8))
     bounds = np.array([bootstrap_interval(row, resamples=1999, seed=i) for i, row in enumerate(x)])
     assert np.mean((bounds[:, 0] <= 0) & (0 <= bounds[:, 1])) < 0.93
