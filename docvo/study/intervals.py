@@ -272,8 +272,8 @@ def sign_flip_test(values: Sequence[float] | np.ndarray, alternative: str = "two
     The null distribution of the sum is every ``2^n`` sign pattern up to
     :data:`EXACT_SIGN_FLIP_CELLS` cells (exact), otherwise :data:`SIGN_FLIP_RESAMPLES` patterns
     drawn with ``seed``; ``scipy.stats.permutation_test`` computes it, p-values counting the
-    observed pattern (never 0).  Zero differences (tied cells) flip to themselves.  With every
-    difference 0 the p-value is 1.
+    observed pattern (never 0).  Zero differences (tied cells) flip to themselves.  With one cell,
+    or every difference 0, the p-value is 1.
 
     >>> round(sign_flip_test([0.1, 0.2, 0.3, 0.4, 0.5, 0.6]), 6)  # 2 of 64 patterns are as extreme
     0.03125
@@ -281,7 +281,7 @@ def sign_flip_test(values: Sequence[float] | np.ndarray, alternative: str = "two
     x = as_values(values)
     if alternative not in ("two-sided", "greater", "less"):
         raise ValueError(f"alternative must be 'two-sided', 'greater' or 'less', got {alternative!r}")
-    if not np.any(x):
+    if x.size < 2 or not np.any(x):
         return 1.0
     exact = x.size <= EXACT_SIGN_FLIP_CELLS
     result = stats.permutation_test(
