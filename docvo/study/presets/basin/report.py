@@ -20,7 +20,7 @@ DOC, LR_T, LONGER, DOC_PLUS = configurations()
 #: superiority claim the single-seed study had read as a win: its two-sided test reads "no effect"
 #: when the 90 % interval lies inside +-2 points.
 CLAIMS = (
-    Claim(name="60 iterations widen the basin", statement="60 iterations widen the basin (README: +38 points)",
+    Claim(name="60 iterations widen the basin", statement="60 iterations widen the basin",
           metric="success_rate", treatment=LONGER, baseline=DOC, better="higher", margin=0.02),
     Claim(name="a separate translation rate helps", statement="a separate translation rate lr_t = 4 lr helps (README: no clear effect)",
           metric="success_rate", treatment=LR_T, baseline=DOC, better="higher", margin=0.02),
