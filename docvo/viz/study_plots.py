@@ -178,10 +178,14 @@ def plot_sequence_accuracy(per_scene: Mapping[str, Mapping[str, Any]], path: str
         ticks = [(m, o) for m in ("doc", "doc+") for o in opts]
         for row_i, (metric, label) in enumerate((("rte_percent", "RTE (%)"), ("ate_rmse_m", "ATE RMSE (m)"))):
             ax = axes[row_i][col]
+            estimates: list[float] = []
+            lows: list[float] = []
             for k, lv in enumerate(levels):
                 found = [next((r["metrics"][metric] for r in sel if r["method"] == m and r["optimizer"] == o and r["levels"] == lv), None) for m, o in ticks]
                 y = np.array([np.nan if f is None else f["estimate"] for f in found])
                 lo, hi = _interval_bounds(found, y)
+                estimates += list(y)
+                lows += list(lo)
                 # Colour = the optimiser (as in every figure), fill = the pyramid depth (solid, then hatched).
                 ax.bar(np.arange(len(ticks)) + (k - (len(levels) - 1) / 2) * width, y, width, yerr=[y - lo, hi - y], capsize=2,
                        color=[colours[o] if k == 0 else "white" for _, o in ticks], edgecolor=[colours[o] for _, o in ticks],
@@ -189,6 +193,7 @@ def plot_sequence_accuracy(per_scene: Mapping[str, Mapping[str, Any]], path: str
             ax.axhline(base["metrics"][metric]["estimate"], color="k", ls="--", lw=0.8, label="initial poses")
             ax.set_xticks(range(len(ticks)), [f"{m.upper()}\n{names.get(o, o)}" for m, o in ticks], fontsize=7)
             ax.set(ylabel=label, yscale="log")
+            _log_floor(ax, estimates, lows)
             plain_ticks(ax.yaxis)
             ax.set_title(f"{scene}, {noise} ({len(per_scene[scene]['cells'])} seeds)", fontsize=9)
             ax.grid(alpha=0.3, axis="y")
@@ -227,6 +232,7 @@ def plot_accuracy_against_time(per_scene: Mapping[str, Mapping[str, Any]], path:
         sel = {r["row"]: r for r in per_scene[scene]["rows"].values() if r["noise"] == noise}
         for row_i, (metric, label) in enumerate((("rte_percent", "RTE (%)"), ("ate_rmse_m", "ATE RMSE (m)"))):
             ax = axes[row_i][col]
+            drawn: dict[str, list[float]] = {"x": [], "x low": [], "y": [], "y low": []}
             for name in names:
                 r = sel[name]
                 t, m = r["seconds_per_frame"], r["metrics"][metric]
@@ -234,6 +240,8 @@ def plot_accuracy_against_time(per_scene: Mapping[str, Mapping[str, Any]], path:
                 (xl, xh), (yl, yh) = ((1e3 * _finite_or(t.get("low"), t["estimate"]), 1e3 * _finite_or(t.get("high"), t["estimate"])),
                                       (_finite_or(m.get("low"), y), _finite_or(m.get("high"), y)))
                 st = styles[name]
+                for key, v in (("x", x), ("x low", xl), ("y", y), ("y low", yl)):
+                    drawn[key].append(v)
                 ax.errorbar([x], [y], xerr=[[x - xl], [xh - x]], yerr=[[y - yl], [yh - y]], color=st["color"], marker=st["marker"],
                             ms=6, ls="none", capsize=2, lw=0.9, label=name)
             joined = sorted((1e3 * sel[n]["seconds_per_frame"]["estimate"], sel[n]["metrics"][metric]["estimate"]) for n in curve if n in sel)
@@ -241,6 +249,8 @@ def plot_accuracy_against_time(per_scene: Mapping[str, Mapping[str, Any]], path:
                 ax.plot(*zip(*joined), color=styles[curve[0]]["color"], lw=0.7, ls=":", zorder=1)
             ax.axhline(sel["initial poses"]["metrics"][metric]["estimate"], color="k", ls="--", lw=0.8, label="initial poses")
             ax.set(xlabel="wall time per frame (ms, log)", ylabel=label, xscale="log", yscale="log")
+            _log_floor(ax, drawn["y"], drawn["y low"])
+            _log_floor(ax, drawn["x"], drawn["x low"], axis="x")
             for axis in (ax.xaxis, ax.yaxis):  # labels at 1, 2 and 5 of each decade only: the minor ones crowd
                 axis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
                 plain_ticks(axis)
@@ -250,6 +260,18 @@ def plot_accuracy_against_time(per_scene: Mapping[str, Mapping[str, Any]], path:
     legend_outside(axes[0][-1])
     fig.tight_layout()
     save_figure(fig, path, dpi=110)
+
+
+def _log_floor(ax: Any, estimates: Sequence[float], lows: Sequence[float], axis: str = "y") -> None:
+    """A log axis' lower limit below the smallest positive estimate and interval bound drawn, but at
+    most one decade below the smallest estimate: the t interval of a positive metric over few cells
+    can reach 0 or below, and its bar is then cut at the axis instead of stretching it by decades."""
+    est = np.asarray([x for x in estimates if np.isfinite(x) and x > 0], dtype=np.float64)
+    if not est.size:
+        return
+    low = [x for x in lows if np.isfinite(x) and x > 0]
+    floor = 0.7 * max(min([float(est.min()), *low]), float(est.min()) / 10)
+    (ax.set_ylim if axis == "y" else ax.set_xlim)(floor, None)
 
 
 def _finite_or(v: float | None, default: float) -> float:
@@ -305,8 +327,9 @@ def plot_paired_differences(comparisons: Sequence[Mapping[str, Any]] | Mapping[s
 def plot_mask_quality(summary: Mapping[str, Any], labels: Mapping[str, str], path: str | os.PathLike[str]) -> None:
     """Precision (left) and recall (right) of each mask, one row per mask of ``labels`` (key ->
     label), one marker per scene variant of ``summary`` (``mask-quality``'s ``variants``) with its
-    95 % interval, variants offset vertically within a row so none hides another; legend below.  The
-    variants are scenes, not methods, so they take none of the method families' colours."""
+    95 % t interval (drawn inside [0, 100] %), variants offset vertically within a row so none hides
+    another; legend below.  The variants are scenes, not methods, so they take none of the method
+    families' colours."""
     keys = [k for k in labels if any(k in v["masks"] for v in summary.values())]
     names = list(summary)
     fig = new_figure(figsize=(10.0, 1.2 + 0.36 * len(keys)))
@@ -323,8 +346,9 @@ def plot_mask_quality(summary: Mapping[str, Any], labels: Mapping[str, str], pat
                     continue
                 y = len(keys) - 1 - i + off
                 e = 100 * iv["estimate"]
-                lo = e if iv["low"] is None else 100 * iv["low"]
-                hi = e if iv["high"] is None else 100 * iv["high"]
+                # drawn inside [0, 100]: a rate cannot leave it, the t interval of few cells can
+                lo = e if iv["low"] is None else max(0.0, 100 * iv["low"])
+                hi = e if iv["high"] is None else min(100.0, 100 * iv["high"])
                 ax.errorbar([e], [y], xerr=[[e - lo], [hi - e]], fmt=markers[j % len(markers)], ms=4, capsize=2, lw=1,
                             color=OTHER_COLOURS[j % len(OTHER_COLOURS)], label=None if name in seen else name)
                 seen.add(name)

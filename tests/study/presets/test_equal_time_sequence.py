@@ -1,6 +1,6 @@
 """The equal-time sequence preset: DOC's four optimiser rows per noise model on the street and room
-sequences, each with its wall time per frame; each second-order row is paired with the Adam row that
-took at least as long, and the outputs are written."""
+sequences, each with its wall time per frame; each second-order row is set against Adam at its own
+time per cell (usable or not) with both neighbouring Adam rows, and the outputs are written."""
 
 import csv
 import json
@@ -19,8 +19,9 @@ TOY = ["--size", "64x24", "--frames", "4", "--pairs", "2", "3", "--trials", "1",
 @pytest.mark.gl
 def test_equal_time_sequence_rows_pairs_and_outputs(tmp_path, capsys, gl_context):
     """Every (scene, noise) has the initial poses and the four rows with RTE, ATE and a positive wall
-    time per frame; each pairing names an Adam row no faster than the second-order row (or none);
-    the CSV has one line per run and the figure and table are written."""
+    time per frame; each second-order row's cells are usable or not (none lost), its neighbouring
+    Adam rows are Adam rows no slower (faster) and no faster (slower) than it; the CSV has one line
+    per run and the figure and table are written."""
     assert main(["study", "--preset", "equal-time-sequence", "--sequence-frames", "4", "--out", str(tmp_path), *TOY]) == 0
     doc = json.loads((tmp_path / "equal_time_sequence.json").read_text())
     assert list(doc["per_scene"]) == list(PRESETS["equal-time-sequence"].default_scenes)
@@ -30,9 +31,12 @@ def test_equal_time_sequence_rows_pairs_and_outputs(tmp_path, capsys, gl_context
             t = {row: v["rows"][row_label(noise, row)]["seconds_per_frame"]["estimate"] for row in ROWS}
             assert all(x > 0 for x in t.values())
             for row in SECOND_ORDER_ROWS:
-                adam = v["pairs"][noise][row]
-                assert adam is None or (adam in ADAM_ROWS and t[adam] >= t[row])
-        assert {d["verdict"] for d in v["verdicts"]} <= {"inconclusive"}  # one cell per scene: no interval
+                e = v["equal_time"][noise][row]
+                assert sorted(e["cells_used"] + e["unusable_cells"]) == sorted(v["cells"])
+                faster, slower = e["neighbours"]["faster"], e["neighbours"]["slower"]
+                assert faster is None or (faster["adam_row"] in ADAM_ROWS and t[faster["adam_row"]] <= t[row])
+                assert slower is None or (slower["adam_row"] in ADAM_ROWS and t[slower["adam_row"]] >= t[row])
+    assert doc["verdicts"] == []  # one cell per scene: fewer than 2 usable cells, no verdict
     with open(tmp_path / "equal_time_sequence.csv", newline="") as f:
         assert len(list(csv.DictReader(f))) == len(PRESETS["equal-time-sequence"].default_scenes) * len(SEQUENCE_NOISE) * (1 + len(ROWS))
     assert (tmp_path / "equal_time_sequence.png").stat().st_size > 0

@@ -95,18 +95,18 @@ def markdown(summary: dict[str, Any]) -> str:
     """One table of phenomenon shares (variants as columns) and one precision/recall table per variant."""
     names = list(summary)
     n = {name: len(summary[name]["cells"]) for name in names}
-    head = ["share of pixels, % (mean over cells, 95 %)"] + [f"{name} ({n[name]} cells)" for name in names]
+    head = ["share of pixels, % (mean over cells, 95 % t interval)"] + [f"{name} ({n[name]} cells)" for name in names]
     rows = [[label] + [_fmt(summary[name]["shares"][k]) for name in names] for k, label in SHARE_LABELS.items()]
     text = "Phenomena present (share of each frame's pixels, mean over frames, then over cells):\n\n" + markdown_table(head, rows) + "\n"
     text += "\nOverview (the per-variant tables below give the intervals):\n\n" + overview_markdown(summary) + "\n"
     for name in names:
         masks = summary[name]["masks"]
         rows = [[MASKS[k][0], MASKS[k][1], _fmt(m["precision"]), _fmt(m["recall"]), f"{m['flagged']} / {m['truth']}"] for k, m in masks.items()]
-        text += (f"\n**{name}** ({n[name]} cells): precision and recall (%, mean over cells, BCa 95 %)\n\n"
+        text += (f"\n**{name}** ({n[name]} cells): precision and recall (%, mean over cells, 95 % t interval)\n\n"
                  + markdown_table(["mask (flags what it removes)", "against exact", "precision", "recall", "flagged / true pixels, all cells"], rows) + "\n")
     nets = list(dict.fromkeys(net for name in names for net in summary[name]["separation"]))
     for net in nets:
-        head = [f"Depth-CNN explainability ({net}), mean over cells (95 %)"] + [f"{name}" for name in names]
+        head = [f"Depth-CNN explainability ({net}), mean over cells (95 % t interval)"] + [f"{name}" for name in names]
         labels = {"auc": "ROC area, unexplainable vs explainable pixels (0.5 = chance)", "mean_unexplainable": "mean M_e on unexplainable pixels",
                   "mean_explainable": "mean M_e on explainable pixels"}
         rows = [[label] + [_fmt(summary[name]["separation"][net][k], percent=False) if net in summary[name]["separation"] else "-" for name in names]
