@@ -221,10 +221,12 @@ def test_sign_flip_test_equals_brute_force_enumeration(x, alternative):
 
 @pytest.mark.parametrize("x", [0.3, -0.3, 0.0])
 @pytest.mark.parametrize("alternative", ALTERNATIVES)
-def test_sign_flip_test_of_one_cell_is_its_two_patterns(x, alternative):
-    """One cell has two sign patterns: the p-value is the enumeration's (two-sided 1, one-sided 1/2
-    on the cell's side), not an error (a one-cell study must judge "inconclusive", not crash)."""
-    assert sign_flip_test([x], alternative) == brute_force_sign_flip([x], alternative)
+def test_sign_flip_test_of_one_cell_is_one(x, alternative):
+    """One cell is no test (documented): p = 1 for every alternative, not scipy's error (a one-cell
+    study must judge "inconclusive", not crash); two-sided this is also the enumeration's value."""
+    assert sign_flip_test([x], alternative) == 1.0
+    if alternative == "two-sided":
+        assert brute_force_sign_flip([x], alternative) == 1.0
 
 
 def test_thirteen_ties_and_three_small_wins_are_not_significant():
