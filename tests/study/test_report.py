@@ -30,7 +30,7 @@ from docvo.study.report import (
 )
 from docvo.study.success import SuccessCriterion
 from docvo.study.trials import TrialRecord, run_trials
-from docvo.study.verdicts import RULE, Claim
+from docvo.study.verdicts import RULE, Claim, ClaimTest
 from docvo.synthetic.corridor import corridor_sequence
 
 CRITERION = SuccessCriterion()
@@ -143,6 +143,34 @@ def test_judge_claims_is_one_family_confirmatory_only_on_seeds_from_1000():
     mixed = judge_claims(summarise(campaign(seeds=[999, *range(1000, 1007)]), CRITERION), [CLAIM])
     assert mixed[0]["confirmatory"] is False
     assert judge_claims(summarise(campaign(), CRITERION), []) == []
+
+
+def test_a_presets_own_tests_join_the_claims_family():
+    """judge_claims(summary, claims, tests): the preset's own ClaimTests are judged in the same family
+    as its claims (Holm over all primaries: family_size 2), with the claims' records first."""
+    s = summarise(campaign(seeds=range(8)), CRITERION)
+    values = cell_values(s)
+    own = ClaimTest(CLAIM, values["B"], values["A"], cell_strata(s), where="at equal time")
+    out = judge_claims(s, [CLAIM], [own])
+    assert [v["where"] for v in out] == ["", "at equal time"] and [v["family_size"] for v in out] == [2, 2]
+    assert judge_claims(s, [], [own])[0]["family_size"] == 1
+
+
+def test_judge_claims_judges_each_claim_on_its_own_metric():
+    """A claim on another per-cell metric (here the median final rotation error, lower is better) is
+    judged on that metric's per-cell values, or refused naming the metric; never silently on the
+    success rate while its record says median_final_rot_deg."""
+    s = summarise(campaign(), CRITERION)
+    errors = Claim(name="B helps", statement="B lowers the final error", metric="median_final_rot_deg", treatment="B",
+                   baseline="A", better="lower", margin=0.01, primary=False)
+    try:
+        out = judge_claims(s, [CLAIM, errors])
+    except ValueError as exc:
+        assert "median_final_rot_deg" in str(exc)
+        return
+    values = cell_values(s, "median_final_rot_deg")
+    assert out[1]["metric"] == "median_final_rot_deg"
+    assert Interval.from_dict(out[1]["difference"]) == paired_difference(values["A"], values["B"], cell_strata(s))
 
 
 def test_write_study_judges_the_claims(tmp_path):

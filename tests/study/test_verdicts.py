@@ -105,6 +105,37 @@ def test_non_inferiority_every_branch(low, high, p, expected):
     assert verdict("non-inferiority", 0.1, iv(low, high), p, 0.0) == expected
 
 
+bounds = hs.tuples(hs.floats(-2, 2), hs.floats(0, 2)).map(lambda t: (t[0], t[0] + t[1]))
+
+
+@given(b=bounds, margin=hs.floats(0.01, 1), p=hs.floats(0, 1), p_tost=hs.floats(0, 1),
+       kind=hs.sampled_from(["superiority", "non-inferiority"]))
+def test_a_directional_verdict_needs_significance_and_an_interval_on_its_side(b, margin, p, p_tost, kind):
+    """For any interval, margin and p-values: the verdict is one of VERDICTS; "holds"/"reversed" (any
+    variant) only with adjusted p <= alpha; a superiority "holds" only with the interval above 0 and
+    "reversed" only below 0; "below margin" only with the interval inside (-margin, margin); a
+    non-inferiority claim whose interval lies above 0 (better) is never "reversed"."""
+    low, high = b
+    v = verdict(kind, margin, iv(low, high), p, p_tost)
+    assert v in VERDICTS
+    if v.startswith(("holds", "reversed")):
+        assert p <= ALPHA
+    if kind == "superiority":
+        assert v != "holds, better"
+        if v.startswith("holds"):
+            assert low > 0
+        if v.startswith("reversed"):
+            assert high < 0
+        if v.endswith("below margin"):
+            assert -margin < low and high < margin
+        if v == "no effect":
+            assert p_tost <= ALPHA
+    else:
+        assert v not in ("holds, below margin", "reversed, below margin", "no effect")
+        if low > 0:
+            assert v != "reversed"
+
+
 @pytest.mark.parametrize("kind", ["superiority", "non-inferiority"])
 def test_no_interval_is_inconclusive(kind):
     """One cell: no interval, whatever the p-values -> inconclusive."""
