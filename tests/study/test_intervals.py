@@ -17,6 +17,8 @@ old BCa bootstrap (2000 sims, 88.8 %      85.2 %      92.4 %      88.0 %
 1999 resamples)
 ============================  ==========  ==========  ==========  ==========
 
+With ``HYPOTHESIS_PROFILE=deep`` (20000 per setting) the t interval covers 95.1 / 96.2 / 95.1 / 95.8 %
+and the stratified one 94.8 / 96.4 / 95.0 / 96.0 % (same column order).
 (The old bootstrap's t(3) and 16-cell figures were measured once, with other seeds, by the same
 code; only the 8-cell normal one is a test.)
 """

@@ -16,6 +16,8 @@ old (BCa, low > 0), one claim (2000)       11.95 %     15.35 %     7.65 %      1
 old, family of 10, any claim (300)         69 %        83 %        58 %        73 %
 =========================================  ==========  ==========  ==========  ==========
 
+With ``HYPOTHESIS_PROFILE=deep`` (20000): one claim 4.18 / 3.62 / 4.90 / 4.25 %, a family of 10
+0 / 0 / 5.02 / 4.65 % (same column order).
 (Only the old rule's 8-cell normal single-claim figure is a test; its other figures were measured
 once by the same code, the families with 999 resamples.)  The family rate is bounded by Bonferroni's
 1 - 0.995^10 = 4.9 % for an exact test; 5.40 % is that within 1.5 binomial sd.
