@@ -31,7 +31,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import assume, given
 from hypothesis import strategies as hs
 from old_rule import bootstrap_interval, old_verdict
 from stats_simulation import SIMULATIONS, directional, draw, holm_rows
@@ -248,10 +248,19 @@ def bh_literal(p: list[float], alpha: float) -> set[int]:
 p_lists = hs.lists(hs.floats(0.0, 1.0), min_size=1, max_size=30)
 
 
+def off_the_thresholds(p: list[float], alpha: float) -> bool:
+    """No p within rounding of a threshold ``j alpha / m`` or ``alpha / j`` (where ``p * k <= alpha`` and
+    ``p <= alpha / k`` may round apart)."""
+    m = len(p)
+    cuts = [alpha * j / m for j in range(1, m + 1)] + [alpha / j for j in range(1, m + 1)]
+    return all(abs(v - c) > 1e-12 for v in p for c in cuts)
+
+
 @given(p=p_lists, alpha=hs.sampled_from([0.01, 0.05, 0.1, 0.2]))
 def test_holm_rejects_what_the_literal_procedure_rejects(p, alpha):
     """Any p-values (ties included), any level: the hypotheses with Holm-adjusted p <= alpha are
     exactly those the step-down procedure rejects; adjusted p lie in [p, 1]."""
+    assume(off_the_thresholds(p, alpha))
     adj = holm(p)
     assert {i for i, a in enumerate(adj) if a <= alpha} == holm_literal(p, alpha)
     assert np.all(adj >= np.asarray(p)) and np.all(adj <= 1.0)
@@ -261,6 +270,7 @@ def test_holm_rejects_what_the_literal_procedure_rejects(p, alpha):
 def test_benjamini_hochberg_rejects_what_the_literal_procedure_rejects(p, alpha):
     """Any p-values, any level: the hypotheses with BH-adjusted p <= alpha are exactly those the
     step-up procedure rejects; the adjusted p equal ``min_{j >= i} m p_(j) / j`` capped at 1."""
+    assume(off_the_thresholds(p, alpha))
     adj = benjamini_hochberg(p)
     assert {i for i, a in enumerate(adj) if a <= alpha} == bh_literal(p, alpha)
     m, order = len(p), np.argsort(p, kind="stable")
