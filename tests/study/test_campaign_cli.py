@@ -1,6 +1,6 @@
 """``docvo study`` campaigns end to end at toy size (rendered scenes: needs GL): outputs
 byte-identical whether the cells ran in this process or on two real Dask workers one of which is
-killed mid-campaign, reruns compute only missing cells, pooled figures printed with their
+killed mid-campaign, reruns compute only missing cells, figures over cells printed with their
 intervals, ``--report-only`` printing and writing what the run did from the stored cells alone
 (missing cells one clear line). (An unreachable scheduler: tests/cli/test_study.py.)"""
 
@@ -24,7 +24,7 @@ pytestmark = pytest.mark.xdist_group("campaign_cli")
 TOY = ["--preset", "basin", "--scene", "street", "--seeds", "0-1", "--size", "64x24", "--frames", "4",
        "--pairs", "2", "3", "--trials", "1", "--no-progress"]
 #: Every output but timings.json and the cell store: these must not depend on how the cells ran.
-OUTPUTS = ("summary.json", "summary.md", "trials.csv", "perturbations/seed0.csv", "perturbations/seed1.csv",
+OUTPUTS = ("summary.json", "summary.md", "trials.csv", "perturbations/street-seed0.csv", "perturbations/street-seed1.csv",
            "convergence_frequency.png", "error_per_iteration.png", "final_errors.png", "paired_differences.png")
 ENV = {**os.environ, "OMP_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"}
 
@@ -57,11 +57,11 @@ def in_process(tmp_path_factory, gl_context):
     return out, run
 
 
-def test_campaign_prints_pooled_success_with_wilson_intervals(in_process):
-    """Every configuration is printed pooled over the 2 cells with its interval, and the CSV has the
-    scene and seed of every trial."""
+def test_campaign_prints_success_over_cells_with_t_intervals(in_process):
+    """Every configuration is printed as its mean over the 2 cells with its t interval, and the CSV
+    has the scene and seed of every trial."""
     out, run = in_process
-    assert "pooled over 2 cells (street-seed0, street-seed1)" in run.stdout
+    assert "over 2 cells (street-seed0, street-seed1); success, mean over cells (95 % t):" in run.stdout
     assert run.stdout.count("%  [") + run.stdout.count(" % [") >= 4, run.stdout
     doc = json.loads((out / "summary.json").read_text())
     assert doc["cells"] == ["street-seed0", "street-seed1"]
@@ -122,7 +122,7 @@ def test_a_rerun_with_fewer_seeds_replaces_the_report_and_keeps_every_cell(in_pr
     assert run.returncode == 0, run.stderr[-3000:]
     assert "1 of 1 reused" in run.stderr
     assert json.loads((out / "summary.json").read_text())["cells"] == ["street-seed0"]
-    assert sorted(p.name for p in (out / "perturbations").iterdir()) == ["seed0.csv"]
+    assert sorted(p.name for p in (out / "perturbations").iterdir()) == ["street-seed0.csv"]
     assert {p.name.split(".")[0] for p in (out / "cells").glob("*.cell.json")} == {"street-seed0", "street-seed1"}
     assert not (tmp_path / "out.new").exists() and not (tmp_path / "out.old").exists()
     both = study_here(out)
