@@ -10,9 +10,10 @@ rate), never over trials pooled across cells.
 - :func:`paired_difference`: :func:`t_interval` of ``treatment - baseline`` paired by cell, which
   removes the between-cell spread that two separate intervals carry.
 - :func:`sign_flip_test`: the p-value of "the per-cell differences are symmetric about 0" by the
-  exact sign-flip permutation test (``scipy.stats.permutation_test`` over all ``2^n`` sign patterns
-  up to :data:`EXACT_SIGN_FLIP_CELLS` cells, a seeded Monte Carlo beyond); exact zeros (tied cells)
-  are handled as what they are, differences whose sign cannot flip.
+  exact sign-flip permutation test (every one of the ``2^n`` sign patterns up to
+  :data:`EXACT_SIGN_FLIP_CELLS` cells, counted by meeting in the middle; a seeded Monte Carlo by
+  ``scipy.stats.permutation_test`` beyond); exact zeros (tied cells) are handled as what they are,
+  differences whose sign cannot flip.
 - :func:`t_test`: the two-sided p-value of "the mean difference equals ``null``" by the t statistic
   of :func:`t_interval` (the test behind a shifted null such as a non-inferiority margin, where a
   sign flip has no exchangeability to rest on).
@@ -37,8 +38,9 @@ from scipy import stats
 #: The confidence level of every interval a study prints.
 CONFIDENCE = 0.95
 
-#: Up to this many cells the sign-flip test enumerates every sign pattern (2^20 = 1 048 576).
-EXACT_SIGN_FLIP_CELLS = 20
+#: Up to this many cells the sign-flip test counts every sign pattern exactly (2^32, as two halves
+#: of 2^16 sums each: milliseconds).
+EXACT_SIGN_FLIP_CELLS = 32
 
 #: Sign patterns drawn by the Monte Carlo sign-flip test beyond :data:`EXACT_SIGN_FLIP_CELLS` cells.
 SIGN_FLIP_RESAMPLES = 99_999
@@ -265,14 +267,38 @@ def _sum_statistic(x: np.ndarray, axis: int = -1) -> np.ndarray:
     return np.sum(x, axis=axis)
 
 
+def _signed_sums(x: np.ndarray) -> np.ndarray:
+    """``sum_i e_i x_i`` for every sign pattern ``e`` of ``x`` (``2^len(x)`` values)."""
+    sums = np.zeros(1)
+    for v in x:
+        sums = np.concatenate([sums + v, sums - v])
+    return sums
+
+
+def _exact_sign_flip(x: np.ndarray) -> tuple[float, float]:
+    """``(P(S >= s), P(S <= s))`` over all ``2^n`` sign patterns, ``S`` the signed sum and ``s`` the
+    observed one, with scipy's relative tolerance for ties (``100 eps |s|``): the patterns of the
+    first half's sums against the sorted second half's, by binary search."""
+    half = x.size // 2
+    first, second = _signed_sums(x[:half]), np.sort(_signed_sums(x[half:]))
+    observed = float(np.sum(x))
+    tol = abs(100 * np.finfo(np.float64).eps * observed)
+    at_least = second.size * first.size - np.searchsorted(second, observed - tol - first, side="left").sum()
+    at_most = np.searchsorted(second, observed + tol - first, side="right").sum()
+    total = float(first.size * second.size)
+    return float(at_least) / total, float(at_most) / total
+
+
 def sign_flip_test(values: Sequence[float] | np.ndarray, alternative: str = "two-sided", seed: int = 0) -> float:
     """The p-value of "each per-cell difference is as likely positive as negative" (symmetric
     about 0) against ``alternative`` ("two-sided", "greater": the mean is above 0, "less").
 
     The null distribution of the sum is every ``2^n`` sign pattern up to
-    :data:`EXACT_SIGN_FLIP_CELLS` cells (exact), otherwise :data:`SIGN_FLIP_RESAMPLES` patterns
-    drawn with ``seed``; ``scipy.stats.permutation_test`` computes it, p-values counting the
-    observed pattern (never 0).  Zero differences (tied cells) flip to themselves.  With one cell,
+    :data:`EXACT_SIGN_FLIP_CELLS` cells (exact, as ``scipy.stats.permutation_test(...,
+    n_resamples=np.inf)`` gives it, ties within its tolerance), otherwise
+    :data:`SIGN_FLIP_RESAMPLES` patterns drawn with ``seed`` by ``scipy.stats.permutation_test``
+    (p-values counting the observed pattern, never 0).  Two-sided: twice the smaller one-sided
+    p-value, at most 1.  Zero differences (tied cells) flip to themselves.  With one cell,
     or every difference 0, the p-value is 1.
 
     >>> round(sign_flip_test([0.1, 0.2, 0.3, 0.4, 0.5, 0.6]), 6)  # 2 of 64 patterns are as extreme
@@ -283,9 +309,11 @@ def sign_flip_test(values: Sequence[float] | np.ndarray, alternative: str = "two
         raise ValueError(f"alternative must be 'two-sided', 'greater' or 'less', got {alternative!r}")
     if x.size < 2 or not np.any(x):
         return 1.0
-    exact = x.size <= EXACT_SIGN_FLIP_CELLS
+    if x.size <= EXACT_SIGN_FLIP_CELLS:
+        greater, less = _exact_sign_flip(x)
+        return {"greater": greater, "less": less, "two-sided": min(1.0, 2.0 * min(greater, less))}[alternative]
     result = stats.permutation_test(
         (x,), _sum_statistic, permutation_type="samples", vectorized=True, alternative=alternative,
-        n_resamples=np.inf if exact else SIGN_FLIP_RESAMPLES, rng=None if exact else np.random.default_rng(seed),
+        n_resamples=SIGN_FLIP_RESAMPLES, rng=np.random.default_rng(seed),
     )
     return float(min(1.0, result.pvalue))

@@ -189,14 +189,20 @@ def compare_to(summary: dict[str, Any], reference: str, metric: str = "success_r
 
 
 def judge_claims(summary: dict[str, Any], claims: Sequence[Claim], tests: Sequence[ClaimTest] = ()) -> list[dict[str, Any]]:
-    """The verdicts on ``claims`` (per-cell success rates of ``summary``) and on a preset's own
-    ``tests`` (evidence it derives itself, e.g. at equal wall time), as one family, labelled
-    confirmatory when every cell's seed lies in the confirmatory range."""
+    """The verdicts on ``claims`` (each on its own metric's per-cell values in ``summary``; a metric
+    the cells lack is a ValueError naming it) and on a preset's own ``tests`` (evidence it derives
+    itself, e.g. at equal wall time), as one family, labelled confirmatory when every cell's seed
+    lies in the confirmatory range."""
     if not claims and not tests:
         return []
-    values = cell_values(summary)
-    family = [*claim_tests(claims, values, cell_strata(summary)), *tests]
-    return judge_family(family, confirmatory=is_confirmatory(cell_seeds(summary)))
+    strata = cell_strata(summary)
+    figures = next(iter(next(iter(summary.values()))["cells"].values()))
+    family: list[ClaimTest] = []
+    for c in claims:
+        if c.metric not in figures:
+            raise ValueError(f"claim {c.name!r} is on metric {c.metric!r}, which the cells lack; they have {', '.join(figures)}")
+        family += claim_tests([c], cell_values(summary, c.metric), strata)
+    return judge_family([*family, *tests], confirmatory=is_confirmatory(cell_seeds(summary)))
 
 
 def _nanmean_rows(a: np.ndarray) -> list[float]:

@@ -177,7 +177,9 @@ def cells_needed(sd: float, margin: float, alpha: float = ALPHA, power: float = 
     if sd == 0:
         return floor
     effect = margin / sd
-    for n in range(floor, limit + 1):
+    # the t test needs at least the normal approximation's cells: start the scan there
+    normal = math.ceil(((stats.norm.ppf(1 - alpha / 2) + stats.norm.ppf(power)) / effect) ** 2)
+    for n in range(max(floor, min(normal, limit)), limit + 1):
         df = n - 1
         crit = float(stats.t.ppf(1 - alpha / 2, df))
         nc = effect * math.sqrt(n)
