@@ -318,7 +318,7 @@ def configuration_lines(doc: dict[str, Any]) -> list[str]:
     cells = doc["cells"]
     lines = [f"over {len(cells)} cell{'s' if len(cells) != 1 else ''} ({', '.join(cells)}); success, mean over cells (95 % t):"]
     for label, c in doc["configurations"].items():
-        lines.append(f"  {label:<34} success {Interval.from_dict(c['success_interval']).format('.1f', scale=100, unit=' %'):<26} "
+        lines.append(f"  {label:<34} success {percent_interval(c['success_interval']):<26} "
                      f"median final error {c['median_final_rot_deg']:.3f} deg, {c['median_final_trans_m']:.4f} m")
     return lines
 
@@ -329,8 +329,16 @@ def study_lines(doc: dict[str, Any]) -> list[str]:
 
 
 def percent_interval(d: dict[str, Any], signed: bool = False) -> str:
-    """An interval of a rate (``Interval.to_dict()``) in percent, or in signed points for a difference."""
-    return Interval.from_dict(d).format("+.1f" if signed else ".1f", scale=100, unit=" %" if not signed else "")
+    """An interval of a rate (``Interval.to_dict()``) in percent, its bounds clipped to [0, 100] %
+    (a t interval over few cells can leave the range a rate lives in), or of a difference of rates in
+    signed points (unclipped)."""
+    iv = Interval.from_dict(d)
+    if signed:
+        return iv.format("+.1f", scale=100)
+    if iv.has_interval:
+        iv = Interval(estimate=iv.estimate, low=max(0.0, iv.low), high=min(1.0, iv.high), n=iv.n, method=iv.method,
+                      confidence=iv.confidence)
+    return iv.format(".1f", scale=100, unit=" %")
 
 
 #: Columns of ``optimizers_sequence.csv``, one line per whole-sequence run.

@@ -23,6 +23,7 @@ from docvo.study.cases import pair_from_sequence
 from docvo.study.success import SuccessCriterion
 from docvo.study.trials import run_trials
 from docvo.testing import strategies as sd
+from sim.sequence import generate_sequence
 
 # Its module-scoped fixture is built once per test process: keep the module's tests on one (make test's --dist loadgroup).
 pytestmark = [pytest.mark.gl, pytest.mark.xdist_group("rendered_convergence")]
@@ -123,7 +124,8 @@ def test_near_occluders_make_the_paper_occlusion_mask_fire(gl_context):
     nothing (test above)."""
     from docvo.study.mask_scoring import pair_mask_counts, pool, rates
 
-    seq = render_study_sequence(StudyScene(scene="street-occluders", frames=8, size=(208, 64), seed=5))
+    # render seed 5 itself (a study cell street-occluders-seed5 draws from the variant's own stream seed)
+    seq = generate_sequence("street-occluders", 8, (208, 64), seed=5, progress=False)
     c = pool([pair_mask_counts(seq, i) for i in range(1, 8)])["occlusion_compensated_dm5"]
     r = rates(c)
     chance = c["truth"] / (64 * 208 * 7)

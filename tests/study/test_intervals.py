@@ -1,7 +1,7 @@
 """Intervals and tests of docvo.study.intervals: the t interval equals scipy's, the stratified one
 the Welch-Satterthwaite formula, the sign-flip test a brute-force enumeration of every sign pattern,
 the t test scipy's; by simulation the nominal 95 % interval covers the true mean at 8 and 16 cells
-(where the old BCa bootstrap, kept in ``old_rule.py``, does not); the Interval record round-trips
+(where the old BCa bootstrap, kept in ``docvo.testing.interval_coverage``, does not); the Interval record round-trips
 through strict JSON.
 
 Measured coverage of the nominal 95 % interval (4000 seeded simulations per setting; the binomial sd
@@ -26,6 +26,7 @@ code; only the 8-cell normal one is a test.)
 import itertools
 import json
 import math
+import os
 import warnings
 
 import numpy as np
@@ -33,8 +34,6 @@ import pytest
 import scipy.stats as st
 from hypothesis import assume, given
 from hypothesis import strategies as hs
-from old_rule import bootstrap_interval
-from stats_simulation import SIMULATIONS, draw, sign_flip_p, stratified_t_bounds, t_bounds
 
 from docvo.study.intervals import (
     CONFIDENCE,
@@ -46,12 +45,16 @@ from docvo.study.intervals import (
     t_interval,
     t_test,
 )
+from docvo.testing.interval_coverage import bootstrap_interval, draw, sign_flip_p, stratified_t_bounds, t_bounds
 
 ALTERNATIVES = ("two-sided", "greater", "less")
 
 values = hs.lists(hs.floats(-1e3, 1e3, allow_nan=False), min_size=2, max_size=60)
 
 # ------------------------------------------------------------------------------------ t interval
+
+#: Simulated studies per setting; ``HYPOTHESIS_PROFILE=deep`` (tests/conftest.py) runs five times as many.
+SIMULATIONS = 20_000 if os.environ.get("HYPOTHESIS_PROFILE") == "deep" else 4000
 
 
 @given(x=values, confidence=hs.sampled_from([0.5, 0.9, 0.95, 0.99]))
@@ -269,7 +272,7 @@ def test_sign_flip_test_rejects_an_unknown_alternative():
 
 @pytest.mark.parametrize("alternative", ALTERNATIVES)
 def test_vectorised_sign_flip_equals_the_core(alternative):
-    """The simulation's vectorised exact test (stats_simulation.sign_flip_p) gives the p-value of
+    """The simulation's vectorised exact test (interval_coverage.sign_flip_p) gives the p-value of
     sign_flip_test on 16 continuous cells, on 16 cells with ties and zeros and on 8 cells."""
     rng = np.random.default_rng(4)
     rows = [rng.normal(0.3, 1.0, 16), rng.standard_t(3, 16), np.round(rng.normal(0.2, 1.0, 16)), rng.normal(size=8)]
@@ -319,7 +322,7 @@ def test_t_test_of_one_cell_or_no_spread():
 
 
 def test_vectorised_intervals_equal_the_core():
-    """The simulation's vectorised t and stratified t bounds (stats_simulation) equal t_interval's on
+    """The simulation's vectorised t and stratified t bounds (interval_coverage) equal t_interval's on
     a few data sets, to 1e-12."""
     rng = np.random.default_rng(8)
     x = rng.standard_t(3, (5, 8))
@@ -356,7 +359,7 @@ def test_stratified_t_interval_covers_at_least_93_percent(n, dist):
 
 
 def test_the_old_bca_bootstrap_fails_the_coverage_check():
-    """The check can fail: the old BCa bootstrap (old_rule.bootstrap_interval, 1999 resamples), on
+    """The check can fail: the old BCa bootstrap (interval_coverage.bootstrap_interval, 1999 resamples), on
     2000 seeded studies of 8 normal cells, covers the true mean less than 93 % of the time (measured:
     88.8 %, 4 binomial sd below 93 %; the issue measured 88.9 % on 800 with 9999 resamples)."""
     x = draw(np.random.default_rng(15), "normal", (2000, 8))

@@ -28,13 +28,12 @@ sign-flip p there is 2 / 2^8 = 0.0078, above Holm's first threshold 0.05 / 10.
 
 import json
 import math
+import os
 
 import numpy as np
 import pytest
 from hypothesis import assume, given
 from hypothesis import strategies as hs
-from old_rule import bootstrap_interval, old_verdict
-from stats_simulation import SIMULATIONS, directional, draw, holm_rows
 from scipy import stats as st
 
 from docvo.study.intervals import Interval, sign_flip_test, t_interval, t_test
@@ -52,6 +51,10 @@ from docvo.study.verdicts import (
     tost_p_value,
     verdict,
 )
+from docvo.testing.interval_coverage import bootstrap_interval, directional, draw, holm_rows, old_verdict
+
+#: Simulated studies per setting; ``HYPOTHESIS_PROFILE=deep`` (tests/conftest.py) runs five times as many.
+SIMULATIONS = 20_000 if os.environ.get("HYPOTHESIS_PROFILE") == "deep" else 4000
 
 
 def iv(low: float, high: float) -> Interval:

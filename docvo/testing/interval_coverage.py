@@ -1,16 +1,27 @@
-"""Vectorised forms of the statistics core for the simulation tests (thousands of simulated studies
-at once): the t interval and the exact sign-flip test of :mod:`docvo.study.intervals`, and the
-simulated per-cell differences, and the directional verdicts of many simulated claims.  Each is checked against the core's own function on a few data
-sets before a simulation relies on it (``test_intervals.py``, ``test_verdicts.py``)."""
+"""Coverage and false-verdict simulation of interval rules over cells: vectorised forms of
+:mod:`docvo.study.intervals` for thousands of simulated studies at once, and the rule docvo used
+before (the BCa bootstrap, "holds iff low > 0") as the reference known to fail those checks.
+
+Check your own interval or verdict rule the way ``tests/study/test_intervals.py`` checks docvo's:
+draw per-cell differences with a known mean (:func:`draw`), compute the rule on every row, count how
+often it covers the mean or calls a direction when there is none.  Each vectorised function here is
+checked against the core's own function before a simulation relies on it.
+
+- :func:`draw`, :func:`t_bounds`, :func:`stratified_t_bounds`, :func:`sign_flip_p`,
+  :func:`holm_rows`, :func:`directional`: the current rule, vectorised;
+- :func:`bootstrap_interval`, :func:`old_verdict`: the old rule (a faithful copy of
+  ``docvo.study.intervals.bootstrap_interval`` at commit 0cf4f9b, input checks dropped), kept so that
+  a check can be shown to fail: it covers 88.8 % at 8 normal cells and calls a direction 12 % of
+  the time with no effect.
+"""
+
 
 import itertools
-import os
+import math
 
 import numpy as np
 from scipy import stats
-
-#: Simulated studies per setting; ``HYPOTHESIS_PROFILE=deep`` (tests/conftest.py) runs five times as many.
-SIMULATIONS = 20_000 if os.environ.get("HYPOTHESIS_PROFILE") == "deep" else 4000
+from scipy.special import ndtr, ndtri
 
 
 def draw(rng: np.random.Generator, dist: str, size: tuple[int, ...], scale: float = 1.0) -> np.ndarray:
@@ -93,3 +104,39 @@ def directional(x: np.ndarray, family: int = 1, alpha: float = 0.05) -> np.ndarr
     p = np.ones(x.shape[0])
     p[relevant] = sign_flip_p(x[relevant])
     return excludes & (holm_rows(p.reshape(-1, family)) <= alpha)
+
+_BLOCK_ELEMENTS = 1 << 20
+
+
+def bootstrap_interval(x: np.ndarray, confidence: float = 0.95, resamples: int = 9999, seed: int = 0) -> tuple[float, float]:
+    """``(low, high)`` of the BCa bootstrap interval of the mean of ``x`` (shape ``(n,)``), NaN for
+    one value; the draws are ``default_rng(seed).integers(0, n, (resamples, n))`` in blocks."""
+    x = np.asarray(x, dtype=np.float64)
+    n, mean, B = x.size, float(np.mean(x)), resamples
+    if n == 1:
+        return math.nan, math.nan
+    if np.all(x == x[0]):
+        return mean, mean
+    rng = np.random.default_rng(seed)
+    block = max(1, _BLOCK_ELEMENTS // n)
+    theta_b = np.concatenate([np.mean(x[rng.integers(0, n, (min(block, B - s), n))], axis=-1) for s in range(0, B, block)])
+    share = (np.count_nonzero(theta_b < mean) + np.count_nonzero(theta_b <= mean)) / (2 * B)
+    z0 = float(ndtri(min(max(share, 0.5 / B), 1 - 0.5 / B)))
+    jack = (x.sum() - x) / (n - 1)
+    d = jack.mean() - jack
+    a = float(np.sum(d**3) / (6.0 * np.sum(d**2) ** 1.5))
+    z_lo = float(ndtri((1 - confidence) / 2))
+    levels = [float(ndtr(z0 + (z0 + z) / (1 - a * (z0 + z)))) for z in (z_lo, -z_lo)]
+    low, high = np.quantile(theta_b, levels)
+    return float(low), float(high)
+
+
+def old_verdict(low: float, high: float) -> str:
+    """The old verdict of an "improves" claim on an oriented interval (its directional branches)."""
+    if math.isnan(low):
+        return "inconclusive"
+    if low > 0:
+        return "holds"
+    if high < 0:
+        return "reversed"
+    return "not directional"
