@@ -53,17 +53,19 @@ notebooks: $(VENV)/.notebooks
 bench: $(VENV)/.dev
 	$(PY) benchmarks/bench_correction.py
 
-# The shipped demo networks (checkpoints/tiny_street/): street seeds 1-3 to train, 4 to validate;
-# the demo's seed 0 stays held out. About 45 min on one core of this 2-core machine.
+# The shipped demo networks, package data (docvo/networks/shipped/tiny_street/, in the wheel): street
+# seeds 1-3 to train, 4 to validate; the demo's seed 0 stays held out. About 45 min on one core of
+# this 2-core machine.
 CKPT_DATA := data/train
 CKPT_RUN := out/train_tiny_street
+CKPT_DIR := docvo/networks/shipped/tiny_street
 checkpoint: $(VENV)/.runtime
 	rm -rf $(CKPT_RUN)
 	for s in 1 2 3 4; do $(VENV)/bin/docvo render --scene street --frames 200 --size 416x128 --seed $$s --out $(CKPT_DATA)/street_s$$s; done
 	$(VENV)/bin/docvo train --data $(CKPT_DATA)/street_s1 $(CKPT_DATA)/street_s2 $(CKPT_DATA)/street_s3 \
 		--val $(CKPT_DATA)/street_s4 --config tiny --steps 1000 --seed 0 --threads 1 --out $(CKPT_RUN)
-	mkdir -p checkpoints/tiny_street
-	for f in networks.pt config.json history.json; do cp $(CKPT_RUN)/$$f checkpoints/tiny_street/$$f.tmp && mv checkpoints/tiny_street/$$f.tmp checkpoints/tiny_street/$$f; done
+	mkdir -p $(CKPT_DIR)
+	for f in networks.pt config.json history.json; do cp $(CKPT_RUN)/$$f $(CKPT_DIR)/.$$f.tmp && mv $(CKPT_DIR)/.$$f.tmp $(CKPT_DIR)/$$f; done
 
 # The README's verdicts: every study on the confirmatory seeds (1000 and up, which nothing else
 # uses), one campaign each into $(CONFIRM_OUT)/PRESET. Hours on two cores: run it in the
