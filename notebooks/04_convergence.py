@@ -230,6 +230,8 @@ show(fig)
 
 # %% [markdown]
 # **Try it.** Set `TRIALS = 2` in the first cell and rerun.  Expected: the curves keep their
-# shape but the error bars (95 % Wilson intervals on the success rate of each size) grow roughly
-# 1.5-2 times wider, since an interval's width falls about like one over the square root of the trials:
-# this is why the presets draw 8 trials per size on each of many seeds before a verdict.
+# shape but turn coarser (each rate is now a share of a few trials).  Note what does *not* appear:
+# an interval.  Every trial here shares one rendered scene and seed, so more trials sharpen the
+# estimate for *this* scene only; how the rate varies from scene to scene is what a verdict must
+# cover, and only more (scene, seed) cells measure it.  This is why the presets run 16 seeds and
+# put their intervals over cells (`docs/CONVENTIONS.md`, *The cell is the unit*).
