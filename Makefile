@@ -11,7 +11,7 @@ PIP := $(PY) -m pip
 TORCH_INDEX_URL ?=
 VENV_FLAGS ?=
 
-.PHONY: demo test notebooks bench checkpoint confirmatory clean-venv
+.PHONY: demo test notebooks docs bench checkpoint confirmatory clean-venv
 
 define make_venv
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV_FLAGS) $(VENV)
@@ -49,6 +49,16 @@ $(VENV)/.notebooks: pyproject.toml $(VENV)/.runtime
 
 notebooks: $(VENV)/.notebooks
 	$(VENV)/bin/jupyter lab notebooks/
+
+# The documentation site (mkdocs.yml: the pages in docs/ and the API reference from the docstrings)
+# into site/; --strict turns every warning (a broken link or anchor, a docstring griffe cannot
+# read) into an error. `make test` builds it too, into a temporary folder.
+$(VENV)/.docs: pyproject.toml $(VENV)/.runtime
+	$(PIP) install -q -e '.[docs]'
+	@touch $@
+
+docs: $(VENV)/.docs
+	NO_MKDOCS_2_WARNING=1 $(PY) -m mkdocs build --strict
 
 bench: $(VENV)/.dev
 	$(PY) benchmarks/bench_correction.py
