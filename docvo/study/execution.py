@@ -49,6 +49,7 @@ import logging
 import math
 import os
 import pickle
+import re
 import signal
 import sys
 import uuid
@@ -63,7 +64,8 @@ from docvo.threads import THREAD_VARIABLES, limit_threads, threads_limited
 #: The environment variable of the fault injection described in the module docstring.
 KILL_WORKER_ONCE_VARIABLE = "DOCVO_KILL_WORKER_ONCE"
 
-#: How long :func:`run_tasks` tries to reach an existing scheduler before giving up (seconds).
+#: How long :func:`run_tasks` tries to reach an existing scheduler, and then waits for its handshake,
+#: before giving up (seconds).
 SCHEDULER_TIMEOUT_S = 5.0
 
 
@@ -93,7 +95,7 @@ class Execution:
     """Where the tasks run: ``workers`` local worker processes with one thread each (0: in this
     process, without Dask), or the existing Dask cluster at ``scheduler`` (then ``workers`` is not
     used); ``progress``: a progress bar over the tasks on stderr; ``connect_timeout_s``: how long to
-    try to reach ``scheduler``."""
+    try to reach ``scheduler``, and then to wait for its answer."""
 
     workers: int = field(default_factory=default_workers)
     scheduler: str | None = None
@@ -106,6 +108,8 @@ class Execution:
         if self.scheduler is not None and (not isinstance(self.scheduler, str) or not self.scheduler.strip()):
             raise ValueError("scheduler must be a Dask scheduler address such as tcp://host:8786 or None, "
                              f"got {self.scheduler!r}")
+        if self.scheduler is not None:  # refused here, before a campaign touches its output folder
+            _check_address(self.scheduler)
         if not isinstance(self.progress, bool):
             raise ValueError(f"progress must be True or False, got {self.progress!r}")
         if not (isinstance(self.connect_timeout_s, (int, float)) and self.connect_timeout_s > 0):
@@ -274,19 +278,99 @@ def _close(thing: Any, what: str) -> None:
         print(f"docvo: closing the Dask {what} timed out (the results are complete and stored)", file=sys.stderr)
 
 
+#: Schemes whose addresses are ``HOST:PORT`` (Dask's others: ``inproc``, ``ucx``).
+_HOST_PORT_SCHEMES = ("tcp", "tls", "ws", "wss")
+
+
+#: What to check when the server at a scheduler address is not a Dask scheduler.
+_CHECK_ADDRESS = ("check the address (the scheduler's own port, 8786 by default, not an HTTP port such as its dashboard's 8787) "
+                  "or leave out --scheduler")
+
+
 def _connect(address: str, timeout_s: float) -> Any:
-    """A client of the scheduler at ``address``; :class:`SchedulerUnreachable` (one line) if none answers."""
+    """A client of the scheduler at ``address``: ``ValueError`` naming a malformed address,
+    :class:`SchedulerUnreachable` (one line) when no Dask scheduler answers there in time."""
     from distributed import Client
 
+    if _check_address(address) in _HOST_PORT_SCHEMES:  # an in-process (inproc) one cannot be a foreign server
+        _handshake(address, timeout_s)
     try:
         return Client(address, timeout=timeout_s, set_as_default=False)
-    except ValueError as exc:  # raised by Dask's address parser
-        raise ValueError(f"not a Dask scheduler address: {address!r} ({exc}); expected e.g. tcp://host:8786") from None
     except OSError as exc:  # includes TimeoutError
-        reason = " ".join(str(exc).split()) or type(exc).__name__
-        raise SchedulerUnreachable(
-            f"cannot reach the Dask scheduler at {address}: {reason}; start one with `dask scheduler` "
-            f"(and workers with `dask worker ADDRESS`) or leave out --scheduler") from None
+        raise _unreachable(address, exc) from None
+
+
+def _check_address(address: str) -> str:
+    """The scheme of ``address``; ``ValueError`` unless it is a scheduler address Dask can dial (a
+    known scheme and, for the network ones, a port in 1..65535), checked before a ``Client`` exists:
+    one made for a bad address fails in its constructor and then again, with a traceback and a
+    wait, when it is garbage-collected."""
+    from distributed.comm.addressing import get_address_host_port, parse_address
+    from distributed.comm.registry import get_backend
+
+    try:
+        scheme, _ = parse_address(address)
+        get_backend(scheme)
+        port = get_address_host_port(address)[1] if scheme in _HOST_PORT_SCHEMES else 1
+        if not 0 < port < 65536:
+            raise ValueError(f"port {port} is not in 1..65535")
+    except ValueError as exc:
+        raise ValueError(f"scheduler={address!r} is not a Dask scheduler address ({exc}); "
+                         "give the one `dask scheduler` prints, e.g. tcp://host:8786") from None
+    return scheme
+
+
+def _handshake(address: str, timeout_s: float) -> None:
+    """Open one connection to ``address`` and exchange Dask's handshake, then close it; raises
+    :class:`SchedulerUnreachable` when that fails or takes longer than ``timeout_s`` to connect and
+    ``timeout_s`` more to answer.  Dask's own connect timeout covers the connection only, and its
+    handshake read has none: a ``Client`` of a server that accepts and never answers (a stuck
+    process, an HTTP server) waits for as long as TCP lets it.  Run on an event loop of its own in a
+    thread of its own, so that it works where the caller runs a loop (a notebook)."""
+    import asyncio
+    from concurrent.futures import ThreadPoolExecutor
+
+    from distributed.comm import CommClosedError, connect
+
+    async def exchange() -> None:
+        comm = await connect(address, timeout=timeout_s)
+        await comm.close()
+
+    def run() -> None:
+        asyncio.run(asyncio.wait_for(exchange(), 2 * timeout_s))
+
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="docvo-scheduler-handshake") as pool:
+        try:
+            pool.submit(run).result()
+        except TimeoutError:  # the connection was made (Dask's connect gives up after timeout_s), no answer
+            raise SchedulerUnreachable(
+                f"the server at {address} accepted a connection but did not answer Dask's handshake in "
+                f"{2 * timeout_s:g} s: it is not a Dask scheduler, or it is stuck; {_CHECK_ADDRESS}") from None
+        except CommClosedError as exc:
+            raise SchedulerUnreachable(
+                f"the server at {address} closed the connection during Dask's handshake ({_reason(exc)}): it is "
+                f"not a Dask scheduler, or one of another protocol version; {_CHECK_ADDRESS}") from None
+        except OSError as exc:  # Dask's connect: refused, unresolvable, unroutable, timed out
+            raise _unreachable(address, exc) from None
+        except Exception as exc:  # what a server that is not Dask's sends decodes to anything (MemoryError, ...)
+            raise SchedulerUnreachable(
+                f"the server at {address} answered, but not in Dask's protocol (reading its answer raised "
+                f"{type(exc).__name__}): it is not a Dask scheduler; {_CHECK_ADDRESS}") from None
+
+
+def _reason(exc: BaseException) -> str:
+    """``exc``'s message on one line (its type's name when it has none), without the connector
+    object Dask's messages start with (``in <distributed.comm.tcp.TCPConnector object at 0x...>: ``)."""
+    return re.sub(r"^in <[^>]*>: ", "", " ".join(str(exc).split())) or type(exc).__name__
+
+
+def _unreachable(address: str, exc: OSError) -> SchedulerUnreachable:
+    """The error for a scheduler that ``exc`` says cannot be reached (with the last try's own reason:
+    Dask's "timed out" hides a refused connection or an unknown host)."""
+    cause = f" ({_reason(exc.__cause__)})" if exc.__cause__ is not None else ""
+    return SchedulerUnreachable(
+        f"cannot reach the Dask scheduler at {address}: {_reason(exc)}{cause}; start one with `dask scheduler` "
+        f"(and workers with `dask worker ADDRESS`) or leave out --scheduler")
 
 
 def _run_on_dask(tasks: Sequence[Task], todo: list[int], execution: Execution,

@@ -207,7 +207,7 @@ def test_unreachable_scheduler_is_one_clear_line(tmp_path):
     assert isinstance(info.value, OSError)
     assert message.startswith(f"cannot reach the Dask scheduler at {address}: ") and "\n" not in message
     assert "start one with `dask scheduler`" in message and "leave out --scheduler" in message
-    with pytest.raises(ValueError, match="not a Dask scheduler address: 'no-port-here'"):
+    with pytest.raises(ValueError, match="scheduler='no-port-here' is not a Dask scheduler address"):
         run_tasks(eigen_tasks((0.0,)), tmp_path, Execution(scheduler="no-port-here", progress=False))
 
 
