@@ -76,6 +76,24 @@ def image_size(text: str) -> tuple[int, int]:
         raise argparse.ArgumentTypeError(str(e)) from None
 
 
+#: The longest image side the renderer is given (pixels): OpenGL refuses a larger framebuffer
+#: (GL_MAX_RENDERBUFFER_SIZE is 16384 on Mesa's llvmpipe and OSMesa, the smallest of the platforms
+#: sim runs on), which sim would report as an OpenGL TypeError.
+MAX_RENDER_SIDE = 16384
+
+
+def render_size(text: str) -> tuple[int, int]:
+    """:func:`image_size` of an image the renderer draws: each side at most :data:`MAX_RENDER_SIDE`;
+    the refusal suggests the largest size of the same shape that fits."""
+    w, h = image_size(text)
+    if max(w, h) > MAX_RENDER_SIDE:
+        scale = MAX_RENDER_SIDE / max(w, h)
+        fit = f"{max(1, int(w * scale))}x{max(1, int(h * scale))}"
+        raise argparse.ArgumentTypeError(f"{w}x{h} is larger than the renderer draws: each side at most {MAX_RENDER_SIDE} "
+                                         f"pixels (OpenGL's framebuffer limit); e.g. {fit}")
+    return w, h
+
+
 def _number(text: str, cast: type, low: float, closed: bool, what: str) -> Any:
     try:
         v = cast(text)
@@ -122,7 +140,8 @@ def add_render_options(p: argparse.ArgumentParser, frames: int = 200, size: str 
     p.add_argument("--scene", default="street", help=f"scene name (sim.scenes.list_scenes(): {', '.join(SCENES)}) "
                                                        f"or variant (sim.variants.list_variants(): {', '.join(SCENE_VARIANTS)})")
     p.add_argument("--frames", type=positive_int, default=frames, help="number of frames to render")
-    p.add_argument("--size", type=image_size, default=size, help="image size WIDTHxHEIGHT in pixels")
+    p.add_argument("--size", type=render_size, default=size,
+                   help=f"image size WIDTHxHEIGHT in pixels (each side at most {MAX_RENDER_SIDE})")
     p.add_argument("--seed", type=non_negative_int, default=0, help="seed of the scene, its trajectory and every noise model")
     p.add_argument("--shading", choices=SHADINGS, default=SHADINGS[0],
                    help="flat = unlit, exact brightness constancy; lambertian = lit diffuse; specular = lit, glossy objects")

@@ -8,7 +8,7 @@ import argparse
 import sys
 import time
 
-from docvo.cli.options import add_threads, defaults, image_size, key_value, positive_int, set_threads
+from docvo.cli.options import add_threads, defaults, key_value, positive_int, render_size, set_threads
 from docvo.study.execution import Execution, default_workers
 from docvo.study.registry import PRESETS, report_preset, run_preset
 from docvo.study.seeds import TUNING_SEEDS, parse_seeds
@@ -42,7 +42,7 @@ def configure(p: argparse.ArgumentParser) -> None:
                    help="seeds on which a preset that chooses a value (lr) chooses it; never the demo's (0) or the networks' (1-4)")
     p.add_argument("--frames", type=positive_int, default=scene["frames"], help="frames rendered for the pair/triplet presets")
     p.add_argument("--sequence-frames", type=int, default=settings["sequence_frames"], help="frames of the whole-sequence presets' runs")
-    p.add_argument("--size", type=image_size, default="{}x{}".format(*scene["size"]), help="image size WIDTHxHEIGHT")
+    p.add_argument("--size", type=render_size, default="{}x{}".format(*scene["size"]), help="image size WIDTHxHEIGHT")
     p.add_argument("--pairs", type=int, nargs="+", default=list(scene["pair_frames"]),
                    help="frames i whose pairs (i-1, i) / triplets are studied")
     p.add_argument("--trials", type=positive_int, default=settings["trials"], help="perturbations per magnitude and cell")
