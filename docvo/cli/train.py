@@ -64,9 +64,8 @@ def trained_summary(result) -> str:
     val = result.val_history[-1] if result.val_history else {}
     loss = last.get("total_mean_over_ranks", last.get("total"))
     losses = f"training loss {loss:.4f}" if loss is not None else "no training loss logged"
-    if val:
-        key = "total" if "total" in val else next(iter(val))
-        losses += f", validation {key} {val[key]:.4f}"
+    if "val_total" in val:  # evaluate()'s terms are val_*, beside the step
+        losses += f", validation loss {val['val_total']:.4f}"
     files = ", ".join(str(result.out_dir / f) for f in (NETWORKS, CHECKPOINT, HISTORY, CONFIG))
     return (f"trained to step {result.step} ({losses})\nwrote {files}\n"
             f"use it with: docvo run DIR --depth network --init network --checkpoint {result.out_dir / NETWORKS}")

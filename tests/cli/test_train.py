@@ -27,7 +27,7 @@ def test_train_then_eval_depth(directory, tmp_path, capsys, one_torch_thread):
     config = json.loads((out / "config.json").read_text())
     assert config["metadata"]["preset"] == "tiny" and config["metadata"]["data"] == [str(directory)]
     said = capsys.readouterr().out   # a finished training says what it wrote and how to use it
-    assert "trained to step 2 (training loss" in said and "validation" in said
+    assert "trained to step 2 (training loss" in said and "validation loss " in said and "validation step" not in said
     assert str(out / "networks.pt") in said and str(out / "history.json") in said and "--checkpoint" in said
     assert main(["eval-depth", "--checkpoint", str(out / "networks.pt"), "--data", str(directory)]) == 0
     report = json.loads(capsys.readouterr().out)
