@@ -81,7 +81,8 @@ checkpoint: $(VENV)/.runtime
 # uses), one campaign each into $(CONFIRM_OUT)/PRESET. Hours on two cores: run it in the
 # background; cells are kept in each OUT/cells/, so rerunning `make confirmatory` continues where a
 # stopped run left off, and `docvo study ... --report-only` redraws a report from them.
-# `make -k confirmatory` goes on past a study whose hypotheses failed (exit 1).
+# `make -k confirmatory` goes on past a study whose hypotheses failed (exit 1). Cheapest first: the
+# ablation (96 cells, about 4 hours on two workers) comes last.
 CONFIRM_SEEDS ?= 1000-1015
 CONFIRM_OUT ?= out/confirmatory
 WORKERS ?= 2
@@ -94,9 +95,9 @@ confirmatory: $(VENV)/.runtime
 	$(STUDY) --preset optimizers --out $(CONFIRM_OUT)/optimizers
 	$(STUDY) --preset mask-quality --size 416x128 --out $(CONFIRM_OUT)/mask-quality
 	$(STUDY) --preset equal-time-sequence --out $(CONFIRM_OUT)/equal-time-sequence
+	$(STUDY) --preset optimizers-sequence --out $(CONFIRM_OUT)/optimizers-sequence
 	$(STUDY) --preset ablation --scene street street-occluders street-traffic street-busy street-glossy street-exposure \
 		--out $(CONFIRM_OUT)/ablation
-	$(STUDY) --preset optimizers-sequence --out $(CONFIRM_OUT)/optimizers-sequence
 
 clean-venv:
 	rm -rf $(VENV)
