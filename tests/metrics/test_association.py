@@ -105,3 +105,16 @@ def test_bad_tolerance_or_offset_is_named(kwargs, match):
 def test_a_tie_takes_the_earlier_stamp_as_evo(t_ref, t_est, want):
     got = associate_timestamps(np.array(t_ref), np.array(t_est), max_diff=1.0)
     assert (got[0].tolist(), got[1].tolist()) == want == _evo_pairs(np.array(t_ref), np.array(t_est), 1.0, 0.0)
+
+
+def test_default_association_tolerance_is_evos_10_ms():
+    """Property: by default a stamp 15 ms away is not associated and one 5 ms away is (evo's
+    ``--t_max_diff`` default of 0.01 s; a default of 0.02 s would pair the 15 ms stamp)."""
+    from docvo.metrics.association import DEFAULT_MAX_DIFF_S, AssociationError, associate_timestamps
+
+    assert DEFAULT_MAX_DIFF_S == 0.01
+    ref = [0.0, 1.0, 2.0]
+    i_ref, i_est = associate_timestamps(ref, [0.005, 1.015, 2.005])
+    assert i_ref.tolist() == [0, 2] and i_est.tolist() == [0, 2]
+    with pytest.raises(AssociationError):
+        associate_timestamps([1.0], [1.015])
