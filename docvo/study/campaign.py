@@ -20,24 +20,29 @@ its key with a digest of the cell settings, the cell and the code the cell runs
 same ``--out`` computes only the cells that are missing (a campaign extended from seeds 0-7 to 0-15
 computes the eight new ones); a changed setting or a change to code a cell runs (the correction,
 sim, the preset's cell) never reuses a stale result, while a change to a report keeps every stored
-cell.  :func:`report_campaign` redraws the reports from the stored cells alone.  The cell store is
-carried into every rerun and survives a stopped one, so stopping a campaign never loses a finished
-cell.
+cell.  :func:`report_campaign` redraws the reports from the stored cells alone.  A stored result
+that a report cannot read and whose layout differs from the other cells' (an edited file) is named;
+a run recomputes it.  The cell store is carried into every rerun and survives a stopped one, so
+stopping a campaign never loses a finished cell.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import importlib
 import sys
+from collections import Counter
 from dataclasses import asdict, replace
 from pathlib import Path
 from types import ModuleType
-from typing import Any
+from typing import Any, Callable
+
+import numpy as np
 
 from docvo.data.run_directory import owned_output
 from docvo.memory import BYTES_PER_PIXEL_CORRECTION, BYTES_PER_TRIAL, check_memory
-from docvo.study.cell_store import MISSING, CellStore
+from docvo.study.cell_store import MISSING, CellFileError, CellStore
 from docvo.study.execution import Execution, Task, run_tasks, task_digest
 from docvo.study.import_closure import closure_digest
 from docvo.study.registry import PRESETS, StudyPreset, preset
@@ -154,7 +159,16 @@ def run_campaign(name: str, out: str | Path, s: PresetSettings, execution: Execu
     # earlier report's files, and the finished cells are carried into every rerun
     with owned_output(out, "study", STUDY_SIGNATURE, keep=(CELLS_DIR,)) as target:
         results = run_tasks(tasks, target / CELLS_DIR, execution, desc=f"{p.package} cells")
-        return report_module(p.package).report(target, s, list(zip(cells, results)))
+
+        def recompute(keys: list[str]) -> dict[str, Any]:  # cells whose stored result the report could not read
+            again = [t for t in tasks if t.key in keys]
+            fresh = run_tasks(again, None, execution, desc=f"{p.package} cells again")
+            store = CellStore(target / CELLS_DIR)
+            for t, r in zip(again, fresh):
+                store.save(t.key, t.digest, r, t.provenance)
+            return {t.key: r for t, r in zip(again, fresh)}
+
+        return _report(p.package, target, Path(out), s, list(zip(cells, results)), recompute)
 
 
 def stored_results(name: str, out: str | Path, s: PresetSettings) -> list[tuple[StudyScene, Any]]:
@@ -204,7 +218,65 @@ def report_campaign(name: str, out: str | Path, s: PresetSettings) -> dict[str, 
     p = preset(name)
     done = stored_results(name, out, s)
     with owned_output(out, "study", STUDY_SIGNATURE, keep=(CELLS_DIR,)) as target:
-        return report_module(p.package).report(target, s, done)
+        return _report(p.package, target, Path(out), s, done, None)
+
+
+def result_layout(result: Any) -> Any:
+    """What the results of one preset's cells share whatever their numbers: the result's kind and,
+    for a dict, its keys with the kind of each value (dict, list, tuple, array, a dataclass's name,
+    or a plain value: lengths, numbers and text are free)."""
+    def kind(x: Any) -> str:
+        if isinstance(x, (dict, list, tuple)):
+            return type(x).__name__
+        if isinstance(x, np.ndarray):
+            return "ndarray"
+        if dataclasses.is_dataclass(x):
+            return type(x).__name__
+        return "value"
+
+    if isinstance(result, dict):
+        return "dict", tuple((repr(k), kind(v)) for k, v in result.items())
+    return kind(result)
+
+
+def odd_cells(done: list[tuple[StudyScene, Any]]) -> list[str]:
+    """The keys of the cells whose :func:`result_layout` differs from the one most cells share
+    (every cell when no layout is shared by more than half); none when all agree."""
+    layouts = [result_layout(r) for _, r in done]
+    common, n = Counter(layouts).most_common(1)[0] if layouts else (None, 0)
+    if n == len(layouts):
+        return []
+    return [c.key for (c, _), layout in zip(done, layouts) if 2 * n <= len(layouts) or layout != common]
+
+
+def _report(package: str, target: Path, out: Path, s: PresetSettings, done: list[tuple[StudyScene, Any]],
+            recompute: Callable[[list[str]], dict[str, Any]] | None) -> dict[str, Any]:
+    """The preset's report of ``done`` into ``target`` (the folder that becomes ``out``, whose cell
+    files the messages name).  Stored results come from files a person may have edited, so a report
+    that raises on results whose layouts differ (:func:`odd_cells`) blames those cells: a run
+    (``recompute``: key -> fresh result) computes and stores them again and reports once more;
+    ``--report-only`` raises :class:`CellFileError` naming their files.  When the layouts agree the
+    error is the report's own (a bug), raised as it is with a note naming the cell folder."""
+    report = report_module(package).report
+    try:
+        return report(target, s, done)
+    except Exception as exc:
+        odd = odd_cells(done)
+        if not odd:
+            exc.add_note(f"the report read the cells stored in {out / CELLS_DIR}: if one of their files was edited, delete "
+                         "it and rerun to recompute it")
+            raise
+        store = CellStore(target / CELLS_DIR)
+        files = ", ".join(str(out / CELLS_DIR / store.file(key).name) for key in odd)
+        reason = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
+        if recompute is None:
+            raise CellFileError(f"the report failed ({reason}) on stored cells whose results have another layout than the "
+                                f"other cells' (edited or damaged): {files}; delete them and rerun without --report-only "
+                                "to recompute them") from exc
+        print(f"docvo study: the report failed ({reason}) on stored cells whose results have another layout than the "
+              f"other cells' (edited or damaged); recomputing {files}", file=sys.stderr)
+        fresh = recompute(odd)
+        return report(target, s, [(c, fresh.get(c.key, r)) for c, r in done])
 
 
 def summary_lines(name: str, doc: dict[str, Any]) -> list[str]:

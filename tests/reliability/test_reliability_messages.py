@@ -12,6 +12,7 @@ import pytest
 
 from docvo.cli import main
 from docvo.cli.options import MAX_RENDER_SIDE, render_size
+from docvo.study.cell_store import CellStore
 
 
 def run_cli(argv: list[str], capsys) -> tuple[int, list[str], str]:
@@ -51,3 +52,53 @@ def test_an_oversized_render_is_refused_naming_the_limit(argv, tmp_path, capsys,
     w, h = render_size(suggested)
     assert max(w, h) == MAX_RENDER_SIDE
     assert not out.exists()
+
+
+STUDY = ["study", "--preset", "basin", "--scene", "plane", "--size", "32x16", "--frames", "4", "--pairs", "2", "--trials", "1",
+         "--no-progress", "--workers", "0", "--seeds", "0-2"]
+
+
+@pytest.fixture(scope="module")
+def campaign(tmp_path_factory) -> Path:
+    """A finished 3-cell basin campaign (plane, seeds 0-2, in this process)."""
+    out = tmp_path_factory.mktemp("campaign") / "study"
+    assert main([*STUDY, "--out", str(out)]) == 0
+    return out
+
+
+def _edit_result(out: Path, key: str, edit) -> Path:
+    """Replace the stored result of cell ``key`` by ``edit(result)`` (its encoded JSON), keeping the
+    file well-formed and its digest: the store loads it."""
+    import json
+
+    path = out / "cells" / f"{key}.cell.json"
+    doc = json.loads(path.read_text())
+    doc["result"] = edit(doc["result"])
+    path.write_text(json.dumps(doc))
+    return path
+
+
+EDITS = {"records as text": lambda r: {"dict": [["records", "oops"], *r["dict"][1:]]},
+         "no records": lambda r: {"dict": r["dict"][1:]},
+         "a number": lambda r: 3}
+
+
+@pytest.mark.parametrize("edit", EDITS, ids=list(EDITS))
+def test_a_cell_with_a_wrong_result_layout_is_named_then_recomputed(edit, campaign, tmp_path, capsys) -> None:
+    """A well-formed cell file whose result has another layout than the other cells' (it exited 70
+    naming no file): ``--report-only`` refuses it naming that file (and no other) and how to
+    recompute it; a rerun names it, recomputes it and reports."""
+    import shutil
+
+    out = tmp_path / "study"
+    shutil.copytree(campaign, out)
+    path = _edit_result(out, "plane-seed1", EDITS[edit])
+    code, lines, err = run_cli([*STUDY, "--out", str(out), "--report-only"], capsys)
+    line = assert_one_error_line(code, lines, err, "study")
+    assert str(path) in line and "plane-seed0" not in line and "plane-seed2" not in line
+    assert "delete them and rerun without --report-only" in line
+    assert main([*STUDY, "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert f"recomputing {path}" in err and "Traceback" not in err
+    assert isinstance(CellStore(out / "cells").read("plane-seed1").result["records"], list)
+    assert main([*STUDY, "--out", str(out), "--report-only"]) == 0
