@@ -155,9 +155,15 @@ def _train(
     val_history: list[dict[str, float]] = []
     if resume:
         ckpt = load_checkpoint(ckpt_path, map_location=info.device)
-        diff = config_differences(ckpt["train_config"], config.to_dict())
+        saved, wanted = ckpt.get("train_config"), config.to_dict()
+        if not isinstance(saved, dict):
+            got = "missing" if "train_config" not in ckpt else f"a {type(saved).__name__}, not a dict"
+            raise DataFormatError(f"{ckpt_path}: cannot resume training from this checkpoint (entry 'train_config' is {got})")
+        diff = config_differences(saved, wanted)
         if diff:
-            raise ValueError(f"resume=True with a different configuration than {ckpt_path} (fields {diff})")
+            shown = "; ".join(f"{k} {saved.get(k)!r} there, {wanted.get(k)!r} here" for k in diff)
+            raise ValueError(f"resume=True with a different configuration than {ckpt_path} ({shown}): resume with the "
+                             "values it was trained with, or train anew in another folder")
         try:  # a checkpoint with the right format tag can still lack or misshape an entry
             model.depth_net.load_state_dict(ckpt["depth_state"])
             model.pose_net.load_state_dict(ckpt["pose_state"])
@@ -169,7 +175,9 @@ def _train(
             history = list(ckpt["metadata"].get("history", []))
             val_history = list(ckpt["metadata"].get("val_history", []))
         except (KeyError, RuntimeError, TypeError, ValueError, AttributeError, IndexError) as e:
-            what = f"entry {e.args[0]!r} is missing" if isinstance(e, KeyError) else f"{type(e).__name__}: {str(e).splitlines()[0][:300]}"
+            # torch's first line only says that a state dict failed; the next ones name the weight
+            said = " ".join(line.strip() for line in str(e).strip().splitlines()[:3])[:300]
+            what = f"entry {e.args[0]!r} is missing" if isinstance(e, KeyError) else f"{type(e).__name__}: {said}"
             raise DataFormatError(f"{ckpt_path}: cannot resume training from this checkpoint ({what})") from None
 
     train_set = FrameTriplets(train_sequences, config.height, config.width)

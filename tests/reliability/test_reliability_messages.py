@@ -102,3 +102,61 @@ def test_a_cell_with_a_wrong_result_layout_is_named_then_recomputed(edit, campai
     assert f"recomputing {path}" in err and "Traceback" not in err
     assert isinstance(CellStore(out / "cells").read("plane-seed1").result["records"], list)
     assert main([*STUDY, "--out", str(out), "--report-only"]) == 0
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory, write_tiny_sequence) -> tuple[Path, Path]:
+    """``(sequence, checkpoint.pt)`` of one training step of the tiny preset on the tiny sequence."""
+    root = tmp_path_factory.mktemp("train")
+    data = write_tiny_sequence(root / "seq")
+    assert main(["train", "--data", str(data), "--out", str(root / "nets"), "--steps", "1", "--batch-size", "1",
+                 "--no-progress"]) == 0
+    return data, root / "nets" / "checkpoint.pt"
+
+
+def _first_weight(state: dict) -> str:
+    return next(iter(state))
+
+
+CHECKPOINT_EDITS = {
+    "no train_config": (lambda ck: ck.pop("train_config"), ["entry 'train_config' is missing"]),
+    "train_config a list": (lambda ck: ck.update(train_config=[1, 2]), ["entry 'train_config' is a list, not a dict"]),
+    "misshapen weight": (lambda ck: ck["depth_state"].update({_first_weight(ck["depth_state"]): __import__("torch").zeros(3)}),
+                         ["size mismatch for encoder."]),
+}
+
+
+@pytest.mark.parametrize("edit", CHECKPOINT_EDITS, ids=list(CHECKPOINT_EDITS))
+def test_resume_from_a_damaged_checkpoint_names_the_file_and_entry(edit, trained, tmp_path, capsys) -> None:
+    """``train --resume`` from a checkpoint with a missing or mistyped ``train_config`` (it exited 70
+    with a KeyError or AttributeError) or a misshapen weight (the line said only that a state dict
+    failed): one line naming the file and the entry or weight."""
+    import shutil
+
+    import torch
+
+    data, checkpoint = trained
+    out = tmp_path / "nets"
+    shutil.copytree(checkpoint.parent, out)
+    ck = torch.load(out / "checkpoint.pt", weights_only=True)
+    change, fragments = CHECKPOINT_EDITS[edit]
+    change(ck)
+    torch.save(ck, out / "checkpoint.pt")
+    code, lines, err = run_cli(["train", "--data", str(data), "--out", str(out), "--resume", "--steps", "1", "--batch-size", "1",
+                                "--no-progress"], capsys)
+    line = assert_one_error_line(code, lines, err, "train")
+    assert str(out / "checkpoint.pt") in line and all(f in line for f in fragments), line
+
+
+def test_resume_with_other_settings_names_both_values(trained, tmp_path, capsys) -> None:
+    """``train --resume --steps 2`` over a checkpoint trained for 1 step: the line names the field
+    with the checkpoint's value and this one's (it named only the field) and says what to do."""
+    import shutil
+
+    data, checkpoint = trained
+    out = tmp_path / "nets"
+    shutil.copytree(checkpoint.parent, out)
+    code, lines, err = run_cli(["train", "--data", str(data), "--out", str(out), "--resume", "--steps", "2", "--batch-size", "1",
+                                "--no-progress"], capsys)
+    line = assert_one_error_line(code, lines, err, "train")
+    assert "steps 1 there, 2 here" in line and "resume with the values it was trained with" in line, line
