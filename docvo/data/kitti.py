@@ -92,6 +92,35 @@ def read_times(path: Path) -> NDArray[np.float64]:
     return times
 
 
+def _names(names: list[str], most: int = 5) -> str:
+    """``'a.png', 'b.png' and 3 more``: the first ``most`` of ``names``, quoted."""
+    shown = ", ".join(repr(n) for n in names[:most])
+    return shown + (f" and {len(names) - most} more" if len(names) > most else "")
+
+
+def check_numbering(folder: Path, frames: list[Path]) -> None:
+    """KITTI names frames by number (``000000.png``, ``000001.png``, ...) without gaps: the i-th
+    image is the i-th pose.  A file named otherwise among them (a copy, a stray image) or a gap (a
+    deleted frame) would pair every later image with another frame's pose, so either is refused
+    naming the files; a folder whose names are not numbers at all is taken in frame order."""
+    if not any(p.stem.isdigit() for p in frames):
+        return
+    strays = [p.name for p in frames if not p.stem.isdigit()]
+    if strays:
+        example = next(p.name for p in frames if p.stem.isdigit())
+        raise DataFormatError(f"{folder}: {_names(strays)} {'is' if len(strays) == 1 else 'are'} not named as a frame "
+                              f"(a number, as {example}); move {'it' if len(strays) == 1 else 'them'} out of "
+                              f"{folder.name}/")
+    numbers = [int(p.stem) for p in frames]
+    for a, b, n_a, n_b in zip(frames, frames[1:], numbers, numbers[1:]):
+        if n_b != n_a + 1:
+            width = len(a.stem)
+            gap = f"{n_a + 1:0{width}d}.png" + (f"..{n_b - 1:0{width}d}.png" if n_b > n_a + 2 else "")
+            raise DataFormatError(f"{folder}: after {a.name} comes {b.name}, frame {gap} is missing (or not a file): "
+                                  "frames are numbered without gaps, an image a pose; restore the missing frame or move "
+                                  f"the stray images out of {folder.name}/")
+
+
 def _camera_offset(P: NDArray[np.float64]) -> NDArray[np.float64]:
     """Translation t of a rectified projection P = K [I | t] (camera frame = cam0 frame + t)."""
     return np.linalg.solve(P[:, :3], P[:, 3])
@@ -144,6 +173,7 @@ class KittiSequence:
         self._frames = frame_files(left, (".png",))
         if not self._frames:
             raise DataFormatError(f"no PNG images in {left}")
+        check_numbering(left, self._frames)
         calib = read_calib(self.path / "calib.txt")
         P2, P3 = calib["P2"], calib["P3"]
         self.K = P2[:, :3].copy()
@@ -154,7 +184,8 @@ class KittiSequence:
         times_path = self.path / "times.txt"
         self.times = read_times(times_path) if times_path.is_file() else None
         if self.times is not None and len(self.times) != len(self):
-            raise DataFormatError(f"{times_path}: {len(self.times)} times for {len(self)} images")
+            raise DataFormatError(f"{times_path}: {len(self.times)} times for the {len(self)} images {self._frames[0].name}.."
+                                  f"{self._frames[-1].name} in {left}: one time a line, a line per image")
 
     def _load_poses(self, t2: NDArray[np.float64]) -> NDArray[np.float64] | None:
         beside = self.path / "poses.txt"
@@ -166,7 +197,8 @@ class KittiSequence:
             return None
         P = read_kitti(path)
         if len(P) != len(self):
-            raise DataFormatError(f"{path}: {len(P)} poses for {len(self)} images")
+            raise DataFormatError(f"{path}: {len(P)} poses for the {len(self)} images {self._frames[0].name}.."
+                                  f"{self._frames[-1].name} in {self._frames[0].parent}: one pose a line, a line per image")
         if not self.rendered:            # KITTI ground truth is camera 0: move it to camera 2
             T_c0_c2 = np.eye(4)
             T_c0_c2[:3, 3] = -t2

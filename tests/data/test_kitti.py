@@ -52,7 +52,7 @@ def test_poses_beside_the_images_win_over_the_devkit_file(kitti_odometry):
      "calib.txt: P2 is not a pinhole projection"),
     (lambda s: (s.parent.parent / "poses" / "07.txt").write_text("1 0 0\n"), "07.txt:1"),
     (lambda s: (s.parent.parent / "poses" / "07.txt").write_text("2 0 0 0 0 1 0 0 0 0 1 0\n" * 3), "07.txt:1"),
-    (lambda s: (s.parent.parent / "poses" / "07.txt").write_text("1 0 0 0 0 1 0 0 0 0 1 0\n"), "07.txt: 1 poses for 3 images"),
+    (lambda s: (s.parent.parent / "poses" / "07.txt").write_text("1 0 0 0 0 1 0 0 0 0 1 0\n"), "07.txt: 1 poses for the 3 images"),
     (lambda s: (s / "times.txt").write_text("0\n"), "times.txt"),
     (lambda s: (s / "times.txt").write_text("0\nx\n1\n"), "times.txt"),
     (lambda s: [p.unlink() for p in (s / "image_2").glob("*")], "no PNG images"),

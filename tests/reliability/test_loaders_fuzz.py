@@ -156,7 +156,7 @@ def test_sequence_with_a_missing_file_names_it(member, sequence_dir, tmp_path) -
         assert seq.meta["source"] == "kitti-odometry" and seq.depth(0) is None
         return
     if member == "image_2/000002.png":  # documented: frames are the PNGs present (2 left, poses say 3)
-        with pytest.raises(DataFormatError, match="poses.txt: 3 poses for 2 images"):
+        with pytest.raises(DataFormatError, match="poses.txt: 3 poses for the 2 images"):
             open_sequence(copy)
         return
     with pytest.raises(DataFormatError, match=Path(member).name):

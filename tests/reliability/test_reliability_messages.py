@@ -160,3 +160,58 @@ def test_resume_with_other_settings_names_both_values(trained, tmp_path, capsys)
                                 "--no-progress"], capsys)
     line = assert_one_error_line(code, lines, err, "train")
     assert "steps 1 there, 2 here" in line and "resume with the values it was trained with" in line, line
+
+
+def _frame_edits() -> dict:
+    """KITTI-layout damage to the tiny 3-frame sequence (000000..000002.png): (edit, fragments the line names)."""
+    def remove(s: Path, name: str) -> None:
+        (s / "image_2" / name).unlink()
+
+    def copy(s: Path, name: str, to: str) -> None:
+        (s / "image_2" / to).write_bytes((s / "image_2" / name).read_bytes())
+
+    return {
+        # it said "3 poses for 2 images", naming no frame
+        "frame 1 missing": (lambda s: remove(s, "000001.png"), ["after 000000.png comes 000002.png, frame 000001.png is missing"]),
+        "frame 1 a folder": (lambda s: (remove(s, "000001.png"), (s / "image_2" / "000001.png").mkdir()),
+                             ["frame 000001.png is missing (or not a file)"]),
+        # it said "3 poses for 4 images", naming no image
+        "a stray numbered image": (lambda s: copy(s, "000001.png", "000009.png"),
+                                   ["after 000002.png comes 000009.png", "move the stray images out of image_2/"]),
+        # it ran (exit 0) pairing the copy with frame 2's pose and frame 2 with none
+        "a copy in place of frame 1": (lambda s: (copy(s, "000001.png", "copy of 000001.png"), remove(s, "000001.png")),
+                                       ["'copy of 000001.png' is not named as a frame", "move it out of image_2/"]),
+        # it said "3 poses for 4 images"
+        "a renamed copy beside the frames": (lambda s: copy(s, "000001.png", "000001 (1).png"),
+                                             ["'000001 (1).png' is not named as a frame"]),
+    }
+
+
+FRAME_EDITS = _frame_edits()
+
+
+@pytest.mark.parametrize("edit", FRAME_EDITS, ids=list(FRAME_EDITS))
+def test_a_missing_or_stray_frame_is_named(edit, write_tiny_sequence, tmp_path, capsys) -> None:
+    """``docvo run`` on a KITTI-layout folder with a frame missing or an image that is not a frame:
+    one line naming the image folder and the frame or file, and the fix; no output folder."""
+    data = write_tiny_sequence(tmp_path / "seq")
+    change, fragments = FRAME_EDITS[edit]
+    change(data)
+    code, lines, err = run_cli(["run", str(data), "--method", "none", "--no-progress", "--lengths", "1",
+                                "--out", str(tmp_path / "out")], capsys)
+    line = assert_one_error_line(code, lines, err, "run")
+    assert str(data / "image_2") in line and all(f in line for f in fragments), line
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_short_poses_file_names_the_images_it_pairs_with(write_tiny_sequence, tmp_path, capsys) -> None:
+    """A poses.txt a line short: the line names the file, the images (first..last, their folder) and
+    the rule (it said only "2 poses for 3 images")."""
+    data = write_tiny_sequence(tmp_path / "seq")
+    poses = data / "poses.txt"
+    poses.write_text("".join(poses.read_text().splitlines(keepends=True)[:2]))
+    code, lines, err = run_cli(["run", str(data), "--method", "none", "--no-progress", "--lengths", "1",
+                                "--out", str(tmp_path / "out")], capsys)
+    line = assert_one_error_line(code, lines, err, "run")
+    assert f"{poses}: 2 poses for the 3 images 000000.png..000002.png in {data / 'image_2'}" in line
+    assert "one pose a line, a line per image" in line
