@@ -1,6 +1,7 @@
-"""The equal-time-sequence report on synthetic cells (no rendering): Adam's metric interpolated at
-each second-order row's own time per cell, cells outside Adam's times unusable, declared margins,
-one family over scenes x noises x rows, both neighbouring Adam rows with time ratios."""
+"""The equal-time-sequence report on synthetic cells (no rendering): each row's time its median over
+the cells, Adam's metric interpolated per cell at a second-order row's median time, no usable cell
+where that time lies outside Adam's, declared margins, one family over scenes x noises x rows, both
+neighbouring Adam rows with time ratios."""
 
 import pytest
 
@@ -32,8 +33,10 @@ def cell_rows(k, gn_time=0.25, scale=1.0):
     return rows
 
 
-def done(scenes=("street", "room"), seeds=range(1000, 1004), outside=None, scale=1.0):
-    return [(StudyScene(scene=sc, seed=s), {"rows": cell_rows(k, 0.5 if (sc, s) == outside else 0.25, scale), "segment_lengths": [1.0],
+def done(scenes=("street", "room"), seeds=range(1000, 1004), slow=(), scale=1.0):
+    """Cells of ``scenes`` x ``seeds``; GN takes 0.5 s a frame (beyond every Adam row) in the cells
+    named in ``slow``, 0.25 s elsewhere."""
+    return [(StudyScene(scene=sc, seed=s), {"rows": cell_rows(k, 0.5 if (sc, s) in slow else 0.25, scale), "segment_lengths": [1.0],
                                             "scene": {"scene": sc}})
             for sc in scenes for k, s in enumerate(seeds)]
 
@@ -49,32 +52,37 @@ def test_adam_at_time_interpolates_linearly_between_the_bracketing_rows():
 
 
 def test_equal_time_on_a_synthetic_cell_by_hand(tmp_path):
-    """Cell 0: GN at 0.25 s between Adam 60 (0.2 s, RTE 2) and Adam 100 (0.3 s, RTE 1.5): Adam at
-    equal time 1.75, GN 1.7; cell 1 (Adam times 1 % longer: 0.202, 0.303): 2 - 0.5 * 0.048 / 0.101;
-    the paired difference is their mean; the faster neighbour is Adam 60 with time ratio 0.25 / 0.2
-    (cell 0), the slower Adam 100."""
+    """Two cells (Adam times 0.1 / 0.2 / 0.3 s and 1 % longer): median Adam times 0.1005, 0.201 and
+    0.3015 s, GN's 0.25 s; Adam at GN's time in each cell is 2 - 0.5 (0.25 - 0.201) / 0.1005 (RTE 2
+    at 60 iterations, 1.5 at 100); GN has 1.7 and 1.69; the paired difference is the mean; the faster
+    neighbour is Adam 60 with the mean per-cell time ratio (0.25 / 0.2, 0.25 / 0.202), the slower
+    Adam 100."""
     doc = et.report(tmp_path, PresetSettings(), done(scenes=("street",), seeds=range(1000, 1002)))
     e = doc["per_scene"]["street"]["equal_time"]["demo noise"]["Gauss-Newton, 3 levels"]
     adam = e["adam_interpolated"]["rte_percent"]
-    cell1 = 2.0 - 0.5 * (0.25 - 0.202) / (0.303 - 0.202)
-    assert adam["street-seed1000"] == pytest.approx(1.75) and adam["street-seed1001"] == pytest.approx(cell1)
-    assert e["difference"]["rte_percent"]["estimate"] == pytest.approx(((1.75 - 1.7) + (cell1 - 1.69)) / 2)
+    at = 2.0 - 0.5 * (0.25 - 0.201) / (0.3015 - 0.201)
+    assert adam["street-seed1000"] == pytest.approx(at) and adam["street-seed1001"] == pytest.approx(at)
+    assert e["difference"]["rte_percent"]["estimate"] == pytest.approx(((at - 1.7) + (at - 1.69)) / 2)
+    assert e["median_seconds_per_frame"]["Adam, 60 iterations"] == pytest.approx(0.201)
     assert e["neighbours"]["faster"]["adam_row"] == "Adam, 60 iterations" and e["neighbours"]["slower"]["adam_row"] == "Adam, 100 iterations"
     assert e["neighbours"]["faster"]["time_ratio"]["estimate"] == pytest.approx((0.25 / 0.2 + 0.25 / 0.202) / 2)
 
 
-def test_a_cell_outside_the_adam_times_is_unusable_and_said_so(tmp_path):
-    """A cell whose GN time (0.5 s) lies beyond its slowest Adam row gives no value: the other
-    cells carry the test, the report names the unusable cell; with one usable cell left there is no
-    verdict at all."""
-    doc = et.report(tmp_path / "a", PresetSettings(), done(outside=("street", 1001)))
+def test_one_slow_cell_does_not_move_the_times_and_a_row_beyond_adam_has_no_verdict(tmp_path):
+    """One cell whose GN frame took 0.5 s (a load spike) leaves GN's median time at 0.25 s: every
+    cell carries the test.  When GN is beyond every Adam row in most cells, its median is too: no
+    cell is usable, the report names them, and there is no verdict."""
+    doc = et.report(tmp_path / "a", PresetSettings(), done(slow={("street", 1001)}))
     e = doc["per_scene"]["street"]["equal_time"]["demo noise"]["Gauss-Newton, 3 levels"]
-    assert e["unusable_cells"] == ["street-seed1001"] and len(e["cells_used"]) == 3
+    assert e["unusable_cells"] == [] and len(e["cells_used"]) == 4
     gn = [v for v in doc["verdicts"] if v["where"] == "street, demo noise" and v["treatment"] == "Gauss-Newton, 3 levels"]
-    assert {v["cells_used"] for v in gn} == {3} and {v["cells"] for v in gn} == {4}
-    assert "outside the Adam rows' times: street-seed1001" in (tmp_path / "a" / "equal_time_sequence.md").read_text()
-    two = et.report(tmp_path / "b", PresetSettings(), done(seeds=range(1000, 1002), outside=("street", 1001)))
-    assert not [v for v in two["verdicts"] if v["where"].startswith("street") and v["treatment"] == "Gauss-Newton, 3 levels"]
+    assert {v["cells_used"] for v in gn} == {4}
+    slow = {("street", s) for s in (1000, 1001, 1002)}
+    three = et.report(tmp_path / "b", PresetSettings(), done(slow=slow))
+    e = three["per_scene"]["street"]["equal_time"]["demo noise"]["Gauss-Newton, 3 levels"]
+    assert len(e["unusable_cells"]) == 4 and e["cells_used"] == []
+    assert "outside the Adam rows' times: street-seed1000" in (tmp_path / "b" / "equal_time_sequence.md").read_text()
+    assert not [v for v in three["verdicts"] if v["where"].startswith("street") and v["treatment"] == "Gauss-Newton, 3 levels"]
 
 
 def test_equal_time_margins_are_declared_and_the_family_is_one(tmp_path):

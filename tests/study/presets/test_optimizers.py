@@ -1,8 +1,8 @@
 """The optimizers study (docvo.study.presets.optimizers): its rows, with pyramid depths capped at what
-the image allows, and the equal-time rule: per cell, Adam's success interpolated at each
-second-order pyramid row's own time between the two Adam rows that bracket it in that cell,
-unusable cells counted, both neighbouring Adam rows reported, and every verdict in the preset's one
-family."""
+the image allows, and the equal-time rule: each row's time is its median over cells; per cell,
+Adam's success interpolated at a second-order pyramid row's median time between the two Adam rows
+whose median times bracket it, no usable cell where none do, both neighbouring Adam rows
+reported, and every verdict in the preset's one family."""
 
 import pytest
 
@@ -41,13 +41,14 @@ def test_interpolation_between_the_bracketing_points():
 
 
 #: Four cells, hand-computed.  Adam's success per cell is 0.2 / 0.4 / 0.6 / 0.8 for 20-80 iterations
-#: (cell 3: its 40- and 60-iteration times swapped, success 0.1 / 0.3 / 0.5 / 0.7).
+#: (cell 3: its 40- and 60-iteration times swapped, success 0.1 / 0.3 / 0.5 / 0.7).  Median Adam
+#: times over the cells: 1, 2, 3, 4 s (the swapped cell is outvoted).
 ADAM_SECONDS = [(1.0, 2.0, 3.0, 4.0)] * 3 + [(1.0, 3.0, 2.0, 4.0)]
 ADAM_SUCCESS = [(0.2, 0.4, 0.6, 0.8)] * 3 + [(0.1, 0.3, 0.5, 0.7)]
-#: GN: 2.5 s (-> 0.5), 5 s (beyond every Adam row: unusable), exactly 3 s (-> 0.6), 2.5 s in the
-#: swapped cell (between the 60-iteration row at 2 s, 0.5, and the 40 at 3 s, 0.3: -> 0.4).
+#: GN: median 2.75 s (a 5 s load spike in cell 1 does not move it), 3/4 of the way from Adam 40 (2 s)
+#: to Adam 60 (3 s): Adam at GN's time is 0.55 in cells 0-2 and 0.45 in cell 3.
 GN_SECONDS, GN_SUCCESS = (2.5, 5.0, 3.0, 2.5), (0.9, 0.9, 0.8, 0.7)
-#: LM beyond Adam in every cell but one: no verdict.
+#: LM: median 9 s, beyond every Adam row: no usable cell, no verdict.
 LM_SECONDS, LM_SUCCESS = (9.0, 9.0, 9.0, 2.0), (0.5, 0.5, 0.5, 0.5)
 
 
@@ -62,35 +63,37 @@ def _campaign():
     return summary, seconds
 
 
-def test_equal_time_interpolates_per_cell_and_counts_unusable_cells():
-    """GN's test is on its 3 usable cells against Adam interpolated at its own time in each (0.5,
-    0.6, 0.4 by hand); LM, usable in 1 cell, gives no test (fewer than 2)."""
+def test_equal_time_interpolates_at_the_median_times_and_counts_unusable_cells():
+    """GN's test is on every cell against Adam interpolated at GN's median time between the Adam
+    rows' median times (0.55, 0.55, 0.55, 0.45 by hand), however one cell's times are disturbed;
+    LM, beyond every Adam row, gives no test."""
     summary, seconds = _campaign()
     (test,) = equal_time_tests(summary, seconds)
     assert test.claim.treatment == GN and MIN_USABLE_CELLS == 2
-    assert list(test.treatment_values) == [0.9, 0.8, 0.7]
-    assert list(test.baseline_values) == pytest.approx([0.5, 0.6, 0.4])
-    assert dict(test.extra) == {"usable_cells": 3, "cells": 4}
+    assert list(test.treatment_values) == [0.9, 0.9, 0.8, 0.7]
+    assert list(test.baseline_values) == pytest.approx([0.55, 0.55, 0.55, 0.45])
+    assert dict(test.extra) == {"usable_cells": 4, "cells": 4}
     doc = equal_time(summary, seconds, [])
     gn = doc["comparisons"][GN]
-    assert [c["bracket"] for c in gn["cells"]] == [[A40, A60], None, [A60, A60], [A60, A40]]
-    assert gn["usable_cells"] == 3 and gn["difference"]["estimate"] == pytest.approx((0.4 + 0.2 + 0.3) / 3)
-    assert doc["comparisons"][LM]["usable_cells"] == 1 and doc["comparisons"][LM]["verdict"] is None
+    assert [c["bracket"] for c in gn["cells"]] == [[A40, A60]] * 4
+    assert gn["usable_cells"] == 4 and gn["difference"]["estimate"] == pytest.approx((0.35 + 0.35 + 0.25 + 0.25) / 4)
+    assert doc["rows"][GN]["median_cell_seconds"] == pytest.approx(2.75)
+    assert doc["comparisons"][LM]["usable_cells"] == 0 and doc["comparisons"][LM]["verdict"] is None
 
 
-def test_both_neighbouring_adam_rows_by_total_time_with_their_time_ratios():
-    """GN's total time (13 s) lies between Adam 60's (11 s) and Adam 80's (16 s); each neighbour
+def test_both_neighbouring_adam_rows_by_median_time_with_their_time_ratios():
+    """GN's median time (2.75 s) lies between Adam 40's (2 s) and Adam 60's (3 s); each neighbour
     carries GN's paired difference with it and the mean of the per-cell time ratios; the table
     names both and says which row has too few usable cells for a verdict."""
     summary, seconds = _campaign()
     gn = equal_time(summary, seconds, [])["comparisons"][GN]["neighbours"]
-    assert gn["below"]["row"] == A60 and gn["above"]["row"] == A80
-    ratios = [g / a for g, a in zip(GN_SECONDS, [s[2] for s in ADAM_SECONDS])]
+    assert gn["below"]["row"] == A40 and gn["above"]["row"] == A60
+    ratios = [g / a for g, a in zip(GN_SECONDS, [s[1] for s in ADAM_SECONDS])]
     assert gn["below"]["time_ratio"]["estimate"] == pytest.approx(sum(ratios) / 4)
-    assert gn["below"]["difference"]["estimate"] == pytest.approx(sum(g - a[2] for g, a in zip(GN_SUCCESS, ADAM_SUCCESS)) / 4)
+    assert gn["below"]["difference"]["estimate"] == pytest.approx(sum(g - a[1] for g, a in zip(GN_SUCCESS, ADAM_SUCCESS)) / 4)
     text = equal_time_markdown(equal_time(summary, seconds, []))
-    assert f"| {GN} | 3 of 4 |" in text and A60 in text and A80 in text
-    assert f"No verdict (fewer than 2 usable cells): {LM}." in text and "Equal time: In each cell" in text
+    assert f"| {GN} | 4 of 4 |" in text and A40 in text and A60 in text
+    assert f"No verdict (fewer than 2 usable cells): {LM}." in text and "Equal time: A row's wall time is the median" in text
 
 
 def test_equal_time_verdicts_share_the_family_of_the_presets_claims():
@@ -99,7 +102,7 @@ def test_equal_time_verdicts_share_the_family_of_the_presets_claims():
     summary, seconds = _campaign()
     verdicts = judge_claims(summary, CLAIMS, equal_time_tests(summary, seconds))
     assert [v["claim"] for v in verdicts] == [c.name for c in CLAIMS] + [f"{GN} beats Adam at equal wall time"]
-    assert {v["family_size"] for v in verdicts} == {3} and verdicts[-1]["usable_cells"] == 3
+    assert {v["family_size"] for v in verdicts} == {3} and verdicts[-1]["usable_cells"] == 4
     doc = equal_time(summary, seconds, verdicts)
     assert doc["comparisons"][GN]["verdict"] == verdicts[-1]
     assert "(holm, 3)" in equal_time_markdown(doc)

@@ -53,15 +53,15 @@ CLAIMS: dict[str, dict[str, tuple[Claim, ...]]] = {
 }
 
 RULE_TEXT = (
-    "Equal time is matched per cell: Adam's metric at the second-order row's own wall time per frame "
-    "in that cell is interpolated linearly between the two Adam rows whose times in that cell bracket "
-    "it (the Adam rows ordered by that cell's times). A cell whose second-order time lies outside its "
-    "Adam rows' times gives no value; with fewer than 2 usable cells there is no verdict. The claim "
-    "'the row beats Adam at equal wall time' is judged on the row's per-cell values against the "
-    "interpolated ones, every scene, noise and row in one family. Both neighbouring Adam rows (the "
-    "fastest Adam row at least as slow as the row and the slowest at least as fast, by mean time over "
-    "the cells) are compared descriptively, with the time ratio row / Adam row (t interval over the "
-    "cells' ratios)."
+    "A row's wall time per frame is its median over the scene's cells (a property of the code on this "
+    "host, measured once per cell; the median keeps a load spike on one cell's row out of it). In each "
+    "cell, Adam's metric at the second-order row's median time is interpolated linearly between the two "
+    "Adam rows whose median times bracket it; where none do, no cell is usable, and with fewer than 2 "
+    "usable cells there is no verdict. The claim 'the row beats Adam at equal wall time' is judged on "
+    "the row's per-cell values against the interpolated ones, every scene, noise and row in one family. "
+    "Both neighbouring Adam rows (the fastest Adam row at least as slow as the row and the slowest at "
+    "least as fast, by median time) are compared descriptively, with the time ratio row / Adam row (t "
+    "interval over the cells' ratios)."
 )
 
 
@@ -117,15 +117,17 @@ def _neighbour(summary: dict[str, Any], noise: str, row: str, adam: str) -> dict
 
 
 def equal_time(summary: dict[str, Any], noise: str, row: str) -> dict[str, Any]:
-    """``row`` of ``noise`` against Adam at its own time, cell by cell (:func:`adam_at_time`): the
-    usable cells, the interpolated Adam values, the paired differences (positive = ``row`` better)
-    and both neighbouring Adam rows by mean time (:func:`_neighbour`; None where there is none)."""
+    """``row`` of ``noise`` against Adam at its median time, cell by cell (:func:`adam_at_time` at the
+    rows' median times over the cells): the usable cells, the interpolated Adam values, the paired
+    differences (positive = ``row`` better) and both neighbouring Adam rows by median time
+    (:func:`_neighbour`; None where there is none)."""
     keys = list(summary[row_label(noise, row)]["cells"])
     t = cell_values(summary, "seconds_per_frame")
+    median_t = {a: float(np.median(t[row_label(noise, a)])) for a in (*ADAM_ROWS, row)}
     interpolated: dict[str, list[float | None]] = {}
     for m in SEQUENCE_METRICS:
         v = cell_values(summary, m)
-        interpolated[m] = [adam_at_time(t[row_label(noise, row)][k], [t[row_label(noise, a)][k] for a in ADAM_ROWS],
+        interpolated[m] = [adam_at_time(median_t[row], [median_t[a] for a in ADAM_ROWS],
                                         [v[row_label(noise, a)][k] for a in ADAM_ROWS]) for k in range(len(keys))]
     usable = [k for k in range(len(keys)) if interpolated["rte_percent"][k] is not None]
     out: dict[str, Any] = {"cells_used": [keys[k] for k in usable], "unusable_cells": [keys[k] for k in range(len(keys)) if k not in usable],
@@ -134,12 +136,12 @@ def equal_time(summary: dict[str, Any], noise: str, row: str) -> dict[str, Any]:
         if usable:
             own = [cell_values(summary, m)[row_label(noise, row)][k] for k in usable]
             out["difference"][m] = paired_difference([interpolated[m][k] for k in usable], own).to_dict()
-    mean_t = {a: summary[row_label(noise, a)]["seconds_per_frame"]["estimate"] for a in (*ADAM_ROWS, row)}
-    slower = [a for a in ADAM_ROWS if mean_t[a] >= mean_t[row]]
-    faster = [a for a in ADAM_ROWS if mean_t[a] <= mean_t[row]]
+    slower = [a for a in ADAM_ROWS if median_t[a] >= median_t[row]]
+    faster = [a for a in ADAM_ROWS if median_t[a] <= median_t[row]]
+    out["median_seconds_per_frame"] = median_t
     out["neighbours"] = {
-        "faster": _neighbour(summary, noise, row, max(faster, key=mean_t.__getitem__)) if faster else None,
-        "slower": _neighbour(summary, noise, row, min(slower, key=mean_t.__getitem__)) if slower else None,
+        "faster": _neighbour(summary, noise, row, max(faster, key=median_t.__getitem__)) if faster else None,
+        "slower": _neighbour(summary, noise, row, min(slower, key=median_t.__getitem__)) if slower else None,
     }
     return out
 

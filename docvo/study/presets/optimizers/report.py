@@ -51,16 +51,16 @@ EQUAL_TIME_CLAIMS = tuple(
 MIN_USABLE_CELLS = 2
 
 EQUAL_TIME_RULE = (
-    "In each cell, a second-order row's wall time (summed over the cell's problems) is placed among the "
-    "same cell's Adam rows (20, 40, 60 and 80 iterations): Adam's success rate at that time is "
-    "interpolated linearly between the two Adam rows whose times in that cell bracket it (an Adam row of "
-    "exactly that time gives its own rate). A cell whose Adam rows do not bracket the time gives no value "
-    "and is counted unusable; with fewer than "
-    f"{MIN_USABLE_CELLS} usable cells there is no verdict. 'X beats Adam at equal wall time' is judged on "
-    "X's per-cell success rate against the interpolated Adam's, paired over the usable cells (margin "
-    f"{100 * MARGIN:g} points), in one family with the preset's other claims. Beside it, descriptive: the "
-    "two Adam rows that neighbour X by wall time summed over the cells, X's paired difference with each, "
-    "and the time ratio X / that row with its t interval over cells (of the per-cell ratios)."
+    "A row's wall time is the median over the study's cells of its time in each cell (summed over the "
+    "cell's problems): a property of the code on this host, measured once per cell, and the median keeps "
+    "a load spike on one cell's row (a shared machine) out of it. In each cell, Adam's success rate at a "
+    "second-order row's median time is interpolated linearly between the two Adam rows (20, 40, 60 and 80 "
+    "iterations) whose median times bracket it (an Adam row of exactly that time gives its own rate); "
+    "where no two Adam rows bracket it, no cell is usable and there is no verdict. 'X beats Adam at "
+    "equal wall time' is judged on X's per-cell success rate against the interpolated Adam's, paired "
+    f"over the cells (margin {100 * MARGIN:g} points), in one family with the preset's other claims. "
+    "Beside it, descriptive: the two Adam rows that neighbour X by median time, X's paired difference "
+    "with each, and the time ratio X / that row with its t interval over cells (of the per-cell ratios)."
 )
 
 
@@ -94,17 +94,22 @@ def interpolate_at(t: float, times: Sequence[float], values: Sequence[float]) ->
     return float((1 - w) * values[lo] + w * values[hi]), (lo, hi)
 
 
+def median_seconds(seconds: Mapping[str, Mapping[str, float]]) -> dict[str, float]:
+    """``label -> the median over cells of its wall time in each cell``."""
+    return {label: float(np.median(list(cells.values()))) for label, cells in seconds.items()}
+
+
 def _adam_at(summary: dict[str, Any], seconds: Mapping[str, Mapping[str, float]], row: str) -> list[dict[str, Any]]:
-    """Per cell (in :func:`docvo.study.report.cell_values`' order): ``row``'s time, every Adam row's,
-    and Adam's interpolated success at ``row``'s time with the two bracketing Adam rows (``None``
-    when unusable)."""
+    """Per cell (in :func:`docvo.study.report.cell_values`' order): ``row``'s time there, and Adam's
+    success interpolated at ``row``'s median time between the two Adam rows whose median times
+    bracket it, with those rows (``None`` when no two Adam rows bracket it)."""
     values = cell_values(summary)
     adam = [a for a in ADAM_ROWS if a in values]
+    median = median_seconds(seconds)
     out = []
     for i, key in enumerate(summary[row]["cells"]):
-        t = seconds[row][key]
-        found = interpolate_at(t, [seconds[a][key] for a in adam], [values[a][i] for a in adam])
-        out.append({"cell": key, "seconds": t, "adam_seconds": {a: seconds[a][key] for a in adam},
+        found = interpolate_at(median[row], [median[a] for a in adam], [values[a][i] for a in adam])
+        out.append({"cell": key, "seconds": seconds[row][key], "adam_seconds": {a: seconds[a][key] for a in adam},
                     "adam_success": None if found is None else found[0],
                     "bracket": None if found is None else [adam[found[1][0]], adam[found[1][1]]]})
     return out
@@ -149,11 +154,13 @@ def equal_time(summary: dict[str, Any], seconds: Mapping[str, Mapping[str, float
     strata = cell_strata(summary)
     values = cell_values(summary)
     totals = {label: sum(cells.values()) for label, cells in seconds.items()}
-    rows = {label: {"seconds": totals[label], "ms_per_trial": 1e3 * totals[label] / summary[label]["trials"],
+    median = median_seconds(seconds)
+    rows = {label: {"seconds": totals[label], "median_cell_seconds": median[label],
+                    "ms_per_trial": 1e3 * totals[label] / summary[label]["trials"],
                     "success_interval": summary[label]["success_interval"]}
             for label in (*ADAM_ROWS, *EQUAL_TIME_ROWS) if label in summary}
     by_claim = {v["claim"]: v for v in verdicts}
-    adam = sorted((a for a in ADAM_ROWS if a in totals), key=lambda a: totals[a])
+    adam = sorted((a for a in ADAM_ROWS if a in median), key=lambda a: median[a])
     comparisons = {}
     for claim in EQUAL_TIME_CLAIMS:
         row = claim.treatment
@@ -161,8 +168,8 @@ def equal_time(summary: dict[str, Any], seconds: Mapping[str, Mapping[str, float
             continue
         per_cell = _adam_at(summary, seconds, row)
         usable = [i for i, c in enumerate(per_cell) if c["adam_success"] is not None]
-        below = next((a for a in reversed(adam) if totals[a] <= totals[row]), None)
-        above = next((a for a in adam if totals[a] >= totals[row]), None)
+        below = next((a for a in reversed(adam) if median[a] <= median[row]), None)
+        above = next((a for a in adam if median[a] >= median[row]), None)
         difference = (paired_difference([values[row][i] for i in usable], [per_cell[i]["adam_success"] for i in usable],
                                         [strata[i] for i in usable]).to_dict() if usable else None)
         comparisons[row] = {"cells": per_cell, "usable_cells": len(usable),
@@ -189,7 +196,7 @@ def equal_time_markdown(doc: dict[str, Any]) -> str:
             for label, r in doc["rows"].items()]
     text = "optimizers at equal wall time\n\n" + markdown_table(head, rows)
     head = ["configuration", "usable cells", "minus Adam interpolated at its time (points, 95 % t)",
-            "neighbour below (less total time): difference, time ratio (95 % t)", "neighbour above (more total time): difference, time ratio (95 % t)"]
+            "neighbour below (less median time): difference, time ratio (95 % t)", "neighbour above (more median time): difference, time ratio (95 % t)"]
     rows = [[row, f"{c['usable_cells']} of {len(c['cells'])}", "-" if c["difference"] is None else percent_interval(c["difference"], signed=True),
              _neighbour_text(c["neighbours"]["below"]), _neighbour_text(c["neighbours"]["above"])]
             for row, c in doc["comparisons"].items()]
