@@ -102,32 +102,58 @@ def read_groundtruth(path: Path) -> tuple[NDArray[np.int64], NDArray[np.float64]
     return stamps, T
 
 
+def _numbers(path: Path, doc: dict[str, Any], key: str, count: int, what: str, default: Any = None,
+             name: str | None = None) -> list[float]:
+    """The list ``doc[key]`` of ``count`` finite numbers (``what`` says which), or a DataFormatError
+    naming the file, the entry (``name``, by default ``key``) and what it must be."""
+    value = doc.get(key, default) if default is not None else doc.get(key)
+    key = name or key
+    if value is None:
+        raise DataFormatError(f"{path}: no '{key}' entry (expected {what})")
+    try:
+        numbers = [float(v) for v in value]
+    except (TypeError, ValueError):
+        numbers = []
+    if len(numbers) != count or not np.isfinite(numbers).all():
+        raise DataFormatError(f"{path}: '{key}' must be {what}, got {value!r:.80}")
+    return numbers
+
+
 def read_camera_yaml(path: Path) -> dict[str, Any]:
-    """``K``, ``distortion`` (4,), ``T_b_c`` (4, 4), ``size`` and ``rate_hz`` of a ``sensor.yaml``."""
+    """``K``, ``distortion`` (4,), ``T_b_c`` (4, 4), ``size`` and ``rate_hz`` of a ``sensor.yaml``;
+    a DataFormatError naming the file and the entry for anything else."""
     if not path.is_file():
         raise DataFormatError(f"missing {path}")
     try:
         doc = yaml.safe_load(path.read_text())
-        model = doc.get("camera_model", "pinhole")
-        fu, fv, cu, cv = (float(v) for v in doc["intrinsics"])
-        dist_model = doc.get("distortion_model", "radial-tangential")
-        dist = [float(v) for v in doc.get("distortion_coefficients", [0, 0, 0, 0])]
-        T = np.array([float(v) for v in doc["T_BS"]["data"]]).reshape(4, 4)
-        size = tuple(int(v) for v in doc["resolution"])
-        rate = float(doc.get("rate_hz", 0.0))
-    except (OSError, yaml.YAMLError, KeyError, TypeError, ValueError, AttributeError) as e:
-        raise DataFormatError(f"{path}: not a EuRoC camera sensor.yaml ({type(e).__name__}: {e})") from None
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as e:
+        raise DataFormatError(f"{path}: not a EuRoC camera sensor.yaml ({type(e).__name__}: {' '.join(str(e).split())})") from None
+    if not isinstance(doc, dict):
+        raise DataFormatError(f"{path}: not a EuRoC camera sensor.yaml (expected a mapping of entries such as "
+                              f"'intrinsics: [fu, fv, cu, cv]', got a {type(doc).__name__})")
+    model = doc.get("camera_model", "pinhole")
+    dist_model = doc.get("distortion_model", "radial-tangential")
     if model != "pinhole" or dist_model not in ("radial-tangential", "radtan"):
         raise DataFormatError(f"{path}: only pinhole cameras with radial-tangential distortion are supported, "
                               f"got {model!r} / {dist_model!r}")
-    if len(dist) != 4 or len(size) != 2:
-        raise DataFormatError(f"{path}: expected 4 distortion_coefficients and a 2-value resolution, "
-                              f"got {len(dist)} and {len(size)}")
+    fu, fv, cu, cv = _numbers(path, doc, "intrinsics", 4, "4 numbers [fu, fv, cu, cv] in pixels")
+    if not (fu > 0 and fv > 0):
+        raise DataFormatError(f"{path}: 'intrinsics' [fu, fv, cu, cv] must have focal lengths fu, fv > 0, got {fu:g}, {fv:g}")
+    dist = _numbers(path, doc, "distortion_coefficients", 4, "4 numbers [k1, k2, p1, p2]", default=[0, 0, 0, 0])
+    T_BS = doc.get("T_BS")
+    T = np.array(_numbers(path, T_BS if isinstance(T_BS, dict) else {}, "data", 16,
+                          "16 numbers, the 4x4 camera-to-body transform row by row", name="T_BS: data")).reshape(4, 4)
+    size = _numbers(path, doc, "resolution", 2, "2 whole numbers [width, height] > 0")
+    if not all(v > 0 and v == int(v) for v in size):
+        raise DataFormatError(f"{path}: 'resolution' must be 2 whole numbers [width, height] > 0, got {doc['resolution']!r:.80}")
+    rate = doc.get("rate_hz", 0.0)
+    if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not 0 <= rate < float("inf"):
+        raise DataFormatError(f"{path}: 'rate_hz' must be a frame rate in Hz >= 0, got {rate!r:.80}")
     invalid = find_invalid_pose(T[None])
     if invalid is not None:  # a scaled T_BS would rescale the whole ground truth
         raise DataFormatError(f"{path}: T_BS {invalid[1]}; it must be a rigid camera-to-body transform")
     K = np.array([[fu, 0.0, cu], [0.0, fv, cv], [0.0, 0.0, 1.0]])
-    return {"K": K, "distortion": np.array(dist), "T_b_c": T, "size": size, "rate_hz": rate}
+    return {"K": K, "distortion": np.array(dist), "T_b_c": T, "size": (int(size[0]), int(size[1])), "rate_hz": float(rate)}
 
 
 class EurocSequence:

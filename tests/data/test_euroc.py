@@ -82,7 +82,7 @@ def test_errors_name_the_file(tmp_path):
     with pytest.raises(DataFormatError, match="only pinhole cameras with radial-tangential"):
         EurocSequence(root)
     (cam / "sensor.yaml").write_text("intrinsics: [1, 2]\n")
-    with pytest.raises(DataFormatError, match="sensor.yaml: not a EuRoC camera sensor.yaml"):
+    with pytest.raises(DataFormatError, match=r"sensor.yaml: 'intrinsics' must be 4 numbers \[fu, fv, cu, cv\]"):
         EurocSequence(root)
     (cam / "sensor.yaml").write_text(euroc_sensor_yaml(made["seq"].K, _T_b_c(), SIZE))
     (cam / "data.csv").write_text("#timestamp [ns],filename\n1.5e18,a.png\n")

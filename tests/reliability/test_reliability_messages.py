@@ -215,3 +215,48 @@ def test_a_short_poses_file_names_the_images_it_pairs_with(write_tiny_sequence, 
     line = assert_one_error_line(code, lines, err, "run")
     assert f"{poses}: 2 poses for the 3 images 000000.png..000002.png in {data / 'image_2'}" in line
     assert "one pose a line, a line per image" in line
+
+
+@pytest.fixture(scope="module")
+def euroc_dir(tmp_path_factory) -> Path:
+    """A 4-frame EuRoC MAV sequence of the analytic corridor (no GL)."""
+    from docvo.synthetic.corridor import corridor_sequence
+    from docvo.testing.dataset_layouts import write_euroc
+
+    root = tmp_path_factory.mktemp("euroc") / "MH_00"
+    write_euroc(corridor_sequence(4, (24, 16), seed=0), root)
+    return root
+
+
+#: sensor.yaml edits (text -> text) and what the line must name; each said a Python error instead
+#: ("KeyError: 'intrinsics'", "not enough values to unpack", "cannot reshape array", "'list' object
+#: has no attribute 'get'") or named no file ("the sequence's K: focal lengths fx, fy must be positive").
+SENSOR_EDITS = {
+    "no intrinsics": (lambda t: "\n".join(l for l in t.splitlines() if not l.startswith("intrinsics")),
+                      "no 'intrinsics' entry (expected 4 numbers [fu, fv, cu, cv] in pixels)"),
+    "two intrinsics": (lambda t: "\n".join("intrinsics: [1, 2]" if l.startswith("intrinsics") else l for l in t.splitlines()),
+                       "'intrinsics' must be 4 numbers [fu, fv, cu, cv] in pixels, got [1, 2]"),
+    "negative focal length": (lambda t: "\n".join("intrinsics: [-20, 20, 11.5, 7.5]" if l.startswith("intrinsics") else l
+                                                  for l in t.splitlines()),
+                              "must have focal lengths fu, fv > 0, got -20, 20"),
+    "T_BS of 3 numbers": (lambda t: "\n".join("  data: [1, 0, 0]" if l.startswith("  data:") else l for l in t.splitlines()),
+                          "'T_BS: data' must be 16 numbers"),
+    "a list": (lambda t: "[1, 2]\n", "expected a mapping of entries"),
+}
+
+
+@pytest.mark.parametrize("edit", SENSOR_EDITS, ids=list(SENSOR_EDITS))
+def test_a_bad_sensor_yaml_names_the_file_and_entry(edit, euroc_dir, tmp_path, capsys) -> None:
+    """A EuRoC ``sensor.yaml`` with a missing or malformed entry: one line naming the file, the entry
+    and what it must be, in words rather than a Python error."""
+    import shutil
+
+    data = tmp_path / "MH_00"
+    shutil.copytree(euroc_dir, data)
+    sensor = data / "mav0" / "cam0" / "sensor.yaml"
+    change, fragment = SENSOR_EDITS[edit]
+    sensor.write_text(change(sensor.read_text()))
+    code, lines, err = run_cli(["run", str(data), "--method", "none", "--no-progress", "--lengths", "1",
+                                "--out", str(tmp_path / "out")], capsys)
+    line = assert_one_error_line(code, lines, err, "run")
+    assert line.startswith(f"docvo run: error: {sensor}: ") and fragment in line, line
