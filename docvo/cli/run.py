@@ -19,6 +19,9 @@ DESCRIPTION = "Run the VO pipeline over a sequence and write trajectories, metri
 ANALYTIC = "analytic"
 ANALYTIC_FRAMES = 100
 ANALYTIC_SIZE = (416, 128)
+#: Bytes a frame of the analytic corridor certainly costs: its ground-truth and initial poses, each
+#: a 4x4 float64 matrix (docvo.memory's lower-bound rule).
+ANALYTIC_BYTES_PER_FRAME = 2 * 16 * 8
 
 
 def configure(p: argparse.ArgumentParser) -> None:
@@ -39,9 +42,14 @@ def load(data: str, frames: int | None, size: tuple[int, int] | None, seed: int)
     """The sequence directory ``data`` (any layout :func:`docvo.data.layouts.open_sequence` recognises),
     or the analytic corridor (``frames`` or 100 frames at ``size`` or 416x128)."""
     if data == ANALYTIC:
+        from docvo.memory import check_memory
         from docvo.synthetic.corridor import corridor_sequence
 
-        return corridor_sequence(frames or ANALYTIC_FRAMES, size or ANALYTIC_SIZE, seed)
+        n = frames or ANALYTIC_FRAMES
+        # refused before the trajectory is built: a 4x4 float64 pose a frame (--frames 1000000000 ran for minutes
+        # filling 128 GB before failing or paging the machine)
+        check_memory(f"frames={n}", n * ANALYTIC_BYTES_PER_FRAME)
+        return corridor_sequence(n, size or ANALYTIC_SIZE, seed)
     if not Path(data).is_dir():
         raise FileNotFoundError(f"{data}: no such sequence directory (render one with `docvo render --out DIR`)")
     from docvo.data.layouts import open_sequence

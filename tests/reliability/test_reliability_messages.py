@@ -260,3 +260,17 @@ def test_a_bad_sensor_yaml_names_the_file_and_entry(edit, euroc_dir, tmp_path, c
                                 "--out", str(tmp_path / "out")], capsys)
     line = assert_one_error_line(code, lines, err, "run")
     assert line.startswith(f"docvo run: error: {sensor}: ") and fragment in line, line
+
+
+def test_an_analytic_run_of_absurd_length_is_refused_at_once(tmp_path, capsys) -> None:
+    """``run analytic --frames 10**12``: refused before the corridor's trajectory is built, one line
+    naming --frames and the memory it needs (the trajectory was allocated first: at 10**9 frames it
+    filled memory for minutes; at 10**12 numpy's own error)."""
+    import time
+
+    started = time.monotonic()
+    code, lines, err = run_cli(["run", "analytic", "--frames", str(10**12), "--method", "none", "--no-progress",
+                                "--out", str(tmp_path / "out")], capsys)
+    line = assert_one_error_line(code, lines, err, "run")
+    assert f"frames={10**12} needs at least" in line and line.endswith("(--frames)"), line
+    assert time.monotonic() - started < 10 and not (tmp_path / "out").exists()
