@@ -20,8 +20,10 @@ class Undistorter:
     def __init__(self, K: ArrayLike, distortion: ArrayLike, size: tuple[int, int]) -> None:
         self.K = np.asarray(K, dtype=np.float64)
         self.distortion = np.asarray(distortion, dtype=np.float64)
-        if self.K.shape != (3, 3) or not np.isfinite(self.K).all():
-            raise ValueError(f"K must be a finite (3, 3) matrix, got shape {self.K.shape}")
+        if self.K.shape != (3, 3):
+            raise ValueError(f"K must be a (3, 3) matrix, got shape {self.K.shape}")
+        if not np.isfinite(self.K).all():
+            raise ValueError(f"K must be finite, got {self.K.tolist()}")
         if self.distortion.shape not in ((4,), (5,)) or not np.isfinite(self.distortion).all():
             raise ValueError(f"radial-tangential distortion needs 4 or 5 finite coefficients, got {self.distortion.tolist()}")
         self.maps: tuple[NDArray[np.float32], NDArray[np.float32]] | None = None

@@ -51,8 +51,9 @@ def test_depth_takes_only_values_it_had_and_zero_outside():
 
 
 @pytest.mark.parametrize("K_bad,dist,match", [
-    (np.eye(2), DIST, r"K must be a finite \(3, 3\)"),
-    (np.full((3, 3), np.nan), DIST, r"K must be a finite \(3, 3\)"),
+    (np.eye(2), DIST, r"K must be a \(3, 3\) matrix, got shape \(2, 2\)"),
+    # a finite-check failure named the shape only ("got shape (3, 3)"), which is right
+    (np.full((3, 3), np.nan), DIST, r"K must be finite, got \[\[nan, nan, nan\]"),
     (K, np.zeros(3), "4 or 5 finite coefficients"),
     (K, np.array([0.1, np.inf, 0.0, 0.0]), "4 or 5 finite coefficients"),
 ])
