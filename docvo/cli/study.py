@@ -41,7 +41,7 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--tuning-seeds", nargs="+", default=[f"{TUNING_SEEDS[0]}-{TUNING_SEEDS[-1]}"], metavar="SEEDS",
                    help="seeds on which a preset that chooses a value (lr) chooses it; never the demo's (0) or the networks' (1-4)")
     p.add_argument("--frames", type=positive_int, default=scene["frames"], help="frames rendered for the pair/triplet presets")
-    p.add_argument("--sequence-frames", type=int, default=settings["sequence_frames"], help="frames of the whole-sequence presets' runs")
+    p.add_argument("--sequence-frames", type=positive_int, default=settings["sequence_frames"], help="frames of the whole-sequence presets' runs")
     p.add_argument("--size", type=render_size, default="{}x{}".format(*scene["size"]), help="image size WIDTHxHEIGHT")
     p.add_argument("--pairs", type=int, nargs="+", default=list(scene["pair_frames"]),
                    help="frames i whose pairs (i-1, i) / triplets are studied")

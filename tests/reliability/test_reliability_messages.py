@@ -274,3 +274,13 @@ def test_an_analytic_run_of_absurd_length_is_refused_at_once(tmp_path, capsys) -
     line = assert_one_error_line(code, lines, err, "run")
     assert f"frames={10**12} needs at least" in line and line.endswith("(--frames)"), line
     assert time.monotonic() - started < 10 and not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("value", ["-5", "0"])
+def test_a_study_with_no_sequence_frames_is_refused(value, tmp_path, capsys) -> None:
+    """``--sequence-frames`` below 1 (it ran, exit 0, with the value recorded in the settings): the
+    parser refuses it naming the flag."""
+    code, lines, err = run_cli([*STUDY, "--sequence-frames", value, "--out", str(tmp_path / "out")], capsys)
+    line = assert_one_error_line(code, lines, err, "study", status=2)
+    assert f"argument --sequence-frames: expected an integer >= 1, got '{value}'" in line
+    assert not (tmp_path / "out").exists()
