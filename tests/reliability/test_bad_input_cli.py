@@ -181,7 +181,7 @@ ROWS: list[tuple[str, list[str], int, str]] = [
     ("run/depth folder with a map more than frames", [*RUN, "--depth", "dir:{tmp}/depth4"], 1, "4 depth maps for 3 frames"),
     ("run/working-size beyond memory", [*RUN, "--working-size", "100000x100000"], 1,
      "working_size=100000x100000 needs at least 800 GB of memory"),
-    ("study/size beyond memory", [*STUDY, "--size", "200000x100000", "--out", "{tmp}/s"], 1, "size=200000x100000 needs at least"),
+    ("study/size beyond the renderer", [*STUDY, "--size", "200000x100000", "--out", "{tmp}/s"], 2, "each side at most 16384 pixels"),
     ("study/trials beyond memory", [*STUDY, "--trials", "1000000000000", "--out", "{tmp}/s"], 1, "trials=1000000000000 needs at least"),
     ("train/batch-size beyond memory", ["train", "--data", "{tmp}/seq", "--out", "{tmp}/t", "--batch-size", "1000000000",
                                         "--no-progress"], 1, "batch_size=1000000000 at 192x64 needs at least"),
