@@ -46,13 +46,14 @@ def test_preset_writes_csv_json_and_plots(preset, tmp_path, capsys):
         assert {c["config"]["optimizer"] for c in summary["configurations"].values()} == {"adam", "gauss-newton", "levenberg-marquardt"}
         assert (tmp_path / "error_vs_time.png").stat().st_size > 0
         eq = json.loads((tmp_path / "equal_time.json").read_text())
-        # In every usable cell the two Adam rows interpolated between bracket the row's own time there;
+        # The two Adam rows interpolated between bracket the row's median time by their median times;
         # a row is judged, in the preset's family, exactly when at least 2 of its cells are usable.
+        median = {label: r["median_cell_seconds"] for label, r in eq["rows"].items()}
         for row, c in eq["comparisons"].items():
             for cell in c["cells"]:
                 if cell["bracket"] is not None:
-                    low, high = (cell["adam_seconds"][a] for a in cell["bracket"])
-                    assert low <= cell["seconds"] <= high, (row, cell)
+                    low, high = (median[a] for a in cell["bracket"])
+                    assert low <= median[row] <= high, (row, cell)
             assert (c["verdict"] is not None) == (c["usable_cells"] >= 2) and (c["verdict"] is None or c["verdict"] in verdicts)
         assert "optimizers at equal wall time" in (tmp_path / "equal_time.md").read_text()
     if preset == "masks":
