@@ -59,6 +59,7 @@ nav:
   - Install: install.md
   - Lessons: lessons.md
   - Studies: studies.md
+  - Speed: speed.md
   - Conventions: CONVENTIONS.md
   - Interfaces: INTERFACES.md
   - API reference:
