@@ -58,6 +58,9 @@ nav:
   - Home: index.md
   - Install: install.md
   - Lessons: lessons.md
+  - Guarantees: guarantees.md
+  - Your own method: your_method.md
+  - Networks: networks.md
   - Studies: studies.md
   - Speed: speed.md
   - Conventions: CONVENTIONS.md
