@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 from docvo.data.frame_files import frame_files
 from docvo.data.images import image_file_size, read_depth_png, read_mask, read_rgb
 from docvo.data.sequence import check_frame_index
-from docvo.data.trajectory_files import read_kitti
+from docvo.data.trajectory_files import check_increasing_stamps, read_kitti
 from docvo.errors import DataFormatError
 from docvo.geometry.trajectory import rebase_to_first
 
@@ -82,14 +82,25 @@ def read_calib(path: Path) -> dict[str, NDArray[np.float64]]:
 
 
 def read_times(path: Path) -> NDArray[np.float64]:
-    """times.txt -> (N,) seconds, finite."""
-    try:
-        times = np.array([float(x) for x in _read_text(path, "times").split()])
-    except ValueError:
-        raise DataFormatError(f"{path}: times must be one number per line") from None
-    if not np.isfinite(times).all():
-        raise DataFormatError(f"{path}: non-finite times")
-    return times
+    """times.txt -> (N,) seconds, one a line (blank lines skipped), finite and strictly increasing:
+    the TUM files docvo writes carry them, and ``docvo eval`` pairs those by time."""
+    times, lines = [], []
+    for n, line in enumerate(_read_text(path, "times").splitlines(), 1):
+        fields = line.split()
+        if not fields:
+            continue
+        if len(fields) != 1:
+            raise DataFormatError(f"{path}:{n}: expected one time in seconds a line, got {len(fields)} fields")
+        try:
+            t = float(fields[0])
+        except ValueError:
+            raise DataFormatError(f"{path}:{n}: time {fields[0][:60]!r} is not a number of seconds") from None
+        if not np.isfinite(t):
+            raise DataFormatError(f"{path}:{n}: time {fields[0]!r} is not finite; give the frame's time in seconds")
+        times.append(t)
+        lines.append(n)
+    check_increasing_stamps(path, times, lines, "frame")
+    return np.array(times)
 
 
 def _names(names: list[str], most: int = 5) -> str:

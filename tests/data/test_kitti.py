@@ -54,7 +54,11 @@ def test_poses_beside_the_images_win_over_the_devkit_file(kitti_odometry):
     (lambda s: (s.parent.parent / "poses" / "07.txt").write_text("2 0 0 0 0 1 0 0 0 0 1 0\n" * 3), "07.txt:1"),
     (lambda s: (s.parent.parent / "poses" / "07.txt").write_text("1 0 0 0 0 1 0 0 0 0 1 0\n"), "07.txt: 1 poses for the 3 images"),
     (lambda s: (s / "times.txt").write_text("0\n"), "times.txt"),
-    (lambda s: (s / "times.txt").write_text("0\nx\n1\n"), "times.txt"),
+    (lambda s: (s / "times.txt").write_text("0\nx\n1\n"), "times.txt:2: time 'x' is not a number"),
+    (lambda s: (s / "times.txt").write_text("0\n0.1 0.2\n0.3\n"), "times.txt:2: expected one time in seconds a line, got 2"),
+    (lambda s: (s / "times.txt").write_text("0\n\nnan\n0.2\n"), "times.txt:3: time 'nan' is not finite"),
+    (lambda s: (s / "times.txt").write_text("0.2\n0.1\n0.0\n"), "times.txt:2: frame timestamp 0.1 comes before line 1's (0.2)"),
+    (lambda s: (s / "times.txt").write_text("0\n0.1\n0.1\n"), "times.txt:3: frame timestamp 0.1 repeats line 2's (0.1)"),
     (lambda s: [p.unlink() for p in (s / "image_2").glob("*")], "no PNG images"),
     (lambda s: (s / "image_2" / "000000.png").write_bytes(b"not a png"), "000000.png"),
 ])
@@ -62,7 +66,7 @@ def test_malformed_files_are_named(kitti_odometry, breakage, message):
     """Every malformed file is a DataFormatError whose message names it (and the line, where there is one)."""
     seq = kitti_odometry()
     breakage(seq)
-    with pytest.raises(DataFormatError, match=message.replace(".", r"\.")):
+    with pytest.raises(DataFormatError, match=re.escape(message)):
         KittiSequence(seq)
 
 
