@@ -30,6 +30,7 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from docvo.data.images import image_file_size, read_rgb
 from docvo.data.sequence import check_frame_index
+from docvo.data.trajectory_files import check_increasing_stamps
 from docvo.data.undistortion import Undistorter
 from docvo.errors import DataFormatError
 from docvo.geometry.rigidity import find_invalid_pose
@@ -70,21 +71,33 @@ def _csv_rows(path: Path, min_columns: int) -> list[tuple[int, list[str]]]:
 
 def _nanoseconds(path: Path, number: int, text: str) -> int:
     try:
-        return int(text)
+        ns = int(text)
     except ValueError:
         raise DataFormatError(f"{path}:{number}: timestamp {text!r} is not an integer number of nanoseconds") from None
+    if not 0 <= ns < 2**63:  # the int64 stamps every reader of them holds
+        raise DataFormatError(f"{path}:{number}: timestamp {text[:40]!r} is not a nanosecond time in 0..2^63-1")
+    return ns
+
+
+def _increasing_nanoseconds(path: Path, rows: list[tuple[int, list[str]]], what: str) -> NDArray[np.int64]:
+    """The first column of ``rows`` as integer nanoseconds, strictly increasing (compared as exact
+    integers): frames pair with the ground truth by time, and the TUM files docvo writes carry them."""
+    stamps = [_nanoseconds(path, n, f[0]) for n, f in rows]
+    check_increasing_stamps(path, stamps, [n for n, _ in rows], what)
+    return np.array(stamps, dtype=np.int64)
 
 
 def read_camera_list(path: Path) -> tuple[NDArray[np.int64], list[str]]:
-    """Timestamps (ns) and file names of ``cam0/data.csv``."""
+    """Timestamps (ns, strictly increasing) and file names of ``cam0/data.csv``."""
     rows = _csv_rows(path, 2)
-    return np.array([_nanoseconds(path, n, f[0]) for n, f in rows], dtype=np.int64), [f[1] for _, f in rows]
+    return _increasing_nanoseconds(path, rows, "camera image"), [f[1] for _, f in rows]
 
 
 def read_groundtruth(path: Path) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
-    """Timestamps (ns) and body poses ``T_w_b (N, 4, 4)`` of ``state_groundtruth_estimate0/data.csv``."""
+    """Timestamps (ns, strictly increasing) and body poses ``T_w_b (N, 4, 4)`` of
+    ``state_groundtruth_estimate0/data.csv``."""
     rows = _csv_rows(path, 8)
-    stamps = np.array([_nanoseconds(path, n, f[0]) for n, f in rows], dtype=np.int64)
+    stamps = _increasing_nanoseconds(path, rows, "ground-truth")
     try:
         values = np.array([[float(v) for v in f[1:8]] for _, f in rows])
     except ValueError as e:
@@ -94,8 +107,6 @@ def read_groundtruth(path: Path) -> tuple[NDArray[np.int64], NDArray[np.float64]
     norms = np.linalg.norm(values[:, 3:7], axis=1)
     if np.any(norms < 1e-9):
         raise DataFormatError(f"{path}:{rows[int(np.argmin(norms))][0]}: zero quaternion")
-    if np.any(np.diff(stamps) <= 0):
-        raise DataFormatError(f"{path}: timestamps must increase")
     T = np.tile(np.eye(4), (len(rows), 1, 1))
     T[:, :3, :3] = Rotation.from_quat(values[:, [4, 5, 6, 3]]).as_matrix()  # file order w, x, y, z
     T[:, :3, 3] = values[:, :3]
