@@ -71,7 +71,7 @@ def read_file_list(path: Path) -> tuple[NDArray[np.float64], list[str]]:
         except ValueError:
             raise DataFormatError(f"{path}:{number}: timestamp {fields[0]!r} is not a number") from None
         if not np.isfinite(t):
-            raise DataFormatError(f"{path}:{number}: non-finite timestamp")
+            raise DataFormatError(f"{path}:{number}: timestamp {fields[0]!r} is not finite; give the file's time in seconds")
         stamps.append(t)
         names.append(fields[1])
         numbers.append(number)

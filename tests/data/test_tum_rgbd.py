@@ -92,7 +92,15 @@ def test_errors_name_the_file(tmp_path):
     (root / "rgb.txt").write_text("# ok\n1.0 rgb/a.png extra\n")
     with pytest.raises(DataFormatError, match=r"rgb.txt:2: expected 'timestamp filename'"):
         TumRgbdSequence(root)
+    (root / "rgb.txt").write_text("# ok\n1.0 rgb/a.png\ninf rgb/b.png\n")
+    with pytest.raises(DataFormatError, match=r"rgb.txt:3: timestamp 'inf' is not finite"):
+        TumRgbdSequence(root)
     (root / "rgb.txt").write_text("999.0 rgb/a.png\n999.1 rgb/b.png\n")
+    depth_list = (root / "depth.txt").read_text()
+    (root / "depth.txt").write_text("999.1 depth/b.png\n# comment\n999.0 depth/a.png\n")
+    with pytest.raises(DataFormatError, match=r"depth.txt:3: file list timestamp 999.0 comes before line 1's \(999.1\)"):
+        TumRgbdSequence(root)
+    (root / "depth.txt").write_text(depth_list)
     with pytest.raises(DataFormatError, match="0 colour image.* within 0.02 s; need at least 2"):
         TumRgbdSequence(root)
     with pytest.raises(DataFormatError, match="no rgb.txt"):
