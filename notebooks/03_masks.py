@@ -51,7 +51,6 @@ warnings.filterwarnings("ignore", message="IProgress not found")  # tqdm.auto wi
 import matplotlib.pyplot as plt
 import numpy as np
 from dataclasses import replace
-from pathlib import Path
 
 from docvo.correction.config import DOCConfig, EnergyTerms
 from docvo.correction.energy import prepare_frame, warp_term
@@ -233,11 +232,9 @@ for key, c in q.items():
 # beside each estimated mask.
 
 # %%
-import docvo
 from docvo.networks.config import SHIPPED_CHECKPOINT
 
-# the shipped networks live in the repository's checkpoints/ (an editable install's parent)
-CHECKPOINT = str(Path(docvo.__file__).resolve().parents[1] / SHIPPED_CHECKPOINT)
+CHECKPOINT = SHIPPED_CHECKPOINT  # the shipped networks, package data of docvo.networks
 vseq = generate_sequence(VARIANT, FRAMES, VARIANT_SIZE, VARIANT_SEED, progress=False)
 i = PAIR
 vp = pair_from_sequence(vseq, i, explain="gt")

@@ -208,12 +208,11 @@ for name, T in cases.items():
 # README's network table, which `make demo` computes over 150 frames: RTE 7.4 % -> 1.6 %).
 
 # %%
-import docvo
 from docvo.networks.config import SHIPPED_CHECKPOINT
 
-shipped = Path(docvo.__file__).resolve().parents[1] / SHIPPED_CHECKPOINT
+shipped = Path(SHIPPED_CHECKPOINT)  # package data: there in the checkout and in an installed wheel
 if not shipped.is_file():
-    print(f"no shipped checkpoint at {shipped} (an installed, non-editable docvo has none): skipping")
+    print(f"no shipped checkpoint at {shipped}: skipping")
 else:
     depth_net, pose_net = load_networks(shipped)
     held_out = generate_sequence("street", 3, (416, 128), 0, progress=False)

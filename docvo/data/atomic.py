@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import tempfile
 import time
 from contextlib import contextmanager
@@ -48,14 +49,21 @@ def atomic_file(path: str | os.PathLike[str], mode: str = "wb") -> Iterator[IO[A
 STALE_TEMPORARY_S = 60.0
 
 
+#: The names of :func:`atomic_file`'s temporaries (and ``sim.writer``'s): ``.NAME.XXXXXXXX.tmp``, the
+#: eight characters ``tempfile.mkstemp``'s; a user's ``.notes.tmp`` is not one and is never swept.
+TEMPORARY_NAME = re.compile(r"\..+\.[a-z0-9_]{8}\.tmp")
+
+
 def prepare_output_dir(directory: str | os.PathLike[str], stale_after_s: float = STALE_TEMPORARY_S) -> Path:
     """Create ``directory`` (and parents) if needed and delete the temporaries of :func:`atomic_file`
-    (``.NAME.XXXXXXXX.tmp``) older than ``stale_after_s`` that a killed writer left in it.  Fresher
-    ones may belong to a writer at work and are kept."""
+    (:data:`TEMPORARY_NAME`) older than ``stale_after_s`` that a killed writer left in it.  Fresher
+    ones may belong to a writer at work and are kept; other files, hidden or not, are never touched."""
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
     now = time.time()
     for tmp in out.glob(".*.tmp"):
+        if TEMPORARY_NAME.fullmatch(tmp.name) is None:
+            continue
         try:
             if tmp.is_file() and now - tmp.stat().st_mtime > stale_after_s:
                 tmp.unlink()

@@ -53,7 +53,6 @@ from __future__ import annotations
 
 import json
 import os
-import re
 import shutil
 import sys
 import threading
@@ -61,14 +60,12 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Any, Iterable, Iterator, Mapping
 
-from docvo.data.atomic import prepare_output_dir, write_json_atomic
+from docvo.data.atomic import TEMPORARY_NAME, prepare_output_dir, write_json_atomic
 
 MANIFEST = ".docvo-run.json"
 JOURNAL = ".docvo-run.journal"
 
-#: The temporaries of :func:`docvo.data.atomic.atomic_file` (and ``sim.writer``): ``.NAME.XXXXXXXX.tmp``,
-#: the eight characters ``tempfile.mkstemp``'s (a user's ``.notes.tmp`` is not one).
-_TEMPORARY = re.compile(r"\..+\.[a-z0-9_]{8}\.tmp")
+
 
 _WRITE_FLAGS = os.O_WRONLY | os.O_RDWR | os.O_CREAT | os.O_APPEND | os.O_TRUNC
 
@@ -136,7 +133,7 @@ def _walk(folder: Path, manifest: dict[str, Any], listed: set[str], keep: tuple[
                 continue
             yield entry, False
         else:
-            yield entry, rel in listed or bool(_TEMPORARY.fullmatch(entry.name))
+            yield entry, rel in listed or bool(TEMPORARY_NAME.fullmatch(entry.name))
 
 
 def _first_foreign(folder: Path, manifest: dict[str, Any], keep: tuple[str, ...]) -> Path | None:
@@ -238,7 +235,7 @@ class _Recorder:
             return
         rel = path[len(self.root):].replace(os.sep, "/")
         top, name = rel.split("/", 1)[0], rel.rsplit("/", 1)[-1]
-        if not rel or top in self.keep or rel in (MANIFEST, JOURNAL) or (not folder and _TEMPORARY.fullmatch(name)):
+        if not rel or top in self.keep or rel in (MANIFEST, JOURNAL) or (not folder and TEMPORARY_NAME.fullmatch(name)):
             return
         rel += "/" if folder else ""
         if rel not in self.paths:

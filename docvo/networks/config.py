@@ -9,11 +9,16 @@ without loading torch.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 #: The shipped networks (``make checkpoint``: street seeds 1-3 to train, 4 to validate; the demo's
-#: seed 0 held out), relative to the repository root, where ``docvo demo`` and ``docvo run`` start.
-#: Here, torch-free, so that the CLI's defaults and help name it without loading torch.
-SHIPPED_CHECKPOINT = "checkpoints/tiny_street/networks.pt"
+#: seed 0 held out), package data of ``docvo.networks`` (in the wheel), as an absolute path beside
+#: this module, so that ``docvo demo`` finds them from any working directory, installed or in the
+#: checkout.  Here, torch-free, so that the CLI's defaults and help name it without loading torch.
+SHIPPED_CHECKPOINT = str(Path(__file__).resolve().parent / "shipped" / "tiny_street" / "networks.pt")
+
+#: How outputs name the shipped networks (a path that does not depend on where docvo is installed).
+SHIPPED_CHECKPOINT_NAME = "docvo.networks:shipped/tiny_street/networks.pt"
 
 
 @dataclass(frozen=True)

@@ -5,6 +5,7 @@ import json
 import pytest
 
 from docvo.cli import main
+from docvo.networks.config import SHIPPED_CHECKPOINT
 
 
 def test_run_analytic_end_to_end(capsys, tmp_path):
@@ -74,7 +75,7 @@ def test_a_folder_without_depth_fails_before_the_first_method_and_says_what_to_p
     root, _ = _kitti_folder(tmp_path, depth=False, poses=True)
     out = tmp_path / "out"
     err = one_line_error(capsys, ["run", str(root), "--method", "none", "doc", "--no-progress", "--out", str(out)])
-    assert "frame 0 has none" in err and "--depth network --init network --checkpoint checkpoints/tiny_street/networks.pt" in err
+    assert "frame 0 has none" in err and f"--depth network --init network --checkpoint {SHIPPED_CHECKPOINT}" in err
     assert "RTE" not in capsys.readouterr().out and not out.exists()   # no 'none' row was run first
 
 

@@ -43,3 +43,22 @@ def test_prepare_output_dir_sweeps_only_stale_temporaries(tmp_path):
     assert prepare_output_dir(out) == out
     assert sorted(p.name for p in out.iterdir()) == sorted([fresh.name, other.name, kept.name])
 
+
+
+def test_prepare_output_dir_sweeps_only_the_atomic_writers_stale_temporaries(tmp_path):
+    """Property (issue 37, data loss): a stale ``.NAME.XXXXXXXX.tmp`` of the atomic writer is swept,
+    a user's hidden ``.notes.tmp`` or ``.draft.v2.tmp`` of the same age is kept, byte for byte."""
+    import os
+    import time
+
+    from docvo.data.atomic import STALE_TEMPORARY_S, prepare_output_dir
+
+    ours = tmp_path / ".summary.json.k3j_9x2a.tmp"
+    theirs = [tmp_path / ".notes.tmp", tmp_path / ".draft.v2.tmp", tmp_path / ".a.b.ABCDEFGH.tmp"]
+    old = time.time() - 10 * STALE_TEMPORARY_S
+    for f in (ours, *theirs):
+        f.write_bytes(b"keep me")
+        os.utime(f, (old, old))
+    prepare_output_dir(tmp_path)
+    assert not ours.exists()
+    assert all(f.read_bytes() == b"keep me" for f in theirs)

@@ -3,8 +3,10 @@ without ground-truth poses run all the same (trajectories written, metrics skipp
 that holds what the outputs are drawn from."""
 
 import json
+import re
 
 import numpy as np
+
 import pytest
 
 from docvo.data.trajectory_files import write_kitti
@@ -12,6 +14,7 @@ from docvo.vo.depth_sources import DepthSourceError
 from docvo.vo.experiment import run_experiment
 from docvo.vo.experiment_result import NO_GROUND_TRUTH
 from docvo.vo.settings import ExperimentSettings
+from docvo.networks.config import SHIPPED_CHECKPOINT
 
 
 class Without:
@@ -38,7 +41,7 @@ def test_missing_depth_fails_before_any_method_runs(corridor, tmp_path):
     out = tmp_path / "run"
     logged = []
     settings = ExperimentSettings(methods=("none", "doc"), frames=4, progress=False)
-    with pytest.raises(DepthSourceError, match="frame 0 has none.*--depth network --init network --checkpoint checkpoints/tiny_street/networks.pt"):
+    with pytest.raises(DepthSourceError, match="frame 0 has none.*--depth network --init network --checkpoint " + re.escape(SHIPPED_CHECKPOINT)):
         run_experiment(Without(corridor, depth=False), settings, out, log=logged.append)
     assert logged == [] and not out.exists()
 

@@ -7,7 +7,7 @@ import hashlib
 from pathlib import Path
 from typing import Any
 
-from docvo.networks.config import SHIPPED_CHECKPOINT
+from docvo.networks.config import SHIPPED_CHECKPOINT, SHIPPED_CHECKPOINT_NAME
 from docvo.study.mask_scoring import D_MAX_M, explainability_separation, network_explainer, pair_mask_counts, phenomenon_shares, pool
 from docvo.study.settings import PresetSettings, StudyScene, render_study_sequence
 
@@ -28,4 +28,4 @@ def cell(s: PresetSettings, scene: StudyScene) -> dict[str, Any]:
     shares = [phenomenon_shares(seq, i, D_MAX_M) for i in frames]
     separation = {name: [explainability_separation(seq, i, e) for i in frames] for name, e in explainers.items()}
     return {"counts": pool(per_pair), "per_pair": per_pair, "shares": shares, "frames": list(frames), "separation": separation,
-            "checkpoint": {"path": SHIPPED_CHECKPOINT, "sha256": _sha256(checkpoint)} if explainers else None}
+            "checkpoint": {"path": SHIPPED_CHECKPOINT_NAME, "sha256": _sha256(checkpoint)} if explainers else None}
