@@ -13,14 +13,13 @@ from dataclasses import asdict, dataclass
 from typing import Literal
 
 #: Default Adam rate (per coordinate: radians and metres share it, as in the paper, which does not
-#: give its value).  Chosen on *tuning* seeds, reported on held-out ones: ``docvo study --preset lr
-#: --seeds 0-7 --tuning-seeds 100-107`` (street, 208x64, 1408 trials per rate and seed set, rates
-#: 1e-4 ... 5e-2), rule "widest basin among rates within 50% of the best median final rotation
-#: error": on the tuning seeds 5e-3 converges in 27.3% of the table [25.0, 29.7] (2e-3: 26.9%,
-#: 1e-2: 15.8%) with the lowest median final rotation error (0.136 deg); on the held-out seeds
-#: 27.9% [25.6, 30.3], 2e-3 within the paired interval (-1.0 points [-3.1, +0.8]).  A separate,
-#: larger translation rate (``lr_translation``) helps on the street and hurts in the room (see the
-#: basin study in the README).
+#: give its value).  Chosen on *tuning* seeds and judged on confirmatory ones: ``docvo study --preset
+#: lr --seeds 1000-1015 --tuning-seeds 100-107`` (street, 208x64, 1408 trials per rate and cell,
+#: rates 1e-4 ... 5e-2; ``make confirmatory``), rule "highest success among rates within 50 % of the
+#: best median final rotation error": the tuning seeds choose 5e-3, and on the confirmatory seeds no
+#: rate of the grid beats it by 2 points (non-inferiority, Holm over 7: better than six, 2e-3 within
+#: the margin, +1.3 points [-0.6, +3.2]; docs/studies.md).  A separate, larger translation rate
+#: (``lr_translation``) helps on the street and hurts in the room (the basin study).
 DEFAULT_LR = 5e-3
 
 LossName = Literal["l1_truncated", "l1", "ssim"]

@@ -88,11 +88,16 @@ def check_increasing_stamps(path: PathLike, stamps: list[float], lines: list[int
     """Refuse timestamps that repeat or go back, naming the file and both lines: a repeated stamp
     would give two frames one pose (or score one pose twice), and nearest-stamp association
     assumes time order."""
+    def shown(stamp: float) -> str:
+        # integer stamps (EuRoC's nanoseconds) as the file writes them, not as a rounded float
+        return str(stamp) if isinstance(stamp, (int, np.integer)) else repr(float(stamp))
+
     for k in range(1, len(stamps)):
         if not stamps[k] > stamps[k - 1]:
             how = "repeats" if stamps[k] == stamps[k - 1] else "comes before"
-            raise TrajectoryFileError(f"{path}:{lines[k]}: {what} timestamp {float(stamps[k])!r} {how} line {lines[k - 1]}'s "
-                                      f"({float(stamps[k - 1])!r}); timestamps must increase")
+            raise TrajectoryFileError(f"{path}:{lines[k]}: {what} timestamp {shown(stamps[k])} {how} line {lines[k - 1]}'s "
+                                      f"({shown(stamps[k - 1])}); timestamps must increase: sort the lines by time or "
+                                      "delete the repeated one")
 
 
 def read_tum(path: PathLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

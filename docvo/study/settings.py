@@ -79,6 +79,8 @@ class PresetSettings:
                 raise ValueError(f"PresetSettings.{name} repeats a seed: {list(values)}")
         if self.trials < 1:
             raise ValueError(f"PresetSettings.trials must be >= 1, got {self.trials}")
+        if isinstance(self.sequence_frames, bool) or not isinstance(self.sequence_frames, int) or self.sequence_frames < 1:
+            raise ValueError(f"PresetSettings.sequence_frames must be an integer >= 1, got {self.sequence_frames!r}")
         if len(set(self.methods)) != len(self.methods) or not all(isinstance(m, str) and m for m in self.methods):
             raise ValueError(f"PresetSettings.methods must be distinct non-empty method specs, got {list(self.methods)}")
 

@@ -92,7 +92,7 @@ def test_errors_name_the_file(tmp_path):
     with pytest.raises(DataFormatError, match=r"data.csv:2: timestamp '99999999999999999999' is not a nanosecond time"):
         EurocSequence(root)
     (cam / "data.csv").write_text("#timestamp [ns],filename\n2,a.png\n\n2,b.png\n")
-    with pytest.raises(DataFormatError, match=r"data.csv:4: camera image timestamp 2.0 repeats line 2's \(2.0\)"):
+    with pytest.raises(DataFormatError, match=r"data.csv:4: camera image timestamp 2 repeats line 2's \(2\); timestamps must increase: sort"):
         EurocSequence(root)
     (cam / "data.csv").write_text("#timestamp [ns],filename\n1,a.png\n2,b.png\n")
     with pytest.raises(DataFormatError, match="0 camera frame.* within the ground truth's time span"):

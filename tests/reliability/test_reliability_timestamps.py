@@ -65,9 +65,11 @@ def _tum_rgb_swapped(root: Path) -> tuple[Path, Path, list[str]]:
     return root / "seq", rgb, []
 
 
-def _first_stamp(path: Path, line: int) -> float:
-    """The stamp (first field, comma- or space-separated) on 1-based ``line`` of ``path``, as docvo prints it."""
-    return float(path.read_text().splitlines()[line - 1].replace(",", " ").split()[0])
+def _first_stamp(path: Path, line: int) -> str:
+    """The stamp (first field, comma- or space-separated) on 1-based ``line`` of ``path``, as docvo
+    prints it: an integer (EuRoC's nanoseconds) as written, a decimal as Python's float repr."""
+    field = path.read_text().splitlines()[line - 1].replace(",", " ").split()[0]
+    return field if field.isdigit() else repr(float(field))
 
 
 # (id, builder, 1-based line of the error, line of the stamp it is compared with (None: a non-finite stamp), fragment)
@@ -95,7 +97,7 @@ def test_run_refuses_stamps_that_do_not_increase(case_id, build, line, earlier, 
     assert len(lines) == 1 and lines[0].startswith("docvo run: error: ") and "Traceback" not in captured.err, captured.err
     assert f"{bad_file}:{line}: " in lines[0] and fragment in lines[0], lines[0]
     if earlier is not None:  # both values, as the file holds them, and the fix
-        assert repr(_first_stamp(bad_file, line)) in lines[0] and repr(_first_stamp(bad_file, earlier)) in lines[0], lines[0]
+        assert _first_stamp(bad_file, line) in lines[0] and _first_stamp(bad_file, earlier) in lines[0], lines[0]
         assert f"line {earlier}'s" in lines[0] and "timestamps must increase" in lines[0], lines[0]
     assert not out.exists(), sorted(p.name for p in out.iterdir())
 

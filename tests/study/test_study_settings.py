@@ -25,9 +25,12 @@ def test_cells_are_scenes_times_seeds_with_the_templates_parameters_on_its_scene
     ({"seeds": (1, 1)}, "seeds repeats a seed"),
     ({"trials": 0}, "trials must be >= 1"),
     ({"methods": ("doc", "doc")}, "distinct non-empty method specs"),
+    ({"sequence_frames": 0}, "sequence_frames must be an integer >= 1"),
+    ({"sequence_frames": -5}, "sequence_frames must be an integer >= 1"),
 ])
 def test_settings_that_make_no_campaign_are_refused(changes, message):
-    """No seed, no scene, a repeated seed, no trial or a repeated method: a ValueError naming the field."""
+    """No seed, no scene, a repeated seed, no trial, a repeated method or sequences of no frame (the
+    CLI refused -5 and 0, the library ran them): a ValueError naming the field."""
     with pytest.raises(ValueError, match=message):
         PresetSettings(**changes)
 
