@@ -69,6 +69,9 @@ MAX_OBJECTS = 1000
 TEXTURE_SIZES = (8, 4096)
 MIN_SPACING_M = 0.5
 MAX_LENGTH_M = 20000.0
+#: Sizes (m) below which a scene cannot place its contents (the room keeps furniture 1 m from each
+#: wall): scene -> parameter -> smallest value, exclusive.
+MIN_SIZE_M = {"room": {"width": 2.0, "depth": 2.0, "height": 0.0}}
 
 
 def _check_value(scene: str, key: str, value: Any, default: Any) -> None:
@@ -102,5 +105,10 @@ def _check_value(scene: str, key: str, value: Any, default: Any) -> None:
         raise ValueError(f"{where}: expected a spacing {least}")
     if key == "length" and not 0 < value <= MAX_LENGTH_M:
         raise ValueError(f"{where}: expected a length in (0, {MAX_LENGTH_M:g}] m")
+    least = MIN_SIZE_M.get(scene, {}).get(key)
+    if least is not None and not value > least:
+        raise ValueError(f"{where}: expected a size above {least:g} m")
+    if key.endswith("_max") and isinstance(value, (int, float)) and value < 0:
+        raise ValueError(f"{where}: expected a value >= 0")
     if key.endswith(("_prob", "_share")) and not 0 <= value <= 1:
         raise ValueError(f"{where}: expected a probability in [0, 1]")

@@ -252,8 +252,16 @@ def build(seed: int, p: StreetParams) -> Scene:
 
     def trajectory(n: int) -> np.ndarray:
         if p.start + n * p.speed * 1.15 > p.length:
-            raise ValueError(f"street of {p.length:.0f} m is too short for {n} frames at {p.speed} m/frame; "
-                             f"pass scene_params={{'length': {p.start + n * p.speed * 1.2 + 30:.0f}}}")
+            from sim.scenes import MAX_LENGTH_M  # the package imports this module first
+
+            need = p.start + n * p.speed * 1.2 + 30
+            if need > MAX_LENGTH_M:
+                most = int((MAX_LENGTH_M - 30 - p.start) / (p.speed * 1.2))
+                raise ValueError(f"a street holds at most {most} frames at {p.speed} m/frame (its length is at most "
+                                 f"{MAX_LENGTH_M:g} m): use fewer frames")
+            raise ValueError(f"street of {p.length:.0f} m is too short for {n} frames at {p.speed} m/frame; set the scene "
+                             f"parameter length={need:.0f} (docvo render --param length={need:.0f}, docvo study --scene-param "
+                             f"length={need:.0f})")
         return trajectories.driving(path, n, seed, speed=p.speed, start=p.start, lane_offset=-LANE)
 
     return Scene("street", p, seed, objs, tex, trajectory,
