@@ -157,8 +157,8 @@ def check_result(name: str, result: object, batch: int, where: str = "") -> tupl
     if tuple(T.shape) != (batch, 4, 4):
         raise MethodError(f"method {name!r}{where} returned T of shape {tuple(T.shape)}, expected ({batch}, 4, 4)")
     h = result.history
-    if h is not None and (h.ndim != 4 or tuple(h.shape[1:]) != (batch, 4, 4) or h.shape[0] < 2):
-        raise MethodError(f"method {name!r}{where} returned a history of shape {tuple(h.shape)}, expected (N + 1, {batch}, 4, 4) with N >= 1")
+    if h is not None and (h.ndim != 4 or tuple(h.shape[1:]) != (batch, 4, 4) or h.shape[0] < 1):
+        raise MethodError(f"method {name!r}{where} returned a history of shape {tuple(h.shape)}, expected (N + 1, {batch}, 4, 4) with N >= 0")
     return result, rigid_mask(T)
 
 

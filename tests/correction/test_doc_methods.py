@@ -4,11 +4,12 @@ fall-back flags passed on for the runner (which alone puts the caller's matrix b
 first pair refined by DOC under DOC+'s name. (Through studies: tests/study/test_trials.py; through
 a sequence run: tests/vo/test_pipeline.py.)"""
 
+import pytest
 import torch
 
 from docvo.correction.config import DOCConfig
 from docvo.correction.doc_methods import DOCMethod, DOCPlusMethod
-from docvo.correction.method_interface import PairInput, TripletInput
+from docvo.correction.method_interface import PairInput, TripletInput, check_result, keep_initial
 from docvo.correction.refine import refine_pair, refine_triplet
 from docvo.geometry.se3 import pose_exp, pose_inverse
 from docvo.synthetic.planes import default_intrinsics, render_planes, two_planes
@@ -65,6 +66,25 @@ def test_a_fallen_back_row_is_flagged_not_replaced():
     out = DOCMethod(DOCConfig(iterations=0, backend="autograd"))(PairInput(ip, ic, dp, dc, K, T0))
     assert out.fell_back.all() and out.T.dtype == torch.float64
     assert torch.allclose(out.T, T0.double(), atol=1e-6)
+
+
+@pytest.mark.parametrize("optimizer", ["adam", "gauss-newton"])
+def test_zero_iterations_return_the_start(optimizer):
+    """``iterations=0`` (issue 37, class 4; a regression): DOC's result passes the interface's check
+    with a history of the start alone, ``(1, B, 4, 4)``, DOC+'s history is as short, and what a
+    runner keeps is the caller's own initial matrices, bit for bit (the current pose and DOC+'s
+    previous pose).  (DOC+ through the study's check and the run: tests/reliability/test_reliability_silent_outputs.py.)"""
+    config = DOCConfig(iterations=0, backend="autograd", optimizer=optimizer)
+    images, depths, K, (T_pp_prev, T_prev_cur) = _frames(3)
+    A, B = _starts(T_pp_prev), _starts(T_prev_cur)
+    doc, _ = check_result("doc", DOCMethod(config)(PairInput(*images[1:], *depths[1:], K, B)), 2)
+    doc_plus = DOCPlusMethod(config)(TripletInput(tuple(images), tuple(depths), K, A, B))
+    for result in (doc, doc_plus):
+        assert result.history.shape == (1, 2, 4, 4) and result.loss_history.shape == (1, 2)
+        assert (result.best_iteration == 0).all() and result.fell_back.all()
+    assert torch.equal(keep_initial(doc, B).T, B.double())
+    kept = keep_initial(doc_plus, B, A)
+    assert torch.equal(kept.T, B.double()) and torch.equal(kept.T_pp_prev, A.double())
 
 
 def test_doc_plus_first_pair_is_doc_with_its_config_and_name():
