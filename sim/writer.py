@@ -4,7 +4,8 @@
 
     DIR/image_2/000000.png   left RGB        DIR/image_3/000000.png   right RGB (stereo only)
     DIR/depth/000000.npy     float32 (H, W) planar depth in metres, 0 = no geometry (or, with
-                             depth_format="png16", 000000.png: uint16 = round(256 * metres), KITTI's)
+                             depth_format="png16", 000000.png: uint16 = round(256 * metres), KITTI's,
+                             0 also beyond the format's 255.996 m; and depth/units.json, the unit)
     DIR/dynamic/000000.png   0/255 moving-object mask
     DIR/explainable/000000.png  0/255 static Lambertian pixels with geometry
     DIR/occlusion/000001.png 0/255, frames i >= 1, relative to frame i-1
@@ -14,7 +15,7 @@
     DIR/poses.txt            KITTI poses: 12 floats per line, row-major 3x4 T_w_c, first = identity
     DIR/times.txt            seconds, one per line
     DIR/meta.json            seed, every parameter, library versions, GL renderer, the channels
-                             written and the depth format
+                             written, the depth format (png16: its unit and the pixels beyond range)
 
 Only the ``channels`` asked for are written (all by default; ``rgb`` always): a 200-frame render's
 flow alone is half of its bytes.
@@ -107,8 +108,13 @@ def format_calib(K: np.ndarray, baseline: float | None) -> str:
 CHANNELS: tuple[str, ...] = ("rgb", "depth", "dynamic", "explainable", "occlusion", "flow")
 #: ``npy``: float32 metres; ``png16``: KITTI's depth-benchmark PNG, uint16 = round(256 * metres), 0 = none.
 DEPTH_FORMATS: tuple[str, ...] = ("npy", "png16")
-#: The largest depth a 16-bit PNG holds (65535 / 256 m); farther geometry is clipped to it.
-PNG16_MAX_M = 65535 / 256
+#: png16's unit: KITTI's depth benchmark stores 256 units a metre.
+PNG16_UNITS_PER_METRE = 256.0
+#: The largest depth a 16-bit PNG holds (65535 / 256 m); farther geometry is written as 0 (invalid).
+PNG16_MAX_M = 65535 / PNG16_UNITS_PER_METRE
+#: The sidecar of a png16 ``depth/`` folder, so that a copy of the folder alone still says its unit
+#: (read by ``docvo.vo.depth_sources.DirectoryDepth``): ``{"units_per_metre": 256.0, ...}``.
+DEPTH_UNITS_FILE = "units.json"
 
 
 def check_channels(channels: Any) -> tuple[str, ...]:
@@ -127,14 +133,20 @@ def check_depth_format(depth_format: str) -> str:
     return depth_format
 
 
-def depth_png16(depth: np.ndarray) -> np.ndarray:
-    """float32 metres -> KITTI's uint16 depth PNG values (``round(256 d)``, clipped at ``PNG16_MAX_M``)."""
-    return np.round(np.clip(depth, 0.0, PNG16_MAX_M) * 256.0).astype(np.uint16)
+def depth_png16(depth: np.ndarray) -> tuple[np.ndarray, int]:
+    """float32 metres -> ``(values, beyond)``: KITTI's uint16 depth PNG values (``round(256 d)``)
+    and the number of pixels with geometry beyond ``PNG16_MAX_M``, which are written as 0 (invalid):
+    a clipped value would be a wrong depth that looks valid."""
+    units = np.round(np.maximum(depth.astype(np.float64), 0.0) * PNG16_UNITS_PER_METRE)
+    beyond = units > np.iinfo(np.uint16).max
+    return np.where(beyond, 0.0, units).astype(np.uint16), int(beyond.sum())
 
 
 class SequenceWriter:
     """Writes rendered frames (``sim.sequence.FrameRecord``) to a directory, one at a time: the
-    ``channels`` asked for (all by default), depth as ``depth_format``."""
+    ``channels`` asked for (all by default), depth as ``depth_format``.  ``depth_beyond_range``
+    counts the png16 pixels written as 0 because they lie beyond ``PNG16_MAX_M`` (``frames_beyond_range``
+    the frames that have any)."""
 
     def __init__(self, out: str | Path, channels: Any = CHANNELS, depth_format: str = "npy") -> None:
         self.channels = check_channels(channels)
@@ -142,6 +154,8 @@ class SequenceWriter:
         self.out = Path(out)
         self.out.mkdir(parents=True, exist_ok=True)
         self.count = 0
+        self.depth_beyond_range = 0
+        self.frames_beyond_range = 0
 
     def write_frame(self, rec: Any) -> None:
         if rec.index != self.count:
@@ -153,7 +167,10 @@ class SequenceWriter:
             atomic_write_bytes(o / "image_3" / f"{name}.png", _png(rec.image_right[..., ::-1]))
         if "depth" in ch:
             if self.depth_format == "png16":
-                atomic_write_bytes(o / "depth" / f"{name}.png", _png(depth_png16(rec.depth)))
+                values, beyond = depth_png16(rec.depth)
+                atomic_write_bytes(o / "depth" / f"{name}.png", _png(values))
+                self.depth_beyond_range += beyond
+                self.frames_beyond_range += beyond > 0
             else:
                 atomic_write_bytes(o / "depth" / f"{name}.npy", _npy(rec.depth.astype(np.float32)))
         if "dynamic" in ch:
@@ -176,6 +193,12 @@ class SequenceWriter:
         atomic_write_bytes(self.out / "poses.txt", format_kitti_poses(poses).encode())
         atomic_write_bytes(self.out / "times.txt", "".join(f"{t:.6e}\n" for t in times).encode())
         meta = {**meta, "channels": list(self.channels), "depth_format": self.depth_format}
+        if self.depth_format == "png16" and "depth" in self.channels:
+            units = {"depth_format": "png16", "units_per_metre": PNG16_UNITS_PER_METRE, "max_m": PNG16_MAX_M, "invalid": 0}
+            atomic_write_bytes(self.out / "depth" / DEPTH_UNITS_FILE, json.dumps(units, indent=1).encode())
+            meta |= {"depth_units_per_metre": PNG16_UNITS_PER_METRE,
+                     "depth_beyond_range": {"pixels": self.depth_beyond_range, "frames": self.frames_beyond_range,
+                                            "max_m": PNG16_MAX_M}}
         atomic_write_bytes(self.out / "meta.json", json.dumps(meta, indent=1, default=str).encode())
 
 

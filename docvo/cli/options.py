@@ -206,7 +206,8 @@ def add_source_options(p: argparse.ArgumentParser) -> None:
                    help="gt-noisy: rotation noise std per axis (deg/frame)")
     g.add_argument("--pose-translation-m", type=float, default=noise["translation_m"],
                    help="gt-noisy: translation noise std per axis (m/frame)")
-    g.add_argument("--depth", default=run["depth"], help="depth: gt | noisy | dir:PATH (.npy metres or 16-bit .png mm) | network")
+    g.add_argument("--depth", default=run["depth"], help="depth: gt | noisy | dir:PATH (.npy metres or 16-bit .png: mm, "
+                                                         "or the unit PATH/units.json states) | network")
     g.add_argument("--checkpoint", default=run["checkpoint"],
                    help="networks checkpoint (docvo train's networks.pt) for --depth/--init network")
     g.add_argument("--depth-sigma", type=float, default=run["depth_sigma"], help="noisy depth: std of the log-normal factor")

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import json
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -21,7 +23,8 @@ def configure(p: argparse.ArgumentParser) -> None:
                    help=f"comma-separated channels to write (default: all: {','.join(CHANNELS)}; rgb always; "
                         f"flow is about half of a render's bytes)")
     p.add_argument("--depth-format", choices=DEPTH_FORMATS, default="npy",
-                   help="depth files: npy (float32 metres) or png16 (KITTI's 16-bit PNG, 1/256 m, up to 256 m)")
+                   help="depth files: npy (float32 metres) or png16 (KITTI's 16-bit PNG, 1/256 m, up to 256 m; "
+                        "farther depth is written as 0, invalid, and counted; depth/units.json states the unit)")
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
@@ -66,4 +69,9 @@ def run(args: argparse.Namespace) -> int:
     out = render_sequence(args, Path(args.out), progress=not args.no_progress)
     span = f"frames {args.first}..{args.first + args.frames - 1}" if args.first else f"{args.frames} frames"
     print(f"rendered {span} of {args.scene!r} into {out} ({', '.join(args.channels)}; depth as {args.depth_format})")
+    beyond = json.loads((out / "meta.json").read_text()).get("depth_beyond_range", {})
+    if beyond.get("pixels"):  # written as 0 (invalid), never clipped to a wrong depth: say how many
+        print(f"docvo render: warning: {beyond['pixels']} depth pixels in {beyond['frames']} frame(s) lie beyond png16's "
+              f"{beyond['max_m']:.3f} m and were written as 0 (invalid; counted in {out / 'meta.json'}); "
+              f"--depth-format npy keeps them", file=sys.stderr)
     return 0

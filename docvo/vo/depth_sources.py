@@ -10,8 +10,10 @@ resizes a map of another resolution to the image's by nearest pixel centre
   ``n ~ N(0, 1)`` i.i.d. per pixel (log-normal, so depth stays positive and 0 stays 0), drawn from
   ``numpy.random.default_rng([seed, i])``: the same frame always gets the same noise, in any order.
 * :class:`DirectoryDepth`: one file a frame, in frame-number order: ``.npy`` float32 metres or
-  16-bit ``.png`` millimetres (0 = invalid); the ``depth/`` folder of a render written with
-  ``--depth-format png16`` is read in its own units, KITTI's 1/256 m (its ``meta.json`` says so).
+  16-bit ``.png`` millimetres (0 = invalid); a folder that states its unit in ``units.json`` (the
+  ``depth/`` folder of a render written with ``--depth-format png16``: KITTI's 1/256 m, a copy of the
+  folder included) is read in that unit, as is a ``depth/`` folder whose render's ``meta.json`` says
+  ``png16``.
 * :class:`NetworkDepth`: a hook for a depth network ``image -> depth`` or ``(depth, explainability)``.
 """
 
@@ -109,14 +111,14 @@ class NoisyGroundTruthDepth(GroundTruthDepth):
 
 class DirectoryDepth:
     """Depth maps from ``directory``: ``.npy`` (float32 m) or 16-bit ``.png``, in frame-number order; PNG
-    values are ``png_units_per_metre`` a metre (default: millimetres, or 256 for the ``depth/``
-    folder of a ``png16`` render, read off its ``meta.json``)."""
+    values are ``png_units_per_metre`` a metre (default: what the folder's ``units.json`` states, or
+    256 for the ``depth/`` folder of a ``png16`` render by its ``meta.json``, else millimetres)."""
 
     def __init__(self, directory: str | Path, n_frames: int | None = None, png_units_per_metre: float | None = None) -> None:
         self.directory = Path(directory)
         if not self.directory.is_dir():
             raise FileNotFoundError(f"{self.directory}: no such depth directory")
-        self.png_units_per_metre = png_units_per_metre or _render_png_units(self.directory) or 1000.0
+        self.png_units_per_metre = png_units_per_metre or _stated_png_units(self.directory) or 1000.0
         self.files = frame_files(self.directory, (".npy", ".png"))   # by frame number, not as strings
         if not self.files:
             raise DepthSourceError(f"{self.directory}: no .npy or .png depth maps")
@@ -146,9 +148,25 @@ class DirectoryDepth:
         return {"source": "dir", "path": str(self.directory)}
 
 
-def _render_png_units(directory: Path) -> float | None:
-    """256 where ``directory`` is the ``depth/`` folder of a render whose ``meta.json`` records
-    ``depth_format: png16`` (KITTI's 1/256 m), else None."""
+#: A depth folder's statement of its PNG unit, ``{"units_per_metre": U, ...}``: written into a
+#: ``png16`` render's ``depth/`` by ``sim.writer`` (its ``DEPTH_UNITS_FILE``), or by a user.
+DEPTH_UNITS_FILE = "units.json"
+
+
+def _stated_png_units(directory: Path) -> float | None:
+    """The PNG unit ``directory`` states: its ``units.json``'s ``units_per_metre`` (a malformed one is
+    a :class:`DepthSourceError` naming it), else 256 where it is the ``depth/`` folder of a render
+    whose ``meta.json`` records ``depth_format: png16`` (KITTI's 1/256 m), else None."""
+    sidecar = directory / DEPTH_UNITS_FILE
+    if sidecar.is_file():
+        try:
+            units = json.loads(sidecar.read_text())["units_per_metre"]
+        except (OSError, UnicodeDecodeError, ValueError, TypeError, KeyError) as e:
+            raise DepthSourceError(f"{sidecar}: cannot read the depth unit ({type(e).__name__}: {e}); expected a JSON "
+                                   f'object such as {{"units_per_metre": 256}}') from None
+        if isinstance(units, bool) or not isinstance(units, (int, float)) or not 0 < units < float("inf"):
+            raise DepthSourceError(f"{sidecar}: 'units_per_metre' must be a positive finite number, got {units!r:.80}")
+        return float(units)
     meta = directory.parent / "meta.json"
     if directory.name != "depth" or not meta.is_file():
         return None

@@ -177,3 +177,28 @@ def test_pykitti_opens_the_rendered_layout(rendered, tmp_path):
     assert abs(data.calib.b_rgb - 0.54) < 1e-9
     assert len(data.poses) == 3 and np.allclose(np.array(data.poses), mem.poses, atol=1e-12)
     assert np.array_equal(np.asarray(data.get_cam2(1)), (mem.image(1) * 255).round().astype(np.uint8))
+
+
+def test_png16_depth_beyond_its_range_is_written_invalid_and_counted(tmp_path):
+    """png16 holds at most 65535 / 256 m: a plane 394-406 m away is written as 0 (invalid, never
+    clipped to a wrong 255.996 m), every such pixel is counted in meta.json, depth within range is
+    kept to 1/512 m, and depth/units.json states the unit, so the folder alone says how to read it
+    (issue 37, class 4)."""
+    H, W = 16, 24
+    far = np.linspace(394.0, 406.0, H * W, dtype=np.float32).reshape(H, W)
+    near = np.where(np.arange(W) < 6, np.float32(12.3), np.float32(0.0)) * np.ones((H, 1), np.float32)
+    recs = [SimpleNamespace(index=i, image=np.zeros((H, W, 3), np.uint8), image_right=None, depth=d,
+                            dynamic=np.zeros((H, W), bool), explainable=np.ones((H, W), bool), occlusion=None, flow=None)
+            for i, d in enumerate([far, np.where(near > 0, near, far), near])]
+    writer = SequenceWriter(tmp_path, depth_format="png16")
+    for rec in recs:
+        writer.write_frame(rec)
+    writer.finish(np.array([[20.0, 0, 11.5], [0, 20.0, 7.5], [0, 0, 1]]), None, random_poses(3, 0), np.arange(3) / 10.0, {})
+    meta = json.loads((tmp_path / "meta.json").read_text())
+    assert meta["depth_beyond_range"] == {"pixels": H * W + H * (W - 6), "frames": 2, "max_m": 65535 / 256}
+    assert meta["depth_units_per_metre"] == 256.0
+    assert json.loads((tmp_path / "depth" / "units.json").read_text())["units_per_metre"] == 256.0
+    seq = KittiSequence(tmp_path)
+    assert np.array_equal(seq.depth(0), np.zeros((H, W), np.float32))
+    assert np.array_equal(seq.depth(1) > 0, near > 0) and np.allclose(seq.depth(1)[near > 0], 12.3, atol=1 / 512)
+    assert np.allclose(seq.depth(2), near, atol=1 / 512)

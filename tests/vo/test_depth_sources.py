@@ -32,3 +32,17 @@ def test_directory_depth(corridor, tmp_path):
         DirectoryDepth(tmp_path).depth(2)
     with pytest.raises(FileNotFoundError):
         DirectoryDepth(tmp_path / "missing")
+
+
+def test_a_png_folder_is_read_in_the_unit_its_units_json_states(tmp_path):
+    """A depth folder copied out of a png16 render keeps its unit in units.json (1/256 m, not the
+    millimetres of an unlabelled PNG folder); a units.json that states no usable unit is refused,
+    naming the file (issue 37, class 4)."""
+    depth = np.full((4, 6), 3.0, np.float32)
+    cv2.imwrite(str(tmp_path / "000000.png"), np.round(depth * 256).astype(np.uint16))
+    (tmp_path / "units.json").write_text('{"depth_format": "png16", "units_per_metre": 256.0}')
+    np.testing.assert_array_equal(DirectoryDepth(tmp_path).depth(0), depth)
+    for bad in ('{"units_per_metre": 0}', '{"units_per_metre": "mm"}', '{"unit": 256}', "not json"):
+        (tmp_path / "units.json").write_text(bad)
+        with pytest.raises(DepthSourceError, match=f"{tmp_path / 'units.json'}"):
+            DirectoryDepth(tmp_path)
