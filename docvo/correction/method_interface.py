@@ -15,18 +15,23 @@ images are float RGB in [0, 1].  DOC, DOC+ and the Gauss-Newton / Levenberg-Marq
 methods of this interface too (:mod:`docvo.correction.doc_methods`); a study or a run treats
 every method alike (:mod:`docvo.vo.method_registry` resolves names and import paths).
 
-:func:`check_result` is what the testbed applies to every result: a wrong shape is the method's bug
-(:class:`MethodError`); a non-finite or non-rigid pose (docvo's one rule,
-:func:`docvo.geometry.validation.rigid_mask`) marks that hypothesis as failed.  A method only reports
-that it kept its start (``fell_back``); :func:`keep_initial` is where the testbed then puts the
-caller's own matrices back, bit for bit.
+:func:`call_method` is how the testbed calls every method, so that one method cannot change what
+the others see: the method gets its own copy of every input tensor, and one that writes into them,
+or calls ``sys.exit``, breaks the interface (:class:`MethodError`, naming the method and the input);
+``KeyboardInterrupt`` still stops everything.  :func:`check_result` is what it applies to every
+result: a missing, empty, complex or non-float field, a wrong shape, or a field of the other kind
+(``T_pp_prev`` from a pair method) is the method's bug (:class:`MethodError`); a non-finite or
+non-rigid pose (docvo's one rule, :func:`docvo.geometry.validation.rigid_mask`) marks that
+hypothesis as failed.  A method only reports that it kept its start (``fell_back``);
+:func:`keep_initial` is where the testbed then puts the caller's own matrices back, bit for bit.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from typing import Literal, Protocol, runtime_checkable
 
+import torch
 from torch import Tensor
 
 from docvo.correction.results import keep_initial_pose
@@ -143,23 +148,106 @@ def check_method(method: object, where: str = "") -> PoseCorrectionMethod:
     return method  # type: ignore[return-value]
 
 
-def check_result(name: str, result: object, batch: int, where: str = "") -> tuple[MethodResult, Tensor]:
+def _check_field(label: str, field_name: str, value: object, shape: tuple[int, ...], dtype: str, expected: str) -> None:
+    """:class:`MethodError` unless ``value`` is a tensor of ``shape`` whose dtype is of the kind
+    ``dtype`` (``"float"``: real floating point; ``"bool"``; ``"integer"``: a non-bool integer)."""
+    if not isinstance(value, Tensor):
+        raise MethodError(f"{label} returned {field_name} of type {type(value).__name__}, expected a tensor {expected}")
+    kinds = {"float": value.is_floating_point(), "bool": value.dtype == torch.bool,
+             "integer": not (value.is_floating_point() or value.is_complex() or value.dtype == torch.bool)}
+    if not kinds[dtype]:
+        want = {"float": "a real floating-point", "bool": "a bool", "integer": "an integer"}[dtype]
+        raise MethodError(f"{label} returned {field_name} of dtype {value.dtype}, expected {want} tensor {expected}")
+    if tuple(value.shape) != shape:
+        empty = " (an empty tensor)" if value.numel() == 0 else ""
+        raise MethodError(f"{label} returned {field_name} of shape {tuple(value.shape)}{empty}, expected {expected}")
+
+
+def check_result(name: str, result: object, batch: int, where: str = "", kind: MethodKind = "pair") -> tuple[MethodResult, Tensor]:
     """``(result, valid)`` where ``valid (B,)`` marks the hypotheses with a finite, rigid pose.
 
+    Every field a method sets is checked against :class:`MethodResult`: poses and losses real
+    floating point, ``best_iteration`` an integer and the flags bool tensors, each of its shape for
+    ``batch`` hypotheses (``loss_history`` as long as ``history``, or 2 without one); ``T_pp_prev``
+    only from a ``"triplet"`` ``kind``.
+
     Raises:
-        MethodError: ``result`` is not a :class:`MethodResult` with a tensor ``T``, or ``T`` /
-            ``history`` do not have the shapes of the interface.
+        MethodError: naming the method and the field, for any of these.
     """
-    if not isinstance(result, MethodResult) or not isinstance(result.T, Tensor):
-        raise MethodError(f"method {name!r}{where} returned {type(result).__name__}, not a MethodResult with a tensor T "
+    label = f"method {name!r}{where}"
+    if not isinstance(result, MethodResult):
+        raise MethodError(f"{label} returned {type(result).__name__}, not a MethodResult with a tensor T "
                           f"(docvo.correction.method_interface.MethodResult)")
-    T = result.T
-    if tuple(T.shape) != (batch, 4, 4):
-        raise MethodError(f"method {name!r}{where} returned T of shape {tuple(T.shape)}, expected ({batch}, 4, 4)")
+    B = batch
+    _check_field(label, "T", result.T, (B, 4, 4), "float", f"({B}, 4, 4)")
     h = result.history
-    if h is not None and (h.ndim != 4 or tuple(h.shape[1:]) != (batch, 4, 4) or h.shape[0] < 1):
-        raise MethodError(f"method {name!r}{where} returned a history of shape {tuple(h.shape)}, expected (N + 1, {batch}, 4, 4) with N >= 0")
-    return result, rigid_mask(T)
+    if h is not None:
+        n = int(h.shape[0]) if isinstance(h, Tensor) and h.ndim == 4 else 0
+        _check_field(label, "history", h, (max(n, 1), B, 4, 4), "float", f"(N + 1, {B}, 4, 4) with N >= 0")
+    if result.T_pp_prev is not None:
+        if kind != "triplet":
+            raise MethodError(f"{label} returned T_pp_prev, but it is a {kind} method: only a triplet method "
+                              f"re-refines the previous pose")
+        _check_field(label, "T_pp_prev", result.T_pp_prev, (B, 4, 4), "float", f"({B}, 4, 4)")
+    steps = 2 if h is None else int(h.shape[0])
+    per_hypothesis = {"loss_history": ((steps, B), "float", f"({steps}, {B}): one loss per iterate of the history"),
+                      "loss_initial": ((B,), "float", f"({B},)"), "loss": ((B,), "float", f"({B},)"),
+                      "best_iteration": ((B,), "integer", f"({B},)"),
+                      "fell_back": ((B,), "bool", f"({B},)"), "nonfinite": ((B,), "bool", f"({B},)")}
+    for field_name, (shape, dtype, expected) in per_hypothesis.items():
+        value = getattr(result, field_name)
+        if value is not None:
+            _check_field(label, field_name, value, shape, dtype, expected)
+    return result, rigid_mask(result.T)
+
+
+def _input_tensors(problem: PairInput | TripletInput) -> list[tuple[str, Tensor]]:
+    """``(name, tensor)`` of every tensor ``problem`` holds, a tuple's entries as ``images[prev]``."""
+    frames = ("pp", "prev", "cur")
+    out = []
+    for f in fields(problem):
+        value = getattr(problem, f.name)
+        items = [(f"{f.name}[{frames[k]}]", v) for k, v in enumerate(value)] if isinstance(value, tuple) else [(f.name, value)]
+        out += [(n, v) for n, v in items if isinstance(v, Tensor)]
+    return out
+
+
+def _own_copy(problem: PairInput | TripletInput) -> PairInput | TripletInput:
+    """``problem`` with a copy of every tensor, for one method call."""
+    copy = lambda v: v.clone() if isinstance(v, Tensor) else v  # noqa: E731
+    return replace(problem, **{f.name: tuple(copy(v) for v in getattr(problem, f.name)) if isinstance(getattr(problem, f.name), tuple)
+                               else copy(getattr(problem, f.name)) for f in fields(problem)})
+
+
+def _same(a: Tensor, b: Tensor) -> bool:
+    """Same dtype, shape and values, NaN equal to NaN."""
+    return a.dtype == b.dtype and a.shape == b.shape and bool(((a == b) | (a.isnan() & b.isnan())).all())
+
+
+def call_method(method: PoseCorrectionMethod, problem: PairInput | TripletInput, where: str = "") -> tuple[MethodResult, Tensor]:
+    """``check_result(method(problem))``, with ``method`` unable to change ``problem`` for anyone else.
+
+    The method is given its own copy of every input tensor: the caller's tensors are never the
+    method's, whatever it does to them (measured on the basin preset: well under 1 % of a call).
+    A method that writes into its copy (in place, ``.data``, ``set_``) or calls ``sys.exit`` breaks
+    the interface.  An exception the method raises propagates as it is (the caller decides which
+    hypotheses fail); ``KeyboardInterrupt`` is not caught.
+
+    Raises:
+        MethodError: the method called ``sys.exit``, wrote into an input (both named), or returned a
+            result :func:`check_result` refuses.
+    """
+    label = f"method {method.name!r}{where}"
+    own = _own_copy(problem)
+    try:
+        out = method(own)
+    except SystemExit as e:  # a plug-in's exit must not end the study or kill its worker
+        raise MethodError(f"{label} called sys.exit({e.code!r}); a method returns a MethodResult or raises an exception") from None
+    written = [n for (n, a), (_, b) in zip(_input_tensors(problem), _input_tensors(own)) if not _same(a, b)]
+    if written:
+        raise MethodError(f"{label} wrote into its input {', '.join(written)}; inputs are read-only (clone a tensor "
+                          f"before changing it)")
+    return check_result(method.name, out, problem.batch, where, method.kind)
 
 
 def keep_initial(result: MethodResult, T_init: Tensor, T_pp_prev_init: Tensor | None = None) -> MethodResult:

@@ -16,7 +16,7 @@ from tqdm.auto import tqdm
 
 from docvo.correction.config import DOCConfig
 from docvo.correction.doc_methods import DOCMethod, DOCPlusMethod
-from docvo.correction.method_interface import MethodError, PoseCorrectionMethod, check_method, check_result, keep_initial
+from docvo.correction.method_interface import MethodError, PoseCorrectionMethod, call_method, check_method, keep_initial
 from docvo.geometry.se3 import relative_pose_error
 from docvo.study.cases import PairCase, TripletCase
 from docvo.study.perturbations import PerturbationTable
@@ -70,23 +70,32 @@ def _errors_of_history(history: torch.Tensor, T_gt: torch.Tensor) -> tuple[np.nd
     return np.degrees(r.numpy()), t.numpy()
 
 
+def _failed(b: int) -> tuple[torch.Tensor, dict[str, Any], torch.Tensor]:
+    """NaN iterates ``(2, b, 4, 4)``, no diagnostics and ``ok`` all False, for ``b`` failed hypotheses."""
+    return torch.full((2, b, 4, 4), float("nan"), dtype=torch.float64), {}, torch.zeros(b, dtype=torch.bool)
+
+
 def _call(method: PoseCorrectionMethod, problem: PairCase | TripletCase, T0: torch.Tensor, first: int,
           failures: list[str]) -> tuple[torch.Tensor, torch.Tensor, dict[str, Any], torch.Tensor]:
     """``(history (N + 1, b, 4, 4) float64, T (b, 4, 4), diagnostics, ok (b,))`` of hypotheses ``T0``
-    (rows ``first...`` of the table).  A raising chunk is retried hypothesis by hypothesis, so that
-    only the hypotheses that raise fail; a failed or non-rigid hypothesis gets NaN iterates and an
-    infinite final error, and a message naming the method, the problem and the table row."""
+    (rows ``first...`` of the table), by :func:`~docvo.correction.method_interface.call_method`, so
+    that the method cannot change the problem for the other rows.  A raising chunk is retried
+    hypothesis by hypothesis, so that only the hypotheses that raise fail; a chunk on which the method
+    breaks the interface (:class:`MethodError`) fails whole.  A failed or non-rigid hypothesis gets NaN
+    iterates and an infinite final error, and a message naming the method, the problem and the table row."""
     where = f" on problem {problem.name!r}"
     try:
-        result, ok = check_result(method.name, method(problem.method_input(T0)), len(T0), where)
+        result, ok = call_method(method, problem.method_input(T0), where)
         result = keep_initial(result, T0)  # where a method fell back, the hypothesis itself
-    except MethodError:
-        raise
+    except MethodError as e:
+        failures += [f"{e} (table row {first + j})" for j in range(len(T0))]
+        history, diagnostics, ok = _failed(len(T0))
+        return history, T0.double(), diagnostics, ok
     except Exception as e:   # the method's own failure: isolate the hypotheses that cause it
         if len(T0) == 1:
             failures.append(f"method {method.name!r}{where}, table row {first}: raised {type(e).__name__}: {e}")
-            nan = torch.full((2, 1, 4, 4), float("nan"), dtype=torch.float64)
-            return nan, T0.double(), {}, torch.zeros(1, dtype=torch.bool)
+            history, diagnostics, ok = _failed(1)
+            return history, T0.double(), diagnostics, ok
         parts = [_call(method, problem, T0[j : j + 1], first + j, failures) for j in range(len(T0))]
         n = max(p[0].shape[0] for p in parts)
         pad = lambda h: torch.cat([h, h[-1:].expand(n - h.shape[0], *h.shape[1:])]) if h.shape[0] < n else h  # noqa: E731
@@ -133,7 +142,8 @@ def run_trials(
     for s in range(0, len(table), chunk):
         T0 = T_init[s : s + chunk]
         history, T_final, diag, ok = _call(method, problem, T0, s, failures)
-        lengths.add(history.shape[0])
+        if bool(ok.any()):  # a chunk that failed whole has no length of its own (padded below)
+            lengths.add(history.shape[0])
         if len(lengths) > 1:
             raise MethodError(f"method {method.name!r} returned histories of different lengths {sorted(lengths)} on problem {problem.name!r}")
         b, n = len(T0), history.shape[0] - 1
@@ -152,6 +162,10 @@ def run_trials(
                       np.zeros(b, bool) if fell is None else fell.numpy(),
                       ~okn if nonf is None else (nonf.numpy() | ~okn)))
     seconds = time.perf_counter() - t0
+    steps = lengths.pop() if lengths else 2
+    parts = [p if p[0].shape[0] == steps else
+             (*(np.full((steps, p[0].shape[1]), np.nan) for _ in range(3)), *p[3:5], np.full(p[0].shape[1], steps - 1), *p[6:])
+             for p in parts]
     cat = [np.concatenate([p[k] for p in parts], axis=-1) for k in range(8)]
     return TrialRecord(
         label=label or method.name,

@@ -20,7 +20,7 @@ import torch
 
 from docvo.correction.config import DOCConfig
 from docvo.correction.energy import doc_energy, prepare_frame
-from docvo.correction.method_interface import PairInput, PoseCorrectionMethod, check_result
+from docvo.correction.method_interface import PairInput, PoseCorrectionMethod, call_method
 from docvo.correction.problem import pair_problem
 from docvo.geometry.se3 import pose_log, relative_pose_error
 from docvo.testing.rendered import RenderedPair
@@ -32,8 +32,9 @@ ENERGY_SLACK = 1e-5
 
 
 def corrected(method: PoseCorrectionMethod, x: PairInput) -> torch.Tensor:
-    """The method's ``(B, 4, 4)`` result for ``x``, checked: a non-finite or non-rigid pose fails."""
-    result, ok = check_result(method.name, method(x), x.batch)
+    """The method's ``(B, 4, 4)`` result for ``x``, checked (the method cannot change ``x``, which the
+    properties then score it on): a non-finite or non-rigid pose fails."""
+    result, ok = call_method(method, x)
     assert bool(ok.all()), f"method {method.name!r} returned a non-finite or non-rigid pose: {result.T}"
     return result.T.detach()
 

@@ -73,14 +73,14 @@ def _module_of(path: str, spec: str) -> Any:
             sys.modules[key] = module
             try:
                 loader_spec.loader.exec_module(module)  # type: ignore[union-attr]
-            except Exception as e:
+            except (Exception, SystemExit) as e:  # a plug-in's sys.exit is its error, not docvo's exit
                 del sys.modules[key]
                 raise MethodError(f"method {spec!r}: importing {file} failed: {type(e).__name__}: {e}") from e
             _LOADED_DIGEST[key] = digest
         return sys.modules[key]
     try:
         return importlib.import_module(path)
-    except Exception as e:
+    except (Exception, SystemExit) as e:
         raise MethodError(f"method {spec!r}: cannot import module {path!r} ({type(e).__name__}: {e}); "
                           f"is it on the Python path (PYTHONPATH) of every process that runs it?") from e
 
@@ -126,6 +126,6 @@ def make_method(spec: str, config: DOCConfig = DOCConfig()) -> PoseCorrectionMet
     if isinstance(obj, type) or (callable(obj) and not isinstance(getattr(obj, "kind", None), str)):
         try:
             obj = obj()
-        except Exception as e:
+        except (Exception, SystemExit) as e:
             raise MethodError(f"method {spec!r}: calling {attr}() failed: {type(e).__name__}: {e}") from e
     return check_method(obj, f" ({spec})")

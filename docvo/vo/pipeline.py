@@ -43,6 +43,7 @@ from docvo.correction.method_interface import (
     PairInput,
     PoseCorrectionMethod,
     TripletInput,
+    call_method,
     check_method,
     check_result,
     keep_initial,
@@ -141,13 +142,16 @@ def _initial_pose(pose_source: PoseSource, i: int, prev: _Frame, cur: _Frame) ->
 
 
 def _call_method(method: PoseCorrectionMethod, x: PairInput | TripletInput, where: str) -> MethodResult:
-    """``method(x)``, checked: a method that raises or returns a non-finite or non-rigid pose stops
-    the run with a :class:`MethodError` naming it and the frame."""
+    """``method(x)`` by :func:`~docvo.correction.method_interface.call_method` (the method cannot
+    change the cached frames or ``K`` of the frames after it): a method that raises, breaks the
+    interface or returns a non-finite or non-rigid pose stops the run with a :class:`MethodError`
+    naming it and the frame."""
     try:
-        out = method(x)
+        result, ok = call_method(method, x, where)
+    except MethodError:
+        raise
     except Exception as e:
         raise MethodError(f"method {method.name!r} raised{where}: {type(e).__name__}: {e}") from e
-    result, ok = check_result(method.name, out, 1, where)
     if not bool(ok[0]):
         raise MethodError(f"method {method.name!r} returned a non-finite or non-rigid pose{where}")
     if result.T_pp_prev is not None:
