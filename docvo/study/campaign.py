@@ -115,17 +115,23 @@ def check_scenes(cells: list[StudyScene]) -> None:
 def check_methods(name: str, p: StudyPreset, specs: tuple[str, ...]) -> str:
     """Every extra method of the campaign resolves here, before any worker starts (a bad import path
     fails once, with its message, not once per cell), and the preset takes methods; returns a digest
-    of the methods' source files, so that cells recompute when a method's code changes."""
+    of the methods' own code (each plug-in's module and the helper modules it imports,
+    :func:`~docvo.study.import_closure.plugin_digest`), so that cells recompute when any of it changes."""
     if not specs:
         return ""
     if not p.takes_methods:
         takers = ", ".join(n for n, q in PRESETS.items() if q.takes_methods)
         raise ValueError(f"preset {name!r} runs no extra methods; --method works with the presets {takers}")
-    from docvo.vo.method_registry import make_method, source_digest
+    from docvo.study.import_closure import plugin_digest
+    from docvo.vo.method_registry import is_import_path, make_method, source_file
 
+    digests = []
     for spec in specs:
         make_method(spec)
-    return hashlib.sha256("".join(source_digest(spec) for spec in specs).encode()).hexdigest()[:16]
+        file = source_file(spec)  # None for a built-in or registered name: the code digest covers it
+        path = spec.rsplit(":", 1)[0] if is_import_path(spec) else ""
+        digests.append("" if file is None else plugin_digest(file, Path(path).stem if path.endswith(".py") else path))
+    return hashlib.sha256("".join(digests).encode()).hexdigest()[:16]
 
 
 def cell_provenances(name: str, s: PresetSettings, cells: list[StudyScene]) -> list[dict[str, Any]]:

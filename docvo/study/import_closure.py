@@ -9,7 +9,9 @@ itself, every module named by any of its import statements (at module level or i
 found, restricted to the packages :data:`PACKAGES`.  Files are found on disk, never imported, so the
 closure of a module is known without running it.  ``tests/study/test_import_closure.py`` runs cells
 in a fresh process and checks that every docvo or sim module they import is in the closure of their
-``cell`` module.
+``cell`` module.  A plug-in method's own code is found the same way (:func:`plugin_digest`): the
+closure of its module over the modules beside it and on ``sys.path`` outside the installed
+libraries, so that editing a helper it imports recomputes its cells.
 """
 
 from __future__ import annotations
@@ -17,6 +19,8 @@ from __future__ import annotations
 import ast
 import hashlib
 import importlib.util
+import sys
+import sysconfig
 from pathlib import Path
 
 #: The packages whose modules a closure follows (third-party code is not hashed).
@@ -24,7 +28,8 @@ PACKAGES = ("docvo", "sim")
 
 
 def package_roots(packages: tuple[str, ...] = PACKAGES) -> dict[str, Path]:
-    """``name -> directory`` of each top-level package (found without importing it)."""
+    """``name -> directory`` of each top-level package (found without importing it); a root may
+    also be a top-level module's own ``.py`` file (:func:`plugin_roots`)."""
     roots = {}
     for name in packages:
         spec = importlib.util.find_spec(name)
@@ -40,6 +45,8 @@ def module_file(name: str, roots: dict[str, Path]) -> Path | None:
     top, *rest = name.split(".")
     if top not in roots:
         return None
+    if roots[top].suffix == ".py":  # a top-level module file, not a package
+        return None if rest else roots[top]
     base = roots[top].joinpath(*rest)
     if (base / "__init__.py").is_file():
         return base / "__init__.py"
@@ -100,3 +107,34 @@ def closure_digest(module: str, roots: dict[str, Path] | None = None) -> str:
     for name, file in import_closure(module, roots).items():
         h.update(name.encode() + b"\0" + file.read_bytes() + b"\0")
     return h.hexdigest()[:16]
+
+
+def plugin_roots(file: Path, module: str) -> dict[str, Path]:
+    """The roots a plug-in method's own modules are found in: every top-level module (``name.py``)
+    and package (``name/__init__.py``) beside the plug-in ``file`` of module ``module`` (beside its
+    top package for a dotted name) and in the ``sys.path`` entries outside the installed libraries,
+    first found first, less docvo and sim (the campaign's code digest covers those)."""
+    file = file.resolve()
+    depth = module.count(".") + (file.name == "__init__.py")
+    library = {Path(sysconfig.get_paths()[k]).resolve() for k in ("stdlib", "platstdlib", "purelib", "platlib")}
+    search = [file.parents[depth]] + [Path(e or ".").resolve() for e in sys.path]
+    roots: dict[str, Path] = {module.split(".")[0]: file if depth == 0 else file.parents[depth - 1]}
+    for d in search:
+        if not d.is_dir() or any(d == lib or lib in d.parents for lib in library):
+            continue
+        for entry in sorted(d.iterdir()):
+            name = entry.stem if entry.suffix == ".py" else entry.name
+            if name in roots or name in PACKAGES or not name.isidentifier():
+                continue
+            if entry.suffix == ".py" and entry.is_file():
+                roots[name] = entry
+            elif (entry / "__init__.py").is_file():
+                roots[name] = entry
+    return roots
+
+
+def plugin_digest(file: Path, module: str) -> str:
+    """:func:`closure_digest` of a plug-in method's module ``module`` in ``file`` over
+    :func:`plugin_roots`: the plug-in and the helper modules it imports, so that a campaign
+    recomputes its cells when any of them changes."""
+    return closure_digest(module, plugin_roots(file, module))

@@ -94,13 +94,6 @@ def source_file(spec: str) -> Path | None:
     return Path(f) if f else None
 
 
-def source_digest(spec: str) -> str:
-    """sha256 of the source file of an import-path method ("" for built-ins, whose code the
-    campaign's code digest covers), so that a study recomputes when the method's code changes."""
-    f = source_file(spec)
-    return hashlib.sha256(f.read_bytes()).hexdigest() if f is not None else ""
-
-
 def make_method(spec: str, config: DOCConfig = DOCConfig()) -> PoseCorrectionMethod:
     """The method ``spec`` names (module docstring); built-ins and registered names get ``config``.
 

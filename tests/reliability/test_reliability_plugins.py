@@ -253,3 +253,33 @@ def test_a_plugin_exiting_while_it_loads_is_named(where, tmp_path, capsys):
     assert main(argv) == 1
     err = capsys.readouterr().err
     assert "Traceback" not in err and "exiting.py:M" in err and "SystemExit: 3" in err, err
+
+
+def test_the_methods_digest_covers_the_helpers_a_plugin_imports(tmp_path, monkeypatch):
+    """A campaign's methods digest (which keys its cells) changes when a helper module or package the
+    plug-in imports changes, not when an unrelated file beside it does; docvo's own modules are left
+    to the code digest."""
+    from docvo.study.campaign import check_methods
+    from docvo.study.import_closure import plugin_roots
+    from docvo.study.registry import preset
+
+    (tmp_path / "helper.py").write_text("SCALE = 1.0\n")
+    (tmp_path / "hpkg").mkdir()
+    (tmp_path / "hpkg" / "__init__.py").write_text("")
+    (tmp_path / "hpkg" / "sub.py").write_text("OFFSET = 0.0\n")
+    (tmp_path / "unrelated.py").write_text("X = 1\n")
+    (tmp_path / "m.py").write_text("import helper\nfrom hpkg import sub\nfrom docvo.correction.method_interface import MethodResult\n"
+                                   "class M:\n    name, kind = 'm', 'pair'\n    def __call__(self, p):\n"
+                                   "        return MethodResult(T=p.T_init.clone())\n")
+    monkeypatch.syspath_prepend(str(tmp_path))  # the helpers are importable, as with PYTHONPATH
+    spec = f"{tmp_path / 'm.py'}:M"
+    digest = lambda: check_methods("basin", preset("basin"), (spec,))  # noqa: E731
+    first = digest()
+    (tmp_path / "unrelated.py").write_text("X = 2\n")
+    assert digest() == first
+    (tmp_path / "helper.py").write_text("SCALE = 2.0\n")
+    second = digest()
+    assert second != first
+    (tmp_path / "hpkg" / "sub.py").write_text("OFFSET = 0.5\n")
+    assert digest() != second
+    assert "docvo" not in plugin_roots(tmp_path / "m.py", "m")

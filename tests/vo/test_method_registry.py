@@ -11,7 +11,7 @@ import pytest
 
 from docvo.correction.config import DOCConfig
 from docvo.correction.method_interface import MethodError, MethodResult
-from docvo.vo.method_registry import list_methods, make_method, register_method, source_digest
+from docvo.vo.method_registry import list_methods, make_method, register_method, source_file
 
 
 class Oracle:
@@ -52,7 +52,7 @@ def test_import_paths(tmp_path, monkeypatch):
     assert make_method(f"{f}:Mine").name == "mine"
     monkeypatch.syspath_prepend(str(tmp_path))
     assert make_method("my_method:Mine").name == "mine"
-    assert len(source_digest(f"{f}:Mine")) == 64 and source_digest("doc") == ""
+    assert source_file(f"{f}:Mine") == f.resolve() and source_file("my_method:Mine") == f and source_file("doc") is None
     with pytest.raises(MethodError, match="no file"):
         make_method(f"{tmp_path}/missing.py:Mine")
     with pytest.raises(MethodError, match="cannot import module 'no_such_module_xyz'"):
