@@ -225,7 +225,8 @@ def _same(a: Tensor, b: Tensor) -> bool:
 
 
 def call_method(method: PoseCorrectionMethod, problem: PairInput | TripletInput, where: str = "") -> tuple[MethodResult, Tensor]:
-    """``check_result(method(problem))``, with ``method`` unable to change ``problem`` for anyone else.
+    """``check_result(method(problem))``, with ``method`` unable to change ``problem`` for anyone else,
+    and the result's tensors detached from any autograd graph.
 
     The method is given its own copy of every input tensor: the caller's tensors are never the
     method's, whatever it does to them (measured on the basin preset: well under 1 % of a call).
@@ -247,7 +248,10 @@ def call_method(method: PoseCorrectionMethod, problem: PairInput | TripletInput,
     if written:
         raise MethodError(f"{label} wrote into its input {', '.join(written)}; inputs are read-only (clone a tensor "
                           f"before changing it)")
-    return check_result(method.name, out, problem.batch, where, method.kind)
+    result, ok = check_result(method.name, out, problem.batch, where, method.kind)
+    # a runner reads values, never gradients: a field that still requires grad is read like any other
+    detached = {f.name: v.detach() for f in fields(result) if isinstance(v := getattr(result, f.name), Tensor)}
+    return replace(result, **detached), ok
 
 
 def keep_initial(result: MethodResult, T_init: Tensor, T_pp_prev_init: Tensor | None = None) -> MethodResult:

@@ -283,3 +283,22 @@ def test_the_methods_digest_covers_the_helpers_a_plugin_imports(tmp_path, monkey
     (tmp_path / "hpkg" / "sub.py").write_text("OFFSET = 0.5\n")
     assert digest() != second
     assert "docvo" not in plugin_roots(tmp_path / "m.py", "m")
+
+
+class GradResult:
+    """A well-behaved method whose returned tensors still require grad (it forgot ``detach``)."""
+
+    name, kind = "grad-result", "pair"
+
+    def __call__(self, p):
+        T = p.T_init.clone().requires_grad_()
+        history = torch.stack([T, T * 1])
+        return MethodResult(T=T * 1, history=history, loss_history=history.sum((2, 3)) * 0, loss=history.sum((0, 2, 3)) * 0,
+                            best_iteration=torch.ones(p.batch, dtype=torch.long), fell_back=torch.zeros(p.batch, dtype=torch.bool))
+
+
+def test_a_result_that_requires_grad_is_recorded(pairs):
+    """Fields that still require grad are read like any other (it was a RuntimeError from ``.numpy()``,
+    exit 70): the hypotheses are recorded at their start, no failure."""
+    rec = run_trials(pairs[0], TABLE, CONFIG, method=GradResult())
+    assert rec.failures == () and np.allclose(rec.final_rot_deg, rec.init_rot_deg)
