@@ -235,8 +235,8 @@ def call_method(method: PoseCorrectionMethod, problem: PairInput | TripletInput,
     hypotheses fail); ``KeyboardInterrupt`` is not caught.
 
     Raises:
-        MethodError: the method called ``sys.exit``, wrote into an input (both named), or returned a
-            result :func:`check_result` refuses.
+        MethodError: the method called ``sys.exit``, wrote into an input (both named), returned a
+            tensor on another device than its input's, or a result :func:`check_result` refuses.
     """
     label = f"method {method.name!r}{where}"
     own = _own_copy(problem)
@@ -248,6 +248,11 @@ def call_method(method: PoseCorrectionMethod, problem: PairInput | TripletInput,
     if written:
         raise MethodError(f"{label} wrote into its input {', '.join(written)}; inputs are read-only (clone a tensor "
                           f"before changing it)")
+    if isinstance(out, MethodResult):  # a result on another device than its input cannot be read beside it
+        device = _input_tensors(problem)[0][1].device
+        elsewhere = [f"{f.name} ({v.device})" for f in fields(out) if isinstance(v := getattr(out, f.name), Tensor) and v.device != device]
+        if elsewhere:
+            raise MethodError(f"{label} returned {', '.join(elsewhere)}, expected tensors on {device}, the device of its input")
     result, ok = check_result(method.name, out, problem.batch, where, method.kind)
     # a runner reads values, never gradients: a field that still requires grad is read like any other
     detached = {f.name: v.detach() for f in fields(result) if isinstance(v := getattr(result, f.name), Tensor)}

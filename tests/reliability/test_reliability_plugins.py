@@ -124,6 +124,15 @@ class PairWithPrevious:
         return MethodResult(T=p.T_init.clone(), T_pp_prev=yaw.expand(p.batch, 4, 4).clone())
 
 
+class OtherDevice:
+    """Returns ``T`` on another device than its input's (``meta`` stands for a GPU here)."""
+
+    name, kind = "other-device", "pair"
+
+    def __call__(self, p):
+        return MethodResult(T=torch.empty(p.batch, 4, 4, device="meta"))
+
+
 class Interrupts:
     """Raises ``KeyboardInterrupt`` (the user pressed Ctrl-C inside the method)."""
 
@@ -145,6 +154,7 @@ BAD_PLUGINS = {
     ComplexT: "T of dtype torch.complex64",
     IntegerT: "T of dtype torch.int64",
     PairWithPrevious: "returned T_pp_prev, but it is a pair method",
+    OtherDevice: "returned T (meta), expected tensors on cpu",
 }
 
 
