@@ -57,6 +57,9 @@ plugins:
 nav:
   - Home: index.md
   - Install: install.md
+  - Commands and API: usage.md
+  - Development: development.md
+  - Known limits: limits.md
   - Lessons: lessons.md
   - Guarantees: guarantees.md
   - Your own method: your_method.md

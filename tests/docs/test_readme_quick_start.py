@@ -1,5 +1,5 @@
-"""The README's Python quick start runs as printed, through the public API of ``docvo/__init__.py``,
-and the correction it shows reduces the pose error."""
+"""The Python quick start (docs/usage.md, linked from the README) runs as printed, through the public
+API of ``docvo/__init__.py``, and the correction it shows reduces the pose error."""
 
 from __future__ import annotations
 
@@ -8,12 +8,12 @@ import io
 import re
 from pathlib import Path
 
-README = Path(__file__).resolve().parents[2] / "README.md"
+README = Path(__file__).resolve().parents[2] / "docs" / "usage.md"
 
 
 def test_quick_start_runs_and_the_correction_reduces_the_error(one_torch_thread) -> None:
     blocks = re.findall(r"```python\n(.*?)```", README.read_text(encoding="utf-8"), flags=re.S)
-    assert blocks, "README.md has no python block"
+    assert blocks, "docs/usage.md has no python block"
     namespace: dict = {}
     with contextlib.redirect_stdout(io.StringIO()):
         exec(compile(blocks[0], str(README), "exec"), namespace)
